@@ -1,0 +1,213 @@
+//! Frame settings shared by every backend: image size, samples, radius,
+//! scrambling and the ray order (spec sections 4 and 7).
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// The largest image side this project accepts (pixels).
+pub const MAX_IMAGE_SIDE: u32 = 16_384;
+/// The most AO samples per pixel this project accepts.
+pub const MAX_SPP: u32 = 4_096;
+
+/// The ray orders of spec section 7.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Order {
+    /// Pixel-major (`p * N + k`), 1-D work groups of 128.
+    #[serde(rename = "static-1d")]
+    Static1d,
+    /// `(x, y, k)` grid, work groups of 8 x 16 x 1.
+    #[serde(rename = "static-3d")]
+    Static3d,
+    /// Stable sort by the 32-bit key.
+    #[serde(rename = "hash32")]
+    Hash32,
+    /// Stable sort by the 192-bit key.
+    #[serde(rename = "hash192")]
+    Hash192,
+    /// 32-bit keys through compress-sort-decompress.
+    #[serde(rename = "csd32")]
+    Csd32,
+}
+
+impl Order {
+    /// Every order, in the spec's table order.
+    pub const ALL: [Order; 5] = [Order::Static1d, Order::Static3d, Order::Hash32, Order::Hash192, Order::Csd32];
+
+    /// The order's name as the spec and the CLI write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Order::Static1d => "static-1d",
+            Order::Static3d => "static-3d",
+            Order::Hash32 => "hash32",
+            Order::Hash192 => "hash192",
+            Order::Csd32 => "csd32",
+        }
+    }
+
+    /// Whether the order sorts rays (the dynamic orders of the paper, section 3.2).
+    pub fn is_dynamic(self) -> bool {
+        matches!(self, Order::Hash32 | Order::Hash192 | Order::Csd32)
+    }
+}
+
+impl fmt::Display for Order {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is not one of the known choices.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {kind} `{given}`; expected one of: {expected}")]
+pub struct UnknownName {
+    /// What was being parsed (`order`, `sort`).
+    pub kind: &'static str,
+    /// The text given.
+    pub given: String,
+    /// The accepted names, comma-separated.
+    pub expected: &'static str,
+}
+
+impl FromStr for Order {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Order::ALL.into_iter().find(|o| o.name() == s).ok_or_else(|| UnknownName {
+            kind: "order",
+            given: s.to_string(),
+            expected: "static-1d, static-3d, hash32, hash192, csd32",
+        })
+    }
+}
+
+/// The sort algorithm of the dynamic orders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SortAlgorithm {
+    /// Stable LSD radix sort, 8-bit digits.
+    Radix,
+    /// Bitonic sort comparing `(key, ray index)`.
+    Bitonic,
+}
+
+impl SortAlgorithm {
+    /// Both algorithms.
+    pub const ALL: [SortAlgorithm; 2] = [SortAlgorithm::Radix, SortAlgorithm::Bitonic];
+
+    /// The algorithm's name as the CLI writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            SortAlgorithm::Radix => "radix",
+            SortAlgorithm::Bitonic => "bitonic",
+        }
+    }
+}
+
+impl fmt::Display for SortAlgorithm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for SortAlgorithm {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        SortAlgorithm::ALL.into_iter().find(|o| o.name() == s).ok_or_else(|| UnknownName {
+            kind: "sort",
+            given: s.to_string(),
+            expected: "radix, bitonic",
+        })
+    }
+}
+
+/// Everything about a frame that is not the scene or the camera.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// AO samples per hit pixel, `N` (spec section 4; default 16).
+    pub spp: u32,
+    /// AO radius `R`; `None` means the spec's default `0.1 * diag`.
+    pub radius: Option<f32>,
+    /// Cranley-Patterson rotation of the Halton points per pixel (spec section 4).
+    pub scramble: bool,
+    /// The order in which AO rays are traced (spec section 7).
+    pub order: Order,
+    /// The sort used by the dynamic orders.
+    pub sort: SortAlgorithm,
+    /// Background colour, linear RGB (spec section 5; default black).
+    pub background: [f32; 3],
+}
+
+impl Default for FrameSettings {
+    fn default() -> Self {
+        FrameSettings {
+            width: 1024,
+            height: 1024,
+            spp: 16,
+            radius: None,
+            scramble: false,
+            order: Order::Static1d,
+            sort: SortAlgorithm::Radix,
+            background: [0.0; 3],
+        }
+    }
+}
+
+/// Settings that no renderer can honour.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    /// Width or height is 0 or above [`MAX_IMAGE_SIDE`].
+    #[error("image size {width}x{height} is outside 1..={max} per side")]
+    ImageSize {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// The limit.
+        max: u32,
+    },
+    /// More than [`MAX_SPP`] samples.
+    #[error("{spp} samples per pixel is above the limit of {max}")]
+    TooManySamples {
+        /// Requested samples.
+        spp: u32,
+        /// The limit.
+        max: u32,
+    },
+    /// The radius is not a finite positive number.
+    #[error("AO radius {0} must be finite and greater than 0")]
+    BadRadius(f32),
+    /// A background component is not finite.
+    #[error("background colour must be finite")]
+    BadBackground,
+}
+
+impl FrameSettings {
+    /// Checks the settings against the stated limits.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        if self.width == 0 || self.height == 0 || self.width > MAX_IMAGE_SIDE || self.height > MAX_IMAGE_SIDE {
+            return Err(SettingsError::ImageSize { width: self.width, height: self.height, max: MAX_IMAGE_SIDE });
+        }
+        if self.spp > MAX_SPP {
+            return Err(SettingsError::TooManySamples { spp: self.spp, max: MAX_SPP });
+        }
+        if let Some(r) = self.radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(SettingsError::BadRadius(r));
+            }
+        }
+        if !self.background.iter().all(|c| c.is_finite()) {
+            return Err(SettingsError::BadBackground);
+        }
+        Ok(())
+    }
+
+    /// The AO radius for a scene of diagonal `diag`: the given one, or the
+    /// spec's default `0.1 * diag` (section 4).
+    pub fn radius_for(&self, diag: f32) -> f32 {
+        self.radius.unwrap_or(0.1 * diag)
+    }
+}
