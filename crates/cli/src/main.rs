@@ -1,1 +1,208 @@
-fn main() {}
+//! `rayorder`: render ambient occlusion with reordered rays, list and
+//! export the built-in scenes.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+use rayorder_core::camera::Camera;
+use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_render::{output, Renderer};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Ray-cast ambient occlusion with ray reordering (Costa, Pereira, Jorge).
+#[derive(Parser, Debug)]
+#[command(name = "rayorder", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Render one frame: AO as a one-channel EXR, shaded image as PNG, a JSON report.
+    Render(RenderArgs),
+    /// List the built-in scenes, or export one as OBJ.
+    Scenes(ScenesArgs),
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    /// The CPU reference renderer.
+    Cpu,
+}
+
+#[derive(Args, Debug)]
+struct CameraArgs {
+    /// Camera position `x,y,z` (default: the scene's camera, or an automatic framing).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    eye: Option<Vec3>,
+    /// Point looked at, `x,y,z`.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    target: Option<Vec3>,
+    /// Up vector, `x,y,z`.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    up: Option<Vec3>,
+    /// Vertical field of view in degrees.
+    #[arg(long)]
+    vfov: Option<f32>,
+}
+
+#[derive(Args, Debug)]
+struct RenderArgs {
+    /// Scene file (.obj, .ply, .gltf, .glb) or `builtin:NAME` (see `rayorder scenes`).
+    #[arg(long, default_value = "builtin:city")]
+    scene: String,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1024)]
+    width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 1024)]
+    height: u32,
+    /// AO samples per hit pixel.
+    #[arg(long, default_value_t = 16)]
+    spp: u32,
+    /// AO radius (default: 0.1 x the scene's bounding-box diagonal).
+    #[arg(long)]
+    radius: Option<f32>,
+    #[command(flatten)]
+    camera: CameraArgs,
+    /// Cranley-Patterson rotation of the Halton points per pixel.
+    #[arg(long)]
+    scramble: bool,
+    /// Ray order: static-1d, static-3d, hash32, hash192, csd32.
+    #[arg(long, default_value = "static-1d")]
+    order: Order,
+    /// Sort of the dynamic orders: radix or bitonic.
+    #[arg(long, default_value = "radix")]
+    sort: SortAlgorithm,
+    /// Where the frame runs.
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: Backend,
+    /// Write the AO term as a one-channel (Y) float EXR.
+    #[arg(long)]
+    out_ao: Option<PathBuf>,
+    /// Write the shaded image as an 8-bit sRGB PNG.
+    #[arg(long)]
+    out_png: Option<PathBuf>,
+    /// Write the run report as JSON.
+    #[arg(long)]
+    report: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct ScenesArgs {
+    /// Export the built-in NAME as an OBJ file with normals: `--export NAME FILE.obj`.
+    #[arg(long, num_args = 2, value_names = ["NAME", "FILE"])]
+    export: Option<Vec<String>>,
+}
+
+/// Parses `x,y,z` into a finite vector.
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected x,y,z (three comma-separated numbers), got `{s}`"));
+    }
+    let mut v = [0f32; 3];
+    for (out, p) in v.iter_mut().zip(&parts) {
+        *out = p.parse::<f32>().map_err(|e| format!("`{p}` is not a number: {e}"))?;
+        if !out.is_finite() {
+            return Err(format!("`{p}` is not finite"));
+        }
+    }
+    Ok(Vec3::from_array(v))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render(args),
+        Command::Scenes(args) => scenes(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    let scene = rayorder_scene::open(&args.scene).with_context(|| format!("loading scene {}", args.scene))?;
+    let base = scene.camera_or_framed();
+    let camera = Camera {
+        eye: args.camera.eye.unwrap_or(base.eye),
+        target: args.camera.target.unwrap_or(base.target),
+        up: args.camera.up.unwrap_or(base.up),
+        vfov_deg: args.camera.vfov.unwrap_or(base.vfov_deg),
+    };
+    let settings = FrameSettings {
+        width: args.width,
+        height: args.height,
+        spp: args.spp,
+        radius: args.radius,
+        scramble: args.scramble,
+        order: args.order,
+        sort: args.sort,
+        ..Default::default()
+    };
+    settings.validate()?;
+    camera.basis(args.width, args.height).context("invalid camera")?;
+    if args.backend != Backend::Cpu {
+        bail!("only --backend cpu exists so far");
+    }
+    let renderer = Renderer::new(&scene)?;
+    let frame = renderer.render(&camera, &settings)?;
+    let r = &frame.report;
+    eprintln!(
+        "{}: {} triangles, {}x{} x {} spp, order {} ({}), {} hit pixels, {} AO rays",
+        r.scene, r.triangles, r.width, r.height, r.spp, r.order, r.sort, r.hit_pixels, r.ao_rays
+    );
+    eprintln!(
+        "reorder {:.1} ms, trace {:.1} ms ({:.2} AO Mrays/s), frame {:.1} ms; AO mean {:.4}, checksum {}",
+        r.reorder_ms.total, r.trace_ms, r.ao_mrays_per_s, r.total_ms, r.ao_mean, r.ao_checksum
+    );
+    if let Some(path) = &args.out_ao {
+        output::write_exr_y(path, frame.width, frame.height, &frame.ao)?;
+    }
+    if let Some(path) = &args.out_png {
+        output::write_png_rgb8(path, frame.width, frame.height, &frame.rgb8())?;
+    }
+    if let Some(path) = &args.report {
+        let json = serde_json::to_vec_pretty(&frame.report)?;
+        output::write_bytes(path, &json)?;
+    }
+    Ok(())
+}
+
+fn scenes(args: ScenesArgs) -> Result<()> {
+    if let Some(export) = args.export {
+        let [name, file] = export.as_slice() else { bail!("--export takes NAME FILE") };
+        let scene = rayorder_scene::builtin::build(name)?;
+        let mut bytes = Vec::new();
+        rayorder_scene::export::write_obj(&scene, &mut bytes)?;
+        output::write_bytes(&PathBuf::from(file), &bytes)?;
+        eprintln!("wrote {} ({} triangles)", file, scene.triangles.len());
+        return Ok(());
+    }
+    println!("{:<12} {:>10}  {:<44} camera (eye -> target, vfov)", "name", "triangles", "description");
+    for info in rayorder_scene::builtin::list() {
+        let scene = rayorder_scene::builtin::build(info.name)?;
+        let c = info.camera;
+        println!(
+            "{:<12} {:>10}  {:<44} ({:.2},{:.2},{:.2}) -> ({:.2},{:.2},{:.2}), {:.0} deg",
+            info.name,
+            scene.triangles.len(),
+            info.description,
+            c.eye.x,
+            c.eye.y,
+            c.eye.z,
+            c.target.x,
+            c.target.y,
+            c.target.z,
+            c.vfov_deg
+        );
+    }
+    Ok(())
+}

@@ -87,3 +87,53 @@ pub struct HitPoint {
     pub cos_view: f32,
 }
 const _: () = assert!(std::mem::size_of::<HitPoint>() == 48);
+
+/// A scene triangle as the hit-point pass reads it, in scene order
+/// (indexed by `PrimaryHit::prim`): corner positions exactly as loaded
+/// (spec section 3 computes `P` from them), raw corner normals, material.
+/// Keep in sync with `shaders/shared/rays.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct SurfaceTriangle {
+    /// Corner 0.
+    pub v0: [f32; 3],
+    /// Material index.
+    pub material: u32,
+    /// Corner 1.
+    pub v1: [f32; 3],
+    /// 1 when all three corners have a normal, else 0.
+    pub has_normals: u32,
+    /// Corner 2.
+    pub v2: [f32; 3],
+    /// Padding.
+    pub _pad0: u32,
+    /// Normal at corner 0 (raw, as loaded).
+    pub n0: [f32; 3],
+    /// Padding.
+    pub _pad1: u32,
+    /// Normal at corner 1.
+    pub n1: [f32; 3],
+    /// Padding.
+    pub _pad2: u32,
+    /// Normal at corner 2.
+    pub n2: [f32; 3],
+    /// Padding.
+    pub _pad3: u32,
+}
+const _: () = assert!(std::mem::size_of::<SurfaceTriangle>() == 96);
+
+/// Per-frame constants of the AO ray generation and shading passes.
+/// Keep in sync with `shaders/shared/rays.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct AoParams {
+    /// Samples per hit pixel `N`.
+    pub spp: u32,
+    /// 1 when Cranley-Patterson scrambling is on.
+    pub scramble: u32,
+    /// AO radius `R`.
+    pub radius: f32,
+    /// Number of hit pixels.
+    pub hit_count: u32,
+}
+const _: () = assert!(std::mem::size_of::<AoParams>() == 16);

@@ -17,6 +17,7 @@ pub mod frame;
 pub mod keys;
 pub mod layout;
 pub mod order;
+pub mod passes;
 pub mod report;
 pub mod rle;
 pub mod sampling;

@@ -1,1 +1,125 @@
-//! (being written)
+//! The run report of a frame (spec section 8), written as JSON by the CLI.
+
+use crate::camera::Camera;
+use serde::Serialize;
+
+/// One pass that ran: its time and how many items it processed.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PassReport {
+    /// The pass name (the WGSL file's stem, or the CPU twin's name).
+    pub name: String,
+    /// Time in milliseconds (GPU timestamps where the adapter has them,
+    /// wall time otherwise).
+    pub ms: f64,
+    /// Items processed (pixels, rays, keys, blocks).
+    pub items: u64,
+}
+
+/// One pass that did not run, and why (spec section 6).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SkippedPass {
+    /// The pass name.
+    pub name: String,
+    /// Why the scene and settings do not call for it.
+    pub reason: String,
+}
+
+/// Where reordering time went, in milliseconds (absent phases are `None`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ReorderTimes {
+    /// Ray AABB reduction and key generation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub keys: Option<f64>,
+    /// Sorting (hash32, hash192), or building the static-3d permutation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sort: Option<f64>,
+    /// Compress-sort-decompress as a whole (csd32).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub csd: Option<f64>,
+    /// The csd phases: compress (RLE), sort of blocks, decompress (paper Figure 4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub csd_phases: Option<[f64; 3]>,
+    /// Gathering rays into the traced order.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gather: Option<f64>,
+    /// Sum of the above.
+    pub total: f64,
+}
+
+/// The report of one rendered frame.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrameReport {
+    /// Scene name or path.
+    pub scene: String,
+    /// Triangles kept.
+    pub triangles: u64,
+    /// Triangles dropped at load as degenerate (spec section 1).
+    pub dropped_triangles: u64,
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// AO samples per hit pixel.
+    pub spp: u32,
+    /// AO radius used.
+    pub radius: f32,
+    /// Cranley-Patterson scrambling on or off.
+    pub scramble: bool,
+    /// Ray order name.
+    pub order: String,
+    /// Sort algorithm name.
+    pub sort: String,
+    /// `cpu` or `gpu`.
+    pub backend: String,
+    /// Camera used.
+    pub camera: Camera,
+    /// Primary rays cast (one per pixel).
+    pub primary_rays: u64,
+    /// AO rays cast (samples above the surface of hit pixels).
+    pub ao_rays: u64,
+    /// AO samples below the surface (counted occluded, not cast).
+    pub ao_samples_below_surface: u64,
+    /// Pixels whose primary ray hit the scene.
+    pub hit_pixels: u64,
+    /// BVH build time in milliseconds.
+    pub bvh_build_ms: f64,
+    /// Every pass that ran, in order.
+    pub passes: Vec<PassReport>,
+    /// Every pass that did not run, with the reason.
+    pub skipped_passes: Vec<SkippedPass>,
+    /// Reordering time by phase.
+    pub reorder_ms: ReorderTimes,
+    /// AO ray traversal alone.
+    pub trace_ms: f64,
+    /// The whole frame, from primary rays to shading (not loading or BVH build).
+    pub total_ms: f64,
+    /// AO rays per second during `trace_ms`, in millions.
+    pub ao_mrays_per_s: f64,
+    /// Mean of the AO image.
+    pub ao_mean: f64,
+    /// FNV-1a 64-bit hash of the AO image's little-endian f32 bytes, as 16 hex digits.
+    pub ao_checksum: String,
+}
+
+/// FNV-1a 64 over the little-endian bytes of `values`: the `ao_checksum`
+/// of the report. Equal images give equal checksums; bit-identical AO is
+/// what the spec requires of every order (section 4).
+pub fn ao_checksum(values: &[f32]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for v in values {
+        for b in v.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn checksum_of_nothing_is_the_offset_basis() {
+        assert_eq!(super::ao_checksum(&[]), "cbf29ce484222325");
+        assert_ne!(super::ao_checksum(&[1.0]), super::ao_checksum(&[0.5]));
+    }
+}

@@ -1,1 +1,258 @@
-//! (being written)
+//! # rayorder-render
+//!
+//! The CPU reference frame renderer of the render spec. It runs the same
+//! staged pipeline as the GPU (paper Figure 5) from the CPU twins in
+//! [`rayorder_core::passes`]: primary rays, closest hit, compaction of hit
+//! pixels, hit frames, AO ray generation, reordering in the chosen order,
+//! any-hit AO traversal of the rays *in that order*, accumulation and
+//! shading. Each pass is timed, and the frame's [`FrameReport`] lists what
+//! ran and what was skipped.
+//!
+//! ```
+//! use rayorder_core::settings::{FrameSettings, Order};
+//! use rayorder_render::Renderer;
+//!
+//! let scene = rayorder_scene::builtin::build("corner").unwrap();
+//! let renderer = Renderer::new(&scene).unwrap();
+//! let settings = FrameSettings { width: 32, height: 24, spp: 4, order: Order::Hash32, ..Default::default() };
+//! let frame = renderer.render(&scene.camera_or_framed(), &settings).unwrap();
+//! assert_eq!(frame.ao.len(), 32 * 24);
+//! println!("AO mean {}", frame.report.ao_mean);
+//! ```
+
+pub mod output;
+mod reorder;
+
+use rayorder_accel::Bvh;
+use rayorder_core::camera::{Camera, CameraError};
+use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
+use rayorder_core::passes;
+use rayorder_core::report::{ao_checksum, FrameReport, PassReport, SkippedPass};
+use rayorder_core::sampling::halton_table;
+use rayorder_core::settings::{FrameSettings, SettingsError};
+use rayorder_scene::Scene;
+use std::time::Instant;
+
+pub use rayorder_core::report;
+
+/// Why a frame could not be rendered.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// The settings are outside the stated limits.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    /// The camera cannot produce rays.
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    /// The BVH could not be built.
+    #[error(transparent)]
+    Accel(#[from] rayorder_accel::AccelError),
+    /// The ray order could not be built.
+    #[error(transparent)]
+    Order(#[from] rayorder_core::order::OrderError),
+    /// The frame's buffers would not fit in memory on this machine's
+    /// address space (the slot count overflows).
+    #[error("frame too large: {hits} hit pixels x {spp} samples overflows the ray buffer index")]
+    TooManyRays {
+        /// Hit pixels.
+        hits: u64,
+        /// Samples per pixel.
+        spp: u32,
+    },
+}
+
+/// A rendered frame: the AO image, the shaded image and the report.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// The AO term per pixel, `p = y * width + x` (spec section 4).
+    pub ao: Vec<f32>,
+    /// Shaded colour per pixel, linear RGB (spec section 5).
+    pub rgb: Vec<[f32; 3]>,
+    /// What ran, how long it took, and the checksum.
+    pub report: FrameReport,
+}
+
+impl Frame {
+    /// The shaded image as 8-bit sRGB RGB bytes (spec section 5).
+    pub fn rgb8(&self) -> Vec<u8> {
+        passes::encode_rgb8(&self.rgb)
+    }
+}
+
+/// A scene prepared for rendering: its BVH and the per-triangle data of
+/// the hit-point and shading passes.
+pub struct Renderer<'a> {
+    scene: &'a Scene,
+    bvh: Bvh,
+    surface: Vec<SurfaceTriangle>,
+    albedo: Vec<[f32; 3]>,
+}
+
+/// Collects pass timings as the frame runs.
+#[derive(Default)]
+struct PassLog {
+    passes: Vec<PassReport>,
+    skipped: Vec<SkippedPass>,
+}
+
+impl PassLog {
+    fn run<T>(&mut self, name: &str, items: u64, f: impl FnOnce() -> T) -> (T, f64) {
+        let start = Instant::now();
+        let out = f();
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        self.passes.push(PassReport { name: name.to_string(), ms, items });
+        (out, ms)
+    }
+    fn skip(&mut self, name: &str, reason: impl Into<String>) {
+        self.skipped.push(SkippedPass { name: name.to_string(), reason: reason.into() });
+    }
+}
+
+/// The scene triangles in the layout the hit-point pass reads.
+pub fn surface_triangles(scene: &Scene) -> Vec<SurfaceTriangle> {
+    scene
+        .triangles
+        .iter()
+        .map(|t| {
+            let n = t.normals.unwrap_or([glam::Vec3::ZERO; 3]);
+            SurfaceTriangle {
+                v0: t.positions[0].to_array(),
+                material: t.material,
+                v1: t.positions[1].to_array(),
+                has_normals: t.normals.is_some() as u32,
+                v2: t.positions[2].to_array(),
+                n0: n[0].to_array(),
+                n1: n[1].to_array(),
+                n2: n[2].to_array(),
+                ..Default::default()
+            }
+        })
+        .collect()
+}
+
+impl<'a> Renderer<'a> {
+    /// Builds the BVH and the per-triangle buffers of `scene`.
+    pub fn new(scene: &'a Scene) -> Result<Self, RenderError> {
+        let bvh = Bvh::build(scene)?;
+        let surface = surface_triangles(scene);
+        // Texturing is not part of the spec's default (section 5): the
+        // base colour alone is the albedo.
+        let albedo = scene.materials.iter().map(|m| m.base_color).collect();
+        Ok(Renderer { scene, bvh, surface, albedo })
+    }
+
+    /// The BVH.
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
+    }
+
+    /// Renders one frame as the spec describes, tracing the AO rays in
+    /// `settings.order`.
+    pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, RenderError> {
+        settings.validate()?;
+        let basis = camera.basis(settings.width, settings.height)?;
+        let (width, height, spp) = (settings.width, settings.height, settings.spp);
+        let pixels = width as usize * height as usize;
+        let radius = settings.radius_for(self.scene.bounds().diagonal());
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(SettingsError::BadRadius(radius).into());
+        }
+        let mut log = PassLog::default();
+        let frame_start = Instant::now();
+
+        let mut rays = vec![AoRay::default(); pixels];
+        log.run("primary_rays", pixels as u64, || passes::primary_rays(&basis, &mut rays));
+        let mut hits = vec![PrimaryHit::NONE; pixels];
+        log.run("closest_hit", pixels as u64, || {
+            passes::closest_hit(self.bvh.nodes(), self.bvh.triangles(), &rays, &mut hits)
+        });
+        let mut hit_of_pixel = vec![0u32; pixels];
+        let mut hit_pixels = Vec::new();
+        let (hit_count, _) =
+            log.run("compact_hits", pixels as u64, || passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels));
+        let hit_count = hit_count as usize;
+        let mut points = vec![HitPoint::default(); hit_count];
+        if hit_count > 0 {
+            log.run("hit_points", hit_count as u64, || {
+                passes::hit_points(&self.surface, &hits, &rays, &hit_pixels, &mut points)
+            });
+        } else {
+            log.skip("hit_points", "no primary ray hit the scene");
+        }
+        drop(hits);
+
+        let params = AoParams { spp, scramble: settings.scramble as u32, radius, hit_count: hit_count as u32 };
+        let slots = (hit_count as u64).checked_mul(spp as u64).filter(|&s| s <= u32::MAX as u64);
+        let slots = slots.ok_or(RenderError::TooManyRays { hits: hit_count as u64, spp })? as usize;
+        let mut visible = vec![0u32; hit_count];
+        let mut reorder_ms = report::ReorderTimes::default();
+        let mut trace_ms = 0.0;
+        let mut ao_rays_cast = 0u64;
+        let ao_passes = ["ao_ray_gen", "reorder", "any_hit", "ao_accumulate"];
+        if spp == 0 {
+            for name in ao_passes {
+                log.skip(name, "N = 0: no AO samples (spec section 6)");
+            }
+        } else if hit_count == 0 {
+            for name in ao_passes {
+                log.skip(name, "no hit pixels: background pixels cast no AO rays (spec section 6)");
+            }
+        } else {
+            let halton = halton_table(spp);
+            let mut ao_rays = vec![AoRay::default(); slots];
+            log.run("ao_ray_gen", slots as u64, || passes::ao_ray_gen(&params, &halton, &points, &mut ao_rays));
+            ao_rays_cast = ao_rays.iter().filter(|r| r.is_cast()).count() as u64;
+            let ordered = reorder::reorder(settings, &ao_rays, width, height, &hit_of_pixel, &mut log, &mut reorder_ms)?;
+            let traced = ordered.as_deref().unwrap_or(&ao_rays);
+            let mut occluded = vec![0u32; slots];
+            let (_, ms) = log.run("any_hit", ao_rays_cast, || {
+                passes::any_hit(self.bvh.nodes(), self.bvh.triangles(), traced, &mut occluded)
+            });
+            trace_ms = ms;
+            log.run("ao_accumulate", slots as u64, || passes::ao_accumulate(traced, &occluded, &mut visible));
+        }
+        log.skip("texture_fetch", "texturing is off: albedo is the material base colour (spec section 5)");
+
+        let mut ao = vec![0f32; pixels];
+        let mut rgb = vec![[0f32; 3]; pixels];
+        log.run("shade", pixels as u64, || {
+            passes::shade(&params, &self.albedo, settings.background, &points, &visible, &hit_of_pixel, &mut ao, &mut rgb)
+        });
+        let total_ms = frame_start.elapsed().as_secs_f64() * 1e3;
+
+        let below = if spp == 0 { 0 } else { slots as u64 - ao_rays_cast };
+        let ao_mean = if pixels == 0 { 0.0 } else { ao.iter().map(|&a| a as f64).sum::<f64>() / pixels as f64 };
+        let report = FrameReport {
+            scene: self.scene.name.clone(),
+            triangles: self.scene.triangles.len() as u64,
+            dropped_triangles: self.scene.report.dropped_triangles as u64,
+            width,
+            height,
+            spp,
+            radius,
+            scramble: settings.scramble,
+            order: settings.order.name().to_string(),
+            sort: settings.sort.name().to_string(),
+            backend: "cpu".to_string(),
+            camera: *camera,
+            primary_rays: pixels as u64,
+            ao_rays: ao_rays_cast,
+            ao_samples_below_surface: below,
+            hit_pixels: hit_count as u64,
+            bvh_build_ms: self.bvh.stats().build_ms,
+            passes: log.passes,
+            skipped_passes: log.skipped,
+            reorder_ms,
+            trace_ms,
+            total_ms,
+            ao_mrays_per_s: if trace_ms > 0.0 { ao_rays_cast as f64 / (trace_ms * 1e3) } else { 0.0 },
+            ao_mean,
+            ao_checksum: ao_checksum(&ao),
+        };
+        Ok(Frame { width, height, ao, rgb, report })
+    }
+}

@@ -1,9 +1,35 @@
-//! Scene loaders: OBJ + MTL (`tobj`), binary and ASCII PLY (`ply-rs`), glTF
-//! 2.0 `.gltf`/`.glb` (`gltf`). Each returns a [`Scene`] or a typed
-//! [`SceneError`]; none panics on what a file supplies.
+//! Scene loaders: OBJ + MTL (`tobj` for the MTL), binary and ASCII PLY
+//! (`ply-rs`), glTF 2.0 `.gltf`/`.glb` (`gltf`). Each returns a [`Scene`] or
+//! a typed [`SceneError`]; none panics on what a file supplies.
+//!
+//! Common rules (spec section 1): every loader produces world-space
+//! triangles, fans polygons as `(a,b,c), (a,c,d), ...`, and hands them to
+//! [`Scene::from_triangles`], which drops degenerate triangles (NaN or
+//! infinite positions included) with counts in the report. Non-finite
+//! normals, texture coordinates, transforms and colours are errors
+//! ([`SceneError::NonFinite`]).
+//!
+//! Texture coordinates follow the glTF convention in every loader: `(0, 0)`
+//! is the top-left corner of the image (texel row 0, see [`Texture`]). OBJ
+//! and PLY store `v` upwards, so their loaders store `1 - v`.
+//!
+//! Sizes a file declares are checked against [`MAX_VERTICES`],
+//! [`MAX_TRIANGLES`], [`MAX_BYTES`] and [`MAX_TEXTURE_SIDE`] before anything
+//! of that size is allocated.
 
-use crate::Scene;
+use crate::{Material, Scene, Texture, Triangle, MAX_BYTES, MAX_TEXTURE_SIDE, MAX_TRIANGLES, MAX_VERTICES};
+use rayorder_core::camera::Camera;
+use std::io::{Cursor, Read};
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+
+mod gltf;
+mod obj;
+mod ply;
+
+pub use self::gltf::load_gltf;
+pub use self::obj::load_obj;
+pub use self::ply::load_ply;
 
 /// Why a scene could not be loaded. Every variant names the file; variants
 /// that can point inside it say where (a line, an accessor, an element).
@@ -111,8 +137,185 @@ pub enum SceneError {
     },
 }
 
-/// Loads a scene file, choosing the loader by extension (case-insensitive).
+/// Loads a scene file, choosing the loader by extension (case-insensitive):
+/// `.obj` ([`load_obj`]), `.ply` ([`load_ply`]), `.gltf` and `.glb`
+/// ([`load_gltf`]).
+///
+/// An unknown extension is [`SceneError::UnknownFormat`] (checked before the
+/// file is touched); a missing file is [`SceneError::Io`].
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
-    let _ = path;
-    Err(SceneError::Unsupported { file: path.to_path_buf(), location: "loader".into(), what: "not yet written".into() })
+    let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    match extension.as_str() {
+        "obj" => load_obj(path),
+        "ply" => load_ply(path),
+        "gltf" | "glb" => load_gltf(path),
+        _ => Err(SceneError::UnknownFormat { file: path.to_path_buf(), extension }),
+    }
+}
+
+/// Reads a whole file, refusing one larger than [`MAX_BYTES`] before
+/// reading it (the size comes from the file's metadata, and the read is
+/// capped in case the file grows meanwhile).
+pub(crate) fn read_limited(path: &Path) -> Result<Vec<u8>, SceneError> {
+    let io_err = |source| SceneError::Io { file: path.to_path_buf(), source };
+    let meta = std::fs::metadata(path).map_err(io_err)?;
+    let too_large = |declared| SceneError::TooLarge {
+        file: path.to_path_buf(),
+        location: "file".into(),
+        what: "bytes".into(),
+        declared,
+        limit: MAX_BYTES,
+    };
+    if meta.len() > MAX_BYTES {
+        return Err(too_large(meta.len()));
+    }
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(MAX_BYTES + 1).read_to_end(&mut bytes).map_err(io_err)?;
+    if bytes.len() as u64 > MAX_BYTES {
+        return Err(too_large(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+/// Runs a third-party parser, turning a panic inside it into
+/// [`SceneError::Parse`] at `location`.
+pub(crate) fn no_panic<T>(
+    file: &Path,
+    location: &str,
+    f: impl FnOnce() -> Result<T, SceneError>,
+) -> Result<T, SceneError> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(result) => result,
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(SceneError::Parse {
+                file: file.to_path_buf(),
+                location: location.into(),
+                message: format!("the parser failed on malformed input: {what}"),
+            })
+        }
+    }
+}
+
+/// Decodes an encoded image (PNG or JPEG) to RGBA8.
+///
+/// A side past [`MAX_TEXTURE_SIDE`] is [`SceneError::TooLarge`], checked from
+/// the image header before decoding. An image that cannot be decoded is not
+/// an error of the scene: the result is `Ok(Err(reason))` and the caller
+/// keeps the material untextured with a warning.
+pub(crate) fn decode_texture(
+    bytes: &[u8],
+    name: String,
+    file: &Path,
+    location: &str,
+) -> Result<Result<Texture, String>, SceneError> {
+    let reader = match image::ImageReader::new(Cursor::new(bytes)).with_guessed_format() {
+        Ok(r) => r,
+        Err(e) => return Ok(Err(e.to_string())),
+    };
+    if reader.format().is_none() {
+        return Ok(Err("unknown image format".into()));
+    }
+    let (width, height) = match no_panic(file, location, || Ok(reader.into_dimensions())) {
+        Ok(Ok(dims)) => dims,
+        Ok(Err(e)) => return Ok(Err(e.to_string())),
+        Err(e) => return Ok(Err(e.to_string())),
+    };
+    if width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE {
+        return Err(SceneError::TooLarge {
+            file: file.to_path_buf(),
+            location: location.into(),
+            what: "texels per side".into(),
+            declared: u64::from(width.max(height)),
+            limit: u64::from(MAX_TEXTURE_SIDE),
+        });
+    }
+    let decoded = no_panic(file, location, || {
+        let mut reader = match image::ImageReader::new(Cursor::new(bytes)).with_guessed_format() {
+            Ok(r) => r,
+            Err(e) => return Ok(Err(e.to_string())),
+        };
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_TEXTURE_SIDE);
+        limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+        // Room for the decoded image and its RGBA8 copy at the largest side.
+        limits.max_alloc = Some(2 * 4 * u64::from(MAX_TEXTURE_SIDE) * u64::from(MAX_TEXTURE_SIDE));
+        reader.limits(limits);
+        Ok(reader.decode().map_err(|e| e.to_string()))
+    });
+    let image = match decoded {
+        Ok(Ok(image)) => image,
+        Ok(Err(e)) => return Ok(Err(e)),
+        Err(e) => return Ok(Err(e.to_string())),
+    };
+    let rgba = image.to_rgba8();
+    let (width, height) = rgba.dimensions();
+    Ok(Ok(Texture { name, width, height, rgba8: rgba.into_raw() }))
+}
+
+/// What a loader hands over to [`finish`].
+pub(crate) struct Loaded {
+    /// Triangles before dropping degenerate ones.
+    pub triangles: Vec<Triangle>,
+    /// Materials; may be empty (a default one is added).
+    pub materials: Vec<Material>,
+    /// Decoded textures.
+    pub textures: Vec<Texture>,
+    /// The file's own camera, if any.
+    pub camera: Option<Camera>,
+    /// Polygons with more than three corners that were fanned.
+    pub fanned_polygons: usize,
+    /// Notes for the report.
+    pub warnings: Vec<String>,
+}
+
+/// Builds the scene through [`Scene::from_triangles`] (which drops
+/// degenerate triangles, spec section 1) and fills in the rest.
+pub(crate) fn finish(path: &Path, loaded: Loaded) -> Result<Scene, SceneError> {
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut scene = Scene::from_triangles(name, path.display().to_string(), loaded.triangles, loaded.materials)?;
+    scene.textures = loaded.textures;
+    scene.camera = loaded.camera;
+    scene.report.fanned_polygons = loaded.fanned_polygons;
+    scene.report.warnings = loaded.warnings;
+    Ok(scene)
+}
+
+/// Checks that the triangle count stays within [`MAX_TRIANGLES`].
+pub(crate) fn check_triangle_count(file: &Path, location: &str, count: u64) -> Result<(), SceneError> {
+    if count > MAX_TRIANGLES as u64 {
+        return Err(SceneError::TooLarge {
+            file: file.to_path_buf(),
+            location: location.into(),
+            what: "triangles".into(),
+            declared: count,
+            limit: MAX_TRIANGLES as u64,
+        });
+    }
+    Ok(())
+}
+
+/// Checks that a vertex count stays within [`MAX_VERTICES`].
+pub(crate) fn check_vertex_count(file: &Path, location: &str, count: u64) -> Result<(), SceneError> {
+    if count > MAX_VERTICES as u64 {
+        return Err(SceneError::TooLarge {
+            file: file.to_path_buf(),
+            location: location.into(),
+            what: "vertices".into(),
+            declared: count,
+            limit: MAX_VERTICES as u64,
+        });
+    }
+    Ok(())
+}
+
+/// The `v` coordinate in the glTF convention (see the module docs) from an
+/// OBJ or PLY one.
+pub(crate) fn flip_v(v: f32) -> f32 {
+    1.0 - v
 }

@@ -1,0 +1,65 @@
+//! BVH traversal against brute force on procedural meshes, both builders,
+//! at several scales.
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use rayorder_accel::{Builder, Bvh};
+
+fn meshes() -> Vec<(&'static str, Vec<Tri>)> {
+    let mut rng = Rng::new(0x5eed);
+    vec![
+        ("single", single()),
+        ("two", two()),
+        ("duplicates", duplicates()),
+        ("soup-10", soup(&mut rng, 10)),
+        ("soup-300", soup(&mut rng, 300)),
+        ("soup-3000", soup(&mut rng, 3000)),
+        ("grid-40", grid(40)),
+        ("cube-shell-8", cube_shell(8)),
+        ("sphere-24x48", sphere(24, 48)),
+    ]
+}
+
+/// (scale, offset): unit, tiny (1e-4), large, and far from the origin.
+const PLACEMENTS: [(f32, [f32; 3]); 4] =
+    [(1.0, [0.0; 3]), (1e-4, [0.0; 3]), (1e4, [0.0, 0.0, 0.0]), (1.0, [1000.0, -250.0, 30.0])];
+
+fn run(builder: Builder, rays: usize) {
+    for (name, base) in meshes() {
+        for (p, (scale, offset)) in PLACEMENTS.iter().enumerate() {
+            let tris = transform(&base, *scale, Vec3::from_array(*offset));
+            let bvh = Bvh::build_from_positions(&tris, builder).unwrap();
+            let stats = bvh.stats();
+            assert_eq!(stats.triangles, tris.len());
+            let label = format!("{name} x{scale} +{offset:?} {builder:?}");
+            let seen = check(&label, &bvh, &tris, rays, 1000 + p as u64);
+            println!(
+                "{label}: {} tris, {} nodes, depth {}, {} rays, {} hits, {} ties, {} any-hit queries ({} hit), {} rounding cases ({} differ, {} of them closest hits)",
+                tris.len(),
+                stats.nodes,
+                stats.max_depth,
+                seen.rays,
+                seen.hits,
+                seen.ties,
+                seen.any_queries,
+                seen.any_hits,
+                seen.rounding_cases,
+                seen.rounding_differences,
+                seen.closest_differences
+            );
+            assert!(seen.hits > 0, "{label}: no ray hit anything");
+        }
+    }
+}
+
+#[test]
+fn ploc_matches_brute_force() {
+    run(Builder::Ploc, 3000);
+}
+
+#[test]
+fn median_matches_brute_force() {
+    run(Builder::Median, 1000);
+}

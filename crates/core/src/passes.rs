@@ -1,0 +1,179 @@
+//! CPU twins of the frame's GPU passes (paper Figure 5: primary rays,
+//! closest hit, AO ray generation, reordering, AO traversal, shading).
+//!
+//! Each function has the name of its WGSL pass under `shaders/` and takes
+//! its inputs in binding order, outputs last. The twins are
+//! data-parallel with rayon so that the CPU reference renderer built from
+//! them renders a 1024 x 1024 x 16 frame in seconds; their results do not
+//! depend on the thread count.
+//!
+//! The reordering passes (keys, scans, RLE, sorts, gather) are in
+//! [`crate::keys`], [`crate::scan`], [`crate::rle`], [`crate::sort`],
+//! [`crate::csd`] and [`crate::order`].
+
+use crate::bvh::{self, BvhNode, BvhTriangle};
+use crate::camera::CameraBasis;
+use crate::frame::hit_point;
+use crate::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
+use crate::sampling::{cosine_hemisphere, offset_ray_origin, onb_duff, sample_point, to_world};
+use crate::shade::{dot_normal, encode_srgb8};
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Items per rayon task: large enough to amortise scheduling.
+const CHUNK: usize = 4096;
+
+/// `primary_rays`: one ray per pixel through its centre (spec section 2),
+/// `rays[p]` for `p = y * width + x`, with `t_max = inf` and `hit = p`.
+pub fn primary_rays(camera: &CameraBasis, rays: &mut [AoRay]) {
+    let width = camera.width.max(1) as usize;
+    rays.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+        for (i, ray) in chunk.iter_mut().enumerate() {
+            let p = c * CHUNK + i;
+            let (x, y) = ((p % width) as u32, (p / width) as u32);
+            *ray = AoRay {
+                origin: camera.eye.to_array(),
+                t_max: f32::INFINITY,
+                dir: camera.primary_dir(x, y).to_array(),
+                hit: p as u32,
+            };
+        }
+    });
+}
+
+/// `closest_hit`: the closest hit of each ray over `t in (0, inf)`, both
+/// faces (spec section 2).
+pub fn closest_hit(nodes: &[BvhNode], tris: &[BvhTriangle], rays: &[AoRay], hits: &mut [PrimaryHit]) {
+    hits.par_chunks_mut(CHUNK).zip(rays.par_chunks(CHUNK)).for_each(|(hits, rays)| {
+        for (hit, ray) in hits.iter_mut().zip(rays) {
+            *hit = bvh::closest_hit(nodes, tris, ray.origin(), ray.dir());
+        }
+    });
+}
+
+/// `compact_hits`: the list of hit pixels in pixel order and, per pixel,
+/// its index in that list (`u32::MAX` for background). Background pixels
+/// spawn no AO rays (spec section 6). Written as the GPU does it: head
+/// flags, an exclusive scan, a scatter. Returns the number of hit pixels.
+pub fn compact_hits(hits: &[PrimaryHit], hit_of_pixel: &mut [u32], hit_pixels: &mut Vec<u32>) -> u32 {
+    let flags: Vec<u32> = hits.par_iter().map(|h| h.is_hit() as u32).collect();
+    let mut offsets = vec![0u32; flags.len()];
+    let count = crate::scan::exclusive_scan(&flags, &mut offsets);
+    hit_pixels.clear();
+    hit_pixels.resize(count as usize, 0);
+    for (p, (&f, &o)) in flags.iter().zip(&offsets).enumerate() {
+        if f != 0 {
+            hit_pixels[o as usize] = p as u32;
+            hit_of_pixel[p] = o;
+        } else {
+            hit_of_pixel[p] = u32::MAX;
+        }
+    }
+    count
+}
+
+/// `hit_points`: the frame of every hit pixel (spec section 3).
+pub fn hit_points(
+    surface: &[SurfaceTriangle],
+    primary_hits: &[PrimaryHit],
+    primary_rays: &[AoRay],
+    hit_pixels: &[u32],
+    points: &mut [HitPoint],
+) {
+    points.par_chunks_mut(CHUNK).zip(hit_pixels.par_chunks(CHUNK)).for_each(|(points, pixels)| {
+        for (point, &p) in points.iter_mut().zip(pixels) {
+            let hit = &primary_hits[p as usize];
+            let tri = &surface[hit.prim as usize];
+            *point = hit_point(tri, hit, primary_rays[p as usize].dir(), p);
+        }
+    });
+}
+
+/// The AO ray of sample `k` (Halton point `halton`) at hit point `point`
+/// (spec section 4): cosine-weighted direction in the Duff frame around
+/// `ns`, origin offset along `ng` (Wächter-Binder), interval `(0, R]`; a
+/// direction with `dot(d, ng) <= 0` casts no ray (`t_max = 0`).
+pub fn ao_ray(params: &AoParams, halton: [f32; 2], point: &HitPoint, hit: u32) -> AoRay {
+    let ns = Vec3::from_array(point.shading_normal);
+    let ng = Vec3::from_array(point.geometric_normal);
+    let (b1, b2) = onb_duff(ns);
+    let u = sample_point(halton, point.pixel, params.scramble != 0);
+    let dir = to_world(cosine_hemisphere(u), b1, b2, ns);
+    let origin = offset_ray_origin(Vec3::from_array(point.position), ng);
+    let t_max = if dir.dot(ng) > 0.0 { params.radius } else { 0.0 };
+    AoRay { origin: origin.to_array(), t_max, dir: dir.to_array(), hit }
+}
+
+/// `ao_ray_gen`: `N` AO rays per hit pixel, slot `h * N + k` (the
+/// `static-1d` order).
+pub fn ao_ray_gen(params: &AoParams, halton: &[[f32; 2]], points: &[HitPoint], rays: &mut [AoRay]) {
+    let n = params.spp as usize;
+    if n == 0 {
+        return;
+    }
+    rays.par_chunks_mut(n * 256).enumerate().for_each(|(c, chunk)| {
+        for (i, ray) in chunk.iter_mut().enumerate() {
+            let slot = c * n * 256 + i;
+            let (h, k) = (slot / n, slot % n);
+            *ray = ao_ray(params, halton[k], &points[h], h as u32);
+        }
+    });
+}
+
+/// `any_hit`: for each ray in the order given, whether anything is hit on
+/// either face inside `(0, t_max]` (spec section 4). A ray with
+/// `t_max = 0` is not traversed and reported occluded (it is a sample
+/// below the surface, which counts as occluded).
+pub fn any_hit(nodes: &[BvhNode], tris: &[BvhTriangle], rays: &[AoRay], occluded: &mut [u32]) {
+    occluded.par_chunks_mut(CHUNK).zip(rays.par_chunks(CHUNK)).for_each(|(occ, rays)| {
+        for (o, ray) in occ.iter_mut().zip(rays) {
+            *o = if ray.is_cast() { bvh::any_hit(nodes, tris, ray.origin(), ray.dir(), ray.t_max) as u32 } else { 1 };
+        }
+    });
+}
+
+/// `ao_accumulate`: the number of unoccluded samples of each hit pixel,
+/// summed over the traced rays in whatever order they were traced (an
+/// integer count, so the result does not depend on the order; spec
+/// section 4).
+pub fn ao_accumulate(rays: &[AoRay], occluded: &[u32], visible: &mut [u32]) {
+    visible.iter_mut().for_each(|v| *v = 0);
+    for (ray, &o) in rays.iter().zip(occluded) {
+        if o == 0 {
+            visible[ray.hit as usize] += 1;
+        }
+    }
+}
+
+/// `shade`: the AO image (`ao = visible / N`, 1 for background and for
+/// `N = 0`) and the shaded colour (`albedo * max(0, dot(ns, -dir)) * ao`,
+/// background colour elsewhere), as linear RGB (spec sections 4, 5).
+#[allow(clippy::too_many_arguments)]
+pub fn shade(
+    params: &AoParams,
+    albedo: &[[f32; 3]],
+    background: [f32; 3],
+    points: &[HitPoint],
+    visible: &[u32],
+    hit_of_pixel: &[u32],
+    ao_image: &mut [f32],
+    rgb: &mut [[f32; 3]],
+) {
+    ao_image.par_iter_mut().zip(rgb.par_iter_mut()).enumerate().for_each(|(p, (ao, color))| {
+        let h = hit_of_pixel[p];
+        if h == u32::MAX {
+            *ao = 1.0;
+            *color = background;
+        } else {
+            let point = &points[h as usize];
+            *ao = if params.spp == 0 { 1.0 } else { visible[h as usize] as f32 / params.spp as f32 };
+            let a = albedo.get(point.material as usize).copied().unwrap_or([0.8; 3]);
+            *color = dot_normal(a, point.cos_view, *ao);
+        }
+    });
+}
+
+/// Encodes a linear RGB image as 8-bit sRGB RGB bytes (spec section 5).
+pub fn encode_rgb8(rgb: &[[f32; 3]]) -> Vec<u8> {
+    rgb.par_iter().flat_map_iter(|c| c.map(encode_srgb8)).collect()
+}

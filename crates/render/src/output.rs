@@ -1,0 +1,133 @@
+//! Image and report outputs, each written to a temporary file beside the
+//! target and renamed over it, so that a failed run never leaves a
+//! half-written file (issue: "outputs are written to a temporary file and
+//! renamed").
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Why an output could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// Creating, writing or renaming the file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The target file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The encoder failed.
+    #[error("{}: cannot encode: {message}", path.display())]
+    Encode {
+        /// The target file.
+        path: PathBuf,
+        /// What the encoder said.
+        message: String,
+    },
+    /// The buffer does not match the stated size.
+    #[error("{}: image buffer holds {len} values, {width}x{height} needs {expected}", path.display())]
+    Size {
+        /// The target file.
+        path: PathBuf,
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// Values given.
+        len: usize,
+        /// Values needed.
+        expected: usize,
+    },
+}
+
+/// A temporary path in the target's folder: `.NAME.tmp-PID`.
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Writes `bytes` produced by `fill` to `path` through a temporary file.
+pub fn write_atomic(
+    path: &Path,
+    fill: impl FnOnce(&Path) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
+    let tmp = temp_path(path);
+    let result = fill(&tmp).and_then(|()| {
+        fs::rename(&tmp, path).map_err(|source| OutputError::Io { path: path.to_path_buf(), source })
+    });
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_atomic(path, |tmp| {
+        let io = |source| OutputError::Io { path: path.to_path_buf(), source };
+        let mut f = fs::File::create(tmp).map_err(io)?;
+        f.write_all(bytes).map_err(io)?;
+        f.sync_all().map_err(io)
+    })
+}
+
+fn check_size(path: &Path, width: u32, height: u32, len: usize, per_pixel: usize) -> Result<(), OutputError> {
+    let expected = width as usize * height as usize * per_pixel;
+    if len != expected {
+        return Err(OutputError::Size { path: path.to_path_buf(), width, height, len, expected });
+    }
+    Ok(())
+}
+
+/// Writes the AO image as a 32-bit float EXR with the single channel `Y`
+/// (spec section 5), row 0 at the top.
+pub fn write_exr_y(path: &Path, width: u32, height: u32, ao: &[f32]) -> Result<(), OutputError> {
+    use exr::prelude::*;
+    check_size(path, width, height, ao.len(), 1)?;
+    write_atomic(path, |tmp| {
+        let channel = AnyChannel::new("Y", FlatSamples::F32(ao.to_vec()));
+        let layer = Layer::new(
+            (width as usize, height as usize),
+            LayerAttributes::default(),
+            Encoding::SMALL_LOSSLESS,
+            AnyChannels::sort(SmallVec::from_vec(vec![channel])),
+        );
+        Image::from_layer(layer)
+            .write()
+            .to_file(tmp)
+            .map_err(|e| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() })
+    })
+}
+
+/// Reads the `Y` channel of an EXR written by [`write_exr_y`] (for tests
+/// and comparisons): `(width, height, values)`.
+pub fn read_exr_y(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputError> {
+    use exr::prelude::*;
+    let enc = |e: exr::error::Error| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() };
+    let image = read().no_deep_data().largest_resolution_level().all_channels().all_layers().all_attributes().from_file(path).map_err(enc)?;
+    let layer = image.layer_data.first().ok_or_else(|| OutputError::Encode { path: path.to_path_buf(), message: "no layer".into() })?;
+    let size = layer.size;
+    let channel = layer
+        .channel_data
+        .list
+        .iter()
+        .find(|c| c.name == Text::from("Y"))
+        .ok_or_else(|| OutputError::Encode { path: path.to_path_buf(), message: "no Y channel".into() })?;
+    let values = match &channel.sample_data {
+        FlatSamples::F32(v) => v.clone(),
+        FlatSamples::F16(v) => v.iter().map(|h| h.to_f32()).collect(),
+        FlatSamples::U32(v) => v.iter().map(|&u| u as f32).collect(),
+    };
+    Ok((size.0 as u32, size.1 as u32, values))
+}
+
+/// Writes 8-bit sRGB RGB bytes as a PNG (spec section 5).
+pub fn write_png_rgb8(path: &Path, width: u32, height: u32, rgb8: &[u8]) -> Result<(), OutputError> {
+    check_size(path, width, height, rgb8.len(), 3)?;
+    write_atomic(path, |tmp| {
+        image::save_buffer_with_format(tmp, rgb8, width, height, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
+            .map_err(|e| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() })
+    })
+}

@@ -1,0 +1,69 @@
+//! The reordering stage of the CPU reference renderer: keys, sort or
+//! compress-sort-decompress, and the gather of the rays into the traced
+//! order (spec section 7, paper section 3).
+
+use crate::PassLog;
+use rayorder_core::layout::AoRay;
+use rayorder_core::order::{gather, order_rays, OrderError};
+use rayorder_core::report::ReorderTimes;
+use rayorder_core::settings::{FrameSettings, Order};
+
+/// Orders `rays` (slot order `h * N + k`) as `settings.order` says and
+/// returns them gathered into that order, or `None` for `static-1d`,
+/// whose order is the slot order itself. Records the phases in `log` and
+/// `times`.
+pub(crate) fn reorder(
+    settings: &FrameSettings,
+    rays: &[AoRay],
+    width: u32,
+    height: u32,
+    hit_of_pixel: &[u32],
+    log: &mut PassLog,
+    times: &mut ReorderTimes,
+) -> Result<Option<Vec<AoRay>>, OrderError> {
+    let n = rays.len() as u64;
+    let order = settings.order;
+    if order == Order::Static1d {
+        for name in ["ray_aabb", "keys", "sort", "gather"] {
+            log.skip(name, "order static-1d traces the rays in slot order: no reordering");
+        }
+        return Ok(None);
+    }
+    let ordered = order_rays(order, settings.sort, rays, width, height, settings.spp, hit_of_pixel)?;
+    let t = ordered.timings;
+    match order {
+        Order::Static3d => {
+            log.passes.push(pass("static_3d_order", t.total_ms, n));
+            log.skip("keys", "order static-3d is a dispatch layout: no keys");
+            times.sort = Some(t.total_ms);
+        }
+        Order::Hash32 | Order::Hash192 => {
+            let key_pass = if order == Order::Hash32 { "keys_hash32" } else { "keys_hash192" };
+            log.passes.push(pass("ray_aabb", t.aabb_ms, n));
+            log.passes.push(pass(key_pass, t.keys_ms, n));
+            log.passes.push(pass(&format!("sort_{}", settings.sort.name()), t.sort_ms, n));
+            times.keys = Some(t.aabb_ms + t.keys_ms);
+            times.sort = Some(t.sort_ms);
+        }
+        Order::Csd32 => {
+            log.passes.push(pass("ray_aabb", t.aabb_ms, n));
+            log.passes.push(pass("keys_hash32", t.keys_ms, n));
+            log.passes.push(pass("csd_compress", t.compress_ms, n));
+            log.passes.push(pass(&format!("csd_sort_{}", settings.sort.name()), t.sort_ms, n));
+            log.passes.push(pass("csd_decompress", t.decompress_ms, n));
+            times.keys = Some(t.aabb_ms + t.keys_ms);
+            times.csd = Some(t.compress_ms + t.sort_ms + t.decompress_ms);
+            times.csd_phases = Some([t.compress_ms, t.sort_ms, t.decompress_ms]);
+        }
+        Order::Static1d => {}
+    }
+    let mut out = vec![AoRay::default(); rays.len()];
+    let (_, gather_ms) = log.run("gather", n, || gather(rays, &ordered.perm, &mut out));
+    times.gather = Some(gather_ms);
+    times.total = t.total_ms + gather_ms;
+    Ok(Some(out))
+}
+
+fn pass(name: &str, ms: f64, items: u64) -> rayorder_core::report::PassReport {
+    rayorder_core::report::PassReport { name: name.to_string(), ms, items }
+}

@@ -1,0 +1,192 @@
+//! The CPU reference renderer against an independent, brute-force
+//! implementation of the render spec written here from the spec's text
+//! alone (no BVH, no shared code but the scene), pixel by pixel.
+//!
+//! Tolerance (spec section 5a): the two may differ only at float ties,
+//! so at most 0.1% of the compared pixels may differ, each by exactly
+//! `1/N`.
+
+use glam::Vec3;
+use rayorder::core::camera::Camera;
+use rayorder::core::settings::{FrameSettings, Order};
+use rayorder::render::Renderer;
+use rayorder::scene::Scene;
+
+/// Möller-Trumbore, both faces, `t in (t_min, t_max)` style checks done by the caller.
+fn intersect(o: Vec3, d: Vec3, p: [Vec3; 3]) -> Option<(f32, f32, f32)> {
+    let e1 = p[1] - p[0];
+    let e2 = p[2] - p[0];
+    let pv = d.cross(e2);
+    let det = e1.dot(pv);
+    if det == 0.0 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let tv = o - p[0];
+    let u = tv.dot(pv) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let qv = tv.cross(e1);
+    let v = d.dot(qv) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    Some((e2.dot(qv) * inv, u, v))
+}
+
+fn radical_inverse_f64(base: u32, mut i: u32) -> f32 {
+    let mut f = 1.0f64;
+    let mut r = 0.0f64;
+    while i > 0 {
+        f /= base as f64;
+        r += f * (i % base) as f64;
+        i /= base;
+    }
+    r as f32
+}
+
+fn pcg(v: u32) -> u32 {
+    let s = v.wrapping_mul(747796405).wrapping_add(2891336453);
+    let w = ((s >> ((s >> 28) + 4)) ^ s).wrapping_mul(277803737);
+    (w >> 22) ^ w
+}
+
+fn offset(p: Vec3, n: Vec3) -> Vec3 {
+    let f = |p: f32, n: f32| {
+        let oi = (256.0 * n) as i32;
+        let pi = f32::from_bits((p.to_bits() as i32 + if p < 0.0 { -oi } else { oi }) as u32);
+        if p.abs() < 1.0 / 32.0 {
+            p + n / 65536.0
+        } else {
+            pi
+        }
+    };
+    Vec3::new(f(p.x, n.x), f(p.y, n.y), f(p.z, n.z))
+}
+
+/// AO of pixel (x, y) by the spec, brute force over all triangles.
+fn spec_ao(scene: &Scene, cam: &Camera, w: u32, h: u32, n: u32, radius: f32, scramble: bool, x: u32, y: u32) -> f32 {
+    let f = (cam.target - cam.eye).normalize();
+    let r = f.cross(cam.up).normalize();
+    let u = r.cross(f);
+    let t = (cam.vfov_deg.to_radians() / 2.0).tan();
+    let a = w as f32 / h as f32;
+    let sx = ((x as f32 + 0.5) / w as f32 * 2.0 - 1.0) * t * a;
+    let sy = (1.0 - (y as f32 + 0.5) / h as f32 * 2.0) * t;
+    let dir = (f + sx * r + sy * u).normalize();
+    let mut best: Option<(f32, f32, f32, usize)> = None;
+    for (i, tri) in scene.triangles.iter().enumerate() {
+        if let Some((tt, bu, bv)) = intersect(cam.eye, dir, tri.positions) {
+            if tt > 0.0 && best.is_none_or(|b| tt < b.0) {
+                best = Some((tt, bu, bv, i));
+            }
+        }
+    }
+    let Some((_, bu, bv, i)) = best else { return 1.0 };
+    if n == 0 {
+        return 1.0;
+    }
+    let tri = &scene.triangles[i];
+    let [v0, v1, v2] = tri.positions;
+    let w0 = 1.0 - bu - bv;
+    let p = w0 * v0 + bu * v1 + bv * v2;
+    let mut ng = (v1 - v0).cross(v2 - v0).normalize();
+    if ng.dot(dir) > 0.0 {
+        ng = -ng;
+    }
+    let mut ns = match tri.normals {
+        Some([n0, n1, n2]) => {
+            let b = w0 * n0 + bu * n1 + bv * n2;
+            if b.length() > 0.0 {
+                b.normalize()
+            } else {
+                ng
+            }
+        }
+        None => ng,
+    };
+    if ns.dot(ng) < 0.0 {
+        ns = -ns;
+    }
+    let sign = if ns.z.is_sign_negative() { -1.0 } else { 1.0 };
+    let ca = -1.0 / (sign + ns.z);
+    let cb = ns.x * ns.y * ca;
+    let b1 = Vec3::new(1.0 + sign * ns.x * ns.x * ca, sign * cb, -sign * ns.x);
+    let b2 = Vec3::new(cb, sign + ns.y * ns.y * ca, -ns.y);
+    let origin = offset(p, ng);
+    let pix = y * w + x;
+    let mut unoccluded = 0;
+    for k in 0..n {
+        let mut h2 = radical_inverse_f64(2, k);
+        let mut h3 = radical_inverse_f64(3, k);
+        if scramble {
+            let s0 = pcg(pix) as f32 / 4294967296.0;
+            let s1 = pcg(pcg(pix)) as f32 / 4294967296.0;
+            h2 = (h2 + s0) - (h2 + s0).floor();
+            h3 = (h3 + s1) - (h3 + s1).floor();
+        }
+        let rr = h2.sqrt();
+        let phi = 2.0 * std::f32::consts::PI * h3;
+        let l = Vec3::new(rr * phi.cos(), rr * phi.sin(), (1.0 - h2).max(0.0).sqrt());
+        let d = l.x * b1 + l.y * b2 + l.z * ns;
+        if d.dot(ng) <= 0.0 {
+            continue;
+        }
+        let hit = scene.triangles.iter().any(|t| intersect(origin, d, t.positions).is_some_and(|(tt, _, _)| tt > 0.0 && tt <= radius));
+        if !hit {
+            unoccluded += 1;
+        }
+    }
+    unoccluded as f32 / n as f32
+}
+
+/// Compares the renderer with the brute-force spec on every `stride`-th pixel.
+fn compare(name: &str, w: u32, h: u32, n: u32, scramble: bool, stride: usize) {
+    let scene = rayorder::scene::builtin::build(name).expect("built-in scene");
+    let camera = scene.camera_or_framed();
+    let settings = FrameSettings { width: w, height: h, spp: n, scramble, order: Order::Hash32, ..Default::default() };
+    let renderer = Renderer::new(&scene).expect("renderer");
+    let frame = renderer.render(&camera, &settings).expect("frame");
+    let radius = frame.report.radius;
+    let mut compared = 0usize;
+    let mut differing = 0usize;
+    for p in (0..(w * h) as usize).step_by(stride) {
+        let (x, y) = (p as u32 % w, p as u32 / w);
+        let expected = spec_ao(&scene, &camera, w, h, n, radius, scramble, x, y);
+        let got = frame.ao[p];
+        compared += 1;
+        if got != expected {
+            differing += 1;
+            let diff = (got - expected).abs();
+            assert!((diff - 1.0 / n as f32).abs() < 1e-6, "{name}: pixel ({x},{y}) AO {got} vs spec {expected}");
+        }
+    }
+    assert!(differing * 1000 <= compared, "{name}: {differing} of {compared} pixels differ from the spec (over 0.1%)");
+}
+
+#[test]
+fn corner_matches_the_spec() {
+    compare("corner", 64, 48, 8, false, 1);
+    compare("corner", 64, 48, 8, true, 1);
+}
+
+#[test]
+fn box_inside_matches_the_spec() {
+    compare("box-inside", 48, 36, 8, true, 1);
+}
+
+#[test]
+fn plane_matches_the_spec() {
+    compare("plane", 48, 36, 8, false, 1);
+}
+
+#[test]
+fn city_matches_the_spec_on_sampled_pixels() {
+    compare("city", 64, 48, 4, true, 13);
+}
+
+#[test]
+fn armadillo_matches_the_spec_on_sampled_pixels() {
+    compare("armadillo", 48, 48, 4, false, 29);
+}
