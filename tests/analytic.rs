@@ -36,22 +36,42 @@ fn closed_box_is_fully_occluded_with_a_radius_past_its_diagonal() {
 
 #[test]
 fn corner_ao_falls_toward_the_edges() {
-    // The corner's floor is y = 0 over [0, 2] x [0, 2] with walls at x = 0
-    // and z = 0: AO on the floor must be lower near the walls than in the
-    // open middle. Compare the mean AO of pixels by the hit point's
-    // distance to the nearest wall, measured from the AO image alone via
-    // rows: the camera looks into the corner, so the top rows hold the
-    // edge region. Instead of guessing pixel geometry, render a frame and
-    // check through the hit frames: use the renderer twice with radii.
-    let frame = render("corner", small(32));
-    let ao = &frame.ao;
-    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
-    // Small radius: little occlusion; large radius: more. AO is monotone in R.
+    // The corner is the floor y = 0 over [0, 2] x [0, 2] with walls at
+    // x = 0 and z = 0. Find each pixel's floor point analytically from its
+    // primary ray and bucket the AO by the distance to the nearest wall:
+    // the mean must fall as the point nears the edge.
+    let settings = FrameSettings { scramble: true, ..small(32) };
     let scene = rayorder::scene::builtin::build("corner").unwrap();
-    let big = render("corner", FrameSettings { radius: Some(scene.bounds().diagonal()), ..small(32) });
-    assert!(mean(&big.ao) < mean(ao));
-    assert!(ao.iter().any(|&a| a < 0.75), "the edges where the walls meet must be occluded");
-    assert!(ao.iter().any(|&a| a == 1.0), "the open floor must be unoccluded");
+    let camera = scene.camera_or_framed();
+    let basis = camera.basis(settings.width, settings.height).unwrap();
+    let frame = render("corner", settings);
+    let mut buckets = [(0.0f64, 0u32); 4];
+    for y in 0..settings.height {
+        for x in 0..settings.width {
+            let d = basis.primary_dir(x, y);
+            if d.y >= 0.0 {
+                continue;
+            }
+            let t = -camera.eye.y / d.y;
+            let p = camera.eye + t * d;
+            if !(0.0..2.0).contains(&p.x) || !(0.0..2.0).contains(&p.z) {
+                continue;
+            }
+            let edge = p.x.min(p.z);
+            let b = match edge {
+                e if e < 0.05 => 0,
+                e if e < 0.2 => 1,
+                e if e < 0.5 => 2,
+                _ => 3,
+            };
+            buckets[b].0 += frame.ao[(y * settings.width + x) as usize] as f64;
+            buckets[b].1 += 1;
+        }
+    }
+    let means: Vec<f64> = buckets.iter().map(|(s, n)| s / (*n).max(1) as f64).collect();
+    assert!(buckets.iter().all(|b| b.1 > 10), "every distance bucket has pixels: {buckets:?}");
+    assert!(means.windows(2).all(|w| w[0] < w[1]), "AO must rise away from the edges: {means:?}");
+    assert!(means[0] < 0.8, "the edge itself is occluded: {means:?}");
 }
 
 #[test]

@@ -63,7 +63,7 @@ struct RenderArgs {
     #[arg(long, default_value_t = 16)]
     spp: u32,
     /// AO radius (default: 0.1 x the scene's bounding-box diagonal).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     radius: Option<f32>,
     #[command(flatten)]
     camera: CameraArgs,

@@ -243,7 +243,7 @@ pub fn intersect_triangle(v0: Vec3, v1: Vec3, v2: Vec3, origin: Vec3, dir: Vec3)
     let s = origin - v0;
     let u = s.dot(p) * inv_det;
     // Written so that NaN fails the test.
-    if !(u >= 0.0 && u <= 1.0) {
+    if !(0.0..=1.0).contains(&u) {
         return None;
     }
     let q = s.cross(e1);
@@ -428,7 +428,7 @@ fn traverse<const ANY: bool>(
         return best;
     }
     if ANY {
-        if !(t_max > 0.0) {
+        if t_max.is_nan() || t_max <= 0.0 {
             return best;
         }
     } else {
@@ -443,28 +443,29 @@ fn traverse<const ANY: bool>(
     loop {
         let node = &nodes[node_index as usize];
         counts.node_visits += 1;
-        let s0 = node.slot(0);
-        let s1 = node.slot(1);
-        let d0 = ray_box(s0.lo, s0.hi, &ray, 0.0, bound);
-        let d1 = ray_box(s1.lo, s1.hi, &ray, 0.0, bound);
-        // The entered children, near first (child 0 on a tie).
-        let ordered = match (d0, d1) {
-            (Some(a), Some(b)) if b < a => [Some((s1, b)), Some((s0, a))],
-            (Some(a), Some(b)) => [Some((s0, a)), Some((s1, b))],
-            (Some(a), None) => [Some((s0, a)), None],
-            (None, Some(b)) => [Some((s1, b)), None],
-            (None, None) => [None, None],
+        let d0 = ray_box(Vec3::from_array(node.lo0), Vec3::from_array(node.hi0), &ray, 0.0, bound);
+        let d1 = ray_box(Vec3::from_array(node.lo1), Vec3::from_array(node.hi1), &ray, 0.0, bound);
+        // The entered children as (child, count, entry), near first (child 0 on a tie).
+        let c0 = (node.child0, node.count0);
+        let c1 = (node.child1, node.count1);
+        let (ordered, n_entered) = match (d0, d1) {
+            (Some(a), Some(b)) if b < a => ([(c1, b), (c0, a)], 2),
+            (Some(a), Some(b)) => ([(c0, a), (c1, b)], 2),
+            (Some(a), None) => ([(c0, a), (c1, a)], 1),
+            (None, Some(b)) => ([(c1, b), (c0, b)], 1),
+            (None, None) => ([(c0, 0.0), (c1, 0.0)], 0),
         };
         let mut next = [0u32; 2];
         let mut n_next = 0usize;
-        for (slot, entry) in ordered.into_iter().flatten() {
-            // Re-checks the far child after a near leaf shortened `bound`.
-            if !(entry <= bound) {
+        for &((child, count), entry) in &ordered[..n_entered] {
+            // Re-checks the far child after a near leaf shortened `bound`
+            // (neither is NaN: `entry` starts from 0, `bound` from t_max).
+            if entry > bound {
                 continue;
             }
-            if slot.count > 0 {
-                let first = slot.child as usize;
-                for tri in &triangles[first..first + slot.count as usize] {
+            if count > 0 {
+                let first = child as usize;
+                for tri in &triangles[first..first + count as usize] {
                     counts.triangle_tests += 1;
                     if let Some((t, u, v)) = tri.intersect(origin, dir) {
                         if ANY {
@@ -478,7 +479,7 @@ fn traverse<const ANY: bool>(
                     }
                 }
             } else {
-                next[n_next] = slot.child;
+                next[n_next] = child;
                 n_next += 1;
             }
         }
@@ -814,6 +815,9 @@ mod tests {
         // Non-finite rays miss.
         assert!(!closest_hit(&nodes, &one, Vec3::splat(f32::NAN), Vec3::Z).is_hit());
         assert!(!any_hit(&nodes, &one, Vec3::ZERO, Vec3::new(f32::INFINITY, 0.0, 0.0), 1.0));
+        // A zero direction hits nothing (det = 0) and terminates.
+        assert!(!closest_hit(&nodes, &one, Vec3::new(0.25, 0.25, 0.0), Vec3::ZERO).is_hit());
+        assert!(!any_hit(&nodes, &one, Vec3::new(0.25, 0.25, 0.0), Vec3::ZERO, 1.0));
         // No nodes: a miss.
         assert!(!closest_hit(&[], &[], Vec3::ZERO, Vec3::Z).is_hit());
     }

@@ -142,79 +142,224 @@ impl<T> SharedMut<T> {
 
 /// Below this many pairs the parallel sort runs the sequential one.
 const PAR_MIN: usize = 1 << 16;
+/// Buckets up to this many pairs are finished by an LSD sort in cache (two
+/// buffers of 32-bit pairs: 2 MiB).
+const LSD_MAX: usize = 1 << 17;
+/// Pairs per task of the parallel histogram and scatter.
+const SCATTER_CHUNK: usize = 1 << 18;
 
-/// Multithreaded stable LSD radix sort (rayon), same result as
-/// [`radix_sort_pairs`]. Per pass: a digit histogram per chunk (one chunk
-/// per thread), offsets by digit then chunk, then every chunk scatters its
-/// pairs in order to its own offsets (so the pass stays stable).
-///
-/// # Panics
-/// If the lengths differ or exceed `u32::MAX`.
-pub fn par_radix_sort_pairs<K: RadixKey>(keys: &mut [K], values: &mut [u32]) {
-    check_pairs(keys, values, "par_radix_sort_pairs");
-    let n = keys.len();
-    let threads = rayon::current_num_threads().max(1);
-    if n < PAR_MIN || threads == 1 {
-        return radix_sort_pairs(keys, values);
-    }
-    let chunk = n.div_ceil(threads);
-    let mut tmp_k: Vec<K> = vec![K::zeroed(); n];
-    let mut tmp_v = vec![0u32; n];
-    let mut in_tmp = false;
-    for p in 0..K::DIGITS {
-        let (sk, sv, dk, dv): (&[K], &[u32], &mut [K], &mut [u32]) =
-            if in_tmp {
-                (&tmp_k[..], &tmp_v[..], &mut *keys, &mut *values)
-            } else {
-                (&*keys, &*values, &mut tmp_k[..], &mut tmp_v[..])
-            };
-        let hists: Vec<[u32; 256]> = sk
-            .par_chunks(chunk)
-            .map(|c| {
-                let mut h = [0u32; 256];
-                for k in c {
-                    h[k.digit(p)] += 1;
-                }
-                h
-            })
-            .collect();
-        let mut offsets = hists.clone();
-        let mut running = 0u32;
-        let mut constant = false;
-        for d in 0..256 {
-            let before = running;
-            for (o, h) in offsets.iter_mut().zip(&hists) {
-                o[d] = running;
-                running += h[d];
+/// The histograms of the digits `passes` of `keys` (one tight loop per
+/// digit: cheaper than one loop over several tables when `keys` is in cache).
+fn digit_hists<K: RadixKey>(keys: &[K], passes: &[usize]) -> Vec<[u32; 256]> {
+    passes
+        .iter()
+        .map(|&p| {
+            let mut h = [0u32; 256];
+            for k in keys {
+                h[k.digit(p)] += 1;
             }
-            constant |= (running - before) as usize == n;
+            h
+        })
+        .collect()
+}
+
+/// The histograms of the digits `passes` of `keys` in one read (for keys
+/// in memory).
+fn digit_hists_one_read<K: RadixKey>(keys: &[K], passes: &[usize]) -> Vec<[u32; 256]> {
+    let mut h = vec![[0u32; 256]; passes.len()];
+    for k in keys {
+        for (hp, &p) in h.iter_mut().zip(passes) {
+            hp[k.digit(p)] += 1;
         }
-        if constant {
-            continue;
+    }
+    h
+}
+
+/// Whether every key has the same digit (the histogram has a single bin).
+fn is_constant(h: &[u32; 256], n: usize) -> bool {
+    h.iter().any(|&c| c as usize == n)
+}
+
+/// LSD passes over the digits `passes[i]` for `i` in `live`, whose global
+/// histograms are `hists[i]`, ping-ponging between x (holding the data) and
+/// y; the result ends in y if `into_y`, else in x.
+#[allow(clippy::too_many_arguments)]
+fn lsd_in_cache<K: RadixKey>(
+    xk: &mut [K],
+    xv: &mut [u32],
+    yk: &mut [K],
+    yv: &mut [u32],
+    passes: &[usize],
+    live: &[usize],
+    hists: &mut [[u32; 256]],
+    into_y: bool,
+) {
+    let mut in_y = false;
+    for &i in live {
+        let p = passes[i];
+        let off = &mut hists[i];
+        exclusive_scan_in_place(off);
+        let (sk, sv, dk, dv): (&[K], &[u32], &mut [K], &mut [u32]) =
+            if in_y { (&*yk, &*yv, &mut *xk, &mut *xv) } else { (&*xk, &*xv, &mut *yk, &mut *yv) };
+        debug_assert_eq!(dk.len(), sk.len());
+        for (k, &v) in sk.iter().zip(sv) {
+            let d = k.digit(p);
+            let o = off[d] as usize;
+            // SAFETY: `off` is the exclusive scan of the histogram of exactly
+            // these keys, so every o is below the length of dk and dv.
+            unsafe {
+                *dk.get_unchecked_mut(o) = *k;
+                *dv.get_unchecked_mut(o) = v;
+            }
+            off[d] += 1;
         }
-        let out_k = SharedMut(dk.as_mut_ptr());
-        let out_v = SharedMut(dv.as_mut_ptr());
-        sk.par_chunks(chunk).zip(sv.par_chunks(chunk)).zip(offsets.into_par_iter()).for_each(|((ck, cv), mut off)| {
+        in_y = !in_y;
+    }
+    if in_y != into_y {
+        if in_y {
+            xk.copy_from_slice(yk);
+            xv.copy_from_slice(yv);
+        } else {
+            yk.copy_from_slice(xk);
+            yv.copy_from_slice(xv);
+        }
+    }
+}
+
+/// Sorts the pairs in x by the digits `passes` (least significant first),
+/// with y as scratch of the same length; the result ends in y if `into_y`,
+/// else in x. Most significant live digit first as a stable (parallel)
+/// scatter x -> y into 256 buckets, then every bucket recursively (in
+/// parallel) with the buffers swapped; buckets of at most [`LSD_MAX`] pairs
+/// are finished by LSD passes in cache. Every step is a stable counting
+/// sort on one digit, and the buckets of a digit are contiguous, so the
+/// result equals the LSD sort's.
+fn msd_then_lsd<K: RadixKey>(
+    xk: &mut [K],
+    xv: &mut [u32],
+    yk: &mut [K],
+    yv: &mut [u32],
+    passes: &[usize],
+    into_y: bool,
+) {
+    let n = xk.len();
+    let copy_if = |xk: &mut [K], xv: &mut [u32], yk: &mut [K], yv: &mut [u32]| {
+        if into_y {
+            yk.copy_from_slice(xk);
+            yv.copy_from_slice(xv);
+        }
+    };
+    if n < 2 || passes.is_empty() {
+        return copy_if(xk, xv, yk, yv);
+    }
+    if n <= LSD_MAX {
+        let mut hists = digit_hists(xk, passes);
+        let live: Vec<usize> = (0..passes.len()).filter(|&i| !is_constant(&hists[i], n)).collect();
+        return lsd_in_cache(xk, xv, yk, yv, passes, &live, &mut hists, into_y);
+    }
+    // The most significant non-constant digit, with per-chunk histograms:
+    // first the top digit alone (one read from memory), and only if that is
+    // constant all the others in one read.
+    let per_chunk = |ps: &[usize]| -> Vec<Vec<[u32; 256]>> {
+        xk.par_chunks(SCATTER_CHUNK).map(|c| digit_hists_one_read(c, ps)).collect()
+    };
+    let sum = |chunked: &[Vec<[u32; 256]>], i: usize| {
+        let mut g = [0u32; 256];
+        for c in chunked {
+            for (a, b) in g.iter_mut().zip(&c[i]) {
+                *a += b;
+            }
+        }
+        g
+    };
+    let last = passes.len() - 1;
+    let mut chunked = per_chunk(&passes[last..]);
+    let mut top_global = sum(&chunked, 0);
+    let mut top = last;
+    let mut top_slot = 0;
+    if is_constant(&top_global, n) {
+        chunked = per_chunk(&passes[..last]);
+        let Some(i) = (0..last).rev().find(|&i| !is_constant(&sum(&chunked, i), n)) else {
+            return copy_if(xk, xv, yk, yv);
+        };
+        top = i;
+        top_slot = i;
+        top_global = sum(&chunked, i);
+    }
+    let lower = &passes[..top];
+    // Stable scatter x -> y on the top digit: offsets digit-major, chunk-minor.
+    let p = passes[top];
+    let mut running = 0u32;
+    let mut offsets: Vec<[u32; 256]> = vec![[0u32; 256]; chunked.len()];
+    for d in 0..256 {
+        for (o, h) in offsets.iter_mut().zip(&chunked) {
+            o[d] = running;
+            running += h[top_slot][d];
+        }
+    }
+    drop(chunked);
+    let out_k = SharedMut(yk.as_mut_ptr());
+    let out_v = SharedMut(yv.as_mut_ptr());
+    xk.par_chunks(SCATTER_CHUNK).zip(xv.par_chunks(SCATTER_CHUNK)).zip(offsets.into_par_iter()).for_each(
+        |((ck, cv), mut off)| {
             let (ok, ov) = (out_k.ptr(), out_v.ptr());
             for (k, &v) in ck.iter().zip(cv) {
                 let d = k.digit(p);
                 let o = off[d] as usize;
                 // SAFETY: the offsets of (digit, chunk) partition 0..n into
-                // disjoint ranges sized by the histograms, each written by
-                // one task only, and o < n.
+                // disjoint ranges sized by the chunk histograms, each written
+                // by one task only, so o < n and no two writes alias.
                 unsafe {
                     ok.add(o).write(*k);
                     ov.add(o).write(v);
                 }
                 off[d] += 1;
             }
-        });
-        in_tmp = !in_tmp;
+        },
+    );
+    // The buckets, now in y; sorted on the lower digits back into x or y.
+    let mut buckets = Vec::with_capacity(256);
+    let (mut yk, mut yv, mut xk, mut xv) = (yk, yv, xk, xv);
+    for &count in top_global.iter() {
+        let c = count as usize;
+        let (a, b) = std::mem::take(&mut yk).split_at_mut(c);
+        yk = b;
+        let (av, bv) = std::mem::take(&mut yv).split_at_mut(c);
+        yv = bv;
+        let (xa, xb) = std::mem::take(&mut xk).split_at_mut(c);
+        xk = xb;
+        let (xav, xbv) = std::mem::take(&mut xv).split_at_mut(c);
+        xv = xbv;
+        if c > 0 {
+            buckets.push((a, av, xa, xav));
+        }
     }
-    if in_tmp {
-        keys.par_chunks_mut(chunk).zip(tmp_k.par_chunks(chunk)).for_each(|(d, s)| d.copy_from_slice(s));
-        values.par_chunks_mut(chunk).zip(tmp_v.par_chunks(chunk)).for_each(|(d, s)| d.copy_from_slice(s));
+    buckets.into_par_iter().for_each(|(yk, yv, xk, xv)| msd_then_lsd(yk, yv, xk, xv, lower, !into_y));
+}
+
+/// Multithreaded stable radix sort (rayon) with 8-bit digits, the same
+/// result as [`radix_sort_pairs`]: the CPU baseline for the GPU sort.
+///
+/// Not the GPU's pass structure: to stay out of memory, it scatters on the
+/// most significant non-constant digit first (a parallel stable counting
+/// sort by chunks: histogram per chunk, offsets by digit then chunk,
+/// scatter per chunk), then sorts the 256 buckets in parallel, each by LSD
+/// passes over the remaining digits in cache (recursing the same way on a
+/// bucket too large for the cache). Every step is a stable counting sort,
+/// so equal keys keep their input order.
+///
+/// # Panics
+/// If the lengths differ or exceed `u32::MAX`.
+pub fn par_radix_sort_pairs<K: RadixKey>(keys: &mut [K], values: &mut [u32]) {
+    check_pairs(keys, values, "par_radix_sort_pairs");
+    let n = keys.len();
+    if n < PAR_MIN {
+        return radix_sort_pairs(keys, values);
     }
+    let mut tmp_k: Vec<K> = vec![K::zeroed(); n];
+    let mut tmp_v = vec![0u32; n];
+    let passes: Vec<usize> = (0..K::DIGITS).collect();
+    msd_then_lsd(keys, values, &mut tmp_k, &mut tmp_v, &passes, false);
 }
 
 /// Multithreaded [`radix_sort_pairs32`] (same permutation): the CPU baseline

@@ -280,6 +280,43 @@ fn radix_sort_carries_arbitrary_values() {
     }
 }
 
+#[test]
+fn par_radix_large_inputs_take_the_msd_path() {
+    // Above the in-cache size (2^17) the parallel sort scatters on the top
+    // live digit first and recurses into the buckets; skewed inputs make a
+    // bucket too large for the cache.
+    let mut rng = Rng::new(4242);
+    for n in [131_073usize, 300_007, 1_500_001] {
+        let mut cases = key_cases(n, n as u64);
+        cases.push(("skewed", (0..n).map(|_| if rng.below(10) < 9 { rng.u32() & 0x00ff_ffff } else { rng.u32() }).collect()));
+        cases.push(("low-bytes", (0..n).map(|_| rng.u32() & 0x0000_ffff).collect()));
+        cases.push(("middle", (0..n).map(|_| rng.u32() & 0x00ff_ff00).collect()));
+        for (name, keys) in cases {
+            let expect = stable_perm32(&keys);
+            for threads in [1, 2, 4] {
+                let mut k = keys.clone();
+                let mut v: Vec<u32> = (0..n as u32).collect();
+                pool(threads).install(|| par_radix_sort_pairs32(&mut k, &mut v));
+                assert_eq!(v, expect, "{name} n={n} threads={threads}");
+            }
+        }
+        // 192-bit spec keys (constant word 5 and upper word 4) and 64-bit keys.
+        let keys = keys192_cases(n, 9).swap_remove(4).1;
+        let expect = stable_perm192(&keys);
+        let mut k = keys.clone();
+        let mut v: Vec<u32> = (0..n as u32).collect();
+        pool(2).install(|| par_radix_sort_pairs192(&mut k, &mut v));
+        assert_eq!(v, expect, "192 n={n}");
+        let keys: Vec<u64> = (0..n).map(|_| rng.next_u64() >> 20).collect();
+        let mut expect: Vec<u32> = (0..n as u32).collect();
+        expect.sort_by_key(|&i| keys[i as usize]);
+        let mut k = keys.clone();
+        let mut v: Vec<u32> = (0..n as u32).collect();
+        pool(2).install(|| par_radix_sort_pairs64(&mut k, &mut v));
+        assert_eq!(v, expect, "64 n={n}");
+    }
+}
+
 fn keys192_cases(n: usize, seed: u64) -> Vec<(&'static str, Vec<[u32; 6]>)> {
     let mut rng = Rng::new(seed);
     let palette: Vec<[u32; 6]> = (0..7).map(|_| [rng.u32(), rng.u32(), rng.u32(), rng.u32(), rng.u32() & 0xffff, 0]).collect();
@@ -940,28 +977,33 @@ fn time_radix_sorts_16m() {
     let mut rng = Rng::new(16);
     let keys: Vec<u32> = (0..n).map(|_| rng.u32()).collect();
     let values: Vec<u32> = (0..n as u32).collect();
-    println!("rayon threads: {}", rayon::current_num_threads());
-    let mut ref_v = Vec::new();
-    for round in 0..3 {
-        let (mut k, mut v) = (keys.clone(), values.clone());
-        let t = std::time::Instant::now();
-        radix_sort_pairs32(&mut k, &mut v);
-        println!("round {round}: radix_sort_pairs32     {n} pairs: {:7.1} ms", t.elapsed().as_secs_f64() * 1e3);
-        let (mut k2, mut v2) = (keys.clone(), values.clone());
-        let t = std::time::Instant::now();
-        par_radix_sort_pairs32(&mut k2, &mut v2);
-        println!("round {round}: par_radix_sort_pairs32 {n} pairs: {:7.1} ms", t.elapsed().as_secs_f64() * 1e3);
-        assert_eq!(v, v2);
-        ref_v = v;
-    }
-    let (mut k, mut v) = (keys.clone(), values.clone());
-    let t = std::time::Instant::now();
-    let mut idx: Vec<u32> = values.clone();
-    idx.sort_by_key(|&i| keys[i as usize]);
-    println!("std sort_by_key (stable)  {n}: {:7.1} ms", t.elapsed().as_secs_f64() * 1e3);
-    assert_eq!(idx, ref_v);
-    let t = std::time::Instant::now();
-    bitonic_sort_pairs32(&mut k, &mut v);
-    println!("bitonic_sort_pairs32      {n}: {:7.1} ms", t.elapsed().as_secs_f64() * 1e3);
-    assert_eq!(v, ref_v);
+    let reference = stable_perm32(&keys);
+    // Process CPU time (user + system, all threads) from /proc, ms; 0 where unavailable.
+    let cpu_ms = || -> f64 {
+        let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+        let f: Vec<f64> = stat.rsplit(')').next().unwrap_or("").split_whitespace().map(|x| x.parse().unwrap_or(0.0)).collect();
+        if f.len() > 12 {
+            (f[11] + f[12]) * 10.0 // clock ticks of 10 ms
+        } else {
+            0.0
+        }
+    };
+    let time = |name: &str, threads: usize, sort: fn(&mut [u32], &mut [u32]), rounds: usize| {
+        let pool = pool(threads);
+        let (mut best, mut best_cpu) = (f64::MAX, f64::MAX);
+        for _ in 0..rounds {
+            let (mut k, mut v) = (keys.clone(), values.clone());
+            let (t, c) = (std::time::Instant::now(), cpu_ms());
+            pool.install(|| sort(&mut k, &mut v));
+            best = best.min(t.elapsed().as_secs_f64() * 1e3);
+            best_cpu = best_cpu.min(cpu_ms() - c);
+            assert_eq!(v, reference);
+        }
+        println!("{name:24} {threads} thread(s), {n} random pairs: best of {rounds} {best:8.1} ms wall, {best_cpu:6.0} ms cpu");
+    };
+    time("radix_sort_pairs32", 1, radix_sort_pairs32, 5);
+    time("par_radix_sort_pairs32", 1, par_radix_sort_pairs32, 5);
+    time("par_radix_sort_pairs32", 2, par_radix_sort_pairs32, 5);
+    time("par_radix_sort_pairs32", 4, par_radix_sort_pairs32, 5);
+    time("bitonic_sort_pairs32", 2, bitonic_sort_pairs32, 1);
 }

@@ -44,17 +44,7 @@ pub fn load_gltf(path: &Path) -> Result<Scene, SceneError> {
         location: format!("JSON line {}, column {}", e.line(), e.column()),
         message: e.to_string(),
     })?;
-    let doc = match gl::Document::from_json(root) {
-        Ok(doc) => doc,
-        Err(gl::Error::Validation(errors)) => return Err(validation_error(path, json, &errors)),
-        Err(e) => {
-            return Err(SceneError::Parse {
-                file: path.to_path_buf(),
-                location: "document".into(),
-                message: e.to_string(),
-            })
-        }
-    };
+    let doc = validate(path, json, root)?;
 
     // Every URI is checked before any is read.
     let mut buffer_sources = Vec::new();
@@ -175,6 +165,46 @@ pub fn load_gltf(path: &Path) -> Result<Scene, SceneError> {
     finish(path, Loaded { triangles, materials, textures, camera, fanned_polygons: 0, warnings })
 }
 
+/// Validates the document with `gl::json`'s checks (every index in range,
+/// every enum known, every required extension supported), which the
+/// `gltf` wrappers rely on. The POSITION accessor's `min`/`max`, which glTF
+/// requires but this loader does not use, may be missing.
+fn validate(file: &Path, json: &[u8], root: gl::json::Root) -> Result<gl::Document, SceneError> {
+    use gl::json::validation::{Checked, Validate};
+    // The validator indexes the POSITION accessor without a check; check it
+    // first so that a bad index is an error, not a panic.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some(index) = primitive.attributes.get(&Checked::Valid(Semantic::Positions)) {
+                if index.value() >= root.accessors.len() {
+                    return Err(SceneError::IndexOutOfRange {
+                        file: file.to_path_buf(),
+                        location: format!("meshes[{m}].primitives[{p}].attributes[\"POSITION\"]"),
+                        index: index.value() as u64,
+                        len: root.accessors.len() as u64,
+                    });
+                }
+            }
+        }
+    }
+    let errors = super::no_panic(file, "document", || {
+        let mut errors = Vec::new();
+        root.validate(&root, gl::json::Path::new, &mut |path, error| errors.push((path(), error)));
+        Ok(errors)
+    })?;
+    let errors: Vec<_> = errors
+        .into_iter()
+        .filter(|(path, _)| {
+            let p = path.as_str();
+            !(p.ends_with("attributes[\"POSITION\"].min") || p.ends_with("attributes[\"POSITION\"].max"))
+        })
+        .collect();
+    if !errors.is_empty() {
+        return Err(validation_error(file, json, &errors));
+    }
+    Ok(gl::Document::from_json_without_validation(root))
+}
+
 /// Strips the padding some writers leave after the JSON (spaces are fine
 /// for serde; NUL bytes are not).
 fn trim_json(json: &[u8]) -> &[u8] {
@@ -223,9 +253,9 @@ fn split_glb<'a>(file: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
 }
 
 /// Where a URI's bytes come from, once it is known to be allowed.
-enum Resolved {
+enum Resolved<'u> {
     /// A `data:` URI: its payload (after the comma) and whether it is base64.
-    Data { payload: String, base64: bool },
+    Data { payload: &'u str, base64: bool },
     /// A file inside the scene's folder.
     File(PathBuf),
 }
@@ -233,7 +263,7 @@ enum Resolved {
 /// Checks a buffer or image URI: `data:` is allowed; any other scheme, an
 /// absolute path, or a relative path that leaves the scene's folder after
 /// normalisation is refused.
-fn check_uri(file: &Path, dir: &Path, uri: &str) -> Result<Resolved, SceneError> {
+fn check_uri<'u>(file: &Path, dir: &Path, uri: &'u str) -> Result<Resolved<'u>, SceneError> {
     let refuse = || SceneError::UriOutsideScene { file: file.to_path_buf(), uri: uri.to_string() };
     let parse = |message: &str| SceneError::Parse {
         file: file.to_path_buf(),
@@ -247,7 +277,7 @@ fn check_uri(file: &Path, dir: &Path, uri: &str) -> Result<Resolved, SceneError>
         let rest = &uri[scheme_len + 1..];
         let comma = rest.find(',').ok_or_else(|| parse("data URI without a comma"))?;
         let base64 = rest[..comma].to_ascii_lowercase().ends_with(";base64");
-        return Ok(Resolved::Data { payload: rest[comma + 1..].to_string(), base64 });
+        return Ok(Resolved::Data { payload: &rest[comma + 1..], base64 });
     }
     // A relative reference: drop any query or fragment, percent-decode.
     let raw = uri.split(['?', '#']).next().unwrap_or("");
@@ -354,7 +384,7 @@ fn shorten(uri: &str) -> String {
 }
 
 /// Reads the bytes of an allowed URI.
-fn read_resolved(file: &Path, location: &str, resolved: &Resolved) -> Result<Vec<u8>, SceneError> {
+fn read_resolved(file: &Path, location: &str, resolved: &Resolved<'_>) -> Result<Vec<u8>, SceneError> {
     match resolved {
         Resolved::File(p) => read_limited(p),
         Resolved::Data { payload, base64 } => {
@@ -374,7 +404,7 @@ fn load_image(
     file: &Path,
     buffers: &[Cow<'_, [u8]>],
     image: &gl::Image<'_>,
-    source: Option<&(Resolved, String)>,
+    source: Option<&(Resolved<'_>, String)>,
     textures: &mut Vec<Texture>,
     warnings: &mut Vec<String>,
 ) -> Result<Option<u32>, SceneError> {

@@ -1,0 +1,126 @@
+//! The `rayorder` binary end to end: outputs, report keys, errors.
+
+use std::path::Path;
+use std::process::Command;
+
+fn rayorder() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rayorder"))
+}
+
+#[test]
+fn render_writes_exr_png_and_a_report_with_every_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ao, png, report) = (dir.path().join("ao.exr"), dir.path().join("img.png"), dir.path().join("r.json"));
+    let out = rayorder()
+        .args(["render", "--scene", "builtin:corner", "--width", "40", "--height", "30", "--spp", "4"])
+        .args(["--order", "csd32", "--sort", "bitonic", "--scramble", "--backend", "cpu"])
+        .arg("--out-ao")
+        .arg(&ao)
+        .arg("--out-png")
+        .arg(&png)
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("AO Mrays/s"));
+
+    let (w, h, values) = rayorder_render::output::read_exr_y(&ao).unwrap();
+    assert_eq!((w, h, values.len()), (40, 30, 1200));
+    assert!(values.iter().all(|v| (0.0..=1.0).contains(v)));
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    for key in [
+        "scene",
+        "triangles",
+        "dropped_triangles",
+        "width",
+        "height",
+        "spp",
+        "radius",
+        "order",
+        "sort",
+        "backend",
+        "primary_rays",
+        "ao_rays",
+        "hit_pixels",
+        "passes",
+        "skipped_passes",
+        "reorder_ms",
+        "trace_ms",
+        "total_ms",
+        "ao_mean",
+        "ao_checksum",
+    ] {
+        assert!(json.get(key).is_some(), "report lacks `{key}`");
+    }
+    assert_eq!(json["order"], "csd32");
+    assert_eq!(json["sort"], "bitonic");
+    assert_eq!(json["backend"], "cpu");
+    assert_eq!(json["primary_rays"], 1200);
+    for pass in json["passes"].as_array().unwrap() {
+        assert!(pass["name"].is_string() && pass["ms"].is_number() && pass["items"].is_number());
+    }
+    for skipped in json["skipped_passes"].as_array().unwrap() {
+        assert!(skipped["name"].is_string() && skipped["reason"].is_string());
+    }
+    // The EXR's values are the report's: same checksum.
+    assert_eq!(json["ao_checksum"], rayorder_core::report::ao_checksum(&values));
+}
+
+#[test]
+fn scenes_lists_every_builtin_and_exports_obj() {
+    let out = rayorder().arg("scenes").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for name in rayorder_scene::builtin::NAMES {
+        assert!(text.contains(name), "`{name}` missing from:\n{text}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("corner.obj");
+    let out = rayorder().args(["scenes", "--export", "corner"]).arg(&obj).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scene = rayorder_scene::load_scene(&obj).unwrap();
+    assert_eq!(scene.triangles.len(), rayorder_scene::builtin::build("corner").unwrap().triangles.len());
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = rayorder().args(args).output().unwrap();
+    assert!(!out.status.success(), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(needle), "{args:?}: expected `{needle}` in:\n{err}");
+}
+
+#[test]
+fn bad_input_is_an_error_with_a_message_not_a_panic() {
+    fails_with(&["render", "--scene", "builtin:nope"], "unknown built-in");
+    fails_with(&["render", "--scene", "/no/such/file.obj"], "cannot read");
+    fails_with(&["render", "--scene", "x.txt"], "unknown scene format");
+    fails_with(&["render", "--scene", "builtin:corner", "--width", "0"], "image size");
+    fails_with(&["render", "--scene", "builtin:corner", "--eye", "1,2"], "x,y,z");
+    fails_with(&["render", "--scene", "builtin:corner", "--eye", "1,nan,2"], "not finite");
+    fails_with(&["render", "--scene", "builtin:corner", "--order", "zigzag"], "unknown order");
+    fails_with(&["render", "--scene", "builtin:corner", "--radius", "-1"], "radius");
+    fails_with(&["render", "--scene", "builtin:corner", "--vfov", "190"], "field of view");
+    fails_with(&["render", "--scene", "builtin:corner", "--eye", "1,1,1", "--target", "1,1,1"], "coincide");
+    for args in [["render", "--help"], ["scenes", "--help"]] {
+        assert!(rayorder().args(args).output().unwrap().status.success());
+    }
+}
+
+#[test]
+fn a_failed_write_leaves_no_file_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("missing-dir").join("img.png");
+    let out = rayorder()
+        .args(["render", "--scene", "builtin:plane", "--width", "8", "--height", "8", "--spp", "1", "--out-png"])
+        .arg(&target)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(!target.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file may remain");
+    let _ = Path::new(&target);
+}

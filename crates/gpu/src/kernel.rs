@@ -1,0 +1,286 @@
+//! Compute pipelines, buffers, dispatch and timing: the small toolkit
+//! every pass is written with.
+
+use crate::context::{GpuContext, GpuError};
+use crate::shader;
+use bytemuck::Pod;
+use wgpu::util::DeviceExt;
+
+/// A compute pipeline built from one entry point of a pass's WGSL file.
+/// Its bind group layout is derived from the shader (binding `i` of group
+/// 0 is the `i`-th buffer handed to [`Kernel::bind`]).
+pub struct Kernel {
+    /// `file:entry`, for timings and errors.
+    pub name: String,
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl Kernel {
+    /// Compiles entry point `entry` of `shaders/{path}` (with its shared
+    /// files). The WGSL is validated by naga first, so an error names the
+    /// original file and line; wgpu's own validation errors are captured
+    /// rather than left to panic.
+    pub fn new(ctx: &GpuContext, path: &str, entry: &str) -> Result<Self, GpuError> {
+        Self::with_constants(ctx, path, entry, &[])
+    }
+
+    /// As [`Kernel::new`], overriding pipeline-overridable constants.
+    pub fn with_constants(
+        ctx: &GpuContext,
+        path: &str,
+        entry: &str,
+        constants: &[(&str, f64)],
+    ) -> Result<Self, GpuError> {
+        let composed = shader::compose(path)?;
+        shader::validate(&composed)?;
+        let name = format!("{}:{entry}", path.trim_end_matches(".wgsl"));
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(path),
+            source: wgpu::ShaderSource::Wgsl(composed.text.into()),
+        });
+        let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&name),
+            layout: None,
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, zero_initialize_workgroup_memory: false },
+            cache: None,
+        });
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Shader(format!("{name}: {err}")));
+        }
+        let layout = pipeline.get_bind_group_layout(0);
+        Ok(Kernel { name, pipeline, layout })
+    }
+
+    /// A bind group with `buffers[i]` (whole) at binding `i`.
+    pub fn bind(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .collect();
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&self.name), layout: &self.layout, entries: &entries })
+    }
+
+    /// Records a dispatch of `groups` work groups (linearised over a 2-D
+    /// grid when past the per-dimension limit; see `shared/dispatch.wgsl`).
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, bind: &wgpu::BindGroup, groups: u32) {
+        if groups == 0 {
+            return;
+        }
+        let (x, y) = dispatch_size(groups);
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind, &[]);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+
+    /// Records a dispatch of an explicit 3-D grid of work groups.
+    pub fn dispatch_3d(&self, pass: &mut wgpu::ComputePass<'_>, bind: &wgpu::BindGroup, groups: [u32; 3]) {
+        if groups.contains(&0) {
+            return;
+        }
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind, &[]);
+        pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+    }
+}
+
+/// The most work groups per dispatch dimension this project assumes
+/// (lavapipe's and WebGPU's default limit).
+pub const MAX_GROUPS_PER_DIM: u32 = 65_535;
+
+/// `groups` work groups as a 2-D grid `(x, y)` with `x * y >= groups`,
+/// `x <= 65,535`. The shader linearises `group.x + group.y * x` and
+/// returns early past its item count.
+pub fn dispatch_size(groups: u32) -> (u32, u32) {
+    if groups <= MAX_GROUPS_PER_DIM {
+        (groups, 1)
+    } else {
+        let y = groups.div_ceil(MAX_GROUPS_PER_DIM);
+        (groups.div_ceil(y), y)
+    }
+}
+
+/// Usage of a storage buffer that can also be copied in and out.
+pub const STORAGE: wgpu::BufferUsages =
+    wgpu::BufferUsages::STORAGE.union(wgpu::BufferUsages::COPY_SRC).union(wgpu::BufferUsages::COPY_DST);
+
+/// A storage buffer holding `data` (at least 16 bytes, so an empty array
+/// still binds).
+pub fn storage_init<T: Pod>(ctx: &GpuContext, label: &str, data: &[T]) -> wgpu::Buffer {
+    let bytes: &[u8] = bytemuck::cast_slice(data);
+    if bytes.len() < 16 {
+        let mut padded = bytes.to_vec();
+        padded.resize(16, 0);
+        return ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: &padded, usage: STORAGE });
+    }
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: STORAGE })
+}
+
+/// An uninitialised storage buffer of `bytes` bytes (at least 16).
+pub fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16).next_multiple_of(4),
+        usage: STORAGE,
+        mapped_at_creation: false,
+    })
+}
+
+/// A uniform buffer holding `value`.
+pub fn uniform<T: Pod>(ctx: &GpuContext, label: &str, value: &T) -> wgpu::Buffer {
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::bytes_of(value),
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    })
+}
+
+/// Fills `buffer` with deterministic noise (for tests: no pass may rely on
+/// zeroed memory).
+pub fn fill_noise(ctx: &GpuContext, buffer: &wgpu::Buffer, seed: u32) {
+    let words = (buffer.size() / 4) as usize;
+    let mut state = seed.wrapping_mul(0x9e37_79b9) | 1;
+    let noise: Vec<u32> = (0..words)
+        .map(|_| {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        })
+        .collect();
+    ctx.queue.write_buffer(buffer, 0, bytemuck::cast_slice(&noise));
+}
+
+/// Reads `count` items of `T` from the start of `buffer`.
+pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, count: usize) -> Result<Vec<T>, GpuError> {
+    let bytes = (count * std::mem::size_of::<T>()) as u64;
+    if bytes == 0 {
+        return Ok(Vec::new());
+    }
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: bytes.next_multiple_of(4),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes.next_multiple_of(4));
+    ctx.queue.submit([encoder.finish()]);
+    let slice = staging.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.wait()?;
+    rx.recv().map_err(|e| GpuError::Map(e.to_string()))?.map_err(|e| GpuError::Map(e.to_string()))?;
+    let data = slice.get_mapped_range().map_err(|e| GpuError::Map(e.to_string()))?;
+    let out = bytemuck::cast_slice::<u8, T>(&data[..bytes as usize]).to_vec();
+    drop(data);
+    staging.unmap();
+    Ok(out)
+}
+
+/// Runs compute passes and times each: with timestamp queries around the
+/// pass when the device has them, else by submitting the pass alone and
+/// waiting (wall time).
+pub struct PassTimer<'a> {
+    ctx: &'a GpuContext,
+    encoder: Option<wgpu::CommandEncoder>,
+    queries: Option<(wgpu::QuerySet, wgpu::Buffer, u32)>,
+    labels: Vec<(String, u64)>,
+    wall: Vec<f64>,
+}
+
+/// The most passes one [`PassTimer`] can time with timestamps.
+const MAX_TIMED_PASSES: u32 = 256;
+
+impl<'a> PassTimer<'a> {
+    /// A timer on `ctx`.
+    pub fn new(ctx: &'a GpuContext) -> Self {
+        let queries = ctx.features.timestamps.then(|| {
+            let set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: MAX_TIMED_PASSES * 2,
+            });
+            let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: MAX_TIMED_PASSES as u64 * 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            (set, resolve, 0u32)
+        });
+        PassTimer { ctx, encoder: None, queries, labels: Vec::new(), wall: Vec::new() }
+    }
+
+    /// Records one compute pass named `label` processing `items` items.
+    pub fn pass(&mut self, label: &str, items: u64, record: impl FnOnce(&mut wgpu::ComputePass<'_>)) {
+        let encoder = self.encoder.get_or_insert_with(|| self.ctx.device.create_command_encoder(&Default::default()));
+        let timestamp_writes = match &mut self.queries {
+            Some((set, _, used)) if *used < MAX_TIMED_PASSES => {
+                let i = *used;
+                *used += 1;
+                Some(wgpu::ComputePassTimestampWrites {
+                    query_set: set,
+                    beginning_of_pass_write_index: Some(2 * i),
+                    end_of_pass_write_index: Some(2 * i + 1),
+                })
+            }
+            _ => None,
+        };
+        let timed = timestamp_writes.is_some();
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+            record(&mut pass);
+        }
+        self.labels.push((label.to_string(), items));
+        if !timed {
+            // No timestamps: submit this pass alone and time it on the wall.
+            let start = std::time::Instant::now();
+            if let Some(enc) = self.encoder.take() {
+                self.ctx.queue.submit([enc.finish()]);
+            }
+            let _ = self.ctx.wait();
+            self.wall.push(start.elapsed().as_secs_f64() * 1e3);
+        } else {
+            self.wall.push(f64::NAN);
+        }
+    }
+
+    /// Records a non-pass command (a copy) into the same encoder.
+    pub fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
+        self.encoder.get_or_insert_with(|| self.ctx.device.create_command_encoder(&Default::default()))
+    }
+
+    /// Submits everything, waits, and returns `(label, ms, items)` per pass.
+    pub fn finish(mut self) -> Result<Vec<(String, f64, u64)>, GpuError> {
+        let mut encoder = self.encoder.take().unwrap_or_else(|| self.ctx.device.create_command_encoder(&Default::default()));
+        let mut times = self.wall.clone();
+        if let Some((set, resolve, used)) = &self.queries {
+            if *used > 0 {
+                encoder.resolve_query_set(set, 0..used * 2, resolve, 0);
+                self.ctx.queue.submit([encoder.finish()]);
+                let stamps: Vec<u64> = read_buffer(self.ctx, resolve, (*used * 2) as usize)?;
+                let period = self.ctx.queue.get_timestamp_period() as f64;
+                let mut q = 0usize;
+                for t in times.iter_mut() {
+                    if t.is_nan() {
+                        *t = stamps[2 * q + 1].saturating_sub(stamps[2 * q]) as f64 * period / 1e6;
+                        q += 1;
+                    }
+                }
+            } else {
+                self.ctx.queue.submit([encoder.finish()]);
+            }
+        } else {
+            self.ctx.queue.submit([encoder.finish()]);
+        }
+        self.ctx.wait()?;
+        Ok(self.labels.into_iter().zip(times).map(|((l, n), t)| (l, t, n)).collect())
+    }
+}

@@ -1,0 +1,37 @@
+// requires: shared/dispatch.wgsl shared/rays.wgsl
+// Primary ray generation (spec section 2). CPU twin:
+// `rayorder_core::passes::primary_rays`.
+//
+// One ray per pixel through its centre, rays[p] for p = y * width + x,
+// t_max = inf (written as the bit pattern 0x7f800000) and hit = p.
+
+// Keep in sync with `crates/gpu/src/passes/primary.rs` (CameraUniform).
+struct Camera {
+    eye: vec3<f32>,
+    width: u32,
+    forward: vec3<f32>,
+    height: u32,
+    right: vec3<f32>,
+    tan_half_fov: f32,
+    up: vec3<f32>,
+    aspect: f32,
+}
+
+@group(0) @binding(0) var<uniform> camera: Camera;
+@group(0) @binding(1) var<storage, read_write> rays: array<AoRay>;
+
+@compute @workgroup_size(256)
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) li: u32) {
+    let p = linear_group(wg, nwg) * 256u + li;
+    let count = camera.width * camera.height;
+    if (p >= count) {
+        return;
+    }
+    let x = p % camera.width;
+    let y = p / camera.width;
+    let sx = ((f32(x) + 0.5) / f32(camera.width) * 2.0 - 1.0) * camera.tan_half_fov * camera.aspect;
+    let sy = (1.0 - (f32(y) + 0.5) / f32(camera.height) * 2.0) * camera.tan_half_fov;
+    let dir = normalize(camera.forward + sx * camera.right + sy * camera.up);
+    rays[p] = AoRay(camera.eye, bitcast<f32>(0x7f800000u), dir, p);
+}
