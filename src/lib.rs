@@ -15,3 +15,8 @@ pub use rayorder_accel as accel;
 pub use rayorder_core as core;
 pub use rayorder_render as render;
 pub use rayorder_scene as scene;
+
+/// The README's examples, compiled and run as doc tests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

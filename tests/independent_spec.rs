@@ -66,6 +66,7 @@ fn offset(p: Vec3, n: Vec3) -> Vec3 {
 }
 
 /// AO of pixel (x, y) by the spec, brute force over all triangles.
+#[allow(clippy::too_many_arguments)]
 fn spec_ao(scene: &Scene, cam: &Camera, w: u32, h: u32, n: u32, radius: f32, scramble: bool, x: u32, y: u32) -> f32 {
     let f = (cam.target - cam.eye).normalize();
     let r = f.cross(cam.up).normalize();
@@ -133,7 +134,10 @@ fn spec_ao(scene: &Scene, cam: &Camera, w: u32, h: u32, n: u32, radius: f32, scr
         if d.dot(ng) <= 0.0 {
             continue;
         }
-        let hit = scene.triangles.iter().any(|t| intersect(origin, d, t.positions).is_some_and(|(tt, _, _)| tt > 0.0 && tt <= radius));
+        let hit = scene
+            .triangles
+            .iter()
+            .any(|t| intersect(origin, d, t.positions).is_some_and(|(tt, _, _)| tt > 0.0 && tt <= radius));
         if !hit {
             unoccluded += 1;
         }

@@ -53,7 +53,7 @@
 //! x, y, z) lands at global bit `g = c + 6 i`, word `g >> 5`, bit `g & 31`.
 //! Keys are `[u32; 6]`, word 0 least significant, compared as a 192-bit
 //! unsigned integer ([`key192_cmp`]). Word 5 is always 0 and word 4 uses only
-//! its low 16 bits (bit 143 is the highest that can be set).
+//! its bits 0..=12 (bit `2 + 6 * 23 = 140` is the highest that can be set).
 //!
 //! # The ray AABB
 //!
@@ -107,12 +107,7 @@ impl KeyParams {
             }
             0.0
         };
-        KeyParams {
-            aabb_min: min.to_array(),
-            _pad0: 0,
-            inv_extent: [inv(ext.x), inv(ext.y), inv(ext.z)],
-            _pad1: 0,
-        }
+        KeyParams { aabb_min: min.to_array(), _pad0: 0, inv_extent: [inv(ext.x), inv(ext.y), inv(ext.z)], _pad1: 0 }
     }
 
     /// [`KeyParams::from_aabb`] of [`ray_aabb`]`(rays)`.
@@ -169,10 +164,7 @@ pub fn ray_aabb(rays: &[AoRay]) -> (Vec3, Vec3) {
         (lo, hi)
     };
     let identity = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    let (lo, hi) = rays
-        .par_chunks(CHUNK)
-        .map(|c| c.iter().fold(identity, fold))
-        .reduce(|| identity, merge);
+    let (lo, hi) = rays.par_chunks(CHUNK).map(|c| c.iter().fold(identity, fold)).reduce(|| identity, merge);
     (Vec3::from_array(lo), Vec3::from_array(hi))
 }
 
@@ -185,8 +177,8 @@ pub fn translate(params: &KeyParams, o: Vec3) -> [f32; 3] {
     let mut t = [0.0f32; 3];
     for a in 0..3 {
         let v = (o[a] - params.aabb_min[a]) * params.inv_extent[a];
-        // `max` first: f32::max(NaN, 0) = 0.
-        t[a] = v.max(0.0).min(1.0);
+        // Written so that NaN (and -0) gives 0: `clamp` would keep NaN.
+        t[a] = if v > 0.0 { v.min(1.0) } else { 0.0 };
     }
     t
 }

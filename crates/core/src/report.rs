@@ -46,6 +46,17 @@ pub struct ReorderTimes {
     pub total: f64,
 }
 
+/// The GPU adapter a frame ran on.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct AdapterReport {
+    /// Adapter name (e.g. `llvmpipe (LLVM 19.1.7, 256 bits)`).
+    pub name: String,
+    /// Driver name and version.
+    pub driver: String,
+    /// Backend (`Vulkan`, `Metal`, ...).
+    pub backend: String,
+}
+
 /// The report of one rendered frame.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrameReport {
@@ -71,6 +82,11 @@ pub struct FrameReport {
     pub sort: String,
     /// `cpu` or `gpu`.
     pub backend: String,
+    /// The GPU adapter (`gpu` backend only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adapter: Option<AdapterReport>,
+    /// What the sort ran over: `frame` (every AO ray of the frame at once).
+    pub sort_scope: String,
     /// Camera used.
     pub camera: Camera,
     /// Primary rays cast (one per pixel).

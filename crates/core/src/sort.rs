@@ -15,6 +15,12 @@
 //!   (ray or block indices) the pairs are distinct, so the order is unique
 //!   and equals the stable radix sort's (spec section 7).
 //!
+//! * Parallel radix ([`par_radix_sort_pairs`], the CPU baseline for the GPU
+//!   sort): the same permutation as the LSD sort, computed cache-first: a
+//!   parallel stable scatter on the most significant non-constant digit
+//!   into 256 buckets, then LSD passes over the remaining digits inside each
+//!   bucket (in parallel, in cache).
+//!
 //! Keys and values are separate slices, sorted together; inputs hold at
 //! most `u32::MAX` pairs.
 
@@ -87,12 +93,11 @@ pub fn radix_sort_pairs<K: RadixKey>(keys: &mut [K], values: &mut [u32]) {
             continue; // every key has the same digit: the pass is the identity
         }
         exclusive_scan_in_place(h);
-        let (sk, sv, dk, dv): (&[K], &[u32], &mut [K], &mut [u32]) =
-            if in_tmp {
-                (&tmp_k[..], &tmp_v[..], &mut *keys, &mut *values)
-            } else {
-                (&*keys, &*values, &mut tmp_k[..], &mut tmp_v[..])
-            };
+        let (sk, sv, dk, dv): (&[K], &[u32], &mut [K], &mut [u32]) = if in_tmp {
+            (&tmp_k[..], &tmp_v[..], &mut *keys, &mut *values)
+        } else {
+            (&*keys, &*values, &mut tmp_k[..], &mut tmp_v[..])
+        };
         for (k, &v) in sk.iter().zip(sv) {
             let d = k.digit(p);
             let o = h[d] as usize;
@@ -194,6 +199,8 @@ fn lsd_in_cache<K: RadixKey>(
     hists: &mut [[u32; 256]],
     into_y: bool,
 ) {
+    let n = xk.len();
+    assert!(xv.len() == n && yk.len() == n && yv.len() == n, "lsd_in_cache: buffers of one length");
     let mut in_y = false;
     for &i in live {
         let p = passes[i];
@@ -201,7 +208,6 @@ fn lsd_in_cache<K: RadixKey>(
         exclusive_scan_in_place(off);
         let (sk, sv, dk, dv): (&[K], &[u32], &mut [K], &mut [u32]) =
             if in_y { (&*yk, &*yv, &mut *xk, &mut *xv) } else { (&*xk, &*xv, &mut *yk, &mut *yv) };
-        debug_assert_eq!(dk.len(), sk.len());
         for (k, &v) in sk.iter().zip(sv) {
             let d = k.digit(p);
             let o = off[d] as usize;
@@ -243,6 +249,8 @@ fn msd_then_lsd<K: RadixKey>(
     into_y: bool,
 ) {
     let n = xk.len();
+    // The unsafe scatter below relies on this.
+    assert!(xv.len() == n && yk.len() == n && yv.len() == n, "msd_then_lsd: buffers of one length");
     let copy_if = |xk: &mut [K], xv: &mut [u32], yk: &mut [K], yv: &mut [u32]| {
         if into_y {
             yk.copy_from_slice(xk);
@@ -351,15 +359,41 @@ fn msd_then_lsd<K: RadixKey>(
 /// # Panics
 /// If the lengths differ or exceed `u32::MAX`.
 pub fn par_radix_sort_pairs<K: RadixKey>(keys: &mut [K], values: &mut [u32]) {
+    par_radix_sort_pairs_with(keys, values, &mut RadixScratch::new())
+}
+
+/// Scratch buffers of [`par_radix_sort_pairs_with`], kept between calls so
+/// that a sort of a frame's keys does not page in fresh memory every time
+/// (for 16.7M 32-bit pairs that is 128 MiB).
+#[derive(Clone, Debug, Default)]
+pub struct RadixScratch<K> {
+    keys: Vec<K>,
+    values: Vec<u32>,
+}
+
+impl<K: RadixKey> RadixScratch<K> {
+    /// Empty scratch; it grows to the largest input sorted with it.
+    pub fn new() -> Self {
+        RadixScratch { keys: Vec::new(), values: Vec::new() }
+    }
+}
+
+/// [`par_radix_sort_pairs`] with caller-kept scratch buffers.
+///
+/// # Panics
+/// If the lengths differ or exceed `u32::MAX`.
+pub fn par_radix_sort_pairs_with<K: RadixKey>(keys: &mut [K], values: &mut [u32], scratch: &mut RadixScratch<K>) {
     check_pairs(keys, values, "par_radix_sort_pairs");
     let n = keys.len();
     if n < PAR_MIN {
         return radix_sort_pairs(keys, values);
     }
-    let mut tmp_k: Vec<K> = vec![K::zeroed(); n];
-    let mut tmp_v = vec![0u32; n];
+    if scratch.keys.len() < n {
+        scratch.keys.resize(n, K::zeroed());
+        scratch.values.resize(n, 0);
+    }
     let passes: Vec<usize> = (0..K::DIGITS).collect();
-    msd_then_lsd(keys, values, &mut tmp_k, &mut tmp_v, &passes, false);
+    msd_then_lsd(keys, values, &mut scratch.keys[..n], &mut scratch.values[..n], &passes, false);
 }
 
 /// Multithreaded [`radix_sort_pairs32`] (same permutation): the CPU baseline
@@ -433,9 +467,7 @@ pub fn bitonic_step<T: Copy + Ord + Send>(data: &mut [T], k: usize, j: usize) {
     if m < 2 * BITONIC_TASK {
         bitonic_step_range(data, 0, k, j);
     } else if 2 * j <= BITONIC_TASK {
-        data.par_chunks_mut(BITONIC_TASK)
-            .enumerate()
-            .for_each(|(c, d)| bitonic_step_range(d, c * BITONIC_TASK, k, j));
+        data.par_chunks_mut(BITONIC_TASK).enumerate().for_each(|(c, d)| bitonic_step_range(d, c * BITONIC_TASK, k, j));
     } else {
         data.par_chunks_mut(2 * j).enumerate().for_each(|(c, block)| {
             let ascending = ((c * 2 * j) & k) == 0;

@@ -288,7 +288,10 @@ fn par_radix_large_inputs_take_the_msd_path() {
     let mut rng = Rng::new(4242);
     for n in [131_073usize, 300_007, 1_500_001] {
         let mut cases = key_cases(n, n as u64);
-        cases.push(("skewed", (0..n).map(|_| if rng.below(10) < 9 { rng.u32() & 0x00ff_ffff } else { rng.u32() }).collect()));
+        cases.push((
+            "skewed",
+            (0..n).map(|_| if rng.below(10) < 9 { rng.u32() & 0x00ff_ffff } else { rng.u32() }).collect(),
+        ));
         cases.push(("low-bytes", (0..n).map(|_| rng.u32() & 0x0000_ffff).collect()));
         cases.push(("middle", (0..n).map(|_| rng.u32() & 0x00ff_ff00).collect()));
         for (name, keys) in cases {
@@ -319,7 +322,8 @@ fn par_radix_large_inputs_take_the_msd_path() {
 
 fn keys192_cases(n: usize, seed: u64) -> Vec<(&'static str, Vec<[u32; 6]>)> {
     let mut rng = Rng::new(seed);
-    let palette: Vec<[u32; 6]> = (0..7).map(|_| [rng.u32(), rng.u32(), rng.u32(), rng.u32(), rng.u32() & 0xffff, 0]).collect();
+    let palette: Vec<[u32; 6]> =
+        (0..7).map(|_| [rng.u32(), rng.u32(), rng.u32(), rng.u32(), rng.u32() & 0xffff, 0]).collect();
     let params = KeyParams::from_aabb(Vec3::ZERO, Vec3::ONE);
     vec![
         ("random", (0..n).map(|_| [rng.u32(), rng.u32(), rng.u32(), rng.u32(), rng.u32(), rng.u32()]).collect()),
@@ -344,8 +348,11 @@ fn sorts192_equal_stable_sort() {
         for (name, keys) in keys192_cases(n, 31 + n as u64) {
             let expect = stable_perm192(&keys);
             type Sort = fn(&mut [[u32; 6]], &mut [u32]);
-            let sorts: [(&str, Sort); 3] =
-                [("radix", radix_sort_pairs192), ("par_radix", par_radix_sort_pairs192), ("bitonic", bitonic_sort_pairs192)];
+            let sorts: [(&str, Sort); 3] = [
+                ("radix", radix_sort_pairs192),
+                ("par_radix", par_radix_sort_pairs192),
+                ("bitonic", bitonic_sort_pairs192),
+            ];
             for (sname, sort) in sorts {
                 let mut k = keys.clone();
                 let mut v: Vec<u32> = (0..n as u32).collect();
@@ -571,26 +578,31 @@ fn direction_bins_of_special_directions() {
     let s = std::f32::consts::FRAC_1_SQRT_2;
     // (direction, theta bin, phi bin), by exact math with an edge in the upper bin.
     let cases: &[([f32; 3], u32, u32)] = &[
-        ([0.0, 0.0, 1.0], 0, 8),    // theta 0; atan2(+0, +0) = +0 -> (0 + pi)/(2pi)*16 = 8
-        ([0.0, 0.0, -1.0], 15, 8),  // theta pi -> min(15, 16) = 15
-        ([-0.0, 0.0, 1.0], 0, 15),  // atan2(+0, -0) = +pi -> min(15, 16)
-        ([-0.0, -0.0, 1.0], 0, 0),  // atan2(-0, -0) = -pi -> 0
-        ([0.0, -0.0, -1.0], 15, 8), // atan2(-0, +0) = -0 -> 8
-        ([1.0, 0.0, 0.0], 8, 8),    // theta pi/2 -> 8 (edge 8, cos = 0 exactly)
-        ([1.0, -0.0, 0.0], 8, 8),   // atan2(-0, 1) = -0 -> 8
-        ([-1.0, 0.0, 0.0], 8, 15),  // phi = +pi -> 15
-        ([-1.0, -0.0, 0.0], 8, 0),  // phi = -pi -> 0
-        ([0.0, 1.0, 0.0], 8, 12),   // phi = pi/2 -> 1.5pi/2pi*16 = 12
-        ([0.0, -1.0, 0.0], 8, 4),   // phi = -pi/2 -> 0.5pi/2pi*16 = 4
-        ([-0.0, -1.0, -0.0], 8, 4), // signs of zeros do not matter off the y = 0 line
-        ([s, s, 0.0], 8, 10),       // phi = pi/4 exactly (x == y) -> 10
-        ([-s, s, 0.0], 8, 14),      // 3pi/4 -> 14
-        ([-s, -s, 0.0], 8, 2),      // -3pi/4 -> 2
-        ([s, -s, 0.0], 8, 6),       // -pi/4 -> 6
-        ([0.0, s, s], 4, 12),       // z = f32(cos pi/4) = edge 4 exactly -> 4
-        ([0.0, -s, -s], 12, 4),     // z = -f32(cos pi/4) = edge 12 -> 12
-        ([0.0, 0.0, 0.0], 8, 8),    // degenerate: z = 0 -> 8, atan2(0, 0) = 0 -> 8
-        ([0.0, 0.0, 1.5], 0, 8),    // |z| > 1 is clamped by the reference
+        ([0.0, 0.0, 1.0], 0, 8),      // theta 0; atan2(+0, +0) = +0 -> (0 + pi)/(2pi)*16 = 8
+        ([0.0, 0.0, -1.0], 15, 8),    // theta pi -> min(15, 16) = 15
+        ([-0.0, 0.0, 1.0], 0, 15),    // atan2(+0, -0) = +pi -> min(15, 16)
+        ([-0.0, -0.0, 1.0], 0, 0),    // atan2(-0, -0) = -pi -> 0
+        ([0.0, -0.0, -1.0], 15, 8),   // atan2(-0, +0) = -0 -> 8
+        ([1.0, 0.0, 0.0], 8, 8),      // theta pi/2 -> 8 (edge 8, cos = 0 exactly)
+        ([1.0, -0.0, 0.0], 8, 8),     // atan2(-0, 1) = -0 -> 8
+        ([-1.0, 0.0, 0.0], 8, 15),    // phi = +pi -> 15
+        ([-1.0, -0.0, 0.0], 8, 0),    // phi = -pi -> 0
+        ([0.0, 1.0, 0.0], 8, 12),     // phi = pi/2 -> 1.5pi/2pi*16 = 12
+        ([0.0, -1.0, 0.0], 8, 4),     // phi = -pi/2 -> 0.5pi/2pi*16 = 4
+        ([-0.0, -1.0, -0.0], 8, 4),   // signs of zeros do not matter off the y = 0 line
+        ([s, s, 0.0], 8, 10),         // phi = pi/4 exactly (x == y) -> 10
+        ([-s, s, 0.0], 8, 14),        // 3pi/4 -> 14
+        ([-s, -s, 0.0], 8, 2),        // -3pi/4 -> 2
+        ([s, -s, 0.0], 8, 6),         // -pi/4 -> 6
+        ([0.0, s, s], 4, 12),         // z = f32(cos pi/4) = edge 4 exactly -> 4
+        ([0.0, -s, -s], 12, 4),       // z = -f32(cos pi/4) = edge 12 -> 12
+        ([0.0, 0.0, 0.0], 8, 8),      // degenerate: z = 0 -> 8, atan2(0, 0) = 0 -> 8
+        ([-1.0, 1e-30, 0.0], 8, 15),  // phi = pi - 1e-30
+        ([-1.0, -1e-30, 0.0], 8, 0),  // phi = -pi + 1e-30
+        ([1.0, 1e-30, 0.0], 8, 8),    // phi = +1e-30
+        ([1.0, -1e-30, 0.0], 8, 7),   // phi = -1e-30: bin 7 (the f32 reference rounds phi + pi to pi: 8)
+        ([1e-30, 1e-30, 1.0], 0, 10), // tiny x = y near the pole: phi = pi/4
+        ([0.0, 0.0, 1.5], 0, 8),      // |z| > 1 is clamped by the reference
         ([0.0, 0.0, -1.5], 15, 8),
     ];
     for &(d, theta, phi) in cases {
@@ -724,7 +736,7 @@ fn key192_hand_worked() {
     let c = [(1 << 24) - 1, (1 << 24) - 1, (1 << 24) - 1, 1 << 20, 1 << 20, 0];
     assert_eq!(k, collect_bits6_reference(&c));
     assert_eq!(k[5], 0);
-    assert_eq!(k[4] >> 16, 0);
+    assert_eq!(k[4] >> 13, 0);
     // Ordering: word 5 most significant.
     use std::cmp::Ordering::*;
     assert_eq!(key192_cmp(&[u32::MAX, 0, 0, 0, 0, 0], &[0, 0, 0, 0, 0, 1]), Less);
@@ -981,7 +993,8 @@ fn time_radix_sorts_16m() {
     // Process CPU time (user + system, all threads) from /proc, ms; 0 where unavailable.
     let cpu_ms = || -> f64 {
         let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-        let f: Vec<f64> = stat.rsplit(')').next().unwrap_or("").split_whitespace().map(|x| x.parse().unwrap_or(0.0)).collect();
+        let f: Vec<f64> =
+            stat.rsplit(')').next().unwrap_or("").split_whitespace().map(|x| x.parse().unwrap_or(0.0)).collect();
         if f.len() > 12 {
             (f[11] + f[12]) * 10.0 // clock ticks of 10 ms
         } else {
@@ -1005,5 +1018,16 @@ fn time_radix_sorts_16m() {
     time("par_radix_sort_pairs32", 1, par_radix_sort_pairs32, 5);
     time("par_radix_sort_pairs32", 2, par_radix_sort_pairs32, 5);
     time("par_radix_sort_pairs32", 4, par_radix_sort_pairs32, 5);
+    let mut scratch = RadixScratch::new();
+    let pool2 = pool(2);
+    let mut best = f64::MAX;
+    for _ in 0..5 {
+        let (mut k, mut v) = (keys.clone(), values.clone());
+        let t = std::time::Instant::now();
+        pool2.install(|| par_radix_sort_pairs_with(&mut k, &mut v, &mut scratch));
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        assert_eq!(v, reference);
+    }
+    println!("par_radix_sort_pairs_with 2 thread(s), warm scratch: best of 5 {best:8.1} ms wall");
     time("bitonic_sort_pairs32", 2, bitonic_sort_pairs32, 1);
 }

@@ -45,7 +45,10 @@ impl Kernel {
             layout: None,
             module: &module,
             entry_point: Some(entry),
-            compilation_options: wgpu::PipelineCompilationOptions { constants, zero_initialize_workgroup_memory: false },
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                zero_initialize_workgroup_memory: false,
+            },
             cache: None,
         });
         if let Some(err) = pollster::block_on(scope.pop()) {
@@ -62,7 +65,11 @@ impl Kernel {
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
             .collect();
-        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&self.name), layout: &self.layout, entries: &entries })
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&self.name),
+            layout: &self.layout,
+            entries: &entries,
+        })
     }
 
     /// Records a dispatch of `groups` work groups (linearised over a 2-D
@@ -115,9 +122,17 @@ pub fn storage_init<T: Pod>(ctx: &GpuContext, label: &str, data: &[T]) -> wgpu::
     if bytes.len() < 16 {
         let mut padded = bytes.to_vec();
         padded.resize(16, 0);
-        return ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: &padded, usage: STORAGE });
+        return ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: &padded,
+            usage: STORAGE,
+        });
     }
-    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: STORAGE })
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytes,
+        usage: STORAGE,
+    })
 }
 
 /// An uninitialised storage buffer of `bytes` bytes (at least 16).
@@ -235,7 +250,8 @@ impl<'a> PassTimer<'a> {
         };
         let timed = timestamp_writes.is_some();
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+            let mut pass =
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
             record(&mut pass);
         }
         self.labels.push((label.to_string(), items));
@@ -259,7 +275,8 @@ impl<'a> PassTimer<'a> {
 
     /// Submits everything, waits, and returns `(label, ms, items)` per pass.
     pub fn finish(mut self) -> Result<Vec<(String, f64, u64)>, GpuError> {
-        let mut encoder = self.encoder.take().unwrap_or_else(|| self.ctx.device.create_command_encoder(&Default::default()));
+        let mut encoder =
+            self.encoder.take().unwrap_or_else(|| self.ctx.device.create_command_encoder(&Default::default()));
         let mut times = self.wall.clone();
         if let Some((set, resolve, used)) = &self.queries {
             if *used > 0 {

@@ -83,7 +83,8 @@ pub fn validate(composed: &Composed) -> Result<naga::Module, GpuError> {
         let (file, line) = e.location(&composed.text).map(|l| composed.origin(l.line_number)).unwrap_or_default();
         GpuError::Shader(format!("{file}:{line}: WGSL parse error: {}", e.message()))
     })?;
-    let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
+    let mut validator =
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
     validator.validate(&module).map_err(|e| {
         let (file, line) = e.location(&composed.text).map(|l| composed.origin(l.line_number)).unwrap_or_default();
         GpuError::Shader(format!("{file}:{line}: WGSL validation error: {}", e.as_inner()))

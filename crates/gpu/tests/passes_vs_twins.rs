@@ -17,7 +17,8 @@ const SIZES: &[(u32, u32)] = &[(1, 1), (255, 1), (16, 16), (257, 1), (37, 29), (
 fn primary_rays_match_the_cpu_twin() {
     let Some(ctx) = test_context() else { return };
     let pass = PrimaryRays::new(&ctx).unwrap();
-    let camera = Camera { eye: glam::Vec3::new(1.0, 2.0, 3.0), target: glam::Vec3::ZERO, up: glam::Vec3::Y, vfov_deg: 50.0 };
+    let camera =
+        Camera { eye: glam::Vec3::new(1.0, 2.0, 3.0), target: glam::Vec3::ZERO, up: glam::Vec3::Y, vfov_deg: 50.0 };
     for &(w, h) in SIZES {
         let basis = camera.basis(w, h).unwrap();
         let n = (w * h) as usize;

@@ -206,7 +206,8 @@ impl<'a> Renderer<'a> {
             let mut ao_rays = vec![AoRay::default(); slots];
             log.run("ao_ray_gen", slots as u64, || passes::ao_ray_gen(&params, &halton, &points, &mut ao_rays));
             ao_rays_cast = ao_rays.iter().filter(|r| r.is_cast()).count() as u64;
-            let ordered = reorder::reorder(settings, &ao_rays, width, height, &hit_of_pixel, &mut log, &mut reorder_ms)?;
+            let ordered =
+                reorder::reorder(settings, &ao_rays, width, height, &hit_of_pixel, &mut log, &mut reorder_ms)?;
             let traced = ordered.as_deref().unwrap_or(&ao_rays);
             let mut occluded = vec![0u32; slots];
             let (_, ms) = log.run("any_hit", ao_rays_cast, || {
@@ -220,7 +221,16 @@ impl<'a> Renderer<'a> {
         let mut ao = vec![0f32; pixels];
         let mut rgb = vec![[0f32; 3]; pixels];
         log.run("shade", pixels as u64, || {
-            passes::shade(&params, &self.albedo, settings.background, &points, &visible, &hit_of_pixel, &mut ao, &mut rgb)
+            passes::shade(
+                &params,
+                &self.albedo,
+                settings.background,
+                &points,
+                &visible,
+                &hit_of_pixel,
+                &mut ao,
+                &mut rgb,
+            )
         });
         let total_ms = frame_start.elapsed().as_secs_f64() * 1e3;
 
@@ -238,6 +248,8 @@ impl<'a> Renderer<'a> {
             order: settings.order.name().to_string(),
             sort: settings.sort.name().to_string(),
             backend: "cpu".to_string(),
+            adapter: None,
+            sort_scope: "frame".to_string(),
             camera: *camera,
             primary_rays: pixels as u64,
             ao_rays: ao_rays_cast,

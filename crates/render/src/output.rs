@@ -49,14 +49,10 @@ fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Writes `bytes` produced by `fill` to `path` through a temporary file.
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&Path) -> Result<(), OutputError>,
-) -> Result<(), OutputError> {
+pub fn write_atomic(path: &Path, fill: impl FnOnce(&Path) -> Result<(), OutputError>) -> Result<(), OutputError> {
     let tmp = temp_path(path);
-    let result = fill(&tmp).and_then(|()| {
-        fs::rename(&tmp, path).map_err(|source| OutputError::Io { path: path.to_path_buf(), source })
-    });
+    let result = fill(&tmp)
+        .and_then(|()| fs::rename(&tmp, path).map_err(|source| OutputError::Io { path: path.to_path_buf(), source }));
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
     }
@@ -106,14 +102,24 @@ pub fn write_exr_y(path: &Path, width: u32, height: u32, ao: &[f32]) -> Result<(
 pub fn read_exr_y(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputError> {
     use exr::prelude::*;
     let enc = |e: exr::error::Error| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() };
-    let image = read().no_deep_data().largest_resolution_level().all_channels().all_layers().all_attributes().from_file(path).map_err(enc)?;
-    let layer = image.layer_data.first().ok_or_else(|| OutputError::Encode { path: path.to_path_buf(), message: "no layer".into() })?;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .all_layers()
+        .all_attributes()
+        .from_file(path)
+        .map_err(enc)?;
+    let layer = image
+        .layer_data
+        .first()
+        .ok_or_else(|| OutputError::Encode { path: path.to_path_buf(), message: "no layer".into() })?;
     let size = layer.size;
     let channel = layer
         .channel_data
         .list
         .iter()
-        .find(|c| c.name == Text::from("Y"))
+        .find(|c| c.name.eq("Y"))
         .ok_or_else(|| OutputError::Encode { path: path.to_path_buf(), message: "no Y channel".into() })?;
     let values = match &channel.sample_data {
         FlatSamples::F32(v) => v.clone(),
@@ -127,7 +133,14 @@ pub fn read_exr_y(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputError> {
 pub fn write_png_rgb8(path: &Path, width: u32, height: u32, rgb8: &[u8]) -> Result<(), OutputError> {
     check_size(path, width, height, rgb8.len(), 3)?;
     write_atomic(path, |tmp| {
-        image::save_buffer_with_format(tmp, rgb8, width, height, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
-            .map_err(|e| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() })
+        image::save_buffer_with_format(
+            tmp,
+            rgb8,
+            width,
+            height,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() })
     })
 }

@@ -93,7 +93,9 @@ pub fn write_obj_with_mtllib<W: Write>(scene: &Scene, out: W, mtllib: Option<&st
         writeln!(out, "v {:.8e} {:.8e} {:.8e}", f32::from_bits(p[0]), f32::from_bits(p[1]), f32::from_bits(p[2]))?;
     }
     for t in &uvs.items {
-        writeln!(out, "vt {:.8e} {:.8e}", f32::from_bits(t[0]), f32::from_bits(t[1]))?;
+        // The scene's UVs have v = 0 at the image top (glTF's convention);
+        // OBJ's v = 0 is the bottom, and the OBJ loader flips it back.
+        writeln!(out, "vt {:.8e} {:.8e}", f32::from_bits(t[0]), 1.0 - f32::from_bits(t[1]))?;
     }
     for n in &normals.items {
         writeln!(out, "vn {:.8e} {:.8e} {:.8e}", f32::from_bits(n[0]), f32::from_bits(n[1]), f32::from_bits(n[2]))?;

@@ -37,7 +37,10 @@ pub struct Triangle {
     pub positions: [Vec3; 3],
     /// Raw per-corner normals, when all three corners have one (spec section 3).
     pub normals: Option<[Vec3; 3]>,
-    /// Per-corner texture coordinates, when all three corners have one.
+    /// Per-corner texture coordinates, when all three corners have one, with
+    /// `(0, 0)` at the top-left of the image (glTF's convention; OBJ and PLY
+    /// `v` are flipped to `1 - v` at load), matching [`Texture`]'s row 0 at
+    /// the top.
     pub uvs: Option<[Vec2; 3]>,
     /// Index into [`Scene::materials`].
     pub material: u32,

@@ -639,7 +639,9 @@ fn assert_round_trip(scene: &Scene) {
             assert_eq!(bits3(obj.vn[n]), bits3(want_n));
             match (uv, t.uvs) {
                 (Some(i), Some(uvs)) => {
-                    assert_eq!(obj.vt[i].to_array().map(f32::to_bits), uvs[c].to_array().map(f32::to_bits))
+                    // OBJ's v runs bottom-up: the exporter writes 1 - v.
+                    let want = [uvs[c].x, 1.0 - uvs[c].y];
+                    assert_eq!(obj.vt[i].to_array().map(f32::to_bits), want.map(f32::to_bits))
                 }
                 (None, None) => {}
                 other => panic!("uv mismatch {other:?}"),
