@@ -149,6 +149,12 @@ fn spec_ao(scene: &Scene, cam: &Camera, w: u32, h: u32, n: u32, radius: f32, scr
 fn compare(name: &str, w: u32, h: u32, n: u32, scramble: bool, stride: usize) {
     let scene = rayorder::scene::builtin::build(name).expect("built-in scene");
     let camera = scene.camera_or_framed();
+    compare_scene(name, &scene, camera, w, h, n, scramble, stride);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn compare_scene(name: &str, scene: &Scene, camera: Camera, w: u32, h: u32, n: u32, scramble: bool, stride: usize) {
+    let scene = scene.clone();
     let settings = FrameSettings { width: w, height: h, spp: n, scramble, order: Order::Hash32, ..Default::default() };
     let renderer = Renderer::new(&scene).expect("renderer");
     let frame = renderer.render(&camera, &settings).expect("frame");
@@ -193,4 +199,29 @@ fn city_matches_the_spec_on_sampled_pixels() {
 #[test]
 fn armadillo_matches_the_spec_on_sampled_pixels() {
     compare("armadillo", 48, 48, 4, false, 29);
+}
+
+/// Real scenes from the project's shared folder, when it is there (never
+/// in CI's tree): `cargo test --release --test independent_spec -- --ignored`.
+#[test]
+#[ignore]
+fn real_scenes_match_the_spec_on_sampled_pixels() {
+    use glam::Vec3;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes");
+    if !root.exists() {
+        eprintln!("no ../shared/scenes: skipped");
+        return;
+    }
+    let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+    let cases = [
+        ("sibenik/sibenik.obj", v(-17.0, -11.0, 0.0), v(0.0, -8.0, 0.0), 60.0),
+        ("armadillo-70k/Armadillo.ply", v(100.8, 48.5, 296.6), v(-2.25, -10.38, 2.2), 40.0),
+        ("duck/Duck.glb", v(3.03, 1.88, 1.70), v(0.134, 0.870, -0.037), 40.0),
+        ("the-city/the_city.obj", v(5.0, 6.5, 5.0), v(-3.0, 0.8, -6.0), 50.0),
+    ];
+    for (file, eye, target, vfov_deg) in cases {
+        let scene = rayorder::scene::load_scene(&root.join(file)).expect("scene loads");
+        let camera = Camera { eye, target, up: Vec3::Y, vfov_deg };
+        compare_scene(file, &scene, camera, 64, 48, 4, true, 7);
+    }
 }

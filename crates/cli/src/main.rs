@@ -186,23 +186,15 @@ fn scenes(args: ScenesArgs) -> Result<()> {
         eprintln!("wrote {} ({} triangles)", file, scene.triangles.len());
         return Ok(());
     }
-    println!("{:<12} {:>10}  {:<44} camera (eye -> target, vfov)", "name", "triangles", "description");
+    println!("{:<11} {:>9}  {:<58}  description", "name", "triangles", "camera: eye -> target, vfov");
     for info in rayorder_scene::builtin::list() {
         let scene = rayorder_scene::builtin::build(info.name)?;
         let c = info.camera;
-        println!(
-            "{:<12} {:>10}  {:<44} ({:.2},{:.2},{:.2}) -> ({:.2},{:.2},{:.2}), {:.0} deg",
-            info.name,
-            scene.triangles.len(),
-            info.description,
-            c.eye.x,
-            c.eye.y,
-            c.eye.z,
-            c.target.x,
-            c.target.y,
-            c.target.z,
-            c.vfov_deg
+        let camera = format!(
+            "({:.2},{:.2},{:.2}) -> ({:.2},{:.2},{:.2}), {:.0} deg",
+            c.eye.x, c.eye.y, c.eye.z, c.target.x, c.target.y, c.target.z, c.vfov_deg
         );
+        println!("{:<11} {:>9}  {:<58}  {}", info.name, scene.triangles.len(), camera, info.description);
     }
     Ok(())
 }

@@ -120,6 +120,76 @@ pub fn ao_ray_gen(params: &AoParams, halton: &[[f32; 2]], points: &[HitPoint], r
     });
 }
 
+/// `ao_ray_gen` (entry `slot_major`) on one batch: `rays[i]` = the ray of
+/// slot `first + i` of the `h * N + k` layout, `i < rays.len()`. With
+/// `first = 0` and every slot it is [`ao_ray_gen`].
+///
+/// # Panics
+/// If a slot is past `points.len() * N`.
+pub fn ao_ray_gen_slots(params: &AoParams, first: usize, halton: &[[f32; 2]], points: &[HitPoint], rays: &mut [AoRay]) {
+    let n = params.spp as usize;
+    if n == 0 {
+        return;
+    }
+    rays.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+        for (i, ray) in chunk.iter_mut().enumerate() {
+            let slot = first + c * CHUNK + i;
+            let (h, k) = (slot / n, slot % n);
+            *ray = ao_ray(params, halton[k], &points[h], h as u32);
+        }
+    });
+}
+
+/// `ao_ray_gen` (entry `k_major`): the rays of samples `k0..k0 + k_count`
+/// (`k_count = rays.len() / hit_count`) of every hit point, laid out
+/// `rays[k_local * hit_count + h]`, the layout the `static-3d` any-hit grid
+/// reads (spec section 7).
+///
+/// # Panics
+/// If `k0 + k_count > halton.len()`.
+pub fn ao_ray_gen_k_major(params: &AoParams, k0: usize, halton: &[[f32; 2]], points: &[HitPoint], rays: &mut [AoRay]) {
+    let hits = points.len();
+    if hits == 0 {
+        return;
+    }
+    rays.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+        for (i, ray) in chunk.iter_mut().enumerate() {
+            let j = c * CHUNK + i;
+            let (h, k) = (j % hits, k0 + j / hits);
+            *ray = ao_ray(params, halton[k], &points[h], h as u32);
+        }
+    });
+}
+
+/// `gather_rays`: one trace batch of a sorted order, `rays[i]` = the ray of
+/// slot `perm[first + i]`, regenerated from the hit points and the Halton
+/// table with [`ao_ray`] (so it equals [`crate::order::gather`] of the
+/// [`ao_ray_gen`] output). The GPU regenerates rather than reads because a
+/// whole frame's ray records can exceed one storage binding.
+///
+/// # Panics
+/// If `perm` is shorter than `first + rays.len()` or a slot is out of range.
+pub fn gather_rays(
+    params: &AoParams,
+    first: usize,
+    halton: &[[f32; 2]],
+    points: &[HitPoint],
+    perm: &[u32],
+    rays: &mut [AoRay],
+) {
+    let n = params.spp as usize;
+    if n == 0 {
+        return;
+    }
+    let perm = &perm[first..first + rays.len()];
+    rays.par_chunks_mut(CHUNK).zip(perm.par_chunks(CHUNK)).for_each(|(rays, perm)| {
+        for (ray, &slot) in rays.iter_mut().zip(perm) {
+            let (h, k) = (slot as usize / n, slot as usize % n);
+            *ray = ao_ray(params, halton[k], &points[h], h as u32);
+        }
+    });
+}
+
 /// `any_hit`: for each ray in the order given, whether anything is hit on
 /// either face inside `(0, t_max]` (spec section 4). A ray with
 /// `t_max = 0` is not traversed and reported occluded (it is a sample

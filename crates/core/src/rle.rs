@@ -6,13 +6,13 @@
 //!    `keys[i] != keys[i - 1]`), else 0 (the paper's `H` array; the paper
 //!    only says "differs from the previous ray", we make ray 0 a head so that
 //!    every ray belongs to a block).
-//! 2. [`exclusive_scan`](crate::scan::exclusive_scan) of the flags: the block
-//!    index of every head, and the block count as the total.
+//! 2. [`exclusive_scan`] of the flags: the block index of every head, and
+//!    the block count as the total.
 //! 3. [`rle_emit_heads`]: every head `i` of block `b` writes `start[b] = i`
 //!    and `key[b] = keys[i]`.
 //! 4. [`rle_block_sizes`]: `size[b] = start[b + 1] - start[b]`, with `n` as
 //!    the start after the last block (the paper's "size at position i is
-//!    computed via H[i+1]-H[i]" on the start positions). It is a pass of its
+//!    computed via `H[i+1]-H[i]`" on the start positions). It is a pass of its
 //!    own because a head cannot see the next block's start before step 3
 //!    has finished.
 //!

@@ -1,3 +1,7 @@
 //! One module per pass (or family of passes sharing a WGSL file).
 
 pub mod primary;
+pub mod scan;
+pub mod frame;
+pub mod trace;
+pub mod keys;

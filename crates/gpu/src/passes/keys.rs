@@ -1,0 +1,269 @@
+//! `ray_aabb` and `keys`: the ray AABB reduction and the 32-bit and
+//! 192-bit key passes (spec section 7). CPU twins:
+//! [`rayorder_core::keys::ray_aabb`], [`rayorder_core::keys::keys_hash32`],
+//! [`rayorder_core::keys::keys_hash192`].
+//!
+//! Flow for a frame whose rays come in batches (a ray binding holds at most
+//! 128 MiB = 4M rays):
+//!
+//! 1. [`RayAabb::new_buffer`] (or [`RayAabb::record_reset`] on a kept
+//!    buffer), then [`RayAabb::record`] per batch: the 6 x `u32` buffer
+//!    accumulates `(min x, y, z, max x, y, z)` as order-preserving uint images
+//!    of the floats (atomicMin / atomicMax).
+//! 2. **The one readback**: [`RayAabb::read_params`] submits the timer's
+//!    work so far (via [`PassTimer::finish`] by the caller, or any submit),
+//!    reads the 24 bytes back and builds
+//!    [`KeyParams::from_aabb`](rayorder_core::keys::KeyParams::from_aabb) on
+//!    the host, so `inv_extent` has the CPU's exact f32 bits (spec 7).
+//! 3. [`Keys::record_hash32`] / [`Keys::record_hash192`] per batch, with the
+//!    batch's first slot as `offset`: keys into the whole-frame key buffer
+//!    (or six word buffers, structure of arrays: a 16.7M-ray frame's 192-bit
+//!    keys are 400 MB, over the 128 MiB binding limit; each word is 67 MB),
+//!    and the slot ids `values[offset + i] = offset + i`.
+
+use crate::context::{GpuContext, GpuError};
+use crate::kernel::{read_buffer, storage_init, uniform, Kernel, PassTimer};
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use rayorder_core::keys::{KeyParams, COS_THETA_EDGES, PHI_EDGE_COS, PHI_EDGE_SIN};
+use rayorder_core::layout::AoRay;
+
+/// The edge constants of the direction bins, from `rayorder_core::keys` (so
+/// both sides compare with the same f32 bits). Keep in sync with
+/// `shaders/shared/keys.wgsl` (`KeyEdges`): edge `i` (1..=15) at index `i - 1`,
+/// entry 15 unused.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct KeyEdges {
+    /// `cos(pi i / 16)`.
+    pub cos_theta: [f32; 16],
+    /// `cos(-pi + 2 pi i / 16)`.
+    pub phi_cos: [f32; 16],
+    /// `sin(-pi + 2 pi i / 16)`.
+    pub phi_sin: [f32; 16],
+}
+const _: () = assert!(std::mem::size_of::<KeyEdges>() == 192);
+
+impl KeyEdges {
+    /// The spec's 16-bin edges.
+    pub fn spec() -> Self {
+        let pad = |a: &[f32; 15]| {
+            let mut o = [0.0f32; 16];
+            o[..15].copy_from_slice(a);
+            o
+        };
+        KeyEdges { cos_theta: pad(&COS_THETA_EDGES), phi_cos: pad(&PHI_EDGE_COS), phi_sin: pad(&PHI_EDGE_SIN) }
+    }
+}
+
+/// The batch uniform. Keep in sync with `shaders/shared/keys.wgsl` (`KeyBatch`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct KeyBatch {
+    /// Rays in the batch.
+    pub count: u32,
+    /// The batch's first slot in the frame.
+    pub offset: u32,
+    /// Padding.
+    pub _pad: [u32; 2],
+}
+
+/// Rays per work group of `ray_aabb.wgsl` (256 threads x 16 rays).
+pub const AABB_TILE: u32 = 256 * 16;
+/// Work-group size of `keys.wgsl` (one ray per thread).
+pub const KEYS_WORKGROUP: u32 = 256;
+
+/// The order-preserving image of `+inf` (the identity of the minimum).
+const KEY_POS_INF: u32 = 0xff80_0000;
+/// The image of `-inf` (the identity of the maximum).
+const KEY_NEG_INF: u32 = 0x007f_ffff;
+
+/// Inverse of the shader's `float_key`.
+pub fn float_from_key(k: u32) -> f32 {
+    if k & 0x8000_0000 != 0 {
+        f32::from_bits(k ^ 0x8000_0000)
+    } else {
+        f32::from_bits(!k)
+    }
+}
+
+/// The shader's `float_key` (monotonic for non-NaN floats).
+pub fn float_key(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 != 0 {
+        !b
+    } else {
+        b ^ 0x8000_0000
+    }
+}
+
+fn check_rays(ctx: &GpuContext, rays: &wgpu::Buffer, count: u32) -> Result<(), GpuError> {
+    let bytes = count as u64 * std::mem::size_of::<AoRay>() as u64;
+    if bytes > rays.size() || bytes > ctx.max_binding_bytes() {
+        return Err(GpuError::Limits(format!(
+            "a batch of {count} rays ({bytes} bytes) exceeds its buffer ({}) or the binding limit ({})",
+            rays.size(),
+            ctx.max_binding_bytes()
+        )));
+    }
+    Ok(())
+}
+
+fn check_slots(buffer: &wgpu::Buffer, end: u64, what: &str) -> Result<(), GpuError> {
+    if end * 4 > buffer.size() {
+        return Err(GpuError::Limits(format!("{what}: slots up to {end} do not fit a {}-byte buffer", buffer.size())));
+    }
+    Ok(())
+}
+
+/// The ray-AABB reduction (`ray_aabb.wgsl`).
+pub struct RayAabb {
+    reduce: Kernel,
+    reset: Kernel,
+}
+
+impl RayAabb {
+    /// Compiles the pass.
+    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
+        Ok(RayAabb { reduce: Kernel::new(ctx, "ray_aabb.wgsl", "reduce")?, reset: Kernel::new(ctx, "ray_aabb.wgsl", "reset")? })
+    }
+
+    /// A 6 x `u32` accumulator holding the empty box (the identities).
+    pub fn new_buffer(ctx: &GpuContext) -> wgpu::Buffer {
+        let init = [KEY_POS_INF, KEY_POS_INF, KEY_POS_INF, KEY_NEG_INF, KEY_NEG_INF, KEY_NEG_INF];
+        storage_init(ctx, "ray aabb", &init)
+    }
+
+    /// Records a reset of `aabb` to the empty box (timer label `ray_aabb_reset`).
+    pub fn record_reset(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, rays: &wgpu::Buffer, aabb: &wgpu::Buffer) {
+        let u = uniform(ctx, "aabb batch", &KeyBatch::default());
+        let bind = self.reset.bind(ctx, &[&u, rays, aabb]);
+        timer.pass("ray_aabb_reset", 1, |pass| self.reset.dispatch(pass, &bind, 1));
+    }
+
+    /// Records the reduction of the origins of `rays[0..count]` into `aabb`
+    /// (accumulating: call once per batch). Timer label `ray_aabb`.
+    pub fn record(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        rays: &wgpu::Buffer,
+        count: u32,
+        aabb: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
+        check_rays(ctx, rays, count)?;
+        if count == 0 {
+            return Ok(());
+        }
+        let u = uniform(ctx, "aabb batch", &KeyBatch { count, offset: 0, _pad: [0; 2] });
+        let bind = self.reduce.bind(ctx, &[&u, rays, aabb]);
+        timer.pass("ray_aabb", count as u64, |pass| self.reduce.dispatch(pass, &bind, count.div_ceil(AABB_TILE)));
+        Ok(())
+    }
+
+    /// Decodes the 6 accumulator words into `(min, max)` (the empty box is
+    /// `(+inf, -inf)`, as [`rayorder_core::keys::ray_aabb`] gives).
+    pub fn decode(raw: &[u32]) -> (Vec3, Vec3) {
+        let f = |i: usize| float_from_key(raw[i]);
+        (Vec3::new(f(0), f(1), f(2)), Vec3::new(f(3), f(4), f(5)))
+    }
+
+    /// The one readback of the key pipeline: waits for the submitted work,
+    /// reads `aabb` (24 bytes) and returns `(min, max)`. The caller must
+    /// have submitted the recorded reductions (e.g. [`PassTimer::finish`]).
+    pub fn read(ctx: &GpuContext, aabb: &wgpu::Buffer) -> Result<(Vec3, Vec3), GpuError> {
+        let raw: Vec<u32> = read_buffer(ctx, aabb, 6)?;
+        Ok(Self::decode(&raw))
+    }
+
+    /// [`RayAabb::read`] then
+    /// [`KeyParams::from_aabb`](rayorder_core::keys::KeyParams::from_aabb).
+    pub fn read_params(ctx: &GpuContext, aabb: &wgpu::Buffer) -> Result<KeyParams, GpuError> {
+        let (min, max) = Self::read(ctx, aabb)?;
+        Ok(KeyParams::from_aabb(min, max))
+    }
+}
+
+/// The key passes (`keys.wgsl`).
+pub struct Keys {
+    hash32: Kernel,
+    hash192: Kernel,
+    edges: wgpu::Buffer,
+}
+
+impl Keys {
+    /// Compiles the passes and uploads the edge constants.
+    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
+        Ok(Keys {
+            hash32: Kernel::new(ctx, "keys.wgsl", "hash32")?,
+            hash192: Kernel::new(ctx, "keys.wgsl", "hash192")?,
+            edges: uniform(ctx, "key edges", &KeyEdges::spec()),
+        })
+    }
+
+    /// Records the 32-bit keys of `rays[0..count]`: `keys[offset + i]` and
+    /// `values[offset + i] = offset + i`. Timer label `keys_hash32`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_hash32(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        params: &KeyParams,
+        rays: &wgpu::Buffer,
+        count: u32,
+        offset: u32,
+        keys: &wgpu::Buffer,
+        values: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
+        check_rays(ctx, rays, count)?;
+        let end = offset as u64 + count as u64;
+        check_slots(keys, end, "keys")?;
+        check_slots(values, end, "values")?;
+        if count == 0 {
+            return Ok(());
+        }
+        let p = uniform(ctx, "key params", params);
+        let b = uniform(ctx, "key batch", &KeyBatch { count, offset, _pad: [0; 2] });
+        let bind = self.hash32.bind(ctx, &[&p, &self.edges, &b, rays, keys, values]);
+        timer.pass("keys_hash32", count as u64, |pass| {
+            self.hash32.dispatch(pass, &bind, count.div_ceil(KEYS_WORKGROUP))
+        });
+        Ok(())
+    }
+
+    /// Records the 192-bit keys of `rays[0..count]` into the six word
+    /// buffers (`words[w][offset + i]`, word 0 least significant) and
+    /// `values[offset + i] = offset + i`. Timer label `keys_hash192`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_hash192(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        params: &KeyParams,
+        rays: &wgpu::Buffer,
+        count: u32,
+        offset: u32,
+        words: [&wgpu::Buffer; 6],
+        values: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
+        check_rays(ctx, rays, count)?;
+        let end = offset as u64 + count as u64;
+        for w in words {
+            check_slots(w, end, "key words")?;
+        }
+        check_slots(values, end, "values")?;
+        if count == 0 {
+            return Ok(());
+        }
+        let p = uniform(ctx, "key params", params);
+        let b = uniform(ctx, "key batch", &KeyBatch { count, offset, _pad: [0; 2] });
+        let bind = self.hash192.bind(
+            ctx,
+            &[&p, &self.edges, &b, rays, words[0], values, words[1], words[2], words[3], words[4], words[5]],
+        );
+        timer.pass("keys_hash192", count as u64, |pass| {
+            self.hash192.dispatch(pass, &bind, count.div_ceil(KEYS_WORKGROUP))
+        });
+        Ok(())
+    }
+}

@@ -1,0 +1,308 @@
+//! The trace passes: `closest_hit` for primary rays (spec section 2) and
+//! `any_hit` for AO rays (spec section 4), over the flat BVH layout of
+//! [`rayorder_core::bvh`] uploaded as a [`GpuBvh`]. CPU twins:
+//! [`rayorder_core::passes::closest_hit`] and
+//! [`rayorder_core::passes::any_hit`]; both WGSL passes follow
+//! `rayorder_core::bvh`'s traversal step for step (`shaders/shared/bvh.wgsl`),
+//! so results agree bit for bit except where the driver contracts a
+//! multiply-add differently (spec section 5a).
+//!
+//! Bindings of both passes: 0 nodes, 1 triangles, 2 [`TraceParams`],
+//! 3 rays, 4 output, and for `any_hit`'s `grid_3d` 5 `hit_of_pixel`.
+
+use crate::context::{GpuContext, GpuError};
+use crate::kernel::{storage_init, uniform, Kernel, PassTimer, MAX_GROUPS_PER_DIM};
+use bytemuck::{Pod, Zeroable};
+use rayorder_core::bvh::{BvhNode, BvhTriangle, STACK_SIZE};
+use rayorder_core::layout::{AoRay, PrimaryHit};
+
+/// The uniform of the trace passes. Keep in sync with
+/// `shaders/shared/bvh.wgsl` (`TraceParams`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct TraceParams {
+    /// Rays of a 1-D dispatch (`closest_hit`, `any_hit:linear`).
+    pub count: u32,
+    /// Image width (`grid_3d`).
+    pub width: u32,
+    /// Image height (`grid_3d`).
+    pub height: u32,
+    /// Hit pixels of the frame (`grid_3d`): the batch's slot stride per sample.
+    pub hit_count: u32,
+    /// First sample of the batch (`grid_3d`).
+    pub k0: u32,
+    /// Samples in the batch (`grid_3d`).
+    pub k_count: u32,
+    /// Padding.
+    pub _pad0: u32,
+    /// Padding.
+    pub _pad1: u32,
+}
+const _: () = assert!(std::mem::size_of::<TraceParams>() == 32);
+
+/// A BVH on the device: the node and triangle buffers of the trace passes
+/// (bindings 0 and 1), uploaded from a [`rayorder_accel::Bvh`], whose
+/// layout `rayorder_core::bvh::validate` has checked (indices in range, a
+/// tree, at most [`STACK_SIZE`] deep, which the shaders' fixed stack
+/// relies on).
+pub struct GpuBvh {
+    nodes: wgpu::Buffer,
+    triangles: wgpu::Buffer,
+    node_count: usize,
+    triangle_count: usize,
+    max_depth: u32,
+}
+
+impl GpuBvh {
+    /// Uploads `bvh`. Fails with [`GpuError::Limits`] when the node or the
+    /// triangle buffer is larger than the device's largest storage binding.
+    pub fn upload(ctx: &GpuContext, bvh: &rayorder_accel::Bvh) -> Result<GpuBvh, GpuError> {
+        let max = ctx.max_binding_bytes();
+        let check = |what: &str, count: usize, size: usize| {
+            let bytes = count as u64 * size as u64;
+            if bytes > max {
+                Err(GpuError::Limits(format!(
+                    "the BVH's {what} buffer is {bytes} bytes ({count} x {size} B), more than the device's largest \
+                     storage binding of {max} bytes"
+                )))
+            } else {
+                Ok(())
+            }
+        };
+        check("node", bvh.nodes().len(), std::mem::size_of::<BvhNode>())?;
+        check("triangle", bvh.triangles().len(), std::mem::size_of::<BvhTriangle>())?;
+        let depth = bvh.stats().max_depth;
+        if depth as usize > STACK_SIZE {
+            // Unreachable for a built Bvh (validated); kept so the shaders' stack bound is checked here too.
+            return Err(GpuError::Limits(format!(
+                "the BVH is {depth} deep, more than the trace stack of {STACK_SIZE}"
+            )));
+        }
+        Ok(GpuBvh {
+            nodes: storage_init(ctx, "bvh nodes", bvh.nodes()),
+            triangles: storage_init(ctx, "bvh triangles", bvh.triangles()),
+            node_count: bvh.nodes().len(),
+            triangle_count: bvh.triangles().len(),
+            max_depth: depth,
+        })
+    }
+
+    /// The node buffer ([`BvhNode`]s; binding 0).
+    pub fn nodes(&self) -> &wgpu::Buffer {
+        &self.nodes
+    }
+
+    /// The triangle buffer ([`BvhTriangle`]s in leaf order; binding 1).
+    pub fn triangles(&self) -> &wgpu::Buffer {
+        &self.triangles
+    }
+
+    /// Number of nodes.
+    pub fn node_count(&self) -> usize {
+        self.node_count
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangle_count
+    }
+
+    /// Depth of the deepest node (root = 1).
+    pub fn max_depth(&self) -> u32 {
+        self.max_depth
+    }
+}
+
+/// Checks that `buffer` holds `count` records of `size` bytes.
+fn check_len(what: &str, buffer: &wgpu::Buffer, count: u64, size: usize) -> Result<(), GpuError> {
+    let need = count * size as u64;
+    if buffer.size() < need {
+        return Err(GpuError::Limits(format!(
+            "{what} buffer of {} bytes is too small for {count} records of {size} B ({need} bytes)",
+            buffer.size()
+        )));
+    }
+    Ok(())
+}
+
+/// The compiled `closest_hit` pass (`shaders/closest_hit.wgsl`).
+pub struct ClosestHit {
+    kernel: Kernel,
+}
+
+impl ClosestHit {
+    /// Work-group size of `closest_hit.wgsl`.
+    pub const WORKGROUP: u32 = 128;
+
+    /// Compiles the pass.
+    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
+        Ok(ClosestHit { kernel: Kernel::new(ctx, "closest_hit.wgsl", "main")? })
+    }
+
+    /// Records the pass (timer label `"closest_hit"`): for `i < count`,
+    /// `hits[i]` = the closest hit of `rays[i]` ([`AoRay`]s; their
+    /// `t_max` is ignored, the interval is `(0, inf)`) as a
+    /// [`PrimaryHit`] with the triangle's original index, or
+    /// [`PrimaryHit::NONE`]. `nodes` and `tris` are a [`GpuBvh`]'s buffers.
+    /// Fails when `rays` or `hits` is smaller than `count` records.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        nodes: &wgpu::Buffer,
+        tris: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+        count: u32,
+        hits: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
+        check_len("closest_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
+        check_len("closest_hit: hits", hits, count as u64, std::mem::size_of::<PrimaryHit>())?;
+        let params = uniform(ctx, "closest_hit params", &TraceParams { count, ..Default::default() });
+        let bind = self.kernel.bind(ctx, &[nodes, tris, &params, rays, hits]);
+        timer.pass("closest_hit", count as u64, |pass| {
+            self.kernel.dispatch(pass, &bind, count.div_ceil(Self::WORKGROUP))
+        });
+        Ok(())
+    }
+}
+
+/// The compiled `any_hit` pass (`shaders/any_hit.wgsl`): AO visibility,
+/// `occluded[slot] = 1` when the ray hits a triangle (either face) inside
+/// `(0, t_max]`, and for a ray with `t_max = 0` (a sample below the
+/// surface, counted occluded without traversal; spec section 4).
+pub struct AnyHit {
+    linear: Kernel,
+    grid: Kernel,
+    counted: Kernel,
+    workgroup: u32,
+}
+
+impl AnyHit {
+    /// The `static-1d` work-group size (spec section 7, the paper's 128).
+    pub const WORKGROUP: u32 = 128;
+    /// Work group of `grid_3d` (spec section 7: 8 x 16 x 1).
+    pub const GRID_WORKGROUP: [u32; 3] = [8, 16, 1];
+
+    /// Compiles the pass with 1-D work groups of [`AnyHit::WORKGROUP`].
+    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
+        Self::with_workgroup_size(ctx, Self::WORKGROUP)
+    }
+
+    /// Compiles the pass with 1-D work groups of `size` threads for
+    /// `linear` and `linear_counted` (the WGSL override `WORKGROUP_SIZE`),
+    /// for the paper's Figure 3 sweep (trace time against work-group size,
+    /// 32 to 512). Fails when the device allows no such work group.
+    pub fn with_workgroup_size(ctx: &GpuContext, size: u32) -> Result<Self, GpuError> {
+        let max = ctx.limits.max_compute_invocations_per_workgroup.min(ctx.limits.max_compute_workgroup_size_x);
+        if size == 0 || size > max {
+            return Err(GpuError::Limits(format!("any_hit: work-group size {size} is outside 1..={max}")));
+        }
+        let constants = [("WORKGROUP_SIZE", size as f64)];
+        Ok(AnyHit {
+            linear: Kernel::with_constants(ctx, "any_hit.wgsl", "linear", &constants)?,
+            grid: Kernel::new(ctx, "any_hit.wgsl", "grid_3d")?,
+            counted: Kernel::with_constants(ctx, "any_hit.wgsl", "linear_counted", &constants)?,
+            workgroup: size,
+        })
+    }
+
+    /// The 1-D work-group size of `linear`.
+    pub fn workgroup_size(&self) -> u32 {
+        self.workgroup
+    }
+
+    /// Records `linear` (timer label `"any_hit"`; the `static-1d` dispatch
+    /// when `rays` are in slot order): `occluded[i]` (a `u32`, 1 =
+    /// occluded) for `rays[i]`, `i < count`. Fails when `rays` or
+    /// `occluded` is smaller than `count` records.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_linear(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        nodes: &wgpu::Buffer,
+        tris: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+        count: u32,
+        occluded: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
+        check_len("any_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
+        check_len("any_hit: occluded", occluded, count as u64, 4)?;
+        let params = uniform(ctx, "any_hit params", &TraceParams { count, ..Default::default() });
+        let bind = self.linear.bind(ctx, &[nodes, tris, &params, rays, occluded]);
+        timer.pass("any_hit", count as u64, |pass| self.linear.dispatch(pass, &bind, count.div_ceil(self.workgroup)));
+        Ok(())
+    }
+
+    /// [`AnyHit::record_linear`] that also writes `node_visits[i]`, the
+    /// nodes fetched for `rays[i]` (0 for a ray not traced), exactly as
+    /// [`rayorder_core::bvh::any_hit_counted`] counts them (paper section
+    /// 4: the traversal work a ray order saves). Timer label `"any_hit"`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_linear_counted(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        nodes: &wgpu::Buffer,
+        tris: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+        count: u32,
+        occluded: &wgpu::Buffer,
+        node_visits: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
+        check_len("any_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
+        check_len("any_hit: occluded", occluded, count as u64, 4)?;
+        check_len("any_hit: node_visits", node_visits, count as u64, 4)?;
+        let params = uniform(ctx, "any_hit params", &TraceParams { count, ..Default::default() });
+        let bind = self.counted.bind(ctx, &[nodes, tris, &params, rays, occluded, node_visits]);
+        timer.pass("any_hit", count as u64, |pass| self.counted.dispatch(pass, &bind, count.div_ceil(self.workgroup)));
+        Ok(())
+    }
+
+    /// Records `grid_3d` (timer label `"any_hit"`), the paper's
+    /// `static-3d` dispatch (spec section 7): work groups of 8 x 16 x 1
+    /// over `(x, y, k_local)`, `x < width`, `y < height`, `k_local <
+    /// k_count`, for a batch holding samples `k0 .. k0 + k_count`. Thread
+    /// `(x, y, k_local)` reads `h = hit_of_pixel[y * width + x]`
+    /// (`u32::MAX`: background, nothing to do) and writes
+    /// `occluded[k_local * hit_count + h]` for `rays[k_local * hit_count + h]`.
+    /// Slots of background pixels are not written. Fails when a buffer is
+    /// too small or the grid exceeds 65,535 work groups in a dimension.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_grid_3d(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        nodes: &wgpu::Buffer,
+        tris: &wgpu::Buffer,
+        hit_of_pixel: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+        occluded: &wgpu::Buffer,
+        width: u32,
+        height: u32,
+        hit_count: u32,
+        k0: u32,
+        k_count: u32,
+    ) -> Result<(), GpuError> {
+        let slots = hit_count as u64 * k_count as u64;
+        check_len("any_hit: hit_of_pixel", hit_of_pixel, width as u64 * height as u64, 4)?;
+        check_len("any_hit: rays", rays, slots, std::mem::size_of::<AoRay>())?;
+        check_len("any_hit: occluded", occluded, slots, 4)?;
+        let [gx, gy, _] = Self::GRID_WORKGROUP;
+        let groups = [width.div_ceil(gx), height.div_ceil(gy), k_count];
+        if groups.iter().any(|&g| g > MAX_GROUPS_PER_DIM) {
+            return Err(GpuError::Limits(format!(
+                "any_hit: a static-3d grid of {groups:?} work groups exceeds {MAX_GROUPS_PER_DIM} per dimension"
+            )));
+        }
+        let params = uniform(
+            ctx,
+            "any_hit params",
+            &TraceParams { count: 0, width, height, hit_count, k0, k_count, ..Default::default() },
+        );
+        let bind = self.grid.bind(ctx, &[nodes, tris, &params, rays, occluded, hit_of_pixel]);
+        timer.pass("any_hit", slots, |pass| self.grid.dispatch_3d(pass, &bind, groups));
+        Ok(())
+    }
+}
