@@ -142,6 +142,8 @@ fn hash192(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: v
     if (i >= batch.count) {
         return;
     }
+    // The edges are bound (one layout for both entries) but unused here.
+    _ = edges.cos_theta[0].x;
     let r = rays[i];
     let t = translate(r.origin);
     let d = r.dir;

@@ -56,17 +56,3 @@ fn reduce(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: ve
         atomicMax(&aabb[li], atomicLoad(&wg_box[li]));
     }
 }
-
-// Bindings 0..2 as `reduce` (batch and rays unused but bound): writes the
-// identities key(+inf) x 3, key(-inf) x 3.
-@compute @workgroup_size(1)
-fn reset() {
-    if (batch.count == 0xffffffffu) {
-        // Never: keeps `rays` statically used so both entries share a layout.
-        rays[0].hit = 0u;
-    }
-    for (var a = 0u; a < 3u; a++) {
-        atomicStore(&aabb[a], 0xff800000u);
-        atomicStore(&aabb[a + 3u], 0x007fffffu);
-    }
-}

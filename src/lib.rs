@@ -9,10 +9,12 @@
 //!   keys, scans, RLE, sorts, orders) and the CPU twins of the passes;
 //! - [`scene`]: the [`scene::Scene`] type, OBJ/PLY/glTF loaders, built-in scenes;
 //! - [`accel`]: the BVH (built with obvhs) in its GPU-ready layout;
-//! - [`render`]: the CPU reference frame renderer.
+//! - [`render`]: the CPU reference frame renderer;
+//! - [`gpu`]: the staged pipeline as WGSL compute passes on wgpu.
 
 pub use rayorder_accel as accel;
 pub use rayorder_core as core;
+pub use rayorder_gpu as gpu;
 pub use rayorder_render as render;
 pub use rayorder_scene as scene;
 

@@ -1,6 +1,6 @@
 // Sampling and the AO ray frame (spec sections 3 and 4). Mirrors
 // `crates/core/src/sampling.rs` operation for operation (same operand
-// order, same constants as exact bit patterns), and `ao_ray` mirrors
+// order, same constants as exact hex literals), and `ao_ray` mirrors
 // `rayorder_core::passes::ao_ray`. Passes that call `ao_ray` must also
 // require `shared/rays.wgsl` (AoParams, HitPoint, AoRay), listed before
 // this file.
@@ -10,9 +10,9 @@
 // and GPU use the same bits.
 
 // 2^-32 exactly.
-const INV_2_32: f32 = bitcast<f32>(0x2f800000u);
+const INV_2_32: f32 = 0x1p-32f;
 // 2 * pi as f32 (= 2 * f32(pi), exactly, as the CPU computes it).
-const TWO_PI: f32 = bitcast<f32>(0x40c90fdbu);
+const TWO_PI: f32 = 0x1.921fb6p2f;
 // Wächter-Binder constants: origin 1/32, float scale 1/65536, int scale 256.
 const OFFSET_ORIGIN: f32 = 0.03125;
 const OFFSET_FLOAT_SCALE: f32 = 1.52587890625e-05;

@@ -6,6 +6,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use rayorder_core::camera::Camera;
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_gpu::{GpuContext, GpuRenderer};
 use rayorder_render::{output, Renderer};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,6 +29,8 @@ enum Command {
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 enum Backend {
+    /// The staged WGSL pipeline on wgpu (lavapipe where there is no GPU).
+    Gpu,
     /// The CPU reference renderer.
     Cpu,
 }
@@ -77,7 +80,7 @@ struct RenderArgs {
     #[arg(long, default_value = "radix")]
     sort: SortAlgorithm,
     /// Where the frame runs.
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
     /// Write the AO term as a one-channel (Y) float EXR.
     #[arg(long)]
@@ -149,11 +152,14 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     settings.validate()?;
     camera.basis(args.width, args.height).context("invalid camera")?;
-    if args.backend != Backend::Cpu {
-        bail!("only --backend cpu exists so far");
-    }
-    let renderer = Renderer::new(&scene)?;
-    let frame = renderer.render(&camera, &settings)?;
+    let frame = match args.backend {
+        Backend::Cpu => Renderer::new(&scene)?.render(&camera, &settings)?,
+        Backend::Gpu => {
+            let ctx = GpuContext::new()?;
+            eprintln!("adapter: {}", ctx.adapter_description());
+            GpuRenderer::new(&ctx, &scene)?.render(&camera, &settings)?
+        }
+    };
     let r = &frame.report;
     eprintln!(
         "{}: {} triangles, {}x{} x {} spp, order {} ({}), {} hit pixels, {} AO rays",

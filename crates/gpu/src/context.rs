@@ -32,6 +32,15 @@ pub enum GpuError {
     /// A frame needs more than the device allows.
     #[error("{0}")]
     Limits(String),
+    /// The frame settings are outside the stated limits.
+    #[error(transparent)]
+    Settings(#[from] rayorder_core::settings::SettingsError),
+    /// The camera cannot produce rays.
+    #[error(transparent)]
+    Camera(#[from] rayorder_core::camera::CameraError),
+    /// The BVH could not be built.
+    #[error(transparent)]
+    Accel(#[from] rayorder_accel::AccelError),
 }
 
 /// The optional features found on the adapter and enabled on the device.
@@ -125,7 +134,7 @@ impl GpuContext {
 
     /// The largest storage binding in bytes.
     pub fn max_binding_bytes(&self) -> u64 {
-        (self.limits.max_storage_buffer_binding_size as u64).min(self.limits.max_buffer_size)
+        self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
     }
 
     /// Waits for all submitted work, turning a lost device into an error.

@@ -8,6 +8,8 @@
 pub mod context;
 pub mod kernel;
 pub mod passes;
+pub mod pipeline;
 pub mod shader;
 
 pub use context::{GpuContext, GpuError, GpuFeatures};
+pub use pipeline::GpuRenderer;

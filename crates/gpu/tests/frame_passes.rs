@@ -4,6 +4,7 @@
 //! relies on zeroed memory. Integer outputs must be equal; float outputs
 //! are held to the tolerances stated at each comparison.
 
+use bytemuck::Pod;
 use glam::Vec3;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
 use rayorder_core::passes;
@@ -14,7 +15,7 @@ use rayorder_gpu::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRay
 use rayorder_gpu::passes::scan::ExclusiveScan;
 
 /// Item counts around the work group (256), and a large one.
-const SIZES: &[usize] = &[0, 1, 255, 256, 257, 1 << 20 | 3];
+const SIZES: &[usize] = &[0, 1, 255, 256, 257, (1 << 20) + 3];
 
 /// A small seeded generator (splitmix64).
 struct Rng(u64);
@@ -31,7 +32,7 @@ impl Rng {
         (self.next() >> 32) as u32
     }
     fn below(&mut self, n: u32) -> u32 {
-        ((self.next() >> 32) * n as u64 >> 32) as u32
+        (((self.next() >> 32) * n as u64) >> 32) as u32
     }
     fn f32(&mut self) -> f32 {
         (self.next() >> 40) as f32 / (1u64 << 24) as f32
@@ -54,9 +55,19 @@ fn bytes<T>(n: usize) -> u64 {
     (n * std::mem::size_of::<T>()) as u64
 }
 
-/// An output buffer of `n` items of `T`, filled with noise.
+/// A buffer holding `data`, padded to at least one item (a binding of an
+/// array of `T` must hold one).
+fn init<T: Pod + Default>(ctx: &GpuContext, label: &str, data: &[T]) -> wgpu::Buffer {
+    if data.is_empty() {
+        storage_init(ctx, label, &[T::default()])
+    } else {
+        storage_init(ctx, label, data)
+    }
+}
+
+/// An output buffer of `n` items of `T` (at least one), filled with noise.
 fn noisy<T>(ctx: &GpuContext, label: &str, n: usize, seed: u32) -> wgpu::Buffer {
-    let b = storage(ctx, label, bytes::<T>(n));
+    let b = storage(ctx, label, bytes::<T>(n.max(1)));
     fill_noise(ctx, &b, seed);
     b
 }
@@ -90,7 +101,7 @@ fn compact_hits_matches_the_cpu_twin() {
     let mut rng = Rng(1);
     for &n in SIZES {
         let hits = random_hits(&mut rng, n);
-        let hits_buf = storage_init(&ctx, "hits", &hits);
+        let hits_buf = init(&ctx, "hits", &hits);
         let flags = noisy::<u32>(&ctx, "flags", n, 1);
         let total = noisy::<u32>(&ctx, "total", 1, 2);
         let hit_pixels = noisy::<u32>(&ctx, "hit_pixels", n, 3);
@@ -114,14 +125,14 @@ fn compact_hits_matches_the_cpu_twin() {
 }
 
 /// Triangles with and without normals, random corners (some far from the
-/// origin), some with corner normals that cancel (the `ng` fallback).
+/// origin), some with zero corner normals (the `ng` fallback).
 fn random_surface(rng: &mut Rng, n: usize) -> Vec<SurfaceTriangle> {
     (0..n)
         .map(|i| {
             let c = Vec3::new(rng.range(-50.0, 50.0), rng.range(-50.0, 50.0), rng.range(-50.0, 50.0));
             let v = |rng: &mut Rng| (c + rng.unit() * rng.range(0.1, 3.0)).to_array();
             let (n0, n1, n2) = (rng.unit(), rng.unit(), rng.unit());
-            let (n0, n1, n2) = if i % 7 == 0 { (n0, -n0, n2 * 0.0) } else { (n0, n1, n2) };
+            let (n0, n1, n2) = if i % 7 == 0 { (n0 * 0.0, n1 * 0.0, n2 * 0.0) } else { (n0, n1, n2) };
             SurfaceTriangle {
                 v0: v(rng),
                 material: rng.below(5),
@@ -143,7 +154,7 @@ fn hit_points_match_the_cpu_twin() {
     let pass = HitPoints::new(&ctx).unwrap();
     let mut rng = Rng(2);
     let surface = random_surface(&mut rng, 999);
-    let surface_buf = storage_init(&ctx, "surface", &surface);
+    let surface_buf = init(&ctx, "surface", &surface);
     for &count in SIZES {
         // Twice as many pixels as hits; the hit pixels a random sorted subset.
         let pixels = 2 * count + 1;
@@ -164,9 +175,9 @@ fn hit_points_match_the_cpu_twin() {
             &ctx,
             &mut timer,
             &surface_buf,
-            &storage_init(&ctx, "hits", &hits),
-            &storage_init(&ctx, "rays", &rays),
-            &storage_init(&ctx, "hit_pixels", &hit_pixels),
+            &init(&ctx, "hits", &hits),
+            &init(&ctx, "rays", &rays),
+            &init(&ctx, "hit_pixels", &hit_pixels),
             &points,
             count as u32,
         );
@@ -250,12 +261,12 @@ fn ao_ray_gen_slot_major_matches_the_cpu_twin() {
     let mut rng = Rng(3);
     for spp in [1u32, 3, 16] {
         let halton = halton_table(spp);
-        let halton_buf = storage_init(&ctx, "halton", &halton);
+        let halton_buf = init(&ctx, "halton", &halton);
         for scramble in [false, true] {
             for &slots in SIZES {
-                let hits = slots.div_ceil(spp as usize) + 1;
+                let hits = slots.div_ceil(spp as usize) + 2;
                 let points = random_points(&mut rng, hits);
-                let points_buf = storage_init(&ctx, "points", &points);
+                let points_buf = init(&ctx, "points", &points);
                 let params = AoParams { spp, scramble: scramble as u32, radius: 2.5, hit_count: hits as u32 };
                 // The whole frame against `ao_ray_gen`, and a batch from an offset.
                 let mut all = vec![AoRay::default(); hits * spp as usize];
@@ -294,10 +305,10 @@ fn ao_ray_gen_k_major_matches_the_cpu_twin() {
     let mut rng = Rng(4);
     let spp = 16u32;
     let halton = halton_table(spp);
-    let halton_buf = storage_init(&ctx, "halton", &halton);
+    let halton_buf = init(&ctx, "halton", &halton);
     for &hits in &[1usize, 255, 256, 257, 70_001] {
         let points = random_points(&mut rng, hits);
-        let points_buf = storage_init(&ctx, "points", &points);
+        let points_buf = init(&ctx, "points", &points);
         for (k0, k_count) in [(0u32, 1u32), (0, 16), (5, 3), (15, 1)] {
             let params = AoParams { spp, scramble: 1, radius: 1.0, hit_count: hits as u32 };
             let n = hits * k_count as usize;
@@ -327,7 +338,7 @@ fn gather_rays_matches_the_cpu_twin_and_the_gather_of_ao_ray_gen() {
     let mut rng = Rng(5);
     let spp = 8u32;
     let halton = halton_table(spp);
-    let halton_buf = storage_init(&ctx, "halton", &halton);
+    let halton_buf = init(&ctx, "halton", &halton);
     for &slots in SIZES {
         let hits = slots.div_ceil(spp as usize).max(1);
         let points = random_points(&mut rng, hits);
@@ -347,8 +358,8 @@ fn gather_rays_matches_the_cpu_twin_and_the_gather_of_ao_ray_gen() {
         passes::gather_rays(&params, 0, &halton, &points, &perm, &mut twin);
         assert_eq!(twin, gathered, "slots={slots}: gather_rays twin vs order::gather");
 
-        let points_buf = storage_init(&ctx, "points", &points);
-        let perm_buf = storage_init(&ctx, "perm", &perm);
+        let points_buf = init(&ctx, "points", &points);
+        let perm_buf = init(&ctx, "perm", &perm);
         // Batches of the sorted order, the last one short.
         let batch = (slots / 3).max(1);
         let mut first = 0;
@@ -394,8 +405,8 @@ fn ao_accumulate_matches_the_cpu_twin() {
             })
             .collect();
         let occluded: Vec<u32> = rays.iter().map(|r| if r.is_cast() { rng.below(2) } else { 1 }).collect();
-        let rays_buf = storage_init(&ctx, "rays", &rays);
-        let occ_buf = storage_init(&ctx, "occluded", &occluded);
+        let rays_buf = init(&ctx, "rays", &rays);
+        let occ_buf = init(&ctx, "occluded", &occluded);
         let visible = noisy::<u32>(&ctx, "visible", hits, 9);
         let counters = noisy::<u32>(&ctx, "counters", 4, 10);
         // One batch, and the same rays in two batches added up.
@@ -408,8 +419,8 @@ fn ao_accumulate_matches_the_cpu_twin() {
                 let (r0, r1) = rays.split_at(split);
                 let (o0, o1) = occluded.split_at(split);
                 for (r, o) in [(r0, o0), (r1, o1)] {
-                    let rb = storage_init(&ctx, "rays", r);
-                    let ob = storage_init(&ctx, "occluded", o);
+                    let rb = init(&ctx, "rays", r);
+                    let ob = init(&ctx, "occluded", o);
                     pass.record(&ctx, &mut timer, &rb, &ob, &visible, &counters, r.len() as u32);
                 }
             }
@@ -431,7 +442,7 @@ fn shade_matches_the_cpu_twin_bit_for_bit() {
     let mut rng = Rng(7);
     let albedo: Vec<[f32; 3]> = (0..4).map(|_| [rng.f32(), rng.f32(), rng.f32()]).collect();
     let albedo4: Vec<[f32; 4]> = albedo.iter().map(|a| [a[0], a[1], a[2], 0.0]).collect();
-    let albedo_buf = storage_init(&ctx, "albedo", &albedo4);
+    let albedo_buf = init(&ctx, "albedo", &albedo4);
     for spp in [0u32, 1, 3, 8, 7, 4096] {
         for &pixels in SIZES {
             let hits = random_hits(&mut rng, pixels);
@@ -455,9 +466,9 @@ fn shade_matches_the_cpu_twin_bit_for_bit() {
                 &mut timer,
                 &inputs,
                 &albedo_buf,
-                &storage_init(&ctx, "points", &points),
-                &storage_init(&ctx, "visible", &visible),
-                &storage_init(&ctx, "hit_of_pixel", &hit_of_pixel),
+                &init(&ctx, "points", &points),
+                &init(&ctx, "visible", &visible),
+                &init(&ctx, "hit_of_pixel", &hit_of_pixel),
                 &ao,
                 &rgb,
             );

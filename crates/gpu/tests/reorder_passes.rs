@@ -3,12 +3,21 @@
 //! are seeded; output buffers are filled with noise first; every integer
 //! output must equal the twin's.
 
+use rayorder_core::csd::compress_sort_decompress;
 use rayorder_core::keys::{keys_hash192, keys_hash32, ray_aabb, KeyParams};
 use rayorder_core::layout::AoRay;
+use rayorder_core::order::{hash192_order, hash32_order};
+use rayorder_core::rle::{rle_compress, rle_head_flags};
 use rayorder_core::scan::{exclusive_scan, inclusive_segmented_scan, MARKER};
+use rayorder_core::settings::SortAlgorithm;
+use rayorder_core::sort::{radix_sort_pairs192, radix_sort_pairs32};
 use rayorder_gpu::context::test_context;
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
+use rayorder_gpu::passes::bitonic::{BitonicSort, LOCAL_TILE};
 use rayorder_gpu::passes::keys::{Keys, RayAabb, AABB_TILE, KEYS_WORKGROUP};
+use rayorder_gpu::passes::radix::{RadixSort, SPEC192_WORDS};
+use rayorder_gpu::passes::reorder::GpuReorder;
+use rayorder_gpu::passes::rle::{Rle, RleBuffers};
 use rayorder_gpu::passes::scan::{ExclusiveScan, SegmentedScan, TILE};
 
 /// A small xorshift generator (seeded, reproducible).
@@ -73,9 +82,8 @@ fn segmented_scan_matches_the_cpu_twin() {
         let mut rng = Rng::new(case as u64 + 100);
         // Sparse and dense segment starts, leading markers, values near u32::MAX (wrapping).
         let density = [2, 50, 5000][case % 3];
-        let input: Vec<u32> = (0..n)
-            .map(|_| if rng.below(density) == 0 { rng.next().min(MARKER - 1) } else { MARKER })
-            .collect();
+        let input: Vec<u32> =
+            (0..n).map(|_| if rng.below(density) == 0 { rng.next().min(MARKER - 1) } else { MARKER }).collect();
         let inp = storage_init(&ctx, "input", &input);
         let out = storage(&ctx, "output", n as u64 * 4);
         fill_noise(&ctx, &out, n);
@@ -121,7 +129,9 @@ fn test_rays(n: usize, seed: u64) -> Vec<AoRay> {
             let dir = if i % 7 == 3 {
                 special[(i / 7) % special.len()]
             } else {
-                glam::Vec3::new(f() * 2.0 - 1.0, f() * 2.0 - 1.0, f() * 2.0 - 1.0).normalize_or(glam::Vec3::Z).to_array()
+                glam::Vec3::new(f() * 2.0 - 1.0, f() * 2.0 - 1.0, f() * 2.0 - 1.0)
+                    .normalize_or(glam::Vec3::Z)
+                    .to_array()
             };
             AoRay { origin, t_max: if i % 5 == 0 { 0.0 } else { 1.0 }, dir, hit: i as u32 }
         })
@@ -143,7 +153,8 @@ fn ray_aabb_matches_the_cpu_twin() {
         let (a, b) = (upload_rays(&ctx, &rays[..half]), upload_rays(&ctx, &rays[half..]));
         let aabb = RayAabb::new_buffer(&ctx);
         let mut timer = PassTimer::new(&ctx);
-        pass.record_reset(&ctx, &mut timer, &a, &aabb);
+        fill_noise(&ctx, &aabb, n as u32);
+        pass.record_reset(&mut timer, &aabb);
         pass.record(&ctx, &mut timer, &a, half as u32, &aabb).unwrap();
         pass.record(&ctx, &mut timer, &b, (n - half) as u32, &aabb).unwrap();
         timer.finish().unwrap();
@@ -218,5 +229,260 @@ fn keys_match_the_cpu_twin() {
         let gw: Vec<Vec<u32>> = words.iter().map(|w| read_buffer(&ctx, w, n).unwrap()).collect();
         let differ192 = (0..n).filter(|&i| (0..6).any(|w| gw[w][i] != cpu192[i][w])).count();
         assert!(differ192 <= allowed_differences(n), "{differ192} of {n} 192-bit keys differ");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Sorts
+// ---------------------------------------------------------------------------
+
+/// Seeded keys: `kind` 0 full random, 1 few distinct values (many equal
+/// keys), 2 random low 12 bits only (constant upper digits).
+fn test_keys(n: usize, seed: u64, kind: usize) -> Vec<u32> {
+    let mut rng = Rng::new(seed);
+    (0..n)
+        .map(|_| match kind {
+            0 => rng.next(),
+            1 => rng.below(5).wrapping_mul(0x0101_0101),
+            _ => rng.below(4096),
+        })
+        .collect()
+}
+
+fn cpu_radix32(keys: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    let mut k = keys.to_vec();
+    let mut v: Vec<u32> = (0..keys.len() as u32).collect();
+    radix_sort_pairs32(&mut k, &mut v);
+    (k, v)
+}
+
+fn gpu_sort32(
+    ctx: &rayorder_gpu::GpuContext,
+    keys: &[u32],
+    sort: impl FnOnce(&mut PassTimer<'_>, &wgpu::Buffer, &wgpu::Buffer),
+) -> (Vec<u32>, Vec<u32>) {
+    let n = keys.len();
+    let kb = storage_init(ctx, "keys", keys);
+    let values: Vec<u32> = (0..n as u32).collect();
+    let vb = storage_init(ctx, "values", &values);
+    let mut timer = PassTimer::new(ctx);
+    sort(&mut timer, &kb, &vb);
+    timer.finish().unwrap();
+    (read_buffer(ctx, &kb, n).unwrap(), read_buffer(ctx, &vb, n).unwrap())
+}
+
+#[test]
+fn radix_sort32_matches_the_cpu_twin() {
+    let Some(ctx) = test_context() else { return };
+    let radix = RadixSort::new(&ctx).unwrap();
+    let t = radix.tile() as usize;
+    let sizes = [0, 1, 2, t - 1, t, t + 1, 100_003, (1 << 24) + 1];
+    for (case, &n) in sizes.iter().enumerate() {
+        for kind in 0..3 {
+            if n > 1 << 20 && kind != 0 {
+                continue;
+            }
+            let keys = test_keys(n, (case * 3 + kind) as u64, kind);
+            let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| radix.sort_pairs32(&ctx, timer, k, v, n as u32).unwrap());
+            let cpu = cpu_radix32(&keys);
+            assert!(gpu.1 == cpu.1, "radix permutation of {n} (kind {kind}) differs");
+            assert!(gpu.0 == cpu.0, "radix keys of {n} (kind {kind}) differ");
+        }
+    }
+}
+
+#[test]
+fn radix_sort32_past_65535_work_groups() {
+    let Some(ctx) = test_context() else { return };
+    // Tiles of 8 pairs: 65,537 work groups per dispatch.
+    let radix = RadixSort::with_run(&ctx, 1).unwrap();
+    let n = radix.tile() as usize * 65_536 + 1;
+    let keys = test_keys(n, 99, 0);
+    let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| radix.sort_pairs32(&ctx, timer, k, v, n as u32).unwrap());
+    assert!(gpu.1 == cpu_radix32(&keys).1, "radix permutation of {n} differs");
+}
+
+fn test_keys192(n: usize, seed: u64) -> Vec<[u32; 6]> {
+    let rays = test_rays(n, seed);
+    let params = KeyParams::from_rays(&rays);
+    let mut keys = vec![[0u32; 6]; n];
+    keys_hash192(&params, &rays, &mut keys);
+    // Many equal keys: repeat some.
+    for i in (0..n).step_by(3) {
+        keys[i] = keys[i / 7];
+    }
+    keys
+}
+
+fn upload_words(ctx: &rayorder_gpu::GpuContext, keys: &[[u32; 6]]) -> Vec<wgpu::Buffer> {
+    (0..6).map(|w| storage_init(ctx, "word", &keys.iter().map(|k| k[w]).collect::<Vec<u32>>())).collect()
+}
+
+fn words6(w: &[wgpu::Buffer]) -> [&wgpu::Buffer; 6] {
+    [&w[0], &w[1], &w[2], &w[3], &w[4], &w[5]]
+}
+
+#[test]
+fn radix_sort192_matches_the_cpu_twin() {
+    let Some(ctx) = test_context() else { return };
+    let radix = RadixSort::new(&ctx).unwrap();
+    let t = radix.tile() as usize;
+    for (case, &n) in [0, 1, t - 1, t + 1, 100_003].iter().enumerate() {
+        let keys = test_keys192(n, case as u64 + 5);
+        let words = upload_words(&ctx, &keys);
+        // Values: not the identity, to check the final gather.
+        let values: Vec<u32> = (0..n as u32).map(|i| i ^ 0x5555).collect();
+        let vb = storage_init(&ctx, "values", &values);
+        let mut timer = PassTimer::new(&ctx);
+        radix.sort_pairs192(&ctx, &mut timer, words6(&words), &vb, n as u32, &SPEC192_WORDS).unwrap();
+        timer.finish().unwrap();
+        let gpu: Vec<u32> = read_buffer(&ctx, &vb, n).unwrap();
+        let mut ck = keys.clone();
+        let mut cv = values.clone();
+        radix_sort_pairs192(&mut ck, &mut cv);
+        assert!(gpu == cv, "radix192 permutation of {n} differs");
+    }
+}
+
+#[test]
+fn bitonic_sort32_equals_the_radix_sort() {
+    let Some(ctx) = test_context() else { return };
+    let bitonic = BitonicSort::new(&ctx).unwrap();
+    let t = LOCAL_TILE as usize;
+    for (case, &n) in [0, 1, 2, t - 1, t, t + 1, 100_003].iter().enumerate() {
+        for kind in 0..3 {
+            let keys = test_keys(n, (case * 3 + kind + 500) as u64, kind);
+            let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| bitonic.sort_pairs32(&ctx, timer, k, v, n as u32).unwrap());
+            let cpu = cpu_radix32(&keys);
+            assert!(gpu.1 == cpu.1, "bitonic permutation of {n} (kind {kind}) differs from the radix sort's");
+            assert!(gpu.0 == cpu.0, "bitonic keys of {n} (kind {kind}) differ");
+        }
+    }
+}
+
+#[test]
+fn bitonic_sort192_equals_the_radix_sort() {
+    let Some(ctx) = test_context() else { return };
+    let bitonic = BitonicSort::new(&ctx).unwrap();
+    for (case, &n) in [0usize, 1, 255, 257, 20_011].iter().enumerate() {
+        let keys = test_keys192(n, case as u64 + 55);
+        let words = upload_words(&ctx, &keys);
+        let values: Vec<u32> = (0..n as u32).collect();
+        let vb = storage_init(&ctx, "values", &values);
+        let mut timer = PassTimer::new(&ctx);
+        bitonic.sort_pairs192(&ctx, &mut timer, words6(&words), &vb, n as u32).unwrap();
+        timer.finish().unwrap();
+        let gpu: Vec<u32> = read_buffer(&ctx, &vb, n).unwrap();
+        let mut ck = keys.clone();
+        let mut cv = values.clone();
+        radix_sort_pairs192(&mut ck, &mut cv);
+        assert!(gpu == cv, "bitonic192 permutation of {n} differs from the radix sort's");
+        let w0: Vec<u32> = read_buffer(&ctx, &words[0], n).unwrap();
+        assert!(w0 == ck.iter().map(|k| k[0]).collect::<Vec<_>>(), "bitonic192 word 0 of {n}");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// RLE, CSD, orders
+// ---------------------------------------------------------------------------
+
+/// Keys with runs of equal adjacent keys (random run lengths), mixed with
+/// `test_keys` kinds.
+fn run_keys(n: usize, seed: u64, kind: usize) -> Vec<u32> {
+    if kind < 3 {
+        return test_keys(n, seed, kind);
+    }
+    let mut rng = Rng::new(seed);
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let k = rng.below(64) * 0x0102_0408;
+        let len = 1 + rng.below(40) as usize;
+        out.extend(std::iter::repeat_n(k, len.min(n - out.len())));
+    }
+    out
+}
+
+const RLE_SIZES: [usize; 7] = [0, 1, 255, 256, 257, 4097, 100_003];
+
+#[test]
+fn rle_blocks_match_the_cpu_twin() {
+    let Some(ctx) = test_context() else { return };
+    let rle = Rle::new(&ctx).unwrap();
+    for (case, &n) in RLE_SIZES.iter().enumerate() {
+        for kind in 0..4 {
+            let keys = run_keys(n, (case * 4 + kind) as u64 + 900, kind);
+            let kb = storage_init(&ctx, "keys", &keys);
+            let out = RleBuffers::new(&ctx, n as u32);
+            for (i, b) in
+                [&out.flags, &out.block_ids, &out.starts, &out.sizes, &out.keys, &out.count].iter().enumerate()
+            {
+                fill_noise(&ctx, b, (n * 7 + i) as u32);
+            }
+            let mut timer = PassTimer::new(&ctx);
+            rle.record(&ctx, &mut timer, &kb, n as u32, &out).unwrap();
+            timer.finish().unwrap();
+            let cpu = rle_compress(&keys);
+            let gpu = out.read_blocks(&ctx).unwrap();
+            assert!(gpu == cpu, "rle blocks of {n} keys (kind {kind}) differ");
+            let mut flags = vec![0u32; n];
+            rle_head_flags(&keys, &mut flags);
+            assert!(read_buffer::<u32>(&ctx, &out.flags, n).unwrap() == flags, "head flags of {n}");
+        }
+    }
+}
+
+#[test]
+fn csd_permutation_matches_the_cpu_twin() {
+    let Some(ctx) = test_context() else { return };
+    let reorder = GpuReorder::new(&ctx).unwrap();
+    for (case, &n) in RLE_SIZES.iter().enumerate() {
+        for kind in 0..4 {
+            let keys = run_keys(n, (case * 4 + kind) as u64 + 1900, kind);
+            for sort in SortAlgorithm::ALL {
+                let kb = storage_init(&ctx, "keys", &keys);
+                let vb = storage_init(&ctx, "values", &(0..n as u32).collect::<Vec<_>>());
+                let mut timer = PassTimer::new(&ctx);
+                let perm = reorder.order_csd32(&ctx, &mut timer, &kb, &vb, n as u32, sort).unwrap();
+                let labels: Vec<String> = timer.finish().unwrap().into_iter().map(|(l, _, _)| l).collect();
+                if n > 1 {
+                    for l in ["csd_compress", &format!("csd_sort_{}", sort.name()), "csd_decompress"] {
+                        assert!(labels.iter().any(|x| x == l), "timer label {l} missing: {labels:?}");
+                    }
+                }
+                let gpu: Vec<u32> = read_buffer(&ctx, &perm, n).unwrap();
+                let cpu = compress_sort_decompress(&keys, sort);
+                assert!(gpu == cpu, "csd permutation of {n} (kind {kind}, {sort}) differs");
+            }
+        }
+    }
+}
+
+#[test]
+fn orders_match_the_cpu_twins() {
+    let Some(ctx) = test_context() else { return };
+    let reorder = GpuReorder::new(&ctx).unwrap();
+    for (case, &n) in [0usize, 1, 257, 100_003].iter().enumerate() {
+        let rays = test_rays(n, case as u64 + 3000);
+        let params = KeyParams::from_rays(&rays);
+        let mut k32 = vec![0u32; n];
+        keys_hash32(&params, &rays, &mut k32);
+        let mut k192 = vec![[0u32; 6]; n];
+        keys_hash192(&params, &rays, &mut k192);
+        let slots: Vec<u32> = (0..n as u32).collect();
+        for sort in SortAlgorithm::ALL {
+            let kb = storage_init(&ctx, "keys", &k32);
+            let vb = storage_init(&ctx, "values", &slots);
+            let mut timer = PassTimer::new(&ctx);
+            let perm = reorder.order_hash32(&ctx, &mut timer, &kb, &vb, n as u32, sort).unwrap();
+            timer.finish().unwrap();
+            assert!(read_buffer::<u32>(&ctx, &perm, n).unwrap() == hash32_order(&k32, sort), "hash32 {n} {sort}");
+
+            let words = upload_words(&ctx, &k192);
+            let vb = storage_init(&ctx, "values", &slots);
+            let mut timer = PassTimer::new(&ctx);
+            let perm = reorder.order_hash192(&ctx, &mut timer, words6(&words), &vb, n as u32, sort).unwrap();
+            timer.finish().unwrap();
+            assert!(read_buffer::<u32>(&ctx, &perm, n).unwrap() == hash192_order(&k192, sort), "hash192 {n} {sort}");
+        }
     }
 }

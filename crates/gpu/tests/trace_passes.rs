@@ -293,7 +293,7 @@ fn any_hit_matches_the_cpu_twin() {
             let diff = count_diff(&gpu, &cpu);
             assert!(gpu.iter().all(|&o| o <= 1), "{name} {n}: flags must be 0 or 1");
             for (i, r) in rays.iter().enumerate() {
-                if !(r.t_max > 0.0) {
+                if !r.is_cast() {
                     assert_eq!(gpu[i], 1, "{name} {n}: ray {i} with t_max {} must be occluded", r.t_max);
                 }
             }

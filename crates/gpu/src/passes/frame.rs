@@ -6,7 +6,8 @@
 //! Every pass is 1-D with work groups of [`WORKGROUP`] threads (linearised
 //! over a 2-D grid past 65,535 groups, see [`crate::kernel::dispatch_size`])
 //! and takes its item count in a [`RangeUniform`], so that buffers may be
-//! larger than the items they hold.
+//! larger than the items they hold; a buffer bound as an array must hold at
+//! least one item even when the count is 0 (wgpu's minimum binding size).
 //!
 //! Batching: a frame's AO rays are generated, traced and accumulated in
 //! batches of at most one storage binding's worth of rays. For the sorted

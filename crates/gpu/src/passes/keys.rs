@@ -119,13 +119,14 @@ fn check_slots(buffer: &wgpu::Buffer, end: u64, what: &str) -> Result<(), GpuErr
 /// The ray-AABB reduction (`ray_aabb.wgsl`).
 pub struct RayAabb {
     reduce: Kernel,
-    reset: Kernel,
+    /// The empty box, copied over an accumulator to reset it.
+    identity: wgpu::Buffer,
 }
 
 impl RayAabb {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(RayAabb { reduce: Kernel::new(ctx, "ray_aabb.wgsl", "reduce")?, reset: Kernel::new(ctx, "ray_aabb.wgsl", "reset")? })
+        Ok(RayAabb { reduce: Kernel::new(ctx, "ray_aabb.wgsl", "reduce")?, identity: Self::new_buffer(ctx) })
     }
 
     /// A 6 x `u32` accumulator holding the empty box (the identities).
@@ -134,15 +135,16 @@ impl RayAabb {
         storage_init(ctx, "ray aabb", &init)
     }
 
-    /// Records a reset of `aabb` to the empty box (timer label `ray_aabb_reset`).
-    pub fn record_reset(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, rays: &wgpu::Buffer, aabb: &wgpu::Buffer) {
-        let u = uniform(ctx, "aabb batch", &KeyBatch::default());
-        let bind = self.reset.bind(ctx, &[&u, rays, aabb]);
-        timer.pass("ray_aabb_reset", 1, |pass| self.reset.dispatch(pass, &bind, 1));
+    /// Records a reset of `aabb` to the empty box (a 24-byte copy in the
+    /// timer's encoder, not a timed pass).
+    pub fn record_reset(&self, timer: &mut PassTimer<'_>, aabb: &wgpu::Buffer) {
+        timer.encoder().copy_buffer_to_buffer(&self.identity, 0, aabb, 0, 24);
     }
 
     /// Records the reduction of the origins of `rays[0..count]` into `aabb`
-    /// (accumulating: call once per batch). Timer label `ray_aabb`.
+    /// (accumulating: call once per batch). Timer label `ray_aabb`. `rays`
+    /// holds at least `count` rays (and at least one: a binding of an
+    /// `array<AoRay>` needs 32 bytes) unless `count` is 0.
     pub fn record(
         &self,
         ctx: &GpuContext,

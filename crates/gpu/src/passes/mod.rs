@@ -5,3 +5,8 @@ pub mod scan;
 pub mod frame;
 pub mod trace;
 pub mod keys;
+pub mod radix;
+pub mod bitonic;
+pub mod rle;
+pub mod csd;
+pub mod reorder;

@@ -42,12 +42,17 @@ pub struct ScanPlan<'a> {
     _buffers: Vec<wgpu::Buffer>,
 }
 
-impl ScanPlan<'_> {
+impl<'a> ScanPlan<'a> {
     /// Records the plan's dispatches into `pass`.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>) {
         for (kernel, bind, groups) in &self.steps {
             kernel.dispatch(pass, bind, *groups);
         }
+    }
+
+    /// The dispatches and the buffers they use (to merge into a longer plan).
+    pub fn into_parts(self) -> (Vec<(&'a Kernel, wgpu::BindGroup, u32)>, Vec<wgpu::Buffer>) {
+        (self.steps, self._buffers)
     }
 
     /// Whether the plan has no dispatch (count 0).
@@ -140,7 +145,14 @@ impl ExclusiveScan {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         let k = |e: &str| Kernel::with_constants(ctx, "scan.wgsl", e, &[("OP", 0.0), ("SEGMENTED", 0.0)]);
-        Ok(ExclusiveScan { flavour: Flavour { reduce0: k("reduce")?, scan0: k("scan_tiles")?, reduce: k("reduce")?, scan: k("scan_tiles")? } })
+        Ok(ExclusiveScan {
+            flavour: Flavour {
+                reduce0: k("reduce")?,
+                scan0: k("scan_tiles")?,
+                reduce: k("reduce")?,
+                scan: k("scan_tiles")?,
+            },
+        })
     }
 
     /// Records the scan of the first `count` elements of `input` into the

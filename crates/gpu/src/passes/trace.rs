@@ -9,6 +9,16 @@
 //!
 //! Bindings of both passes: 0 nodes, 1 triangles, 2 [`TraceParams`],
 //! 3 rays, 4 output, and for `any_hit`'s `grid_3d` 5 `hit_of_pixel`.
+//!
+//! # Performance on lavapipe (Mesa 22.3, measured with `examples/trace_speed.rs`)
+//! llvmpipe runs 8 lanes per SIMD group and turns each storage load whose
+//! address differs per lane into a loop over the lanes with a bounds check
+//! per dword (its own robust buffer access), so node and triangle loads
+//! dominate: the shaders read a node as 4 vec4 rows and a triangle as 3.
+//! Measured and rejected: a shader module without wgpu's runtime checks
+//! (`create_shader_module_trusted`: no gain, the driver's checks remain,
+//! so no `unsafe` here); traversal stacks of 24, 32 and 64 entries (no
+//! difference); fetching the BVH from `rgba32uint` textures (slower).
 
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage_init, uniform, Kernel, PassTimer, MAX_GROUPS_PER_DIM};
@@ -158,6 +168,11 @@ impl ClosestHit {
     ) -> Result<(), GpuError> {
         check_len("closest_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("closest_hit: hits", hits, count as u64, std::mem::size_of::<PrimaryHit>())?;
+        if count == 0 {
+            // Nothing to trace (and an empty ray buffer may be too small to bind).
+            timer.pass("closest_hit", 0, |_| {});
+            return Ok(());
+        }
         let params = uniform(ctx, "closest_hit params", &TraceParams { count, ..Default::default() });
         let bind = self.kernel.bind(ctx, &[nodes, tris, &params, rays, hits]);
         timer.pass("closest_hit", count as u64, |pass| {
@@ -229,6 +244,11 @@ impl AnyHit {
     ) -> Result<(), GpuError> {
         check_len("any_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
+        if count == 0 {
+            // Nothing to trace (and an empty ray buffer may be too small to bind).
+            timer.pass("any_hit", 0, |_| {});
+            return Ok(());
+        }
         let params = uniform(ctx, "any_hit params", &TraceParams { count, ..Default::default() });
         let bind = self.linear.bind(ctx, &[nodes, tris, &params, rays, occluded]);
         timer.pass("any_hit", count as u64, |pass| self.linear.dispatch(pass, &bind, count.div_ceil(self.workgroup)));
@@ -254,6 +274,11 @@ impl AnyHit {
         check_len("any_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
         check_len("any_hit: node_visits", node_visits, count as u64, 4)?;
+        if count == 0 {
+            // Nothing to trace (and an empty ray buffer may be too small to bind).
+            timer.pass("any_hit", 0, |_| {});
+            return Ok(());
+        }
         let params = uniform(ctx, "any_hit params", &TraceParams { count, ..Default::default() });
         let bind = self.counted.bind(ctx, &[nodes, tris, &params, rays, occluded, node_visits]);
         timer.pass("any_hit", count as u64, |pass| self.counted.dispatch(pass, &bind, count.div_ceil(self.workgroup)));
@@ -295,6 +320,10 @@ impl AnyHit {
             return Err(GpuError::Limits(format!(
                 "any_hit: a static-3d grid of {groups:?} work groups exceeds {MAX_GROUPS_PER_DIM} per dimension"
             )));
+        }
+        if slots == 0 || width == 0 || height == 0 {
+            timer.pass("any_hit", 0, |_| {});
+            return Ok(());
         }
         let params = uniform(
             ctx,

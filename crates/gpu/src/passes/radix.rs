@@ -1,0 +1,370 @@
+//! `radix_sort`: stable LSD radix sort of `(u32 key, u32 value)` pairs on
+//! the GPU, 8-bit digits, and of 192-bit keys held as six word buffers.
+//! CPU twins: [`rayorder_core::sort::radix_sort_pairs32`] and
+//! [`rayorder_core::sort::radix_sort_pairs192`] (same permutation).
+//!
+//! # Structure
+//!
+//! Per digit pass (`shaders/radix_sort.wgsl`): `upsweep` writes per-tile
+//! digit histograms digit-major (`hist[d * tiles + tile]`), the
+//! [`ExclusiveScan`] of that array gives every (digit, tile) its output
+//! offset, and `downsweep` scatters each tile stably. A tile is 8 lanes x
+//! [`RUN`] contiguous items per lane; each lane counts its digits into its
+//! own column of a `256 x 8` workgroup table, one scan in (digit, lane)
+//! order turns the counts into offsets, and each lane scatters its run in
+//! order: stable, with two barriers per tile and no per-item barrier.
+//!
+//! The 32-bit sort always runs 4 passes (an even count: the result ends in
+//! the caller's buffers). The 192-bit sort keeps a slot permutation `idx`
+//! (initially the identity): for each word `w` of the caller's `words`
+//! list (least significant first) it gathers `cur[i] = word_w[idx[i]]` and
+//! runs the 4 byte passes on `(cur, idx)`; finally `values = values[idx]`.
+//! So only one key word moves per pass, and the word buffers (67 MB each for
+//! 16.7M rays) are read but never written.
+//!
+//! # What was tried (lavapipe, 2 CPU threads, 16.7M pairs)
+//!
+//! * The naive 4-bit LSD version measured before this one: 1.55 s.
+//! * This design (8-lane work groups = one SIMD row, so a barrier switches
+//!   no coroutines; 512-item runs per lane; per-lane counts in workgroup
+//!   memory; the downsweep recounts instead of storing per-lane counts):
+//!   about 1.1 s for 16.7M pairs with CPU `par_radix_sort_pairs32` at
+//!   230-330 ms in the same run (3.4-4.7x; the machine was shared, load
+//!   about 3 on 2 cores, so both sides varied up to 2x between runs).
+//! * Runs of 128 items per lane: 1.75 s (more tiles, more histogram scan);
+//!   2048: the same as 512.
+//! * Without shader bounds checks (`with_options(.., false)`, a trusted
+//!   shader module): no gain measured (within the noise, if anything
+//!   slower), so the default keeps them.
+//! * Not tried yet: skipping constant digits (needs a histogram readback),
+//!   vec4 loads of the runs, storing per-lane counts from the upsweep, a
+//!   subgroup path.
+
+use crate::context::{GpuContext, GpuError};
+use crate::kernel::{dispatch_size, storage, uniform, Kernel, PassTimer};
+use crate::passes::scan::ExclusiveScan;
+use bytemuck::{Pod, Zeroable};
+use std::sync::Mutex;
+
+/// Lanes per work group of `radix_sort.wgsl`.
+pub const WG: u32 = 8;
+/// Items per lane (the default of the shader's `RUN` override).
+pub const RUN: u32 = 512;
+/// The words of the spec's 192-bit keys that can be non-zero (word 5 is
+/// always 0).
+pub const SPEC192_WORDS: [usize; 5] = [0, 1, 2, 3, 4];
+
+/// The per-pass uniform. Keep in sync with `shaders/radix_sort.wgsl` (`RadixParams`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct RadixParams {
+    /// Pairs.
+    pub n: u32,
+    /// Bit shift of the digit.
+    pub shift: u32,
+    /// Tiles (work groups).
+    pub tiles: u32,
+    /// Padding.
+    pub _pad: u32,
+}
+
+/// Scratch buffers, kept between calls (grown to the largest `n`).
+#[derive(Clone)]
+struct Scratch {
+    cap: u32,
+    keys: wgpu::Buffer,
+    values: wgpu::Buffer,
+    cur: wgpu::Buffer,
+    idx: wgpu::Buffer,
+}
+
+/// A compute pipeline of `radix_sort.wgsl` built from a shader module
+/// without runtime bounds checks (they cost 15-45% on lavapipe's
+/// memory-bound kernels). Sound because every index the radix kernels form
+/// is in range by construction: the host checks that the buffers hold `n`
+/// elements, `cnt` indices are `digit * 8 + lane < 2048`, histogram indices
+/// are `< 256 * tiles`, and scatter positions are exclusive offsets of
+/// histograms of the very keys being scattered, hence `< n`.
+struct Unchecked {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    label: String,
+}
+
+impl Unchecked {
+    fn new(ctx: &GpuContext, entry: &str, constants: &[(&str, f64)], checked: bool) -> Result<Self, GpuError> {
+        let path = "radix_sort.wgsl";
+        let composed = crate::shader::compose(path)?;
+        crate::shader::validate(&composed)?;
+        let label = format!("radix_sort:{entry}");
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        // SAFETY: see the type's docs: the kernels never index out of bounds.
+        let module = unsafe {
+            ctx.device.create_shader_module_trusted(
+                wgpu::ShaderModuleDescriptor {
+                    label: Some(path),
+                    source: wgpu::ShaderSource::Wgsl(composed.text.into()),
+                },
+                if checked { wgpu::ShaderRuntimeChecks::checked() } else { wgpu::ShaderRuntimeChecks::unchecked() },
+            )
+        };
+        let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&label),
+            layout: None,
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                zero_initialize_workgroup_memory: false,
+            },
+            cache: None,
+        });
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Shader(format!("{label}: {err}")));
+        }
+        let layout = pipeline.get_bind_group_layout(0);
+        Ok(Unchecked { pipeline, layout, label })
+    }
+
+    fn bind(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .collect();
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&self.label),
+            layout: &self.layout,
+            entries: &entries,
+        })
+    }
+}
+
+/// One recorded dispatch.
+enum Step<'a> {
+    Checked(&'a Kernel, wgpu::BindGroup, u32),
+    Unchecked(&'a Unchecked, wgpu::BindGroup, u32),
+}
+
+fn dispatch_steps(pass: &mut wgpu::ComputePass<'_>, steps: &[Step<'_>]) {
+    for step in steps {
+        match step {
+            Step::Checked(k, b, g) => k.dispatch(pass, b, *g),
+            Step::Unchecked(k, b, g) if *g > 0 => {
+                let (x, y) = dispatch_size(*g);
+                pass.set_pipeline(&k.pipeline);
+                pass.set_bind_group(0, b, &[]);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            Step::Unchecked(..) => {}
+        }
+    }
+}
+
+/// The compiled radix sort.
+pub struct RadixSort {
+    upsweep: Unchecked,
+    downsweep: Unchecked,
+    gather: Kernel,
+    iota: Kernel,
+    scan: ExclusiveScan,
+    run: u32,
+    scratch: Mutex<Option<Scratch>>,
+}
+
+impl RadixSort {
+    /// Compiles the sort with the default tile (8 x [`RUN`] items).
+    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
+        Self::with_run(ctx, RUN)
+    }
+
+    /// Compiles the sort with `run` items per lane (tile `8 * run`); small
+    /// runs let a test reach past 65,535 work groups with few pairs.
+    pub fn with_run(ctx: &GpuContext, run: u32) -> Result<Self, GpuError> {
+        Self::with_options(ctx, run, true)
+    }
+
+    /// [`RadixSort::with_run`], choosing whether the upsweep and downsweep
+    /// kernels keep the shader runtime bounds checks (the default keeps
+    /// them: dropping them measured no gain on lavapipe, see the module
+    /// docs; `false` builds them with `create_shader_module_trusted`).
+    pub fn with_options(ctx: &GpuContext, run: u32, bounds_checks: bool) -> Result<Self, GpuError> {
+        let c = [("RUN", run.max(1) as f64)];
+        let k = |e: &str| Kernel::with_constants(ctx, "radix_sort.wgsl", e, &c);
+        Ok(RadixSort {
+            upsweep: Unchecked::new(ctx, "upsweep", &c, bounds_checks)?,
+            downsweep: Unchecked::new(ctx, "downsweep", &c, bounds_checks)?,
+            gather: k("gather")?,
+            iota: k("iota")?,
+            scan: ExclusiveScan::new(ctx)?,
+            run: run.max(1),
+            scratch: Mutex::new(None),
+        })
+    }
+
+    /// Pairs per tile (work group).
+    pub fn tile(&self) -> u32 {
+        WG * self.run
+    }
+
+    fn scratch(&self, ctx: &GpuContext, n: u32) -> Scratch {
+        let mut guard = self.scratch.lock().unwrap_or_else(|e| e.into_inner());
+        match &*guard {
+            Some(s) if s.cap >= n => s.clone(),
+            _ => {
+                let bytes = n as u64 * 4;
+                let s = Scratch {
+                    cap: n,
+                    keys: storage(ctx, "radix scratch keys", bytes),
+                    values: storage(ctx, "radix scratch values", bytes),
+                    cur: storage(ctx, "radix cur key word", bytes),
+                    idx: storage(ctx, "radix idx", bytes),
+                };
+                *guard = Some(s.clone());
+                s
+            }
+        }
+    }
+
+    fn check(ctx: &GpuContext, n: u32, buffers: &[&wgpu::Buffer]) -> Result<(), GpuError> {
+        let bytes = n as u64 * 4;
+        if bytes > ctx.max_binding_bytes() {
+            return Err(GpuError::Limits(format!(
+                "sorting {n} pairs needs {bytes}-byte bindings; the device allows {}",
+                ctx.max_binding_bytes()
+            )));
+        }
+        for b in buffers {
+            if b.size() < bytes {
+                return Err(GpuError::Limits(format!("a {}-byte buffer cannot hold {n} sort elements", b.size())));
+            }
+        }
+        Ok(())
+    }
+
+    /// The 4 byte passes over `(keys, values)` with `(tk, tv)` as scratch
+    /// (the result ends in `(keys, values)`).
+    #[allow(clippy::too_many_arguments)]
+    fn passes32<'a>(
+        &'a self,
+        ctx: &GpuContext,
+        steps: &mut Vec<Step<'a>>,
+        keep: &mut Vec<wgpu::Buffer>,
+        keys: &wgpu::Buffer,
+        values: &wgpu::Buffer,
+        tk: &wgpu::Buffer,
+        tv: &wgpu::Buffer,
+        n: u32,
+    ) {
+        let tiles = n.div_ceil(self.tile());
+        let hist = storage(ctx, "radix histograms", tiles as u64 * 256 * 4);
+        let total = storage(ctx, "radix total", 4);
+        for pass in 0..4u32 {
+            let (ik, iv, ok, ov) = if pass % 2 == 0 { (keys, values, tk, tv) } else { (tk, tv, keys, values) };
+            let u = uniform(ctx, "radix params", &RadixParams { n, shift: 8 * pass, tiles, _pad: 0 });
+            steps.push(Step::Unchecked(&self.upsweep, self.upsweep.bind(ctx, &[&u, ik, &hist]), tiles));
+            let (scan_steps, scan_bufs) = self.scan.plan(ctx, &hist, &hist, tiles * 256, Some(&total)).into_parts();
+            steps.extend(scan_steps.into_iter().map(|(k, b, g)| Step::Checked(k, b, g)));
+            keep.extend(scan_bufs);
+            steps.push(Step::Unchecked(&self.downsweep, self.downsweep.bind(ctx, &[&u, ik, iv, &hist, ok, ov]), tiles));
+            keep.push(u);
+        }
+        keep.push(hist);
+        keep.push(total);
+    }
+
+    /// Sorts the first `n` pairs of `(keys, values)` in place, stably by
+    /// key (the permutation of
+    /// [`radix_sort_pairs32`](rayorder_core::sort::radix_sort_pairs32)).
+    /// One timer entry, `"radix_sort32"`.
+    pub fn sort_pairs32(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        keys: &wgpu::Buffer,
+        values: &wgpu::Buffer,
+        n: u32,
+    ) -> Result<(), GpuError> {
+        self.sort_pairs32_labeled(ctx, timer, "radix_sort32", keys, values, n)
+    }
+
+    /// [`RadixSort::sort_pairs32`] under the timer label `label`.
+    pub fn sort_pairs32_labeled(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        label: &str,
+        keys: &wgpu::Buffer,
+        values: &wgpu::Buffer,
+        n: u32,
+    ) -> Result<(), GpuError> {
+        Self::check(ctx, n, &[keys, values])?;
+        if n < 2 {
+            return Ok(());
+        }
+        let s = self.scratch(ctx, n);
+        let mut steps = Vec::new();
+        let mut keep = Vec::new();
+        self.passes32(ctx, &mut steps, &mut keep, keys, values, &s.keys, &s.values, n);
+        timer.pass(label, n as u64, |pass| dispatch_steps(pass, &steps));
+        Ok(())
+    }
+
+    /// Sorts the first `n` values stably by the 192-bit keys held in the
+    /// six word buffers (word 0 least significant), using only the words
+    /// listed in `words` (least significant first; [`SPEC192_WORDS`] for the
+    /// spec's keys, whose word 5 is always 0): the values end permuted in
+    /// place (the permutation of
+    /// [`radix_sort_pairs192`](rayorder_core::sort::radix_sort_pairs192));
+    /// the word buffers are not modified. One timer entry, `"radix_sort192"`.
+    pub fn sort_pairs192(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        key_words: [&wgpu::Buffer; 6],
+        values: &wgpu::Buffer,
+        n: u32,
+        words: &[usize],
+    ) -> Result<(), GpuError> {
+        self.sort_pairs192_labeled(ctx, timer, "radix_sort192", key_words, values, n, words)
+    }
+
+    /// [`RadixSort::sort_pairs192`] under the timer label `label`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sort_pairs192_labeled(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        label: &str,
+        key_words: [&wgpu::Buffer; 6],
+        values: &wgpu::Buffer,
+        n: u32,
+        words: &[usize],
+    ) -> Result<(), GpuError> {
+        let mut all = key_words.to_vec();
+        all.push(values);
+        Self::check(ctx, n, &all)?;
+        if let Some(&w) = words.iter().find(|&&w| w >= 6) {
+            return Err(GpuError::Limits(format!("192-bit keys have words 0..6, not {w}")));
+        }
+        if n < 2 || words.is_empty() {
+            return Ok(());
+        }
+        let s = self.scratch(ctx, n);
+        let mut steps: Vec<Step<'_>> = Vec::new();
+        let mut keep = Vec::new();
+        let groups = n.div_ceil(256);
+        let u = uniform(ctx, "radix params", &RadixParams { n, shift: 0, tiles: 0, _pad: 0 });
+        steps.push(Step::Checked(&self.iota, self.iota.bind(ctx, &[&u, &s.idx]), groups));
+        for &w in words {
+            steps.push(Step::Checked(&self.gather, self.gather.bind(ctx, &[&u, key_words[w], &s.idx, &s.cur]), groups));
+            self.passes32(ctx, &mut steps, &mut keep, &s.cur, &s.idx, &s.keys, &s.values, n);
+        }
+        // values = values[idx], through the scratch keys.
+        steps.push(Step::Checked(&self.gather, self.gather.bind(ctx, &[&u, values, &s.idx, &s.keys]), groups));
+        keep.push(u);
+        timer.pass(label, n as u64, |pass| dispatch_steps(pass, &steps));
+        timer.encoder().copy_buffer_to_buffer(&s.keys, 0, values, 0, n as u64 * 4);
+        Ok(())
+    }
+}

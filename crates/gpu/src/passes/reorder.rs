@@ -1,0 +1,97 @@
+//! `reorder`: the dynamic orders of spec section 7 on the GPU, from the
+//! whole-frame keys to the permutation `perm` (`perm[i]` = the slot traced
+//! `i`-th). CPU twins: [`rayorder_core::order::hash32_order`],
+//! [`rayorder_core::order::hash192_order`],
+//! [`rayorder_core::order::csd_order`] (same permutations; the stable radix
+//! and the `(key, slot)` bitonic sort agree).
+//!
+//! The `values` passed in are the slot ids the key pass wrote
+//! (`values[i] = i`). The functions consume their inputs: keys and values
+//! may be left permuted or overwritten, and the returned buffer may be
+//! `values` itself.
+//!
+//! Timer labels: `hash32` / `hash192`: one entry, `"radix_sort32"`,
+//! `"radix_sort192"`, `"bitonic_sort32"` or `"bitonic_sort192"` (the sort
+//! alone); `csd32`: `"csd_compress"`, `"csd_sort_{radix,bitonic}_pad"`,
+//! `"csd_sort_{radix,bitonic}"`, `"csd_decompress"`.
+
+use crate::context::{GpuContext, GpuError};
+use crate::kernel::PassTimer;
+use crate::passes::bitonic::BitonicSort;
+use crate::passes::csd::Csd;
+use crate::passes::radix::{RadixSort, SPEC192_WORDS};
+use rayorder_core::settings::SortAlgorithm;
+
+/// The compiled reordering passes.
+pub struct GpuReorder {
+    /// The radix sort.
+    pub radix: RadixSort,
+    /// The bitonic sort.
+    pub bitonic: BitonicSort,
+    /// Compress-sort-decompress.
+    pub csd: Csd,
+}
+
+impl GpuReorder {
+    /// Compiles every reordering pass.
+    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
+        Ok(GpuReorder { radix: RadixSort::new(ctx)?, bitonic: BitonicSort::new(ctx)?, csd: Csd::new(ctx)? })
+    }
+
+    /// `hash32`: the slots stably sorted by their 32-bit keys (`keys[0..n]`
+    /// with the slot ids `values[0..n]`); both are sorted in place and
+    /// `values` (a handle to it) is returned as the permutation.
+    pub fn order_hash32(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        keys: &wgpu::Buffer,
+        values: &wgpu::Buffer,
+        n: u32,
+        sort: SortAlgorithm,
+    ) -> Result<wgpu::Buffer, GpuError> {
+        match sort {
+            SortAlgorithm::Radix => self.radix.sort_pairs32(ctx, timer, keys, values, n)?,
+            SortAlgorithm::Bitonic => self.bitonic.sort_pairs32(ctx, timer, keys, values, n)?,
+        }
+        Ok(values.clone())
+    }
+
+    /// `hash192`: the slots stably sorted by their 192-bit keys (six word
+    /// buffers, word 0 least significant; the radix sort uses words 0..=4,
+    /// word 5 being always 0 for the spec's keys). `values` is permuted in
+    /// place and returned; the bitonic sort also sorts the words in place.
+    pub fn order_hash192(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        words: [&wgpu::Buffer; 6],
+        values: &wgpu::Buffer,
+        n: u32,
+        sort: SortAlgorithm,
+    ) -> Result<wgpu::Buffer, GpuError> {
+        match sort {
+            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, words, values, n, &SPEC192_WORDS)?,
+            SortAlgorithm::Bitonic => self.bitonic.sort_pairs192(ctx, timer, words, values, n)?,
+        }
+        Ok(values.clone())
+    }
+
+    /// `csd32`: the 32-bit keys through compress-sort-decompress; returns a
+    /// new permutation buffer (`values` is not used: the permutation comes
+    /// from the block starts; it is taken for symmetry with the other
+    /// orders). `keys` is not modified.
+    pub fn order_csd32(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        keys: &wgpu::Buffer,
+        _values: &wgpu::Buffer,
+        n: u32,
+        sort: SortAlgorithm,
+    ) -> Result<wgpu::Buffer, GpuError> {
+        let blocks = self.csd.compress(ctx, timer, keys, n)?;
+        let sorted = self.csd.sort(ctx, timer, &blocks, sort, &self.radix, &self.bitonic)?;
+        self.csd.decompress(ctx, timer, &blocks, &sorted)
+    }
+}

@@ -1,0 +1,258 @@
+//! Whole frames of the GPU pipeline (`GpuRenderer`) on the built-in
+//! scenes, against the CPU reference renderer (`rayorder_render::Renderer`)
+//! and against itself across orders, sorts and batch sizes. Run on lavapipe
+//! in CI; skipped without an adapter outside CI.
+//!
+//! Tolerances (spec section 5a): GPU and CPU AO may differ where a float
+//! decides a grazing hit, so at most 0.1% of the pixels may differ, each by
+//! exactly 1/N; between orders, sorts and batch sizes of the GPU the AO is
+//! an integer count over N and must be identical (same checksum).
+
+use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_gpu::context::test_context;
+use rayorder_gpu::{GpuError, GpuRenderer};
+use rayorder_render::{Frame, Renderer};
+use rayorder_scene::Scene;
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
+
+const SCENES: &[&str] = &["corner", "box-inside", "plane", "city", "forest", "armadillo"];
+
+fn scene(name: &str) -> &'static Scene {
+    static SCENES: OnceLock<Mutex<HashMap<String, &'static Scene>>> = OnceLock::new();
+    let mut map = SCENES.get_or_init(Default::default).lock().unwrap();
+    map.entry(name.to_string()).or_insert_with(|| Box::leak(Box::new(rayorder_scene::builtin::build(name).unwrap())))
+}
+
+/// One renderer per scene, shared by the tests (each `new` warms up every kernel).
+fn gpu(name: &str) -> Option<&'static GpuRenderer> {
+    let ctx = test_context()?;
+    static GPUS: OnceLock<Mutex<HashMap<String, &'static GpuRenderer>>> = OnceLock::new();
+    let scene = scene(name);
+    let mut map = GPUS.get_or_init(Default::default).lock().unwrap();
+    Some(map.entry(name.to_string()).or_insert_with(|| Box::leak(Box::new(GpuRenderer::new(&ctx, scene).unwrap()))))
+}
+
+fn settings(order: Order, sort: SortAlgorithm, scramble: bool) -> FrameSettings {
+    FrameSettings { width: 128, height: 96, spp: 8, scramble, order, sort, ..Default::default() }
+}
+
+/// GPU against CPU: at most 0.1% of pixels differ, each by exactly 1/N.
+fn assert_close_to_cpu(gpu: &Frame, cpu: &Frame, what: &str) {
+    assert_eq!(gpu.ao.len(), cpu.ao.len());
+    let n = gpu.report.spp.max(1) as f32;
+    let mut differ = 0;
+    for (p, (g, c)) in gpu.ao.iter().zip(&cpu.ao).enumerate() {
+        if g != c {
+            differ += 1;
+            assert_eq!((g - c).abs(), 1.0 / n, "{what}: pixel {p} AO {g} vs {c}");
+        }
+    }
+    assert!(differ * 1000 <= gpu.ao.len(), "{what}: {differ} of {} pixels differ", gpu.ao.len());
+    // Shading: where the AO agrees, the colour within float rounding of
+    // cos_view, except at a few pixels whose primary ray lands on another
+    // triangle of a shared edge (at most 0.1% too).
+    let mut shaded_differ = 0;
+    for ((g, c), (ga, ca)) in gpu.rgb.iter().zip(&cpu.rgb).zip(gpu.ao.iter().zip(&cpu.ao)) {
+        if ga == ca && (0..3).any(|i| (g[i] - c[i]).abs() > 1e-5) {
+            shaded_differ += 1;
+        }
+    }
+    assert!(shaded_differ * 1000 <= gpu.rgb.len(), "{what}: {shaded_differ} pixels' colours differ");
+    let (gh, ch) = (gpu.report.hit_pixels as i64, cpu.report.hit_pixels as i64);
+    assert!((gh - ch).abs() * 1000 <= ch.max(1000), "{what}: {gh} vs {ch} hit pixels");
+}
+
+fn names(frame: &Frame) -> (Vec<String>, Vec<String>) {
+    (
+        frame.report.passes.iter().map(|p| p.name.clone()).collect(),
+        frame.report.skipped_passes.iter().map(|p| p.name.clone()).collect(),
+    )
+}
+
+#[test]
+fn gpu_ao_matches_the_cpu_renderer_on_every_builtin_scene() {
+    if test_context().is_none() {
+        return;
+    }
+    for &name in SCENES {
+        let scene = scene(name);
+        let gpu = gpu(name).unwrap();
+        let cpu = Renderer::new(scene).unwrap();
+        let camera = scene.camera_or_framed();
+        for scramble in [false, true] {
+            let s = settings(Order::Static1d, SortAlgorithm::Radix, scramble);
+            let g = gpu.render(&camera, &s).unwrap();
+            let c = cpu.render(&camera, &s).unwrap();
+            let what = format!("{name} scramble={scramble}");
+            assert_close_to_cpu(&g, &c, &what);
+            // The same report shape as the CPU's.
+            assert_eq!(names(&g), names(&c), "{what}: passes and skipped passes");
+            let r = &g.report;
+            assert_eq!((r.backend.as_str(), r.sort_scope.as_str()), ("gpu", "frame"));
+            assert!(r.adapter.as_ref().is_some_and(|a| !a.name.is_empty()), "{what}: adapter");
+            assert_eq!(r.ao_checksum, rayorder_core::report::ao_checksum(&g.ao));
+            assert_eq!(r.ao_rays + r.ao_samples_below_surface, r.hit_pixels * 8, "{what}: slots");
+            let cast_diff = (r.ao_rays as i64 - c.report.ao_rays as i64).abs();
+            assert!(
+                cast_diff * 1000 <= c.report.ao_rays.max(1000) as i64,
+                "{what}: {} vs {} AO rays",
+                r.ao_rays,
+                c.report.ao_rays
+            );
+            assert!(r.trace_ms > 0.0 && r.total_ms > 0.0 && r.ao_mrays_per_s > 0.0, "{what}: timings");
+            assert!((r.ao_mean - c.report.ao_mean).abs() < 1e-3, "{what}: AO mean");
+        }
+    }
+}
+
+#[test]
+fn every_order_and_sort_gives_the_same_ao() {
+    if test_context().is_none() {
+        return;
+    }
+    for &name in SCENES {
+        let scene = scene(name);
+        let gpu = gpu(name).unwrap();
+        let camera = scene.camera_or_framed();
+        for scramble in [false, true] {
+            let base = gpu.render(&camera, &settings(Order::Static1d, SortAlgorithm::Radix, scramble)).unwrap();
+            for order in Order::ALL {
+                for sort in SortAlgorithm::ALL {
+                    let f = gpu.render(&camera, &settings(order, sort, scramble)).unwrap();
+                    let what = format!("{name} scramble={scramble} {order} {sort}");
+                    assert_eq!(f.report.ao_checksum, base.report.ao_checksum, "{what}");
+                    assert_eq!(f.report.ao_rays, base.report.ao_rays, "{what}: AO rays");
+                    let (passes, skipped) = names(&f);
+                    let has = |n: &str| passes.iter().any(|p| p == n);
+                    assert!(has("any_hit") && has("ao_accumulate") && has("shade"), "{what}: {passes:?}");
+                    match order {
+                        Order::Static1d | Order::Static3d => {
+                            assert!(skipped.iter().any(|s| s == "sort") && !has("gather"), "{what}: {skipped:?}")
+                        }
+                        Order::Hash32 | Order::Hash192 => {
+                            assert!(
+                                has("ray_aabb") && has(&format!("sort_{sort}")) && has("gather"),
+                                "{what}: {passes:?}"
+                            );
+                            assert!(f.report.reorder_ms.sort.is_some() && f.report.reorder_ms.keys.is_some());
+                        }
+                        Order::Csd32 => {
+                            for p in ["csd_compress", &format!("csd_sort_{sort}"), "csd_decompress", "gather"] {
+                                assert!(has(p), "{what}: no {p} in {passes:?}");
+                            }
+                            assert!(f.report.reorder_ms.csd_phases.is_some());
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn no_samples_gives_ao_one_and_casts_no_ao_rays() {
+    if test_context().is_none() {
+        return;
+    }
+    let gpu = gpu("city").unwrap();
+    let camera = scene("city").camera_or_framed();
+    for order in Order::ALL {
+        let s = FrameSettings { spp: 0, ..settings(order, SortAlgorithm::Radix, true) };
+        let f = gpu.render(&camera, &s).unwrap();
+        assert!(f.ao.iter().all(|&a| a == 1.0), "{order}");
+        assert_eq!((f.report.ao_rays, f.report.ao_samples_below_surface), (0, 0));
+        let (passes, skipped) = names(&f);
+        assert!(!passes.iter().any(|p| p == "any_hit" || p == "ao_ray_gen"), "{order}: {passes:?}");
+        assert!(skipped.iter().any(|p| p == "any_hit"), "{order}: {skipped:?}");
+        assert!(f.report.hit_pixels > 0);
+    }
+}
+
+#[test]
+fn small_batches_give_the_same_ao_as_one_batch() {
+    let Some(ctx) = test_context() else { return };
+    let scene = scene("city");
+    let camera = scene.camera_or_framed();
+    let one = gpu("city").unwrap();
+    // 4,099 rays per batch: many batches, the last one short, batch edges
+    // inside a pixel's samples.
+    let small = GpuRenderer::new(&ctx, scene).unwrap().with_max_batch_rays(4099);
+    for order in Order::ALL {
+        let s = settings(order, SortAlgorithm::Radix, true);
+        let a = one.render(&camera, &s).unwrap();
+        let b = small.render(&camera, &s).unwrap();
+        assert!(a.report.hit_pixels * 8 > 4 * 4099, "the frame must need several batches");
+        assert_eq!(b.report.ao_checksum, a.report.ao_checksum, "{order}");
+        assert_eq!(b.report.ao_rays, a.report.ao_rays, "{order}");
+    }
+}
+
+#[test]
+fn a_frame_past_one_storage_binding_of_rays_is_batched() {
+    if test_context().is_none() {
+        return;
+    }
+    let scene = scene("corner");
+    let camera = scene.camera_or_framed();
+    let gpu = gpu("corner").unwrap();
+    let s = FrameSettings { width: 640, height: 480, spp: 32, ..settings(Order::Static1d, SortAlgorithm::Radix, true) };
+    let base = gpu.render(&camera, &s).unwrap();
+    let slots = base.report.hit_pixels * 32;
+    assert!(slots > gpu.max_batch_rays() as u64, "{slots} slots fit one batch of {}", gpu.max_batch_rays());
+    let cpu = Renderer::new(scene).unwrap().render(&camera, &s).unwrap();
+    assert_close_to_cpu(&base, &cpu, "corner 640x480x32");
+    for order in [Order::Static3d, Order::Hash32] {
+        let f = gpu.render(&camera, &FrameSettings { order, ..s }).unwrap();
+        assert_eq!(f.report.ao_checksum, base.report.ao_checksum, "{order}");
+    }
+}
+
+#[test]
+fn a_frame_past_the_binding_limit_is_refused_with_the_buffer_named() {
+    if test_context().is_none() {
+        return;
+    }
+    let gpu = gpu("plane").unwrap();
+    let camera = scene("plane").camera_or_framed();
+    // 16384 x 16384 primary rays are 8 GiB.
+    let s = FrameSettings { width: 16384, height: 16384, ..settings(Order::Static1d, SortAlgorithm::Radix, false) };
+    match gpu.render(&camera, &s) {
+        Err(GpuError::Limits(msg)) => {
+            assert!(msg.contains("primary rays") && msg.contains("8589934592"), "{msg}");
+        }
+        other => panic!("expected a Limits error, got {:?}", other.map(|f| f.report)),
+    }
+    // Invalid settings are errors, not panics.
+    let bad = FrameSettings { width: 0, ..s };
+    assert!(gpu.render(&camera, &bad).is_err());
+}
+
+/// Timings of a 1024 x 1024 x 16 `city` frame per order (not a check; run
+/// with `cargo test -p rayorder-gpu --test frames -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn city_1024_timings() {
+    if test_context().is_none() {
+        return;
+    }
+    let gpu = gpu("city").unwrap();
+    let camera = scene("city").camera_or_framed();
+    let orders: Vec<Order> = match std::env::var("ORDERS") {
+        Ok(list) => list.split(',').filter_map(|o| o.parse().ok()).collect(),
+        Err(_) => Order::ALL.to_vec(),
+    };
+    let sort = std::env::var("SORT").ok().and_then(|s| s.parse().ok()).unwrap_or(SortAlgorithm::Radix);
+    for order in orders {
+        let s = FrameSettings { width: 1024, height: 1024, spp: 16, order, sort, ..Default::default() };
+        let f = gpu.render(&camera, &s).unwrap();
+        let r = &f.report;
+        println!(
+            "{order} ({sort}): total {:.0} ms, trace {:.0} ms ({:.2} Mrays/s), reorder {:.0} ms, checksum {}",
+            r.total_ms, r.trace_ms, r.ao_mrays_per_s, r.reorder_ms.total, r.ao_checksum
+        );
+        for p in &r.passes {
+            println!("    {:<20} {:>9.1} ms {:>10} items", p.name, p.ms, p.items);
+        }
+    }
+}
