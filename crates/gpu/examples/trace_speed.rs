@@ -19,7 +19,7 @@
 //! figure on a machine shared with other work.
 
 use rayorder_accel::Bvh;
-use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
+use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::order::{gather, order_rays};
 use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
@@ -27,34 +27,12 @@ use rayorder_core::settings::{Order, SortAlgorithm};
 use rayorder_gpu::kernel::{storage, storage_init, PassTimer};
 use rayorder_gpu::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use rayorder_gpu::{GpuContext, GpuError};
-use rayorder_scene::Scene;
 use std::time::Instant;
 
 /// Rays per batch: 4M AO rays of 32 bytes = 128 MiB, one storage binding.
 const BATCH: usize = 1 << 22;
 /// Timed repetitions per measurement (the best is reported).
 const REPS: usize = 3;
-
-fn surface_triangles(scene: &Scene) -> Vec<SurfaceTriangle> {
-    scene
-        .triangles
-        .iter()
-        .map(|t| {
-            let n = t.normals.unwrap_or([glam::Vec3::ZERO; 3]);
-            SurfaceTriangle {
-                v0: t.positions[0].to_array(),
-                material: t.material,
-                v1: t.positions[1].to_array(),
-                has_normals: t.normals.is_some() as u32,
-                v2: t.positions[2].to_array(),
-                n0: n[0].to_array(),
-                n1: n[1].to_array(),
-                n2: n[2].to_array(),
-                ..Default::default()
-            }
-        })
-        .collect()
-}
 
 /// Ray batches on the device.
 struct Batches {
@@ -144,7 +122,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut hit_pixels = Vec::new();
         let hit_count = passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels);
         let mut points = vec![HitPoint::default(); hit_count as usize];
-        passes::hit_points(&surface_triangles(&scene), &hits, &prim, &hit_pixels, &mut points);
+        passes::hit_points(&rayorder_render::surface_triangles(&scene), &hits, &prim, &hit_pixels, &mut points);
         let params = AoParams { spp, scramble: 1, radius: 0.1 * scene.bounds().diagonal(), hit_count };
         let mut rays = vec![AoRay::default(); hit_count as usize * spp as usize];
         passes::ao_ray_gen(&params, &halton_table(spp), &points, &mut rays);

@@ -260,8 +260,7 @@ impl GpuRenderer {
     fn render_frame(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
         let ctx = &self.ctx;
         settings.validate()?;
-        let basis =
-            camera.basis(settings.width, settings.height)?;
+        let basis = camera.basis(settings.width, settings.height)?;
         let (width, height, spp) = (settings.width, settings.height, settings.spp);
         let radius = settings.radius_for(self.diagonal);
         if !(radius.is_finite() && radius > 0.0) {

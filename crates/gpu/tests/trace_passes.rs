@@ -9,7 +9,7 @@
 
 use glam::Vec3;
 use rayorder_accel::Bvh;
-use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
+use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
 use rayorder_gpu::context::{test_context, GpuContext};
@@ -92,29 +92,6 @@ struct Frame {
     ao_rays: Vec<AoRay>,
 }
 
-/// The scene triangles as the hit-point pass reads them (as
-/// `rayorder_render::surface_triangles`).
-fn surface_triangles(scene: &Scene) -> Vec<SurfaceTriangle> {
-    scene
-        .triangles
-        .iter()
-        .map(|t| {
-            let n = t.normals.unwrap_or([Vec3::ZERO; 3]);
-            SurfaceTriangle {
-                v0: t.positions[0].to_array(),
-                material: t.material,
-                v1: t.positions[1].to_array(),
-                has_normals: t.normals.is_some() as u32,
-                v2: t.positions[2].to_array(),
-                n0: n[0].to_array(),
-                n1: n[1].to_array(),
-                n2: n[2].to_array(),
-                ..Default::default()
-            }
-        })
-        .collect()
-}
-
 fn cpu_frame(scene: &Scene, bvh: &Bvh, width: u32, height: u32, spp: u32) -> Frame {
     let basis = scene.camera_or_framed().basis(width, height).unwrap();
     let pixels = (width * height) as usize;
@@ -125,7 +102,7 @@ fn cpu_frame(scene: &Scene, bvh: &Bvh, width: u32, height: u32, spp: u32) -> Fra
     let mut hit_of_pixel = vec![0u32; pixels];
     let mut hit_pixels = Vec::new();
     let hit_count = passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels);
-    let surface = surface_triangles(scene);
+    let surface = rayorder_render::surface_triangles(scene);
     let mut points = vec![HitPoint::default(); hit_count as usize];
     passes::hit_points(&surface, &hits, &rays, &hit_pixels, &mut points);
     let params = AoParams { spp, scramble: 1, radius: 0.1 * scene.bounds().diagonal(), hit_count };
