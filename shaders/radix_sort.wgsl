@@ -27,26 +27,30 @@ struct RadixParams {
 
 @group(0) @binding(0) var<uniform> params: RadixParams;
 @group(0) @binding(1) var<storage, read_write> keys_in: array<u32>;
-// upsweep: hist; downsweep: values in.
+// upsweep: hist; downsweep: values in; gather: indices.
 @group(0) @binding(2) var<storage, read_write> buf2: array<u32>;
 @group(0) @binding(3) var<storage, read_write> offsets: array<u32>;
 @group(0) @binding(4) var<storage, read_write> keys_out: array<u32>;
 @group(0) @binding(5) var<storage, read_write> values_out: array<u32>;
+// The same buffers as bindings 1 and 2 seen as vec4s (one 16-byte load per
+// lane instead of four scattered 4-byte loads); the scalar views serve the
+// unaligned head and tail of a run.
+@group(0) @binding(6) var<storage, read_write> keys_in4: array<vec4<u32>>;
+@group(0) @binding(7) var<storage, read_write> values_in4: array<vec4<u32>>;
+// Per-tile per-lane digit counts from the upsweep, two lanes per u32
+// (16 bits each; RUN < 65536): lanecnt[tile * 256 + d] = lanes (0|1, 2|3,
+// 4|5, 6|7). The downsweep turns them into offsets without recounting.
+@group(0) @binding(8) var<storage, read_write> lanecnt: array<vec4<u32>>;
 
 var<workgroup> cnt: array<u32, 2048>; // 256 * WG
 
-fn count_run(l: u32, start: u32, end: u32) {
-    for (var d = 0u; d < 256u; d++) {
-        cnt[d * WG + l] = 0u;
-    }
-    let shift = params.shift;
-    for (var i = start; i < end; i++) {
-        let c = ((keys_in[i] >> shift) & 0xffu) * WG + l;
-        cnt[c] = cnt[c] + 1u;
-    }
+fn bump(key: u32, shift: u32, l: u32) {
+    let c = ((key >> shift) & 0xffu) * WG + l;
+    cnt[c] = cnt[c] + 1u;
 }
 
-// Bindings 0..2: params, keys, hist (hist[d * tiles + tile]).
+// Bindings 0, 1, 2, 6, 8: params, keys (scalar and vec4 views), hist
+// (hist[d * tiles + tile]), lanecnt.
 @compute @workgroup_size(8)
 fn upsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
            @builtin(local_invocation_index) l: u32) {
@@ -54,21 +58,53 @@ fn upsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: v
     if (tile >= params.tiles) {
         return;
     }
+    for (var d = 0u; d < 256u; d++) {
+        cnt[d * WG + l] = 0u;
+    }
+    let shift = params.shift;
     let start = min((tile * WG + l) * RUN, params.n);
     let end = min(start + RUN, params.n);
-    count_run(l, start, end);
+    let a = min((start + 3u) & ~3u, end);
+    let b = max(end & ~3u, a);
+    for (var i = start; i < a; i++) {
+        bump(keys_in[i], shift, l);
+    }
+    for (var j = a >> 2u; j < (b >> 2u); j++) {
+        let k = keys_in4[j];
+        bump(k.x, shift, l);
+        bump(k.y, shift, l);
+        bump(k.z, shift, l);
+        bump(k.w, shift, l);
+    }
+    for (var i = b; i < end; i++) {
+        bump(keys_in[i], shift, l);
+    }
     workgroupBarrier();
     for (var d = l; d < 256u; d += WG) {
-        var s = 0u;
-        for (var k = 0u; k < WG; k++) {
-            s += cnt[d * WG + k];
-        }
-        buf2[d * params.tiles + tile] = s;
+        let c0 = cnt[d * WG];
+        let c1 = cnt[d * WG + 1u];
+        let c2 = cnt[d * WG + 2u];
+        let c3 = cnt[d * WG + 3u];
+        let c4 = cnt[d * WG + 4u];
+        let c5 = cnt[d * WG + 5u];
+        let c6 = cnt[d * WG + 6u];
+        let c7 = cnt[d * WG + 7u];
+        buf2[d * params.tiles + tile] = c0 + c1 + c2 + c3 + c4 + c5 + c6 + c7;
+        lanecnt[tile * 256u + d] = vec4<u32>(c0 | (c1 << 16u), c2 | (c3 << 16u), c4 | (c5 << 16u), c6 | (c7 << 16u));
     }
 }
 
-// Bindings 0..5: params, keys in, values in, offsets (the exclusive scan
-// of the histograms), keys out, values out.
+fn place(key: u32, value: u32, shift: u32, l: u32) {
+    let c = ((key >> shift) & 0xffu) * WG + l;
+    let pos = cnt[c];
+    cnt[c] = pos + 1u;
+    keys_out[pos] = key;
+    values_out[pos] = value;
+}
+
+// Bindings 0..8: params, keys in, values in, offsets (the exclusive scan
+// of the histograms), keys out, values out, keys in and values in as
+// vec4s, lanecnt.
 @compute @workgroup_size(8)
 fn downsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
              @builtin(local_invocation_index) l: u32) {
@@ -76,27 +112,44 @@ fn downsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg:
     if (tile >= params.tiles) {
         return;
     }
-    let start = min((tile * WG + l) * RUN, params.n);
-    let end = min(start + RUN, params.n);
-    count_run(l, start, end);
-    workgroupBarrier();
     for (var d = l; d < 256u; d += WG) {
         var running = offsets[d * params.tiles + tile];
-        for (var k = 0u; k < WG; k++) {
-            let c = cnt[d * WG + k];
-            cnt[d * WG + k] = running;
-            running += c;
-        }
+        let p = lanecnt[tile * 256u + d];
+        cnt[d * WG] = running;
+        running += p.x & 0xffffu;
+        cnt[d * WG + 1u] = running;
+        running += p.x >> 16u;
+        cnt[d * WG + 2u] = running;
+        running += p.y & 0xffffu;
+        cnt[d * WG + 3u] = running;
+        running += p.y >> 16u;
+        cnt[d * WG + 4u] = running;
+        running += p.z & 0xffffu;
+        cnt[d * WG + 5u] = running;
+        running += p.z >> 16u;
+        cnt[d * WG + 6u] = running;
+        running += p.w & 0xffffu;
+        cnt[d * WG + 7u] = running;
     }
     workgroupBarrier();
     let shift = params.shift;
-    for (var i = start; i < end; i++) {
-        let key = keys_in[i];
-        let c = ((key >> shift) & 0xffu) * WG + l;
-        let pos = cnt[c];
-        cnt[c] = pos + 1u;
-        keys_out[pos] = key;
-        values_out[pos] = buf2[i];
+    let start = min((tile * WG + l) * RUN, params.n);
+    let end = min(start + RUN, params.n);
+    let a = min((start + 3u) & ~3u, end);
+    let b = max(end & ~3u, a);
+    for (var i = start; i < a; i++) {
+        place(keys_in[i], buf2[i], shift, l);
+    }
+    for (var j = a >> 2u; j < (b >> 2u); j++) {
+        let k = keys_in4[j];
+        let v = values_in4[j];
+        place(k.x, v.x, shift, l);
+        place(k.y, v.y, shift, l);
+        place(k.z, v.z, shift, l);
+        place(k.w, v.w, shift, l);
+    }
+    for (var i = b; i < end; i++) {
+        place(keys_in[i], buf2[i], shift, l);
     }
 }
 

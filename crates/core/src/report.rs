@@ -117,6 +117,23 @@ pub struct FrameReport {
     pub ao_checksum: String,
 }
 
+/// The passes of the AO stage, which a frame skips as a whole when it has
+/// no AO work (spec section 6).
+pub const AO_PASSES: [&str; 4] = ["ao_ray_gen", "reorder", "any_hit", "ao_accumulate"];
+
+/// Why a frame with `spp` samples and `hit_pixels` hit pixels runs no AO
+/// pass, or `None` when it has AO work (spec section 6: no AO rays when
+/// `N = 0`, none for background pixels).
+pub fn ao_skip_reason(spp: u32, hit_pixels: u64) -> Option<&'static str> {
+    if spp == 0 {
+        Some("N = 0: no AO samples (spec section 6)")
+    } else if hit_pixels == 0 {
+        Some("no hit pixels: background pixels cast no AO rays (spec section 6)")
+    } else {
+        None
+    }
+}
+
 /// FNV-1a 64 over the little-endian bytes of `values`: the `ao_checksum`
 /// of the report. Equal images give equal checksums; bit-identical AO is
 /// what the spec requires of every order (section 4).

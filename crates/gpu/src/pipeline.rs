@@ -50,7 +50,7 @@ use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use rayorder_accel::Bvh;
 use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
-use rayorder_core::report::{ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes, SkippedPass};
+use rayorder_core::report::{self, ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes, SkippedPass};
 use rayorder_core::sampling::halton_table;
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
 use rayorder_render::{surface_triangles, Frame};
@@ -329,14 +329,9 @@ impl GpuRenderer {
             height,
         };
         let mut reorder_ms = ReorderTimes::default();
-        let ao_passes = ["ao_ray_gen", "reorder", "any_hit", "ao_accumulate"];
-        if spp == 0 {
-            for name in ao_passes {
-                log.skip(name, "N = 0: no AO samples (spec section 6)");
-            }
-        } else if hit_count == 0 {
-            for name in ao_passes {
-                log.skip(name, "no hit pixels: background pixels cast no AO rays (spec section 6)");
+        if let Some(reason) = report::ao_skip_reason(spp, hit_count as u64) {
+            for name in report::AO_PASSES {
+                log.skip(name, reason);
             }
         } else {
             match settings.order {

@@ -192,14 +192,9 @@ impl<'a> Renderer<'a> {
         let mut reorder_ms = report::ReorderTimes::default();
         let mut trace_ms = 0.0;
         let mut ao_rays_cast = 0u64;
-        let ao_passes = ["ao_ray_gen", "reorder", "any_hit", "ao_accumulate"];
-        if spp == 0 {
-            for name in ao_passes {
-                log.skip(name, "N = 0: no AO samples (spec section 6)");
-            }
-        } else if hit_count == 0 {
-            for name in ao_passes {
-                log.skip(name, "no hit pixels: background pixels cast no AO rays (spec section 6)");
+        if let Some(reason) = report::ao_skip_reason(spp, hit_count as u64) {
+            for name in report::AO_PASSES {
+                log.skip(name, reason);
             }
         } else {
             let halton = halton_table(spp);

@@ -50,6 +50,9 @@ use std::sync::Mutex;
 pub const WG: u32 = 8;
 /// Items per lane (the default of the shader's `RUN` override).
 pub const RUN: u32 = 512;
+/// The largest items per lane: the upsweep stores per-lane digit counts
+/// in 16 bits. Larger runs are clamped to it.
+pub const MAX_RUN: u32 = 65_535;
 /// The words of the spec's 192-bit keys that can be non-zero (word 5 is
 /// always 0).
 pub const SPEC192_WORDS: [usize; 5] = [0, 1, 2, 3, 4];
@@ -126,11 +129,10 @@ impl Unchecked {
         Ok(Unchecked { pipeline, layout, label })
     }
 
-    fn bind(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+    fn bind(&self, ctx: &GpuContext, buffers: &[(u32, &wgpu::Buffer)]) -> wgpu::BindGroup {
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .map(|&(i, b)| wgpu::BindGroupEntry { binding: i, resource: b.as_entire_binding() })
             .collect();
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(&self.label),
@@ -189,7 +191,8 @@ impl RadixSort {
     /// them: dropping them measured no gain on lavapipe, see the module
     /// docs; `false` builds them with `create_shader_module_trusted`).
     pub fn with_options(ctx: &GpuContext, run: u32, bounds_checks: bool) -> Result<Self, GpuError> {
-        let c = [("RUN", run.max(1) as f64)];
+        let run = run.clamp(1, MAX_RUN);
+        let c = [("RUN", run as f64)];
         let k = |e: &str| Kernel::with_constants(ctx, "radix_sort.wgsl", e, &c);
         Ok(RadixSort {
             upsweep: Unchecked::new(ctx, "upsweep", &c, bounds_checks)?,
@@ -197,7 +200,7 @@ impl RadixSort {
             gather: k("gather")?,
             iota: k("iota")?,
             scan: ExclusiveScan::new(ctx)?,
-            run: run.max(1),
+            run,
             scratch: Mutex::new(None),
         })
     }
@@ -258,18 +261,32 @@ impl RadixSort {
     ) {
         let tiles = n.div_ceil(self.tile());
         let hist = storage(ctx, "radix histograms", tiles as u64 * 256 * 4);
+        let lanecnt = storage(ctx, "radix lane counts", tiles as u64 * 256 * 16);
         let total = storage(ctx, "radix total", 4);
+        // The vec4 views need 16-byte bindings; a buffer under 16 bytes
+        // holds fewer than 4 pairs, so the shader never reads its vec4 view
+        // and a dummy stands in.
+        let dummy = storage(ctx, "radix dummy vec4", 16);
         for pass in 0..4u32 {
             let (ik, iv, ok, ov) = if pass % 2 == 0 { (keys, values, tk, tv) } else { (tk, tv, keys, values) };
+            let ik4 = if ik.size() >= 16 { ik } else { &dummy };
+            let iv4 = if iv.size() >= 16 { iv } else { &dummy };
             let u = uniform(ctx, "radix params", &RadixParams { n, shift: 8 * pass, tiles, _pad: 0 });
-            steps.push(Step::Unchecked(&self.upsweep, self.upsweep.bind(ctx, &[&u, ik, &hist]), tiles));
+            let up = self.upsweep.bind(ctx, &[(0, &u), (1, ik), (2, &hist), (6, ik4), (8, &lanecnt)]);
+            steps.push(Step::Unchecked(&self.upsweep, up, tiles));
             let (scan_steps, scan_bufs) = self.scan.plan(ctx, &hist, &hist, tiles * 256, Some(&total)).into_parts();
             steps.extend(scan_steps.into_iter().map(|(k, b, g)| Step::Checked(k, b, g)));
             keep.extend(scan_bufs);
-            steps.push(Step::Unchecked(&self.downsweep, self.downsweep.bind(ctx, &[&u, ik, iv, &hist, ok, ov]), tiles));
+            let down = self.downsweep.bind(
+                ctx,
+                &[(0, &u), (1, ik), (2, iv), (3, &hist), (4, ok), (5, ov), (6, ik4), (7, iv4), (8, &lanecnt)],
+            );
+            steps.push(Step::Unchecked(&self.downsweep, down, tiles));
             keep.push(u);
         }
         keep.push(hist);
+        keep.push(lanecnt);
+        keep.push(dummy);
         keep.push(total);
     }
 
