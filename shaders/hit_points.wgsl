@@ -40,14 +40,18 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let dir = primary_rays[p].dir;
     let w = 1.0 - hit.u - hit.v;
     let position = w * tri.v0 + hit.u * tri.v1 + hit.v * tri.v2;
-    var ng = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
+    // normalize and length written out as the CPU twin computes them
+    // (glam: v * (1 / sqrt(x*x + y*y + z*z))), not with the built-ins, whose
+    // lowering may approximate the reciprocal square root.
+    let c = cross(tri.v1 - tri.v0, tri.v2 - tri.v0);
+    var ng = c * (1.0 / sqrt(c.x * c.x + c.y * c.y + c.z * c.z));
     if (dot(ng, dir) > 0.0) {
         ng = -ng;
     }
     var ns = ng;
     if (tri.has_normals != 0u) {
         let blend = w * tri.n0 + hit.u * tri.n1 + hit.v * tri.n2;
-        let len = length(blend);
+        let len = sqrt(blend.x * blend.x + blend.y * blend.y + blend.z * blend.z);
         // len > 0 and finite (NaN fails both comparisons).
         if (len > 0.0 && len <= F32_MAX) {
             ns = blend / len;

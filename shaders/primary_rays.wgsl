@@ -32,6 +32,12 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let y = p / camera.width;
     let sx = ((f32(x) + 0.5) / f32(camera.width) * 2.0 - 1.0) * camera.tan_half_fov * camera.aspect;
     let sy = (1.0 - (f32(y) + 0.5) / f32(camera.height) * 2.0) * camera.tan_half_fov;
-    let dir = normalize(camera.forward + sx * camera.right + sy * camera.up);
+    // Written out as the CPU twin computes it (glam: v * (1 / sqrt(dot(v, v))),
+    // products summed left to right) rather than with `normalize`, whose
+    // lowering may use an approximate reciprocal square root: the same
+    // bits on both sides keep silhouette pixels from flipping (spec 5a).
+    let v = camera.forward + sx * camera.right + sy * camera.up;
+    let len2 = v.x * v.x + v.y * v.y + v.z * v.z;
+    let dir = v * (1.0 / sqrt(len2));
     rays[p] = AoRay(camera.eye, bitcast<f32>(0x7f800000u), dir, p);
 }

@@ -11,6 +11,8 @@ use rayorder_render::{output, Renderer};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod bench;
+
 /// Ray-cast ambient occlusion with ray reordering (Costa, Pereira, Jorge).
 #[derive(Parser, Debug)]
 #[command(name = "rayorder", version, about)]
@@ -25,6 +27,11 @@ enum Command {
     Render(RenderArgs),
     /// List the built-in scenes, or export one as OBJ.
     Scenes(ScenesArgs),
+    /// Benchmark every ray order and sort: the paper's Table 1, with JSON and CSV results.
+    Bench(bench::BenchArgs),
+    /// Compare two AO images (one-channel EXRs) pixel by pixel: how many
+    /// differ, and whether each differs by exactly 1/N (a float tie, spec 5a).
+    CompareAo(CompareArgs),
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
@@ -94,6 +101,17 @@ struct RenderArgs {
 }
 
 #[derive(Args, Debug)]
+struct CompareArgs {
+    /// First AO image (EXR, channel Y).
+    a: PathBuf,
+    /// Second AO image.
+    b: PathBuf,
+    /// Samples per pixel both were rendered with (to check differences of 1/N).
+    #[arg(long)]
+    spp: u32,
+}
+
+#[derive(Args, Debug)]
 struct ScenesArgs {
     /// Export the built-in NAME as an OBJ file with normals: `--export NAME FILE.obj`.
     #[arg(long, num_args = 2, value_names = ["NAME", "FILE"])]
@@ -121,6 +139,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render(args),
         Command::Scenes(args) => scenes(args),
+        Command::Bench(args) => bench::run(args),
+        Command::CompareAo(args) => compare_ao(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -178,6 +198,33 @@ fn render(args: RenderArgs) -> Result<()> {
     if let Some(path) = &args.report {
         let json = serde_json::to_vec_pretty(&frame.report)?;
         output::write_bytes(path, &json)?;
+    }
+    Ok(())
+}
+
+fn compare_ao(args: CompareArgs) -> Result<()> {
+    let (wa, ha, a) = output::read_exr_y(&args.a)?;
+    let (wb, hb, b) = output::read_exr_y(&args.b)?;
+    if (wa, ha) != (wb, hb) {
+        bail!("sizes differ: {wa}x{ha} against {wb}x{hb}");
+    }
+    let step = if args.spp == 0 { 0.0 } else { 1.0 / args.spp as f32 };
+    let differing: Vec<f32> = a.iter().zip(&b).filter(|(x, y)| x != y).map(|(x, y)| (x - y).abs()).collect();
+    let ties = differing.iter().filter(|d| (**d - step).abs() < 1e-6).count();
+    for (p, (x, y)) in a.iter().zip(&b).enumerate().filter(|(_, (x, y))| x != y).take(20) {
+        eprintln!("  pixel ({}, {}): {x} against {y}", p as u32 % wa, p as u32 / wa);
+    }
+    let share = differing.len() as f64 / a.len().max(1) as f64;
+    println!(
+        "{} of {} pixels differ ({:.4}%); {} of them by exactly 1/N; largest difference {}",
+        differing.len(),
+        a.len(),
+        share * 100.0,
+        ties,
+        differing.iter().copied().fold(0.0f32, f32::max)
+    );
+    if ties != differing.len() || share > 0.001 {
+        bail!("the images differ by more than float ties (at most 0.1% of pixels, each by 1/N)");
     }
     Ok(())
 }

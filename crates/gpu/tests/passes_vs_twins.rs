@@ -30,6 +30,8 @@ fn primary_rays_match_the_cpu_twin() {
         let gpu: Vec<AoRay> = read_buffer(&ctx, &rays, n).unwrap();
         let mut cpu = vec![AoRay::default(); n];
         rayorder_core::passes::primary_rays(&basis, &mut cpu);
+        let exact = gpu.iter().zip(&cpu).filter(|(g, c)| g.dir == c.dir).count();
+        eprintln!("{w}x{h}: {exact} of {n} directions bit-identical");
         for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
             assert_eq!(g.hit, c.hit, "{w}x{h} ray {i}");
             assert_eq!(g.origin, c.origin);

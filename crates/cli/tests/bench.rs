@@ -1,0 +1,134 @@
+//! `rayorder bench` end to end: every output file, every cell of
+//! results.json, and Table 1's speedups recomputed from the stored medians.
+
+use serde_json::Value;
+use std::path::Path;
+use std::process::Command;
+
+const SCENES: [&str; 2] = ["builtin:corner", "builtin:plane"];
+const LABELS: [&str; 2] = ["corner", "plane"];
+const CELLS: [(&str, &str); 8] = [
+    ("static-1d", "none"),
+    ("static-3d", "none"),
+    ("hash32", "radix"),
+    ("hash32", "bitonic"),
+    ("hash192", "radix"),
+    ("hash192", "bitonic"),
+    ("csd32", "radix"),
+    ("csd32", "bitonic"),
+];
+
+fn run_bench(backend: &str, out: &Path) -> String {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rayorder"));
+    cmd.args(["bench", "--quick"]);
+    for s in SCENES {
+        cmd.args(["--scene", s]);
+    }
+    cmd.args(["--width", "32", "--height", "24", "--spp", "2", "--runs", "1", "--backend", backend])
+        .arg("--out")
+        .arg(out);
+    let result = cmd.output().unwrap();
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    String::from_utf8(result.stdout).unwrap()
+}
+
+fn number(v: &Value, what: &str) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("{what} is not a number: {v}"))
+}
+
+fn find_cell<'a>(scene: &'a Value, order: &str, sort: &str) -> &'a Value {
+    scene["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["order"] == order && c["sort"] == sort)
+        .unwrap_or_else(|| panic!("no cell {order} {sort} in {}", scene["scene"]))
+}
+
+fn median(cell: &Value, key: &str) -> f64 {
+    number(&cell[key]["median"], key)
+}
+
+fn check(backend: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let stdout = run_bench(backend, dir.path());
+    for file in ["table1.md", "results.json", "results.csv"] {
+        assert!(dir.path().join(file).is_file(), "{file} missing");
+    }
+    for label in LABELS {
+        let (w, h, ao) = rayorder_render::output::read_exr_y(&dir.path().join(format!("{label}-ao.exr"))).unwrap();
+        assert_eq!((w, h, ao.len()), (32, 24, 32 * 24));
+        let png = std::fs::read(dir.path().join(format!("{label}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+    }
+    let table = std::fs::read_to_string(dir.path().join("table1.md")).unwrap();
+    assert_eq!(stdout, table, "stdout must be exactly the table");
+
+    let json: Value = serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
+    assert!(json["adapter"].as_str().is_some_and(|s| !s.is_empty()));
+    assert_eq!(json["settings"]["runs"], 1);
+    assert_eq!(json["settings"]["width"], 32);
+    assert_eq!(json["settings"]["backend"], backend);
+    let scenes = json["scenes"].as_array().unwrap();
+    assert_eq!(scenes.len(), SCENES.len());
+    for (scene, name) in scenes.iter().zip(SCENES) {
+        assert_eq!(scene["scene"], name);
+        assert_eq!(scene["cells"].as_array().unwrap().len(), CELLS.len());
+        let checksum = &find_cell(scene, "static-1d", "none")["ao_checksum"];
+        for (order, sort) in CELLS {
+            let c = find_cell(scene, order, sort);
+            for key in ["render_ms", "trace_ms", "shade_ms", "reorder_ms", "total_ms"] {
+                let m = median(c, key);
+                assert!(m.is_finite() && m >= 0.0, "{order} {sort} {key} = {m}");
+                let samples = c[key]["samples"].as_array().unwrap();
+                assert_eq!(samples.len(), 1);
+                assert_eq!(number(&samples[0], key), m);
+            }
+            assert!(!c["pass_median_ms"].as_object().unwrap().is_empty());
+            assert!(c["ao_rays"].as_u64().unwrap() > 0);
+            assert!(c["hit_pixels"].as_u64().unwrap() > 0);
+            assert!(number(&c["mrays_per_s"], "mrays_per_s") >= 0.0);
+            assert_eq!(&c["ao_checksum"], checksum, "{order} {sort} gave another AO image");
+        }
+    }
+    let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + SCENES.len() * CELLS.len());
+
+    // Speedup rows: `render: ORDER` and `reorder + render: ORDER[ (SORT)]`,
+    // one column per scene, each `base / other` with two decimals.
+    let mut checked = 0;
+    for line in table.lines().filter(|l| l.starts_with("| render:") || l.starts_with("| reorder + render:")) {
+        let fields: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        let (label, values) = fields.split_first().unwrap();
+        assert_eq!(values.len(), scenes.len(), "{line}");
+        let with_reorder = label.starts_with("reorder + render:");
+        let spec = label.split_once(": ").unwrap().1;
+        let (order, sort) = match spec.split_once(" (") {
+            Some((o, s)) => (o, s.trim_end_matches(')')),
+            None if spec.starts_with("static") => (spec, "none"),
+            None => (spec, "radix"),
+        };
+        for (scene, shown) in scenes.iter().zip(values) {
+            let time = |c: &Value| median(c, "render_ms") + if with_reorder { median(c, "reorder_ms") } else { 0.0 };
+            let base = time(find_cell(scene, "static-1d", "none"));
+            let other = time(find_cell(scene, order, sort));
+            let want = if other > 0.0 { format!("{:.2}x", base / other) } else { "n/a".to_string() };
+            assert_eq!(*shown, want, "{line}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, (4 + 7) * scenes.len(), "expected 4 render-only and 7 reorder + render speedup rows");
+}
+
+#[test]
+fn bench_on_the_cpu_writes_every_result_and_consistent_speedups() {
+    check("cpu");
+}
+
+#[test]
+fn bench_on_the_gpu_writes_every_result_and_consistent_speedups() {
+    if rayorder_gpu::context::test_context().is_none() {
+        return;
+    }
+    check("gpu");
+}
