@@ -9,12 +9,13 @@
 // barriers and scattered writes are slow, serial loops per lane are cheap.
 // So a work group is WG = 8 lanes (one SIMD row) and lane `l` owns the
 // contiguous run of RUN items `[tile * TILE + l * RUN, + RUN)`; ranking is
-// stable without per-item barriers: per-lane digit counts `cnt[d * WG + l]`
-// in workgroup memory, turned into per-lane scatter offsets by one scan in
-// (digit, lane) order, then every lane walks its run in order again.
-// Two barriers per tile.
+// stable without per-item barriers: the upsweep counts per-lane digits
+// `cnt[d * WG + l]` in workgroup memory (keys read as vec4s), stores each
+// item's rank within its (lane, digit) and the per-lane counts; the
+// downsweep turns the counts and the scanned tile offsets into per-lane
+// starts (one barrier) and places every item at start + rank.
 
-override RUN: u32 = 512u;
+override RUN: u32 = 4096u; // < 65536: lanecnt holds 16-bit counts
 const WG: u32 = 8u;
 
 // Keep in sync with `crates/gpu/src/passes/radix.rs` (RadixParams).
@@ -22,7 +23,9 @@ struct RadixParams {
     n: u32,
     shift: u32,
     tiles: u32,
-    pad: u32,
+    // 1: the lane counts do not fit one binding (tiny runs): the upsweep
+    // does not store them and the downsweep recounts its run.
+    recount: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: RadixParams;
@@ -42,11 +45,46 @@ struct RadixParams {
 // 4|5, 6|7). The downsweep turns them into offsets without recounting.
 @group(0) @binding(8) var<storage, read_write> lanecnt: array<vec4<u32>>;
 
+// Each item's rank among the items of its digit in its lane's run (from
+// the upsweep's counting), padded to whole vec4s: the downsweep places item
+// i at cnt[digit * WG + l] (its lane's start for the digit) + ranks[i]
+// without a read-modify-write of `cnt` per item.
+@group(0) @binding(9) var<storage, read_write> ranks: array<vec4<u32>>;
+
 var<workgroup> cnt: array<u32, 2048>; // 256 * WG
 
-fn bump(key: u32, shift: u32, l: u32) {
+// Counts `key`'s digit in lane l's column; returns the count before.
+fn bump(key: u32, shift: u32, l: u32) -> u32 {
     let c = ((key >> shift) & 0xffu) * WG + l;
-    cnt[c] = cnt[c] + 1u;
+    let r = cnt[c];
+    cnt[c] = r + 1u;
+    return r;
+}
+
+// Zeroes lane l's column of `cnt` and counts the digits of its run there.
+fn count_run(tile: u32, l: u32) {
+    for (var d = 0u; d < 256u; d++) {
+        cnt[d * WG + l] = 0u;
+    }
+    let shift = params.shift;
+    let start = min((tile * WG + l) * RUN, params.n);
+    let end = min(start + RUN, params.n);
+    let a = min((start + 3u) & ~3u, end);
+    let b = max(end & ~3u, a);
+    for (var i = start; i < a; i++) {
+        ranks[i >> 2u][i & 3u] = bump(keys_in[i], shift, l);
+    }
+    for (var j = a >> 2u; j < (b >> 2u); j++) {
+        let k = keys_in4[j];
+        let r0 = bump(k.x, shift, l);
+        let r1 = bump(k.y, shift, l);
+        let r2 = bump(k.z, shift, l);
+        let r3 = bump(k.w, shift, l);
+        ranks[j] = vec4<u32>(r0, r1, r2, r3);
+    }
+    for (var i = b; i < end; i++) {
+        ranks[i >> 2u][i & 3u] = bump(keys_in[i], shift, l);
+    }
 }
 
 // Bindings 0, 1, 2, 6, 8: params, keys (scalar and vec4 views), hist
@@ -58,27 +96,7 @@ fn upsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: v
     if (tile >= params.tiles) {
         return;
     }
-    for (var d = 0u; d < 256u; d++) {
-        cnt[d * WG + l] = 0u;
-    }
-    let shift = params.shift;
-    let start = min((tile * WG + l) * RUN, params.n);
-    let end = min(start + RUN, params.n);
-    let a = min((start + 3u) & ~3u, end);
-    let b = max(end & ~3u, a);
-    for (var i = start; i < a; i++) {
-        bump(keys_in[i], shift, l);
-    }
-    for (var j = a >> 2u; j < (b >> 2u); j++) {
-        let k = keys_in4[j];
-        bump(k.x, shift, l);
-        bump(k.y, shift, l);
-        bump(k.z, shift, l);
-        bump(k.w, shift, l);
-    }
-    for (var i = b; i < end; i++) {
-        bump(keys_in[i], shift, l);
-    }
+    count_run(tile, l);
     workgroupBarrier();
     for (var d = l; d < 256u; d += WG) {
         let c0 = cnt[d * WG];
@@ -90,14 +108,15 @@ fn upsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: v
         let c6 = cnt[d * WG + 6u];
         let c7 = cnt[d * WG + 7u];
         buf2[d * params.tiles + tile] = c0 + c1 + c2 + c3 + c4 + c5 + c6 + c7;
+        if (params.recount != 0u) {
+            continue;
+        }
         lanecnt[tile * 256u + d] = vec4<u32>(c0 | (c1 << 16u), c2 | (c3 << 16u), c4 | (c5 << 16u), c6 | (c7 << 16u));
     }
 }
 
-fn place(key: u32, value: u32, shift: u32, l: u32) {
-    let c = ((key >> shift) & 0xffu) * WG + l;
-    let pos = cnt[c];
-    cnt[c] = pos + 1u;
+fn place(key: u32, value: u32, rank: u32, shift: u32, l: u32) {
+    let pos = cnt[((key >> shift) & 0xffu) * WG + l] + rank;
     keys_out[pos] = key;
     values_out[pos] = value;
 }
@@ -112,7 +131,23 @@ fn downsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg:
     if (tile >= params.tiles) {
         return;
     }
+    if (params.recount != 0u) {
+        count_run(tile, l);
+        workgroupBarrier();
+        for (var d = l; d < 256u; d += WG) {
+            var running = offsets[d * params.tiles + tile];
+            for (var k = 0u; k < WG; k++) {
+                let c = cnt[d * WG + k];
+                cnt[d * WG + k] = running;
+                running += c;
+            }
+        }
+        workgroupBarrier();
+    }
     for (var d = l; d < 256u; d += WG) {
+        if (params.recount != 0u) {
+            break;
+        }
         var running = offsets[d * params.tiles + tile];
         let p = lanecnt[tile * 256u + d];
         cnt[d * WG] = running;
@@ -138,18 +173,19 @@ fn downsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg:
     let a = min((start + 3u) & ~3u, end);
     let b = max(end & ~3u, a);
     for (var i = start; i < a; i++) {
-        place(keys_in[i], buf2[i], shift, l);
+        place(keys_in[i], buf2[i], ranks[i >> 2u][i & 3u], shift, l);
     }
     for (var j = a >> 2u; j < (b >> 2u); j++) {
         let k = keys_in4[j];
         let v = values_in4[j];
-        place(k.x, v.x, shift, l);
-        place(k.y, v.y, shift, l);
-        place(k.z, v.z, shift, l);
-        place(k.w, v.w, shift, l);
+        let r = ranks[j];
+        place(k.x, v.x, r.x, shift, l);
+        place(k.y, v.y, r.y, shift, l);
+        place(k.z, v.z, r.z, shift, l);
+        place(k.w, v.w, r.w, shift, l);
     }
     for (var i = b; i < end; i++) {
-        place(keys_in[i], buf2[i], shift, l);
+        place(keys_in[i], buf2[i], ranks[i >> 2u][i & 3u], shift, l);
     }
 }
 

@@ -9,10 +9,19 @@
 //! digit histograms digit-major (`hist[d * tiles + tile]`), the
 //! [`ExclusiveScan`] of that array gives every (digit, tile) its output
 //! offset, and `downsweep` scatters each tile stably. A tile is 8 lanes x
-//! [`RUN`] contiguous items per lane; each lane counts its digits into its
-//! own column of a `256 x 8` workgroup table, one scan in (digit, lane)
-//! order turns the counts into offsets, and each lane scatters its run in
-//! order: stable, with two barriers per tile and no per-item barrier.
+//! [`RUN`] contiguous items per lane. In the upsweep each lane counts its
+//! digits into its own column of a `256 x 8` workgroup table (keys read as
+//! vec4s), records each item's rank among its lane's items of the same
+//! digit (the count before it, stored as vec4s in a scratch `ranks`
+//! buffer), and after one barrier stores the tile's per-lane counts, 16
+//! bits each, as one vec4 per digit (`lanecnt`). The downsweep turns
+//! `lanecnt` and the scanned offsets into each lane's start per digit (one
+//! barrier, no recount) and places item `i` at `start[digit][lane] +
+//! ranks[i]` (keys, values and ranks read as vec4s): stable by
+//! construction, no per-item barrier and no per-item read-modify-write of
+//! workgroup memory. When `lanecnt` would exceed one binding (tiny runs,
+//! e.g. the tests' 8-pair tiles) a uniform flag makes the downsweep recount
+//! its run instead.
 //!
 //! The 32-bit sort always runs 4 passes (an even count: the result ends in
 //! the caller's buffers). The 192-bit sort keeps a slot permutation `idx`
@@ -36,9 +45,39 @@
 //! * Without shader bounds checks (`with_options(.., false)`, a trusted
 //!   shader module): no gain measured (within the noise, if anything
 //!   slower), so the default keeps them.
-//! * Not tried yet: skipping constant digits (needs a histogram readback),
-//!   vec4 loads of the runs, storing per-lane counts from the upsweep, a
-//!   subgroup path.
+//! * Since then (same machine, shared with other jobs: load 4-6 on 2 cores,
+//!   so GPU times varied about 30% between runs; ratios are against the CPU
+//!   sort of the same run). Baseline at the start of this round: 2255 ms vs
+//!   396 ms CPU (5.7x); on a quiet machine it had given 1049 vs 216 (4.9x).
+//!   - vec4 loads of keys/values + per-lane counts stored by the upsweep
+//!     (`lanecnt`, the downsweep no longer recounts): 1560 ms vs 401 (3.9x).
+//!     Per kernel (4 passes): upsweep 430 ms, scan 34, downsweep 1150.
+//!   - Workgroup atomics (`atomicAdd` on the lane's own `cnt` entry instead
+//!     of a load and a store): much slower, 2865 ms (7.2x); reverted.
+//!   - 1-lane work groups (hoping the accesses become uniform): 10.4 s
+//!     (18x); reverted. Making `WG` an override (even at 8) also measured
+//!     slower, so it stays a const.
+//!   - Per-item ranks stored by the upsweep (downsweep: one gather of the
+//!     lane's start instead of a load+store of `cnt` per item): RUN 512
+//!     1578 ms (4.0x), 1024 1327 (3.3x), 2048 1250-1376 (2.9-3.4x), 4096
+//!     1198-1266 (2.7-3.1x), 8192 1259 (2.9x). RUN = 4096 is the default:
+//!     upsweep about 310-360 ms, scan 5-8, downsweep 880-900 for 4 passes;
+//!     the downsweep's two scattered stores and one scattered gather per
+//!     item now dominate.
+//!   - Final check, back to back in one session (load about 4.7): new
+//!     1288 ms vs CPU 468 (2.75x), old code 2140 vs 387 (5.53x), new again
+//!     1212 vs 434 (2.79x); a last run of the final code 1276 vs 402
+//!     (3.17x). So about 2.8-3.2x under this load: at the 3x bound, not
+//!     safely inside it.
+//!   - An interleaved `(key, value)` scratch (passes 0 and 2 scatter one
+//!     vec2 per item into it, passes 1 and 3 read it as vec4s): 1269 and
+//!     1254 ms vs 431 and 410 (2.95x, 3.06x): no gain; reverted.
+//!   - Bounds checks off (`with_options(.., false)`): still within the
+//!     noise (1148 vs 1198, 1232 vs 1376, 1507 vs 1327 ms), default kept.
+//! * Not tried yet: skipping constant digits (random keys have none, so it
+//!   would not show in `sort_speed`), 11-bit
+//!   digits (3 passes; the `2048 x 8` table exceeds workgroup memory unless
+//!   packed), a subgroup path.
 
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{dispatch_size, storage, uniform, Kernel, PassTimer};
@@ -49,7 +88,7 @@ use std::sync::Mutex;
 /// Lanes per work group of `radix_sort.wgsl`.
 pub const WG: u32 = 8;
 /// Items per lane (the default of the shader's `RUN` override).
-pub const RUN: u32 = 512;
+pub const RUN: u32 = 4096;
 /// The largest items per lane: the upsweep stores per-lane digit counts
 /// in 16 bits. Larger runs are clamped to it.
 pub const MAX_RUN: u32 = 65_535;
@@ -67,8 +106,9 @@ pub struct RadixParams {
     pub shift: u32,
     /// Tiles (work groups).
     pub tiles: u32,
-    /// Padding.
-    pub _pad: u32,
+    /// 1 when the per-lane counts would not fit one binding (tiny runs):
+    /// the downsweep then recounts its run instead of reading them.
+    pub recount: u32,
 }
 
 /// Scratch buffers, kept between calls (grown to the largest `n`).
@@ -79,6 +119,7 @@ struct Scratch {
     values: wgpu::Buffer,
     cur: wgpu::Buffer,
     idx: wgpu::Buffer,
+    ranks: wgpu::Buffer,
 }
 
 /// A compute pipeline of `radix_sort.wgsl` built from a shader module
@@ -86,7 +127,10 @@ struct Scratch {
 /// memory-bound kernels). Sound because every index the radix kernels form
 /// is in range by construction: the host checks that the buffers hold `n`
 /// elements, `cnt` indices are `digit * 8 + lane < 2048`, histogram indices
-/// are `< 256 * tiles`, and scatter positions are exclusive offsets of
+/// are `< 256 * tiles`, `lanecnt` indices `< 256 * tiles` (or unused
+/// when recounting), `ranks` indices `< ceil(n / 4)` (its buffer is sized
+/// so), the vec4 views are read only for whole vec4s below `n`, and scatter
+/// positions are exclusive offsets of
 /// histograms of the very keys being scattered, hence `< n`.
 struct Unchecked {
     pipeline: wgpu::ComputePipeline,
@@ -181,7 +225,8 @@ impl RadixSort {
     }
 
     /// Compiles the sort with `run` items per lane (tile `8 * run`); small
-    /// runs let a test reach past 65,535 work groups with few pairs.
+    /// runs let a test reach past 65,535 work groups with few pairs. `run`
+    /// is clamped to `1..=`[`MAX_RUN`].
     pub fn with_run(ctx: &GpuContext, run: u32) -> Result<Self, GpuError> {
         Self::with_options(ctx, run, true)
     }
@@ -222,6 +267,7 @@ impl RadixSort {
                     values: storage(ctx, "radix scratch values", bytes),
                     cur: storage(ctx, "radix cur key word", bytes),
                     idx: storage(ctx, "radix idx", bytes),
+                    ranks: storage(ctx, "radix ranks", n.div_ceil(4) as u64 * 16),
                 };
                 *guard = Some(s.clone());
                 s
@@ -257,11 +303,14 @@ impl RadixSort {
         values: &wgpu::Buffer,
         tk: &wgpu::Buffer,
         tv: &wgpu::Buffer,
+        ranks: &wgpu::Buffer,
         n: u32,
     ) {
         let tiles = n.div_ceil(self.tile());
         let hist = storage(ctx, "radix histograms", tiles as u64 * 256 * 4);
-        let lanecnt = storage(ctx, "radix lane counts", tiles as u64 * 256 * 16);
+        let lanecnt_bytes = tiles as u64 * 256 * 16;
+        let recount = lanecnt_bytes > ctx.max_binding_bytes();
+        let lanecnt = storage(ctx, "radix lane counts", if recount { 16 } else { lanecnt_bytes });
         let total = storage(ctx, "radix total", 4);
         // The vec4 views need 16-byte bindings; a buffer under 16 bytes
         // holds fewer than 4 pairs, so the shader never reads its vec4 view
@@ -271,15 +320,26 @@ impl RadixSort {
             let (ik, iv, ok, ov) = if pass % 2 == 0 { (keys, values, tk, tv) } else { (tk, tv, keys, values) };
             let ik4 = if ik.size() >= 16 { ik } else { &dummy };
             let iv4 = if iv.size() >= 16 { iv } else { &dummy };
-            let u = uniform(ctx, "radix params", &RadixParams { n, shift: 8 * pass, tiles, _pad: 0 });
-            let up = self.upsweep.bind(ctx, &[(0, &u), (1, ik), (2, &hist), (6, ik4), (8, &lanecnt)]);
+            let u = uniform(ctx, "radix params", &RadixParams { n, shift: 8 * pass, tiles, recount: recount as u32 });
+            let up = self.upsweep.bind(ctx, &[(0, &u), (1, ik), (2, &hist), (6, ik4), (8, &lanecnt), (9, ranks)]);
             steps.push(Step::Unchecked(&self.upsweep, up, tiles));
             let (scan_steps, scan_bufs) = self.scan.plan(ctx, &hist, &hist, tiles * 256, Some(&total)).into_parts();
             steps.extend(scan_steps.into_iter().map(|(k, b, g)| Step::Checked(k, b, g)));
             keep.extend(scan_bufs);
             let down = self.downsweep.bind(
                 ctx,
-                &[(0, &u), (1, ik), (2, iv), (3, &hist), (4, ok), (5, ov), (6, ik4), (7, iv4), (8, &lanecnt)],
+                &[
+                    (0, &u),
+                    (1, ik),
+                    (2, iv),
+                    (3, &hist),
+                    (4, ok),
+                    (5, ov),
+                    (6, ik4),
+                    (7, iv4),
+                    (8, &lanecnt),
+                    (9, ranks),
+                ],
             );
             steps.push(Step::Unchecked(&self.downsweep, down, tiles));
             keep.push(u);
@@ -322,7 +382,7 @@ impl RadixSort {
         let s = self.scratch(ctx, n);
         let mut steps = Vec::new();
         let mut keep = Vec::new();
-        self.passes32(ctx, &mut steps, &mut keep, keys, values, &s.keys, &s.values, n);
+        self.passes32(ctx, &mut steps, &mut keep, keys, values, &s.keys, &s.values, &s.ranks, n);
         timer.pass(label, n as u64, |pass| dispatch_steps(pass, &steps));
         Ok(())
     }
@@ -371,11 +431,11 @@ impl RadixSort {
         let mut steps: Vec<Step<'_>> = Vec::new();
         let mut keep = Vec::new();
         let groups = n.div_ceil(256);
-        let u = uniform(ctx, "radix params", &RadixParams { n, shift: 0, tiles: 0, _pad: 0 });
+        let u = uniform(ctx, "radix params", &RadixParams { n, shift: 0, tiles: 0, recount: 0 });
         steps.push(Step::Checked(&self.iota, self.iota.bind(ctx, &[&u, &s.idx]), groups));
         for &w in words {
             steps.push(Step::Checked(&self.gather, self.gather.bind(ctx, &[&u, key_words[w], &s.idx, &s.cur]), groups));
-            self.passes32(ctx, &mut steps, &mut keep, &s.cur, &s.idx, &s.keys, &s.values, n);
+            self.passes32(ctx, &mut steps, &mut keep, &s.cur, &s.idx, &s.keys, &s.values, &s.ranks, n);
         }
         // values = values[idx], through the scratch keys.
         steps.push(Step::Checked(&self.gather, self.gather.bind(ctx, &[&u, values, &s.idx, &s.keys]), groups));
