@@ -74,10 +74,18 @@
 //!     1254 ms vs 431 and 410 (2.95x, 3.06x): no gain; reverted.
 //!   - Bounds checks off (`with_options(.., false)`): still within the
 //!     noise (1148 vs 1198, 1232 vs 1376, 1507 vs 1327 ms), default kept.
+//!   - 11-bit digits, 3 passes (16-bit lane counts packed two to a word to
+//!     fit lavapipe's 32 KiB of workgroup memory, start positions in global
+//!     memory, a final copy for the odd pass count): correct, but 10-25%
+//!     slower than 4 x 8 bits back to back (median 1465 vs 1310 ms): 2048
+//!     digits x 8 lanes x 2 arrays spread a tile's writes over ~32K targets
+//!     against 4K. A variant that sorted each lane's run locally first was
+//!     2.2x slower still. Reverted.
+//!   - On a quiet machine the kept version took 748 ms against 232 ms for
+//!     the CPU (3.23x).
 //! * Not tried yet: skipping constant digits (random keys have none, so it
-//!   would not show in `sort_speed`), 11-bit
-//!   digits (3 passes; the `2048 x 8` table exceeds workgroup memory unless
-//!   packed), a subgroup path.
+//!   would not show in `sort_speed`), 4-lane work groups with start
+//!   positions in workgroup memory, a subgroup path.
 
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{dispatch_size, storage, uniform, Kernel, PassTimer};
