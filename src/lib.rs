@@ -12,6 +12,8 @@
 //! - [`render`]: the CPU reference frame renderer;
 //! - [`gpu`]: the staged pipeline as WGSL compute passes on wgpu.
 
+#![warn(missing_docs)]
+
 pub use rayorder_accel as accel;
 pub use rayorder_core as core;
 pub use rayorder_gpu as gpu;

@@ -18,6 +18,8 @@
 //! split triangle's boxes at interpolated edge points, which is not
 //! conservative, and each split fragment would duplicate the triangle.
 
+#![warn(missing_docs)]
+
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::node::Bvh2Node;

@@ -10,6 +10,8 @@
 //! have their CPU twins here, with the same names, reading their inputs in
 //! binding order, so that a test can hold one against the other.
 
+#![warn(missing_docs)]
+
 pub mod bvh;
 pub mod camera;
 pub mod csd;

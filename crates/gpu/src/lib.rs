@@ -5,6 +5,8 @@
 //! of the same name in `rayorder_core` that reads its inputs in binding
 //! order, so that a test can compare them.
 
+#![warn(missing_docs)]
+
 pub mod context;
 pub mod kernel;
 pub mod passes;

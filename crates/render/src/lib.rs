@@ -20,6 +20,8 @@
 //! println!("AO mean {}", frame.report.ao_mean);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod output;
 mod reorder;
 

@@ -9,6 +9,8 @@
 //! [`SceneError`] that names the file and, where it applies, the line or
 //! accessor.
 
+#![warn(missing_docs)]
+
 use glam::{Vec2, Vec3};
 use rayorder_core::camera::Camera;
 use serde::Serialize;
