@@ -32,14 +32,43 @@ impl Kernel {
         entry: &str,
         constants: &[(&str, f64)],
     ) -> Result<Self, GpuError> {
+        Self::build(ctx, path, entry, constants, wgpu::ShaderRuntimeChecks::checked())
+    }
+
+    /// As [`Kernel::with_constants`], from a shader module built without
+    /// runtime bounds checks (`create_shader_module_trusted`; the checks
+    /// cost 15-45% on memory-bound kernels on lavapipe).
+    ///
+    /// # Safety
+    /// Every buffer index the entry point forms must be in bounds for every
+    /// input the caller records it with; an out-of-range access is then
+    /// undefined behaviour on the device.
+    pub unsafe fn with_constants_unchecked(
+        ctx: &GpuContext,
+        path: &str,
+        entry: &str,
+        constants: &[(&str, f64)],
+    ) -> Result<Self, GpuError> {
+        Self::build(ctx, path, entry, constants, wgpu::ShaderRuntimeChecks::unchecked())
+    }
+
+    fn build(
+        ctx: &GpuContext,
+        path: &str,
+        entry: &str,
+        constants: &[(&str, f64)],
+        checks: wgpu::ShaderRuntimeChecks,
+    ) -> Result<Self, GpuError> {
         let composed = shader::compose(path)?;
         shader::validate(&composed)?;
         let name = format!("{}:{entry}", path.trim_end_matches(".wgsl"));
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(path),
-            source: wgpu::ShaderSource::Wgsl(composed.text.into()),
-        });
+        let desc =
+            wgpu::ShaderModuleDescriptor { label: Some(path), source: wgpu::ShaderSource::Wgsl(composed.text.into()) };
+        // SAFETY: with checked runtime checks this is `create_shader_module`;
+        // unchecked ones are only reached through the unsafe
+        // `with_constants_unchecked`, whose caller vouches for the indices.
+        let module = unsafe { ctx.device.create_shader_module_trusted(desc, checks) };
         let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(&name),
             layout: None,
@@ -58,18 +87,24 @@ impl Kernel {
         Ok(Kernel { name, pipeline, layout })
     }
 
-    /// A bind group with `buffers[i]` (whole) at binding `i`.
-    pub fn bind(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+    /// A bind group with each `(binding, buffer)` pair (whole buffers), for
+    /// entry points that use only some bindings of their file.
+    pub fn bind_at(&self, ctx: &GpuContext, buffers: &[(u32, &wgpu::Buffer)]) -> wgpu::BindGroup {
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .map(|&(i, b)| wgpu::BindGroupEntry { binding: i, resource: b.as_entire_binding() })
             .collect();
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(&self.name),
             layout: &self.layout,
             entries: &entries,
         })
+    }
+
+    /// A bind group with `buffers[i]` (whole) at binding `i`.
+    pub fn bind(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        let indexed: Vec<(u32, &wgpu::Buffer)> = buffers.iter().enumerate().map(|(i, b)| (i as u32, *b)).collect();
+        self.bind_at(ctx, &indexed)
     }
 
     /// Records a dispatch of `groups` work groups (linearised over a 2-D

@@ -88,7 +88,7 @@
 //!   positions in workgroup memory, a subgroup path.
 
 use crate::context::{GpuContext, GpuError};
-use crate::kernel::{dispatch_size, storage, uniform, Kernel, PassTimer};
+use crate::kernel::{storage, uniform, Kernel, PassTimer};
 use crate::passes::scan::ExclusiveScan;
 use bytemuck::{Pod, Zeroable};
 use std::sync::Mutex;
@@ -130,95 +130,19 @@ struct Scratch {
     ranks: wgpu::Buffer,
 }
 
-/// A compute pipeline of `radix_sort.wgsl` built from a shader module
-/// without runtime bounds checks (they cost 15-45% on lavapipe's
-/// memory-bound kernels). Sound because every index the radix kernels form
-/// is in range by construction: the host checks that the buffers hold `n`
-/// elements, `cnt` indices are `digit * 8 + lane < 2048`, histogram indices
-/// are `< 256 * tiles`, `lanecnt` indices `< 256 * tiles` (or unused
-/// when recounting), `ranks` indices `< ceil(n / 4)` (its buffer is sized
-/// so), the vec4 views are read only for whole vec4s below `n`, and scatter
-/// positions are exclusive offsets of
-/// histograms of the very keys being scattered, hence `< n`.
-struct Unchecked {
-    pipeline: wgpu::ComputePipeline,
-    layout: wgpu::BindGroupLayout,
-    label: String,
-}
-
-impl Unchecked {
-    fn new(ctx: &GpuContext, entry: &str, constants: &[(&str, f64)], checked: bool) -> Result<Self, GpuError> {
-        let path = "radix_sort.wgsl";
-        let composed = crate::shader::compose(path)?;
-        crate::shader::validate(&composed)?;
-        let label = format!("radix_sort:{entry}");
-        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        // SAFETY: see the type's docs: the kernels never index out of bounds.
-        let module = unsafe {
-            ctx.device.create_shader_module_trusted(
-                wgpu::ShaderModuleDescriptor {
-                    label: Some(path),
-                    source: wgpu::ShaderSource::Wgsl(composed.text.into()),
-                },
-                if checked { wgpu::ShaderRuntimeChecks::checked() } else { wgpu::ShaderRuntimeChecks::unchecked() },
-            )
-        };
-        let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(&label),
-            layout: None,
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants,
-                zero_initialize_workgroup_memory: false,
-            },
-            cache: None,
-        });
-        if let Some(err) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Shader(format!("{label}: {err}")));
-        }
-        let layout = pipeline.get_bind_group_layout(0);
-        Ok(Unchecked { pipeline, layout, label })
-    }
-
-    fn bind(&self, ctx: &GpuContext, buffers: &[(u32, &wgpu::Buffer)]) -> wgpu::BindGroup {
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
-            .iter()
-            .map(|&(i, b)| wgpu::BindGroupEntry { binding: i, resource: b.as_entire_binding() })
-            .collect();
-        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(&self.label),
-            layout: &self.layout,
-            entries: &entries,
-        })
-    }
-}
-
-/// One recorded dispatch.
-enum Step<'a> {
-    Checked(&'a Kernel, wgpu::BindGroup, u32),
-    Unchecked(&'a Unchecked, wgpu::BindGroup, u32),
-}
+/// One recorded dispatch: a kernel, its bind group and its work-group count.
+type Step<'a> = (&'a Kernel, wgpu::BindGroup, u32);
 
 fn dispatch_steps(pass: &mut wgpu::ComputePass<'_>, steps: &[Step<'_>]) {
-    for step in steps {
-        match step {
-            Step::Checked(k, b, g) => k.dispatch(pass, b, *g),
-            Step::Unchecked(k, b, g) if *g > 0 => {
-                let (x, y) = dispatch_size(*g);
-                pass.set_pipeline(&k.pipeline);
-                pass.set_bind_group(0, b, &[]);
-                pass.dispatch_workgroups(x, y, 1);
-            }
-            Step::Unchecked(..) => {}
-        }
+    for (kernel, bind, groups) in steps {
+        kernel.dispatch(pass, bind, *groups);
     }
 }
 
 /// The compiled radix sort.
 pub struct RadixSort {
-    upsweep: Unchecked,
-    downsweep: Unchecked,
+    upsweep: Kernel,
+    downsweep: Kernel,
     gather: Kernel,
     iota: Kernel,
     scan: ExclusiveScan,
@@ -247,9 +171,25 @@ impl RadixSort {
         let run = run.clamp(1, MAX_RUN);
         let c = [("RUN", run as f64)];
         let k = |e: &str| Kernel::with_constants(ctx, "radix_sort.wgsl", e, &c);
+        // The sweeps without runtime bounds checks are sound because every
+        // index they form is in range by construction: the host checks that
+        // the buffers hold `n` elements, `cnt` indices are
+        // `digit * 8 + lane < 2048`, histogram and `lanecnt` indices are
+        // `< 256 * tiles` (`lanecnt` unused when recounting), `ranks` indices
+        // `< ceil(n / 4)` (its buffer is sized so), the vec4 views are read
+        // only for whole vec4s below `n`, and scatter positions are exclusive
+        // offsets of histograms of the very keys being scattered, hence `< n`.
+        let sweep = |e: &str| {
+            if bounds_checks {
+                k(e)
+            } else {
+                // SAFETY: the in-bounds argument above.
+                unsafe { Kernel::with_constants_unchecked(ctx, "radix_sort.wgsl", e, &c) }
+            }
+        };
         Ok(RadixSort {
-            upsweep: Unchecked::new(ctx, "upsweep", &c, bounds_checks)?,
-            downsweep: Unchecked::new(ctx, "downsweep", &c, bounds_checks)?,
+            upsweep: sweep("upsweep")?,
+            downsweep: sweep("downsweep")?,
             gather: k("gather")?,
             iota: k("iota")?,
             scan: ExclusiveScan::new(ctx)?,
@@ -329,12 +269,12 @@ impl RadixSort {
             let ik4 = if ik.size() >= 16 { ik } else { &dummy };
             let iv4 = if iv.size() >= 16 { iv } else { &dummy };
             let u = uniform(ctx, "radix params", &RadixParams { n, shift: 8 * pass, tiles, recount: recount as u32 });
-            let up = self.upsweep.bind(ctx, &[(0, &u), (1, ik), (2, &hist), (6, ik4), (8, &lanecnt), (9, ranks)]);
-            steps.push(Step::Unchecked(&self.upsweep, up, tiles));
+            let up = self.upsweep.bind_at(ctx, &[(0, &u), (1, ik), (2, &hist), (6, ik4), (8, &lanecnt), (9, ranks)]);
+            steps.push((&self.upsweep, up, tiles));
             let (scan_steps, scan_bufs) = self.scan.plan(ctx, &hist, &hist, tiles * 256, Some(&total)).into_parts();
-            steps.extend(scan_steps.into_iter().map(|(k, b, g)| Step::Checked(k, b, g)));
+            steps.extend(scan_steps);
             keep.extend(scan_bufs);
-            let down = self.downsweep.bind(
+            let down = self.downsweep.bind_at(
                 ctx,
                 &[
                     (0, &u),
@@ -349,7 +289,7 @@ impl RadixSort {
                     (9, ranks),
                 ],
             );
-            steps.push(Step::Unchecked(&self.downsweep, down, tiles));
+            steps.push((&self.downsweep, down, tiles));
             keep.push(u);
         }
         keep.push(hist);
@@ -440,13 +380,13 @@ impl RadixSort {
         let mut keep = Vec::new();
         let groups = n.div_ceil(256);
         let u = uniform(ctx, "radix params", &RadixParams { n, shift: 0, tiles: 0, recount: 0 });
-        steps.push(Step::Checked(&self.iota, self.iota.bind(ctx, &[&u, &s.idx]), groups));
+        steps.push((&self.iota, self.iota.bind(ctx, &[&u, &s.idx]), groups));
         for &w in words {
-            steps.push(Step::Checked(&self.gather, self.gather.bind(ctx, &[&u, key_words[w], &s.idx, &s.cur]), groups));
+            steps.push((&self.gather, self.gather.bind(ctx, &[&u, key_words[w], &s.idx, &s.cur]), groups));
             self.passes32(ctx, &mut steps, &mut keep, &s.cur, &s.idx, &s.keys, &s.values, &s.ranks, n);
         }
         // values = values[idx], through the scratch keys.
-        steps.push(Step::Checked(&self.gather, self.gather.bind(ctx, &[&u, values, &s.idx, &s.keys]), groups));
+        steps.push((&self.gather, self.gather.bind(ctx, &[&u, values, &s.idx, &s.keys]), groups));
         keep.push(u);
         timer.pass(label, n as u64, |pass| dispatch_steps(pass, &steps));
         timer.encoder().copy_buffer_to_buffer(&s.keys, 0, values, 0, n as u64 * 4);
