@@ -32,27 +32,13 @@ impl Rng {
     }
 }
 
+// The test suite's mesh generators (the same latitude-longitude sphere).
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 /// A latitude-longitude unit sphere of `2 * n * (n - 1)` triangles.
 fn sphere(n: usize) -> Vec<[Vec3; 3]> {
-    use std::f32::consts::PI;
-    let p = |i: usize, j: usize| {
-        let theta = PI * i as f32 / n as f32;
-        let phi = 2.0 * PI * (j % n) as f32 / n as f32;
-        Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin())
-    };
-    let mut tris = Vec::with_capacity(2 * n * n);
-    for i in 0..n {
-        for j in 0..n {
-            let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
-            if i > 0 {
-                tris.push([a, c, d]);
-            }
-            if i + 1 < n {
-                tris.push([a, b, c]);
-            }
-        }
-    }
-    tris
+    common::sphere(n, n)
 }
 
 fn main() {
