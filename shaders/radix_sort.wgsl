@@ -15,7 +15,7 @@
 // downsweep turns the counts and the scanned tile offsets into per-lane
 // starts (one barrier) and places every item at start + rank.
 
-override RUN: u32 = 4096u; // < 65536: lanecnt holds 16-bit counts
+override RUN: u32 = 4096u; // a multiple of 4, < 65536: lanecnt and ranks hold 16-bit counts
 const WG: u32 = 8u;
 
 // Keep in sync with `crates/gpu/src/passes/radix.rs` (RadixParams).
@@ -46,10 +46,12 @@ struct RadixParams {
 @group(0) @binding(8) var<storage, read_write> lanecnt: array<vec4<u32>>;
 
 // Each item's rank among the items of its digit in its lane's run (from
-// the upsweep's counting), padded to whole vec4s: the downsweep places item
-// i at cnt[digit * WG + l] (its lane's start for the digit) + ranks[i]
-// without a read-modify-write of `cnt` per item.
-@group(0) @binding(9) var<storage, read_write> ranks: array<vec4<u32>>;
+// the upsweep's counting), 16 bits each (RUN < 65536), one vec2 per 4
+// items (item 4j + 2h + s in bits 16s.. of ranks[j][h]): the downsweep
+// places item i at cnt[digit * WG + l] (its lane's start for the digit) +
+// its rank without a read-modify-write of `cnt` per item. 16 bits halve
+// the ranks' traffic against whole words.
+@group(0) @binding(9) var<storage, read_write> ranks: array<vec2<u32>>;
 
 var<workgroup> cnt: array<u32, 2048>; // 256 * WG
 
@@ -61,7 +63,10 @@ fn bump(key: u32, shift: u32, l: u32) -> u32 {
     return r;
 }
 
-// Zeroes lane l's column of `cnt` and counts the digits of its run there.
+// Zeroes lane l's column of `cnt` and counts the digits of its run there,
+// storing each item's rank (16 bits, two per word). RUN is a multiple of 4
+// (the host rounds it), so a run starts on a whole vec4 and only the run
+// holding `n`'s partial vec4 has a tail, which no other lane touches.
 fn count_run(tile: u32, l: u32) {
     for (var d = 0u; d < 256u; d++) {
         cnt[d * WG + l] = 0u;
@@ -69,21 +74,25 @@ fn count_run(tile: u32, l: u32) {
     let shift = params.shift;
     let start = min((tile * WG + l) * RUN, params.n);
     let end = min(start + RUN, params.n);
-    let a = min((start + 3u) & ~3u, end);
-    let b = max(end & ~3u, a);
-    for (var i = start; i < a; i++) {
-        ranks[i >> 2u][i & 3u] = bump(keys_in[i], shift, l);
-    }
-    for (var j = a >> 2u; j < (b >> 2u); j++) {
+    let b = max(end & ~3u, start);
+    for (var j = start >> 2u; j < (b >> 2u); j++) {
         let k = keys_in4[j];
         let r0 = bump(k.x, shift, l);
         let r1 = bump(k.y, shift, l);
         let r2 = bump(k.z, shift, l);
         let r3 = bump(k.w, shift, l);
-        ranks[j] = vec4<u32>(r0, r1, r2, r3);
+        ranks[j] = vec2<u32>(r0 | (r1 << 16u), r2 | (r3 << 16u));
     }
-    for (var i = b; i < end; i++) {
-        ranks[i >> 2u][i & 3u] = bump(keys_in[i], shift, l);
+    if (b < end) {
+        var lo = bump(keys_in[b], shift, l);
+        var hi = 0u;
+        if (b + 1u < end) {
+            lo |= bump(keys_in[b + 1u], shift, l) << 16u;
+        }
+        if (b + 2u < end) {
+            hi = bump(keys_in[b + 2u], shift, l);
+        }
+        ranks[b >> 2u] = vec2<u32>(lo, hi);
     }
 }
 
@@ -170,22 +179,25 @@ fn downsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg:
     let shift = params.shift;
     let start = min((tile * WG + l) * RUN, params.n);
     let end = min(start + RUN, params.n);
-    let a = min((start + 3u) & ~3u, end);
-    let b = max(end & ~3u, a);
-    for (var i = start; i < a; i++) {
-        place(keys_in[i], buf2[i], ranks[i >> 2u][i & 3u], shift, l);
-    }
-    for (var j = a >> 2u; j < (b >> 2u); j++) {
+    let b = max(end & ~3u, start);
+    for (var j = start >> 2u; j < (b >> 2u); j++) {
         let k = keys_in4[j];
         let v = values_in4[j];
         let r = ranks[j];
-        place(k.x, v.x, r.x, shift, l);
-        place(k.y, v.y, r.y, shift, l);
-        place(k.z, v.z, r.z, shift, l);
-        place(k.w, v.w, r.w, shift, l);
+        place(k.x, v.x, r.x & 0xffffu, shift, l);
+        place(k.y, v.y, r.x >> 16u, shift, l);
+        place(k.z, v.z, r.y & 0xffffu, shift, l);
+        place(k.w, v.w, r.y >> 16u, shift, l);
     }
-    for (var i = b; i < end; i++) {
-        place(keys_in[i], buf2[i], ranks[i >> 2u][i & 3u], shift, l);
+    if (b < end) {
+        let r = ranks[b >> 2u];
+        place(keys_in[b], buf2[b], r.x & 0xffffu, shift, l);
+        if (b + 1u < end) {
+            place(keys_in[b + 1u], buf2[b + 1u], r.x >> 16u, shift, l);
+        }
+        if (b + 2u < end) {
+            place(keys_in[b + 2u], buf2[b + 2u], r.y & 0xffffu, shift, l);
+        }
     }
 }
 

@@ -3,7 +3,9 @@
 //! `cargo run --release -p rayorder-gpu --example sort_speed [n]`.
 //!
 //! GPU times are the timer's (timestamp queries when the device has them),
-//! after one warm-up run of each sort; CPU times are wall times.
+//! after one warm-up run of each sort; CPU times are wall times. The radix
+//! sorts run `RUNS` times (default 5) alternating GPU and CPU, and the
+//! ratio is of the medians, so load on a shared machine hits both sides.
 
 use rayorder_core::sort::{par_radix_sort_pairs32, radix_sort_pairs32};
 use rayorder_gpu::kernel::{read_buffer, storage_init, PassTimer};
@@ -62,20 +64,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Ok((gpu, wall, read_buffer(&ctx, &vb, n)?))
     };
     let skip_bitonic = std::env::var_os("SKIP_BITONIC").is_some();
+    let runs: usize = std::env::var("RUNS").ok().and_then(|r| r.parse().ok()).unwrap_or(5).max(1);
     // radix-nobc: the same sort without shader bounds checks (for comparison).
     for which in ["radix", "radix-nobc", "bitonic"] {
         if which == "bitonic" && skip_bitonic {
             continue;
         }
         run_gpu(which)?; // warm-up
-        let (gpu, wall, perm) = run_gpu(which)?;
-        let ok = if perm == cpu_v { "same permutation as the CPU" } else { "PERMUTATION DIFFERS" };
+        let runs = if which == "bitonic" { 1 } else { runs };
+        let (mut gpus, mut walls, mut cpus) = (Vec::new(), Vec::new(), Vec::new());
+        let mut same = true;
+        for _ in 0..runs {
+            let (gpu, wall, perm) = run_gpu(which)?;
+            same &= perm == cpu_v;
+            gpus.push(gpu);
+            walls.push(wall);
+            let (mut k2, mut v2) = (keys.clone(), values.clone());
+            let t = Instant::now();
+            par_radix_sort_pairs32(&mut k2, &mut v2);
+            cpus.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        let (gpu, wall, cpu) = (median(&mut gpus), median(&mut walls), median(&mut cpus));
+        let ok = if same { "same permutation as the CPU" } else { "PERMUTATION DIFFERS" };
         println!(
-            "GPU {which:8}: {gpu:9.1} ms (timer), {wall:9.1} ms wall; {:5.2}x CPU par radix; {ok}",
-            gpu / cpu_par_ms
+            "GPU {which:8}: {gpu:9.1} ms (timer), {wall:9.1} ms wall; {:5.2}x CPU par radix ({cpu:.1} ms), medians of {runs}; {ok}",
+            gpu / cpu
         );
     }
-    println!("CPU par_radix_sort_pairs32: {cpu_par_ms:9.1} ms");
+    println!("CPU par_radix_sort_pairs32: {cpu_par_ms:9.1} ms (best of 2 before the GPU runs)");
     println!("CPU radix_sort_pairs32:     {cpu_seq_ms:9.1} ms");
     Ok(())
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }

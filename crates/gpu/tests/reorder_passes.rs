@@ -294,7 +294,7 @@ fn radix_sort32_matches_the_cpu_twin() {
 #[test]
 fn radix_sort32_past_65535_work_groups() {
     let Some(ctx) = test_context() else { return };
-    // Tiles of 8 pairs: 65,537 work groups per dispatch.
+    // The smallest tiles (8 lanes x 4 pairs): 65,537 work groups per dispatch.
     let radix = RadixSort::with_run(&ctx, 1).unwrap();
     let n = radix.tile() as usize * 65_536 + 1;
     let keys = test_keys(n, 99, 0);

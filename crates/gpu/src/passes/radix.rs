@@ -98,8 +98,8 @@ pub const WG: u32 = 8;
 /// Items per lane (the default of the shader's `RUN` override).
 pub const RUN: u32 = 4096;
 /// The largest items per lane: the upsweep stores per-lane digit counts
-/// in 16 bits. Larger runs are clamped to it.
-pub const MAX_RUN: u32 = 65_535;
+/// and ranks in 16 bits. Larger runs are clamped to it.
+pub const MAX_RUN: u32 = 65_532;
 /// The words of the spec's 192-bit keys that can be non-zero (word 5 is
 /// always 0).
 pub const SPEC192_WORDS: [usize; 5] = [0, 1, 2, 3, 4];
@@ -158,7 +158,8 @@ impl RadixSort {
 
     /// Compiles the sort with `run` items per lane (tile `8 * run`); small
     /// runs let a test reach past 65,535 work groups with few pairs. `run`
-    /// is clamped to `1..=`[`MAX_RUN`].
+    /// is rounded up to a multiple of 4 (runs start on whole vec4s, so no
+    /// two lanes share a packed rank word) and clamped to `4..=`[`MAX_RUN`].
     pub fn with_run(ctx: &GpuContext, run: u32) -> Result<Self, GpuError> {
         Self::with_options(ctx, run, true)
     }
@@ -168,7 +169,7 @@ impl RadixSort {
     /// them: dropping them measured no gain on lavapipe, see the module
     /// docs; `false` builds them with `create_shader_module_trusted`).
     pub fn with_options(ctx: &GpuContext, run: u32, bounds_checks: bool) -> Result<Self, GpuError> {
-        let run = run.clamp(1, MAX_RUN);
+        let run = run.clamp(4, MAX_RUN).next_multiple_of(4);
         let c = [("RUN", run as f64)];
         let k = |e: &str| Kernel::with_constants(ctx, "radix_sort.wgsl", e, &c);
         // The sweeps without runtime bounds checks are sound because every
@@ -215,7 +216,7 @@ impl RadixSort {
                     values: storage(ctx, "radix scratch values", bytes),
                     cur: storage(ctx, "radix cur key word", bytes),
                     idx: storage(ctx, "radix idx", bytes),
-                    ranks: storage(ctx, "radix ranks", n.div_ceil(4) as u64 * 16),
+                    ranks: storage(ctx, "radix ranks", n.div_ceil(4) as u64 * 8),
                 };
                 *guard = Some(s.clone());
                 s
