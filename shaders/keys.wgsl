@@ -167,3 +167,133 @@ fn hash192(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: v
     word5[slot] = hi.z;
     values[slot] = slot;
 }
+
+// ---------------------------------------------------------------------------
+// Keys of other precisions (not in the spec; the key-precision study of
+// `rayorder bench`). CPU twins: `rayorder_core::keys::keys_split32`
+// (`KeySplit::key`) and `keys_hash64` (`key64_with`); the functions below
+// mirror `theta_count`, `phi_count`, `KeySplit::key` and `key64_with` line
+// by line.
+
+// Bits per origin axis and per direction angle of `hash_split32`
+// (`hash64` uses 16 and 8). Pipeline constants: one pipeline per split.
+override ORIGIN_BITS: u32 = 8u;
+override DIR_BITS: u32 = 4u;
+
+// The edges of `2^DIR_BITS` bins per angle (`rayorder_core::keys::DirBins`),
+// B - 1 of each: cos_theta at [0, B-1), phi_cos at [B-1, 2(B-1)), phi_sin
+// at [2(B-1), 3(B-1)). A storage buffer: 256 bins need 765 floats.
+@group(0) @binding(11) var<storage, read> dir_edges: array<f32>;
+
+// The number of edges cos(pi i / B) >= z.
+fn theta_count(z: f32, bins: u32) -> u32 {
+    var n = 0u;
+    for (var e = 0u; e + 1u < bins; e++) {
+        n += select(0u, 1u, z <= dir_edges[e]);
+    }
+    return n;
+}
+
+// cross_j >= 0 for edge j (1-based) of B bins.
+fn cross_nonneg_b(d: vec3<f32>, j: u32, bins: u32) -> u32 {
+    let c = dir_edges[(bins - 1u) + j - 1u];
+    let s = dir_edges[2u * (bins - 1u) + j - 1u];
+    return select(0u, 1u, (d.y * c - d.x * s) >= 0.0);
+}
+
+fn phi_count(d: vec3<f32>, bins: u32) -> u32 {
+    if (bins == 1u) {
+        return 0u;
+    }
+    let half = bins / 2u;
+    let x = d.x;
+    let y = d.y;
+    if (y > 0.0) {
+        var n = half;
+        for (var j = half + 1u; j < bins; j++) {
+            n += cross_nonneg_b(d, j, bins);
+        }
+        return n;
+    } else if (y < 0.0) {
+        var n = 0u;
+        for (var j = 1u; j < half; j++) {
+            n += cross_nonneg_b(d, j, bins);
+        }
+        return n;
+    } else if (x > 0.0 || (x == 0.0 && (bitcast<u32>(x) >> 31u) == 0u)) {
+        return half;
+    } else if ((bitcast<u32>(y) >> 31u) != 0u) {
+        return 0u;
+    }
+    return bins - 1u;
+}
+
+fn key_split32(o: vec3<f32>, d: vec3<f32>) -> u32 {
+    let t = translate(o);
+    let ob = ORIGIN_BITS;
+    let origin = part1by2(quantize(t.x, ob)) | (part1by2(quantize(t.y, ob)) << 1u) | (part1by2(quantize(t.z, ob)) << 2u);
+    if (DIR_BITS == 0u) {
+        return origin;
+    }
+    let bins = 1u << DIR_BITS;
+    let dir = part1by1(phi_count(d, bins)) | (part1by1(theta_count(d.z, bins)) << 1u);
+    return origin | (dir << (3u * ob));
+}
+
+// Bindings 0..5 and 11: params, edges (bound, unused), batch, rays, keys,
+// values, dir_edges.
+@compute @workgroup_size(256)
+fn hash_split32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * 256u + li;
+    if (i >= batch.count) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let r = rays[i];
+    let slot = batch.offset + i;
+    keys[slot] = key_split32(r.origin, r.dir);
+    values[slot] = slot;
+}
+
+// Bit b of the 16-bit `v` moved to global bit a + 3 b of a 64-bit word
+// pair (x: bits 0..32, y: bits 32..64): `part1by2_u64(v) << a`.
+fn spread3_64(v: u32, a: u32) -> vec2<u32> {
+    var w = vec2<u32>(0u);
+    for (var b = 0u; b < 16u; b++) {
+        let g = a + 3u * b;
+        let bit = ((v >> b) & 1u) << (g & 31u);
+        if (g < 32u) {
+            w.x |= bit;
+        } else {
+            w.y |= bit;
+        }
+    }
+    return w;
+}
+
+// The 64-bit key as words 0 and 1 of the 192-bit layout, words 2..5 zero
+// (so the 192-bit sorts order by it). Bindings 0..11: params, edges
+// (unused), batch, rays, word0, values, word1 .. word5, dir_edges (256 bins).
+@compute @workgroup_size(256)
+fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * 256u + li;
+    if (i >= batch.count) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let r = rays[i];
+    let t = translate(r.origin);
+    let origin = spread3_64(quantize(t.x, 16u), 0u) | spread3_64(quantize(t.y, 16u), 1u)
+        | spread3_64(quantize(t.z, 16u), 2u);
+    let dir = part1by1(phi_count(r.dir, 256u)) | (part1by1(theta_count(r.dir.z, 256u)) << 1u);
+    let slot = batch.offset + i;
+    keys[slot] = origin.x;
+    word1[slot] = origin.y | (dir << 16u);
+    word2[slot] = 0u;
+    word3[slot] = 0u;
+    word4[slot] = 0u;
+    word5[slot] = 0u;
+    values[slot] = slot;
+}

@@ -1,11 +1,14 @@
 //! `rayorder bench`: the paper's Table 1 (render and reorder times of every
-//! ray order and sort, per scene), with every measured number as JSON and CSV.
+//! ray order and sort, per scene), its Figures 3, 4 and 6, and what accuracy
+//! costs in time (key precision, samples per pixel), with every measured
+//! number as JSON and CSV and the charts as PNG.
 //!
 //! Per scene the renderer is built once (one GPU context for all scenes),
 //! then every cell — `static-1d`, `static-3d` (sort irrelevant: run once),
 //! and `hash32`, `hash192`, `csd32` with radix and with bitonic sort — renders
 //! one warm-up frame and `K` timed frames of the same settings; the tables
-//! report medians of the `K` samples.
+//! report medians of the `K` samples. The studies (`crate::studies`) follow
+//! the same rule.
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -20,12 +23,17 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::Backend;
+use crate::charts::{self, Bars, Lines};
+use crate::studies::{self, KeyRow, SamplesStudy, WorkgroupPoint};
+use crate::{Backend, CameraArgs};
 
 /// The scenes of the paper's Table 1 (stand-ins of Serpentine City, Fairy Forest, Armadillo).
 const DEFAULT_SCENES: [&str; 3] = ["builtin:city", "builtin:forest", "builtin:armadillo"];
 /// `--quick`: image side, samples per pixel and timed runs.
 const QUICK: (u32, u32, u32) = (192, 4, 3);
+/// Image side of the samples study (its 1024-spp reference costs 1024 rays
+/// per pixel): full run and `--quick`.
+const SAMPLES_SIDE: (u32, u32) = (256, 64);
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -47,13 +55,21 @@ pub struct BenchArgs {
     /// Cranley-Patterson rotation of the Halton points per pixel.
     #[arg(long)]
     scramble: bool,
-    /// A small benchmark: 192 x 192, 4 spp, 3 runs (explicit flags still win).
+    /// A small benchmark: 192 x 192, 4 spp, 3 runs, samples study at 64 x 64 (explicit flags still win).
     #[arg(long)]
     quick: bool,
+    /// Camera for every scene (default: each scene's own camera or framing).
+    #[command(flatten)]
+    camera: CameraArgs,
+    /// Skip the studies (Figure 3, key precision, samples): Table 1 and Figures 4 and 6 only.
+    #[arg(long)]
+    table_only: bool,
     /// Where the frames run.
     #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
-    /// Output folder: table1.md, results.json, results.csv, `{scene}-ao.exr`, `{scene}.png`.
+    /// Output folder: table1.md, accuracy.md, results.json, results.csv (+ keys, samples,
+    /// workgroups CSVs), the charts (fig3_workgroup, fig4_csd_phases, fig6_times, keys_times,
+    /// keys_lanes, samples_error .png), `{scene}-ao.exr`, `{scene}.png`.
     #[arg(long, default_value = "bench-out")]
     out: PathBuf,
 }
@@ -88,13 +104,15 @@ impl CellKey {
 
 /// Median and every sample of one quantity, in milliseconds.
 #[derive(Clone, Debug, Serialize)]
-struct Samples {
-    median: f64,
-    samples: Vec<f64>,
+pub(crate) struct Samples {
+    /// The median of `samples`.
+    pub(crate) median: f64,
+    /// Every timed run.
+    pub(crate) samples: Vec<f64>,
 }
 
 impl Samples {
-    fn new(samples: Vec<f64>) -> Samples {
+    pub(crate) fn new(samples: Vec<f64>) -> Samples {
         Samples { median: median(&samples), samples }
     }
 }
@@ -137,6 +155,14 @@ struct SceneResult {
     ao_image: String,
     png_image: String,
     cells: Vec<CellResult>,
+    /// Figure 3 (GPU backend; absent with `--table-only`).
+    workgroup_sweep: Option<Vec<WorkgroupPoint>>,
+    /// Subgroup widths of the lockstep statistics (the adapter's first).
+    lanes: Vec<u32>,
+    /// The key-precision study (empty with `--table-only`).
+    keys: Vec<KeyRow>,
+    /// The samples study (absent with `--table-only`).
+    samples: Option<SamplesStudy>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -160,7 +186,7 @@ struct BenchResults {
     scenes: Vec<SceneResult>,
 }
 
-fn median(values: &[f64]) -> f64 {
+pub(crate) fn median(values: &[f64]) -> f64 {
     if values.is_empty() {
         return f64::NAN;
     }
@@ -202,13 +228,14 @@ fn scene_label(spec: &str) -> String {
     }
 }
 
-enum Backends<'a> {
+/// The renderer of a bench run.
+pub(crate) enum Backends<'a> {
     Gpu(Box<GpuRenderer>),
     Cpu(Renderer<'a>),
 }
 
 impl Backends<'_> {
-    fn render(&self, camera: &rayorder_core::camera::Camera, settings: &FrameSettings) -> Result<Frame> {
+    pub(crate) fn render(&self, camera: &rayorder_core::camera::Camera, settings: &FrameSettings) -> Result<Frame> {
         Ok(match self {
             Backends::Gpu(r) => r.render(camera, settings)?,
             Backends::Cpu(r) => r.render(camera, settings)?,
@@ -253,7 +280,18 @@ pub fn run(args: BenchArgs) -> Result<()> {
     eprintln!("adapter: {adapter}");
 
     let cells = CellKey::all();
-    let frames_per_scene = cells.len() as u64 * (runs as u64 + 1);
+    let studies = !args.table_only;
+    let samples_side = if args.quick { SAMPLES_SIDE.1 } else { SAMPLES_SIDE.0 };
+    // Lockstep widths: the adapter's subgroup first, then the model's.
+    let mut lanes: Vec<u32> = ctx.as_ref().map(|c| c.info.subgroup_min_size).filter(|&l| l > 0).into_iter().collect();
+    lanes.extend(studies::MODEL_LANES.iter().filter(|l| !lanes.contains(l)).collect::<Vec<_>>());
+    let mut frames_per_scene = cells.len() as u64 * (runs as u64 + 1);
+    if studies {
+        frames_per_scene += studies::key_study_frames(runs) + studies::samples_study_frames(runs);
+        if ctx.is_some() {
+            frames_per_scene += studies::WORKGROUP_SIZES.len() as u64 * (runs as u64 + 1);
+        }
+    }
     let bar = ProgressBar::with_draw_target(Some(frames_per_scene * scenes.len() as u64), ProgressDrawTarget::stderr());
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} frames  {msg}")
@@ -265,11 +303,17 @@ pub fn run(args: BenchArgs) -> Result<()> {
     for (spec, label) in scenes.iter().zip(&labels) {
         bar.set_message(format!("{label}: loading"));
         let scene = rayorder_scene::open(spec).with_context(|| format!("loading scene {spec}"))?;
-        let camera = scene.camera_or_framed();
+        let framed = scene.camera_or_framed();
+        let camera = rayorder_core::camera::Camera {
+            eye: args.camera.eye.unwrap_or(framed.eye),
+            target: args.camera.target.unwrap_or(framed.target),
+            up: args.camera.up.unwrap_or(framed.up),
+            vfov_deg: args.camera.vfov.unwrap_or(framed.vfov_deg),
+        };
         camera.basis(width, height).context("invalid camera")?;
         bar.set_message(format!("{label}: building the renderer"));
         let started = Instant::now();
-        let renderer = match &ctx {
+        let mut renderer = match &ctx {
             Some(ctx) => Backends::Gpu(Box::new(GpuRenderer::new(ctx, &scene)?)),
             None => Backends::Cpu(Renderer::new(&scene)?),
         };
@@ -307,6 +351,20 @@ pub fn run(args: BenchArgs) -> Result<()> {
             cell_results.push(summarize(*cell, &reports));
         }
         let frame = first_frame.context("no frame rendered")?;
+        let (mut workgroup_sweep, mut keys, mut samples) = (None, Vec::new(), None);
+        if studies {
+            workgroup_sweep = studies::workgroup_sweep(&mut renderer, &camera, &base_settings, runs, &bar)
+                .with_context(|| format!("{spec}: figure 3"))?;
+            bar.set_message(format!("{label}: CPU twin for the lockstep statistics"));
+            let cpu = Renderer::new(&scene)?;
+            let checksum = frame.report.ao_checksum.clone();
+            keys = studies::key_study(&renderer, &cpu, &camera, &base_settings, runs, &lanes, &checksum, &bar)
+                .with_context(|| format!("{spec}: key precision"))?;
+            samples = Some(
+                studies::samples_study(&renderer, &camera, &base_settings, samples_side, runs, &bar)
+                    .with_context(|| format!("{spec}: samples"))?,
+            );
+        }
         let ao_image = format!("{label}-ao.exr");
         let png_image = format!("{label}.png");
         output::write_exr_y(&args.out.join(&ao_image), frame.width, frame.height, &frame.ao)?;
@@ -320,6 +378,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
             ao_image,
             png_image,
             cells: cell_results,
+            workgroup_sweep,
+            lanes: lanes.clone(),
+            keys,
+            samples,
         });
     }
     bar.finish_and_clear();
@@ -351,12 +413,363 @@ pub fn run(args: BenchArgs) -> Result<()> {
         scenes: results,
     };
     let table = table1(&bench);
+    let accuracy = accuracy_md(&bench);
     output::write_bytes(&args.out.join("table1.md"), table.as_bytes())?;
     output::write_bytes(&args.out.join("results.json"), &serde_json::to_vec_pretty(&bench)?)?;
     output::write_bytes(&args.out.join("results.csv"), csv(&bench).as_bytes())?;
+    if studies {
+        output::write_bytes(&args.out.join("accuracy.md"), accuracy.as_bytes())?;
+        output::write_bytes(&args.out.join("keys.csv"), keys_csv(&bench).as_bytes())?;
+        output::write_bytes(&args.out.join("samples.csv"), samples_csv(&bench).as_bytes())?;
+        output::write_bytes(&args.out.join("workgroups.csv"), workgroups_csv(&bench).as_bytes())?;
+    }
+    let written = write_charts(&bench, &args.out)?;
     print!("{table}");
-    eprintln!("wrote table1.md, results.json, results.csv and the scene images to {}", args.out.display());
+    if studies {
+        print!("\n{accuracy}");
+    }
+    eprintln!(
+        "wrote table1.md, results.json, results.csv{}, the charts ({}) and the scene images to {}",
+        if studies { ", accuracy.md, keys.csv, samples.csv, workgroups.csv" } else { "" },
+        written.join(", "),
+        args.out.display()
+    );
     Ok(())
+}
+
+/// The median of a pass over a cell's runs (0 when it did not run).
+fn cell_pass(c: &CellResult, name: &str) -> f64 {
+    c.pass_median_ms.get(name).copied().unwrap_or(0.0)
+}
+
+/// Writes every chart the results have data for; returns their file names.
+fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
+    let mut written = Vec::new();
+    let scenes = &bench.scenes;
+    let labels: Vec<String> = scenes.iter().map(|s| s.label.clone()).collect();
+    let st = &bench.settings;
+    let size = format!("{}x{}, {} spp", st.width, st.height, st.spp);
+
+    // Figure 6: render and reorder time per order and scene.
+    let orders =
+        [("static-1d", "none"), ("static-3d", "none"), ("hash32", "radix"), ("hash192", "radix"), ("csd32", "radix")];
+    let values = scenes
+        .iter()
+        .map(|sc| {
+            orders
+                .iter()
+                .map(|(o, so)| {
+                    cell(sc, o, so).map_or(vec![f64::NAN; 2], |c| vec![c.render_ms.median, c.reorder_ms.median])
+                })
+                .collect()
+        })
+        .collect();
+    let title = format!("Figure 6: render (solid) + reorder (light) per order, radix ({size})");
+    charts::bars(
+        &out.join("fig6_times.png"),
+        &Bars {
+            title: &title,
+            y_desc: "milliseconds",
+            groups: labels.clone(),
+            bars: orders.iter().map(|(o, _)| o.to_string()).collect(),
+            segments: vec!["render".into(), "reorder".into()],
+            values,
+            color_by_bar: true,
+        },
+    )?;
+    written.push("fig6_times.png".to_string());
+
+    // Figure 4: share of compress, sort and decompress in csd time.
+    let sorts = ["radix", "bitonic"];
+    let values = scenes
+        .iter()
+        .map(|sc| {
+            sorts
+                .iter()
+                .map(|so| {
+                    let Some(c) = cell(sc, "csd32", so) else { return vec![f64::NAN; 3] };
+                    let parts = [
+                        cell_pass(c, "csd_compress"),
+                        cell_pass(c, &format!("csd_sort_{so}")),
+                        cell_pass(c, "csd_decompress"),
+                    ];
+                    let total: f64 = parts.iter().sum();
+                    parts.iter().map(|p| if total > 0.0 { 100.0 * p / total } else { f64::NAN }).collect()
+                })
+                .collect()
+        })
+        .collect();
+    let title = format!("Figure 4: csd32 time shares, left bar radix, right bitonic ({size})");
+    charts::bars(
+        &out.join("fig4_csd_phases.png"),
+        &Bars {
+            title: &title,
+            y_desc: "percent of csd time",
+            groups: labels.clone(),
+            bars: sorts.iter().map(|s| s.to_string()).collect(),
+            segments: vec!["compress".into(), "sort".into(), "decompress".into()],
+            values,
+            color_by_bar: false,
+        },
+    )?;
+    written.push("fig4_csd_phases.png".to_string());
+
+    // Figure 3: trace time against work-group size.
+    let series: Vec<(String, Vec<(f64, f64)>)> = scenes
+        .iter()
+        .filter_map(|sc| {
+            let points = sc.workgroup_sweep.as_ref()?;
+            Some((sc.label.clone(), points.iter().map(|p| (p.workgroup_size as f64, p.trace_ms.median)).collect()))
+        })
+        .collect();
+    if !series.is_empty() {
+        let title = format!("Figure 3: static-1d trace time against work-group size ({size})");
+        charts::lines(
+            &out.join("fig3_workgroup.png"),
+            &Lines {
+                title: &title,
+                x_desc: "threads per work group",
+                y_desc: "trace ms",
+                log_x: true,
+                log_y: false,
+                series,
+            },
+        )?;
+        written.push("fig3_workgroup.png".to_string());
+    }
+
+    // Key precision: reorder + trace per key, and lockstep lane share.
+    if scenes.iter().any(|sc| !sc.keys.is_empty()) {
+        let names: Vec<String> = scenes
+            .iter()
+            .find(|sc| !sc.keys.is_empty())
+            .map(|sc| sc.keys.iter().map(key_label).collect())
+            .unwrap_or_default();
+        let values = scenes
+            .iter()
+            .map(|sc| sc.keys.iter().map(|k| vec![k.trace_ms.median, k.reorder_ms.median]).collect())
+            .collect();
+        let title = format!("Key precision: trace (solid) + reorder (light), radix ({size})");
+        charts::bars(
+            &out.join("keys_times.png"),
+            &Bars {
+                title: &title,
+                y_desc: "milliseconds",
+                groups: labels.clone(),
+                bars: names.clone(),
+                segments: vec!["trace".into(), "reorder".into()],
+                values,
+                color_by_bar: true,
+            },
+        )?;
+        written.push("keys_times.png".to_string());
+        let lanes = scenes.first().and_then(|sc| sc.lanes.first().copied()).unwrap_or(8);
+        let values = scenes
+            .iter()
+            .map(|sc| {
+                sc.keys
+                    .iter()
+                    .map(|k| vec![k.lockstep.first().map_or(f64::NAN, |l| 100.0 * l.active_lane_share)])
+                    .collect()
+            })
+            .collect();
+        let title = format!("Active lanes per lockstep step, {lanes}-wide subgroups ({size})");
+        charts::bars(
+            &out.join("keys_lanes.png"),
+            &Bars {
+                title: &title,
+                y_desc: "percent of lanes active",
+                groups: labels.clone(),
+                bars: names,
+                segments: vec!["active".into()],
+                values,
+                color_by_bar: true,
+            },
+        )?;
+        written.push("keys_lanes.png".to_string());
+    }
+
+    // Samples against error, and error against time.
+    let with_samples: Vec<(&SceneResult, &SamplesStudy)> =
+        scenes.iter().filter_map(|sc| sc.samples.as_ref().map(|s| (sc, s))).collect();
+    if let Some((_, first)) = with_samples.first() {
+        let by_spp = with_samples
+            .iter()
+            .map(|(sc, s)| (sc.label.clone(), s.points.iter().map(|p| (p.spp as f64, p.rmse)).collect()))
+            .collect();
+        let by_time = with_samples
+            .iter()
+            .map(|(sc, s)| (sc.label.clone(), s.points.iter().map(|p| (p.total_ms.median, p.rmse)).collect()))
+            .collect();
+        let left_title = format!("RMSE to {} spp ({}x{}, scrambled)", first.reference_spp, first.width, first.height);
+        charts::lines_pair(
+            &out.join("samples_error.png"),
+            &Lines {
+                title: &left_title,
+                x_desc: "samples per pixel",
+                y_desc: "RMSE of AO",
+                log_x: true,
+                log_y: true,
+                series: by_spp,
+            },
+            &Lines {
+                title: "RMSE against frame time",
+                x_desc: "frame ms",
+                y_desc: "RMSE of AO",
+                log_x: true,
+                log_y: true,
+                series: by_time,
+            },
+        )?;
+        written.push("samples_error.png".to_string());
+    }
+    Ok(written)
+}
+
+/// A key row's name in charts and tables: the order for the static rows,
+/// the key otherwise.
+fn key_label(k: &KeyRow) -> String {
+    if k.key == "none" {
+        k.order.clone()
+    } else {
+        format!("key {}", k.key)
+    }
+}
+
+/// The accuracy tables as Markdown: key precision and samples, per scene.
+fn accuracy_md(bench: &BenchResults) -> String {
+    let mut s = String::new();
+    let st = &bench.settings;
+    for sc in &bench.scenes {
+        if !sc.keys.is_empty() {
+            let _ = writeln!(
+                s,
+                "**Key precision, {}** ({} x {}, {} spp{}, radix sort, median of {} runs; lockstep model: subgroups of {} lanes)\n",
+                sc.label,
+                st.width,
+                st.height,
+                st.spp,
+                if st.scramble { ", scrambled" } else { "" },
+                st.runs,
+                sc.lanes.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(" / ")
+            );
+            let lane_cols: String =
+                sc.lanes.iter().map(|l| format!(" active lanes ({l}) | steps/ray ({l}) |")).collect();
+            let _ = writeln!(s, "| key | order | reorder | trace | reorder + trace | frame | nodes/ray |{lane_cols}");
+            let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|{}", "---:|---:|".repeat(sc.lanes.len()));
+            for k in &sc.keys {
+                let lanes: String = k
+                    .lockstep
+                    .iter()
+                    .map(|l| format!(" {:.1}% | {:.1} |", 100.0 * l.active_lane_share, l.lockstep_nodes_per_ray))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {} | {:.1} |{lanes}",
+                    k.key,
+                    k.order,
+                    fmt_ms(k.reorder_ms.median),
+                    fmt_ms(k.trace_ms.median),
+                    fmt_ms(k.reorder_plus_trace_ms),
+                    fmt_ms(k.total_ms.median),
+                    k.lockstep.first().map_or(f64::NAN, |l| l.nodes_per_ray),
+                );
+            }
+            s.push('\n');
+        }
+        if let Some(sm) = &sc.samples {
+            let _ = writeln!(
+                s,
+                "**Samples against error, {}** ({} x {}, scrambled, {}; RMSE over all pixels to a {}-spp reference that took {}; median of {} runs)\n",
+                sc.label,
+                sm.width,
+                sm.height,
+                sm.order,
+                sm.reference_spp,
+                fmt_ms(sm.reference_total_ms),
+                st.runs
+            );
+            let _ = writeln!(s, "| spp | RMSE | frame | trace | AO rays |");
+            let _ = writeln!(s, "|---:|---:|---:|---:|---:|");
+            for p in &sm.points {
+                let _ = writeln!(
+                    s,
+                    "| {} | {:.5} | {} | {} | {} |",
+                    p.spp,
+                    p.rmse,
+                    fmt_ms(p.total_ms.median),
+                    fmt_ms(p.trace_ms.median),
+                    p.ao_rays
+                );
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+fn keys_csv(bench: &BenchResults) -> String {
+    let mut s = String::from(
+        "scene,key,order,bits,reorder_ms,trace_ms,reorder_plus_trace_ms,total_ms,lanes,nodes_per_ray,active_lane_share,lockstep_nodes_per_ray\n",
+    );
+    for sc in &bench.scenes {
+        for k in &sc.keys {
+            for l in &k.lockstep {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{},{},{},{}",
+                    csv_field(&sc.scene),
+                    k.key,
+                    k.order,
+                    k.bits,
+                    k.reorder_ms.median,
+                    k.trace_ms.median,
+                    k.reorder_plus_trace_ms,
+                    k.total_ms.median,
+                    l.lanes,
+                    l.nodes_per_ray,
+                    l.active_lane_share,
+                    l.lockstep_nodes_per_ray
+                );
+            }
+        }
+    }
+    s
+}
+
+fn samples_csv(bench: &BenchResults) -> String {
+    let mut s = String::from("scene,width,height,spp,rmse,total_ms,trace_ms,ao_rays,reference_spp\n");
+    for sc in &bench.scenes {
+        if let Some(sm) = &sc.samples {
+            for p in &sm.points {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{}",
+                    csv_field(&sc.scene),
+                    sm.width,
+                    sm.height,
+                    p.spp,
+                    p.rmse,
+                    p.total_ms.median,
+                    p.trace_ms.median,
+                    p.ao_rays,
+                    sm.reference_spp
+                );
+            }
+        }
+    }
+    s
+}
+
+fn workgroups_csv(bench: &BenchResults) -> String {
+    let mut s = String::from("scene,workgroup_size,trace_ms,mrays_per_s\n");
+    for sc in &bench.scenes {
+        for p in sc.workgroup_sweep.iter().flatten() {
+            let _ =
+                writeln!(s, "{},{},{},{}", csv_field(&sc.scene), p.workgroup_size, p.trace_ms.median, p.mrays_per_s);
+        }
+    }
+    s
 }
 
 fn summarize(cell: CellKey, reports: &[FrameReport]) -> CellResult {

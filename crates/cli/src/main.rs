@@ -5,13 +5,15 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use rayorder_core::camera::Camera;
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
 use rayorder_gpu::{GpuContext, GpuRenderer};
 use rayorder_render::{output, Renderer};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod bench;
+mod charts;
+mod studies;
 
 /// Ray-cast ambient occlusion with ray reordering (Costa, Pereira, Jorge).
 #[derive(Parser, Debug)]
@@ -27,7 +29,8 @@ enum Command {
     Render(RenderArgs),
     /// List the built-in scenes, or export one as OBJ.
     Scenes(ScenesArgs),
-    /// Benchmark every ray order and sort: the paper's Table 1, with JSON and CSV results.
+    /// Benchmark every ray order and sort: the paper's Table 1 and figures, key precision and
+    /// samples against time, with JSON, CSV and PNG results.
     Bench(bench::BenchArgs),
     /// Compare two AO images (one-channel EXRs) pixel by pixel: how many
     /// differ, and whether each differs by exactly 1/N (a float tie, spec 5a).
@@ -86,6 +89,10 @@ struct RenderArgs {
     /// Sort of the dynamic orders: radix or bitonic.
     #[arg(long, default_value = "radix")]
     sort: SortAlgorithm,
+    /// Key of hash32 and csd32: the spec's `24+8` (origin + direction bits), another 32-bit
+    /// split `O+D` (O a multiple of 3, D even, at most 8 bits per angle), or `64` (hash32 only).
+    #[arg(long, default_value = "24+8")]
+    key: SortKey,
     /// Where the frame runs.
     #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
@@ -168,6 +175,7 @@ fn render(args: RenderArgs) -> Result<()> {
         scramble: args.scramble,
         order: args.order,
         sort: args.sort,
+        key: args.key,
         ..Default::default()
     };
     settings.validate()?;

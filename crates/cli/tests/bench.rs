@@ -1,5 +1,6 @@
-//! `rayorder bench` end to end: every output file, every cell of
-//! results.json, and Table 1's speedups recomputed from the stored medians.
+//! `rayorder bench` end to end: every output file (tables, CSVs, charts,
+//! images), every cell of results.json, the studies' entries, and Table 1's
+//! speedups recomputed from the stored medians.
 
 use serde_json::Value;
 use std::path::Path;
@@ -52,8 +53,18 @@ fn median(cell: &Value, key: &str) -> f64 {
 fn check(backend: &str) {
     let dir = tempfile::tempdir().unwrap();
     let stdout = run_bench(backend, dir.path());
-    for file in ["table1.md", "results.json", "results.csv"] {
+    for file in ["table1.md", "accuracy.md", "results.json", "results.csv", "keys.csv", "samples.csv", "workgroups.csv"]
+    {
         assert!(dir.path().join(file).is_file(), "{file} missing");
+    }
+    let mut charts =
+        vec!["fig4_csd_phases.png", "fig6_times.png", "keys_times.png", "keys_lanes.png", "samples_error.png"];
+    if backend == "gpu" {
+        charts.push("fig3_workgroup.png");
+    }
+    for chart in charts {
+        let img = image::open(dir.path().join(chart)).unwrap_or_else(|e| panic!("{chart}: {e}"));
+        assert!(img.width() >= 640 && img.height() >= 400, "{chart} is {}x{}", img.width(), img.height());
     }
     for label in LABELS {
         let (w, h, ao) = rayorder_render::output::read_exr_y(&dir.path().join(format!("{label}-ao.exr"))).unwrap();
@@ -62,7 +73,8 @@ fn check(backend: &str) {
         assert_eq!(&png[1..4], b"PNG");
     }
     let table = std::fs::read_to_string(dir.path().join("table1.md")).unwrap();
-    assert_eq!(stdout, table, "stdout must be exactly the table");
+    let accuracy = std::fs::read_to_string(dir.path().join("accuracy.md")).unwrap();
+    assert_eq!(stdout, format!("{table}\n{accuracy}"), "stdout must be exactly the tables");
 
     let json: Value = serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
     assert!(json["adapter"].as_str().is_some_and(|s| !s.is_empty()));
@@ -89,6 +101,42 @@ fn check(backend: &str) {
             assert!(c["hit_pixels"].as_u64().unwrap() > 0);
             assert!(number(&c["mrays_per_s"], "mrays_per_s") >= 0.0);
             assert_eq!(&c["ao_checksum"], checksum, "{order} {sort} gave another AO image");
+        }
+    }
+    for scene in scenes {
+        // Key precision: the static orders, 5 keys with hash32, hash192;
+        // each with lockstep statistics for every subgroup width.
+        let keys = scene["keys"].as_array().unwrap();
+        let names: Vec<&str> = keys.iter().map(|k| k["key"].as_str().unwrap()).collect();
+        assert_eq!(names, ["none", "none", "30+2", "27+4", "24+8", "18+14", "64", "192"]);
+        let lanes = scene["lanes"].as_array().unwrap();
+        assert!(!lanes.is_empty());
+        for k in keys {
+            for field in ["reorder_ms", "trace_ms", "total_ms"] {
+                assert!(median(k, field) >= 0.0, "{field} of key {}", k["key"]);
+            }
+            let lockstep = k["lockstep"].as_array().unwrap();
+            assert_eq!(lockstep.len(), lanes.len());
+            for l in lockstep {
+                let share = number(&l["active_lane_share"], "active_lane_share");
+                assert!(share > 0.0 && share <= 1.0, "share {share}");
+                assert!(number(&l["nodes_per_ray"], "nodes_per_ray") > 0.0);
+            }
+        }
+        // Samples: 1..64 spp, the error falls from 1 to 64 samples.
+        let points = scene["samples"]["points"].as_array().unwrap();
+        let spp: Vec<u64> = points.iter().map(|p| p["spp"].as_u64().unwrap()).collect();
+        assert_eq!(spp, [1, 2, 4, 8, 16, 32, 64]);
+        let rmse: Vec<f64> = points.iter().map(|p| number(&p["rmse"], "rmse")).collect();
+        assert!(rmse.iter().all(|r| r.is_finite() && *r >= 0.0));
+        assert!(rmse[6] <= rmse[0], "RMSE at 64 spp {} above 1 spp {}", rmse[6], rmse[0]);
+        let sweep = &scene["workgroup_sweep"];
+        if backend == "gpu" {
+            let sizes: Vec<u64> =
+                sweep.as_array().unwrap().iter().map(|p| p["workgroup_size"].as_u64().unwrap()).collect();
+            assert_eq!(sizes, [32, 64, 128, 256, 512]);
+        } else {
+            assert!(sweep.is_null());
         }
     }
     let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();

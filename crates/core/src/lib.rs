@@ -14,6 +14,7 @@
 
 pub mod bvh;
 pub mod camera;
+pub mod coherence;
 pub mod csd;
 pub mod frame;
 pub mod keys;

@@ -21,9 +21,9 @@
 //! slot)`), so both algorithms give the same permutation.
 
 use crate::csd::compress_sort_decompress_timed;
-use crate::keys::{keys_hash192, keys_hash32, ray_aabb, KeyParams};
+use crate::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
 use crate::layout::AoRay;
-use crate::settings::{Order, SortAlgorithm};
+use crate::settings::{Order, SortAlgorithm, SortKey};
 use crate::sort::{sort_pairs192, sort_pairs32};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -66,6 +66,14 @@ pub enum OrderError {
         hits: u32,
         /// Samples per pixel.
         spp: u32,
+    },
+    /// A sort key this order cannot use (see [`SortKey`]).
+    #[error("order {order} cannot sort by key {key}")]
+    Key {
+        /// The order.
+        order: &'static str,
+        /// The key's name.
+        key: String,
     },
     /// `hits * N` does not fit the `u32` slot indices.
     #[error("{hits} hit pixels x {spp} samples do not fit u32 ray slots")]
@@ -224,7 +232,30 @@ pub fn order_rays(
     spp: u32,
     hit_of_pixel: &[u32],
 ) -> Result<OrderedRays, OrderError> {
+    order_rays_keyed(order, sort, SortKey::SPEC, rays, width, height, spp, hit_of_pixel)
+}
+
+/// [`order_rays`] with the key `hash32` and `csd32` sort by (see
+/// [`SortKey`]; [`order_rays`] uses the spec's key). Other 32-bit splits
+/// key through [`KeySplit`]; the 64-bit key ([`keys_hash64`]) sorts as the
+/// two low words of a 192-bit key with the others zero (the same
+/// permutation as a 64-bit stable sort, and the GPU's layout).
+#[allow(clippy::too_many_arguments)]
+pub fn order_rays_keyed(
+    order: Order,
+    sort: SortAlgorithm,
+    key: SortKey,
+    rays: &[AoRay],
+    width: u32,
+    height: u32,
+    spp: u32,
+    hit_of_pixel: &[u32],
+) -> Result<OrderedRays, OrderError> {
     let start = Instant::now();
+    let key_error = || OrderError::Key { order: order.name(), key: key.name() };
+    if key.validate().is_err() || (key == SortKey::Key64 && order == Order::Csd32) {
+        return Err(key_error());
+    }
     let hits = hit_count(width, height, hit_of_pixel)?;
     let n = slot_count(hits, spp)?;
     if rays.len() != n {
@@ -242,11 +273,29 @@ pub fn order_rays(
     let perm = match order {
         Order::Static1d => static_1d_order(n),
         Order::Static3d => static_3d_order(width, height, spp, hit_of_pixel)?,
+        Order::Hash32 if key == SortKey::Key64 => {
+            let params = keyed(&mut t);
+            let t0 = Instant::now();
+            let mut k64 = vec![0u64; n];
+            keys_hash64(&params, rays, &mut k64);
+            let keys: Vec<[u32; 6]> = k64.iter().map(|&k| [k as u32, (k >> 32) as u32, 0, 0, 0, 0]).collect();
+            t.keys_ms = ms(t0);
+            let t0 = Instant::now();
+            let perm = hash192_order(&keys, sort);
+            t.sort_ms = ms(t0);
+            perm
+        }
         Order::Hash32 | Order::Csd32 => {
             let params = keyed(&mut t);
             let t0 = Instant::now();
             let mut keys = vec![0u32; n];
-            keys_hash32(&params, rays, &mut keys);
+            match key {
+                SortKey::Split32 { origin_bits, dir_bits } if key != SortKey::SPEC => {
+                    let split = KeySplit::new(origin_bits as u32, dir_bits as u32).map_err(|_| key_error())?;
+                    keys_split32(&params, &split, rays, &mut keys);
+                }
+                _ => keys_hash32(&params, rays, &mut keys),
+            }
             t.keys_ms = ms(t0);
             if order == Order::Hash32 {
                 let t0 = Instant::now();

@@ -80,6 +80,10 @@ pub struct FrameReport {
     pub order: String,
     /// Sort algorithm name.
     pub sort: String,
+    /// The key of `hash32` / `csd32` (`24+8` is the spec's; see
+    /// `settings::SortKey`). Written for every order.
+    #[serde(default)]
+    pub key: String,
     /// `cpu` or `gpu`.
     pub backend: String,
     /// The GPU adapter (`gpu` backend only).

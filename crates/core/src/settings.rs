@@ -120,6 +120,109 @@ impl FromStr for SortAlgorithm {
     }
 }
 
+/// The most bits per direction angle a [`SortKey::Split32`] may use: the
+/// GPU key pass compares with `2^dir_bits - 1` edge constants per angle
+/// (an O(bins) loop per ray, spec section 7's bins without `acos`/`atan2`),
+/// so 256 bins (8 bits) bound its cost.
+pub const MAX_KEY_DIR_BITS: u32 = 8;
+
+/// The key the `hash32` and `csd32` orders sort by: the spec's 32-bit key
+/// (section 7: 8 bits per origin axis, 16 bins = 4 bits per angle, written
+/// `24+8` as the paper counts it) or another precision for the
+/// key-precision study of `rayorder bench` (issue 4). Not part of the
+/// spec; the default is the spec's key, so a frame without this setting
+/// renders exactly as the spec says. `hash192` always uses the spec's
+/// 192-bit key; the static orders use no key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SortKey {
+    /// A 32-bit key: `origin_bits` per origin axis (Morton-interleaved in
+    /// the low `3 * origin_bits` bits) and `dir_bits` per angle above them
+    /// (`rayorder_core::keys::KeySplit`). Written `O+D` with `O = 3 *
+    /// origin_bits` and `D = 2 * dir_bits`.
+    Split32 {
+        /// Bits per origin axis, `0..=10`.
+        origin_bits: u8,
+        /// Bits per direction angle, `0..=`[`MAX_KEY_DIR_BITS`].
+        dir_bits: u8,
+    },
+    /// The 64-bit key (`rayorder_core::keys::key64`: 16 bits per origin
+    /// axis, 8 per angle, written `64`), sorted as two words. `hash32` only:
+    /// compress-sort-decompress is a 32-bit technique (paper section 3.3).
+    Key64,
+}
+
+impl SortKey {
+    /// The spec's 32-bit key (`24+8`).
+    pub const SPEC: SortKey = SortKey::Split32 { origin_bits: 8, dir_bits: 4 };
+
+    /// The keys of the key-precision study, coarse to fine in origin: the
+    /// paper's `24+8` among 32-bit splits, then the 64-bit key (the 192-bit
+    /// key is the `hash192` order).
+    pub const STUDY: [SortKey; 5] = [
+        SortKey::Split32 { origin_bits: 10, dir_bits: 1 },
+        SortKey::Split32 { origin_bits: 9, dir_bits: 2 },
+        SortKey::SPEC,
+        SortKey::Split32 { origin_bits: 6, dir_bits: 7 },
+        SortKey::Key64,
+    ];
+
+    /// The name the CLI writes: `O+D` (total origin and direction bits) or `64`.
+    pub fn name(self) -> String {
+        match self {
+            SortKey::Split32 { origin_bits, dir_bits } => format!("{}+{}", 3 * origin_bits as u32, 2 * dir_bits as u32),
+            SortKey::Key64 => "64".to_string(),
+        }
+    }
+
+    /// Checks the bit budget: `3 * origin_bits + 2 * dir_bits <= 32`,
+    /// `origin_bits <= 10`, `dir_bits <=` [`MAX_KEY_DIR_BITS`].
+    pub fn validate(self) -> Result<(), SettingsError> {
+        if let SortKey::Split32 { origin_bits, dir_bits } = self {
+            let (o, d) = (origin_bits as u32, dir_bits as u32);
+            if o > 10 || d > MAX_KEY_DIR_BITS || 3 * o + 2 * d > 32 {
+                return Err(SettingsError::BadKey(self.name()));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for SortKey {
+    fn default() -> Self {
+        SortKey::SPEC
+    }
+}
+
+impl fmt::Display for SortKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+impl FromStr for SortKey {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || UnknownName {
+            kind: "key",
+            given: s.to_string(),
+            expected: "64 or O+D with O a multiple of 3 and D even, 3 O/3 + D <= 32 (e.g. 24+8, 30+2, 18+14)",
+        };
+        if s == "64" {
+            return Ok(SortKey::Key64);
+        }
+        let (o, d) = s.split_once('+').ok_or_else(bad)?;
+        let o: u8 = o.trim().parse().map_err(|_| bad())?;
+        let d: u8 = d.trim().parse().map_err(|_| bad())?;
+        if o % 3 != 0 || d % 2 != 0 {
+            return Err(bad());
+        }
+        let key = SortKey::Split32 { origin_bits: o / 3, dir_bits: d / 2 };
+        key.validate().map_err(|_| bad())?;
+        Ok(key)
+    }
+}
+
 /// Everything about a frame that is not the scene or the camera.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrameSettings {
@@ -139,6 +242,9 @@ pub struct FrameSettings {
     pub sort: SortAlgorithm,
     /// Background colour, linear RGB (spec section 5; default black).
     pub background: [f32; 3],
+    /// The key of `hash32` and `csd32` (default: the spec's 32-bit key).
+    #[serde(default)]
+    pub key: SortKey,
 }
 
 impl Default for FrameSettings {
@@ -152,6 +258,7 @@ impl Default for FrameSettings {
             order: Order::Static1d,
             sort: SortAlgorithm::Radix,
             background: [0.0; 3],
+            key: SortKey::SPEC,
         }
     }
 }
@@ -183,6 +290,12 @@ pub enum SettingsError {
     /// A background component is not finite.
     #[error("background colour must be finite")]
     BadBackground,
+    /// A sort key outside the bit budget (see [`SortKey::validate`]).
+    #[error("sort key {0} does not fit: 32-bit keys need 3 x origin + 2 x direction bits <= 32, at most 10 bits per axis and 8 per angle")]
+    BadKey(String),
+    /// The 64-bit key with an order other than `hash32`.
+    #[error("the 64-bit key sorts only the hash32 order (csd32 compresses 32-bit keys), not {0}")]
+    KeyOrder(String),
 }
 
 impl FrameSettings {
@@ -201,6 +314,10 @@ impl FrameSettings {
         }
         if !self.background.iter().all(|c| c.is_finite()) {
             return Err(SettingsError::BadBackground);
+        }
+        self.key.validate()?;
+        if self.key == SortKey::Key64 && self.order == Order::Csd32 {
+            return Err(SettingsError::KeyOrder(self.order.name().to_string()));
         }
         Ok(())
     }

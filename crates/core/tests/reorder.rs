@@ -1031,3 +1031,52 @@ fn time_radix_sorts_16m() {
     println!("par_radix_sort_pairs_with 2 thread(s), warm scratch: best of 5 {best:8.1} ms wall");
     time("bitonic_sort_pairs32", 2, bitonic_sort_pairs32, 1);
 }
+
+#[test]
+fn study_keys_order_by_their_key_with_both_sorts() {
+    use rayorder_core::settings::SortKey;
+    let mut rng = Rng::new(77);
+    for (w, h, spp) in [(1, 1, 1), (37, 23, 8)] {
+        let (map, rays) = fake_frame(&mut rng, w, h, spp);
+        let n = rays.len();
+        let params = KeyParams::from_rays(&rays);
+        for key in SortKey::STUDY {
+            let expect = match key {
+                SortKey::Key64 => {
+                    let mut k = vec![0u64; n];
+                    keys_hash64(&params, &rays, &mut k);
+                    let mut perm: Vec<u32> = (0..n as u32).collect();
+                    perm.sort_by_key(|&i| k[i as usize]);
+                    perm
+                }
+                SortKey::Split32 { origin_bits, dir_bits } => {
+                    let split = KeySplit::new(origin_bits as u32, dir_bits as u32).unwrap();
+                    let mut k = vec![0u32; n];
+                    keys_split32(&params, &split, &rays, &mut k);
+                    stable_perm32(&k)
+                }
+            };
+            for alg in SortAlgorithm::ALL {
+                let r = order_rays_keyed(Order::Hash32, alg, key, &rays, w, h, spp, &map).unwrap();
+                assert_eq!(r.perm, expect, "hash32 {alg} key {key}");
+                let csd = order_rays_keyed(Order::Csd32, alg, key, &rays, w, h, spp, &map);
+                match key {
+                    SortKey::Key64 => assert!(csd.is_err(), "csd32 must refuse the 64-bit key"),
+                    _ => assert_eq!(csd.unwrap().perm, expect, "csd32 {alg} key {key}"),
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn sort_key_names_round_trip_and_bad_splits_are_refused() {
+    use rayorder_core::settings::SortKey;
+    for key in SortKey::STUDY {
+        assert_eq!(key.name().parse::<SortKey>().unwrap(), key);
+    }
+    assert_eq!(SortKey::SPEC.name(), "24+8");
+    for bad in ["", "24", "25+8", "24+7", "33+0", "12+20", "30+4", "x+y", "64+0"] {
+        assert!(bad.parse::<SortKey>().is_err(), "{bad} must be refused");
+    }
+}

@@ -52,7 +52,7 @@ use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
 use rayorder_core::report::{self, ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes, SkippedPass};
 use rayorder_core::sampling::halton_table;
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
 use rayorder_render::{surface_triangles, Frame};
 use rayorder_scene::Scene;
 use std::time::Instant;
@@ -73,6 +73,8 @@ pub struct GpuRenderer {
     materials: u32,
     max_batch_rays: u32,
     k: Kernels,
+    /// The scene's camera, for warm-up frames.
+    warm_camera: Camera,
 }
 
 struct Kernels {
@@ -195,8 +197,9 @@ impl GpuRenderer {
             materials,
             max_batch_rays: (ctx.max_binding_bytes() / RAY_BYTES).min(u32::MAX as u64) as u32,
             k,
+            warm_camera: scene.camera_or_framed(),
         };
-        renderer.warm_up(&scene.camera_or_framed())?;
+        renderer.warm_up(&renderer.warm_camera)?;
         Ok(renderer)
     }
 
@@ -207,6 +210,26 @@ impl GpuRenderer {
     pub fn with_max_batch_rays(mut self, rays: u32) -> Self {
         self.max_batch_rays = rays.max(1);
         self
+    }
+
+    /// Rebuilds the `any_hit` pass of the 1-D orders (`static-1d` and the
+    /// sorted orders) with `size` threads per work group (default
+    /// [`AnyHit::WORKGROUP`], the paper's 128), for the paper's Figure 3
+    /// (trace time against work-group size); warms the new pipeline up so
+    /// the next frame's timing does not include its compilation. `static-3d`
+    /// keeps its 8 x 16 x 1 layout.
+    pub fn set_any_hit_workgroup_size(&mut self, size: u32) -> Result<(), GpuError> {
+        if size == self.k.any_hit.workgroup_size() {
+            return Ok(());
+        }
+        self.k.any_hit = AnyHit::with_workgroup_size(&self.ctx, size)?;
+        let probe = FrameSettings { width: 8, height: 8, spp: 1, ..Default::default() };
+        self.render(&self.warm_camera, &probe).map(|_| ())
+    }
+
+    /// The `any_hit` work-group size of the 1-D orders.
+    pub fn any_hit_workgroup_size(&self) -> u32 {
+        self.k.any_hit.workgroup_size()
     }
 
     /// The most AO rays per trace batch.
@@ -337,7 +360,7 @@ impl GpuRenderer {
             match settings.order {
                 Order::Static1d => self.trace_static_1d(&fb, &mut log)?,
                 Order::Static3d => self.trace_static_3d(&fb, &mut log)?,
-                order => self.trace_sorted(&fb, order, settings.sort, &mut log, &mut reorder_ms)?,
+                order => self.trace_sorted(&fb, order, settings.sort, settings.key, &mut log, &mut reorder_ms)?,
             }
         }
         log.skip("texture_fetch", "texturing is off: albedo is the material base colour (spec section 5)");
@@ -376,6 +399,7 @@ impl GpuRenderer {
             scramble: settings.scramble,
             order: settings.order.name().to_string(),
             sort: settings.sort.name().to_string(),
+            key: settings.key.name(),
             backend: "gpu".to_string(),
             adapter: Some(AdapterReport {
                 name: ctx.info.name.clone(),
@@ -499,6 +523,7 @@ impl GpuRenderer {
         fb: &FrameBuffers,
         order: Order,
         sort: SortAlgorithm,
+        key: SortKey,
         log: &mut Log,
         times: &mut ReorderTimes,
     ) -> Result<(), GpuError> {
@@ -522,8 +547,15 @@ impl GpuRenderer {
         let key_params = RayAabb::read_params(ctx, &aabb)?;
 
         // Whole-frame keys (and the slot ids the sort carries).
-        let wide = order == Order::Hash192;
-        let key_name = if wide { "keys_hash192" } else { "keys_hash32" };
+        // The 64-bit key of `hash32` (the key-precision study) uses the
+        // 192-bit word layout, words 2..5 zero.
+        let key64 = order == Order::Hash32 && key == SortKey::Key64;
+        let wide = order == Order::Hash192 || key64;
+        let key_name = match (order, key64) {
+            (Order::Hash192, _) => "keys_hash192",
+            (_, true) => "keys_hash64",
+            _ => "keys_hash32",
+        };
         let values = self.buffer("sort values (slot ids)", slots as u64, 4)?;
         let words: Vec<wgpu::Buffer> = if wide {
             (0..6).map(|w| self.buffer(&format!("192-bit key word {w}"), slots as u64, 4)).collect::<Result<_, _>>()?
@@ -539,9 +571,14 @@ impl GpuRenderer {
             }
             if wide {
                 let w = [&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]];
-                self.k.keys.record_hash192(ctx, &mut timer, &key_params, &rays, count, first, w, &values)?;
+                if key64 {
+                    self.k.keys.record_hash64(ctx, &mut timer, &key_params, &rays, count, first, w, &values)?;
+                } else {
+                    self.k.keys.record_hash192(ctx, &mut timer, &key_params, &rays, count, first, w, &values)?;
+                }
             } else {
-                self.k.keys.record_hash32(ctx, &mut timer, &key_params, &rays, count, first, &words[0], &values)?;
+                let keys = &words[0];
+                self.k.keys.record_split32(ctx, &mut timer, &key_params, key, &rays, count, first, keys, &values)?;
             }
             log.absorb(timer.finish()?, same);
             first += count;
@@ -555,6 +592,10 @@ impl GpuRenderer {
                 self.k.reorder.order_hash192(ctx, &mut timer, w, &values, slots, sort)?
             }
             Order::Csd32 => self.k.reorder.order_csd32(ctx, &mut timer, &words[0], &values, slots, sort)?,
+            _ if key64 => {
+                let w = [&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]];
+                self.k.reorder.order_hash64(ctx, &mut timer, w, &values, slots, sort)?
+            }
             _ => self.k.reorder.order_hash32(ctx, &mut timer, &words[0], &values, slots, sort)?,
         };
         let sort_entries = timer.finish()?;

@@ -256,3 +256,32 @@ fn city_1024_timings() {
         }
     }
 }
+
+#[test]
+fn every_study_key_gives_the_same_ao_and_is_reported() {
+    if test_context().is_none() {
+        return;
+    }
+    use rayorder_core::settings::SortKey;
+    let name = SCENES[0];
+    let scene = scene(name);
+    let gpu = gpu(name).unwrap();
+    let camera = scene.camera_or_framed();
+    let base = gpu.render(&camera, &settings(Order::Static1d, SortAlgorithm::Radix, true)).unwrap();
+    for key in SortKey::STUDY {
+        for (order, sort) in [
+            (Order::Hash32, SortAlgorithm::Radix),
+            (Order::Hash32, SortAlgorithm::Bitonic),
+            (Order::Csd32, SortAlgorithm::Radix),
+        ] {
+            let s = FrameSettings { key, ..settings(order, sort, true) };
+            if key == SortKey::Key64 && order == Order::Csd32 {
+                assert!(gpu.render(&camera, &s).is_err(), "csd32 must refuse the 64-bit key");
+                continue;
+            }
+            let f = gpu.render(&camera, &s).unwrap();
+            assert_eq!(f.report.ao_checksum, base.report.ao_checksum, "{name} {order} {sort} key {key}");
+            assert_eq!(f.report.key, key.name());
+        }
+    }
+}

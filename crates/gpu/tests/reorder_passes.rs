@@ -4,12 +4,12 @@
 //! output must equal the twin's.
 
 use rayorder_core::csd::compress_sort_decompress;
-use rayorder_core::keys::{keys_hash192, keys_hash32, ray_aabb, KeyParams};
+use rayorder_core::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
 use rayorder_core::layout::AoRay;
 use rayorder_core::order::{hash192_order, hash32_order};
 use rayorder_core::rle::{rle_compress, rle_head_flags};
 use rayorder_core::scan::{exclusive_scan, inclusive_segmented_scan, MARKER};
-use rayorder_core::settings::SortAlgorithm;
+use rayorder_core::settings::{SortAlgorithm, SortKey};
 use rayorder_core::sort::{radix_sort_pairs192, radix_sort_pairs32};
 use rayorder_gpu::context::test_context;
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
@@ -229,6 +229,60 @@ fn keys_match_the_cpu_twin() {
         let gw: Vec<Vec<u32>> = words.iter().map(|w| read_buffer(&ctx, w, n).unwrap()).collect();
         let differ192 = (0..n).filter(|&i| (0..6).any(|w| gw[w][i] != cpu192[i][w])).count();
         assert!(differ192 <= allowed_differences(n), "{differ192} of {n} 192-bit keys differ");
+    }
+}
+
+#[test]
+fn split_and_64_bit_keys_match_the_cpu_twins() {
+    let Some(ctx) = test_context() else { return };
+    let pass = Keys::new(&ctx).unwrap();
+    let wg = KEYS_WORKGROUP as usize;
+    for (case, &n) in [0usize, 1, wg - 1, wg, wg + 1, 100_003].iter().enumerate() {
+        let rays = test_rays(n, case as u64 + 170);
+        let params = KeyParams::from_rays(&rays);
+        for key in SortKey::STUDY {
+            let keys = storage(&ctx, "keys", n as u64 * 4);
+            let values = storage(&ctx, "values", n as u64 * 4);
+            let words: Vec<wgpu::Buffer> = (0..6).map(|_| storage(&ctx, "word", n as u64 * 4)).collect();
+            for (i, b) in [&keys, &values].into_iter().chain(&words).enumerate() {
+                fill_noise(&ctx, b, (n + i) as u32);
+            }
+            let mut timer = PassTimer::new(&ctx);
+            let w = [&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]];
+            // Two batches, at offsets 0 and n / 3.
+            let third = n / 3;
+            for (s, e) in [(0, third), (third, n)] {
+                let sub = upload_rays(&ctx, &rays[s..e]);
+                let (count, offset) = ((e - s) as u32, s as u32);
+                match key {
+                    SortKey::Key64 => pass.record_hash64(&ctx, &mut timer, &params, &sub, count, offset, w, &values),
+                    _ => pass.record_split32(&ctx, &mut timer, &params, key, &sub, count, offset, &keys, &values),
+                }
+                .unwrap();
+            }
+            timer.finish().unwrap();
+            let slots: Vec<u32> = (0..n as u32).collect();
+            assert_eq!(read_buffer::<u32>(&ctx, &values, n).unwrap(), slots, "values of {n}, key {key}");
+            let differ = match key {
+                SortKey::Key64 => {
+                    let mut cpu = vec![0u64; n];
+                    keys_hash64(&params, &rays, &mut cpu);
+                    let gw: Vec<Vec<u32>> = words.iter().map(|w| read_buffer(&ctx, w, n).unwrap()).collect();
+                    for (wi, word) in gw.iter().enumerate().skip(2) {
+                        assert!(word.iter().all(|&x| x == 0), "word {wi} of the 64-bit key must be zero");
+                    }
+                    (0..n).filter(|&i| (gw[0][i] as u64 | (gw[1][i] as u64) << 32) != cpu[i]).count()
+                }
+                SortKey::Split32 { origin_bits, dir_bits } => {
+                    let split = KeySplit::new(origin_bits as u32, dir_bits as u32).unwrap();
+                    let mut cpu = vec![0u32; n];
+                    keys_split32(&params, &split, &rays, &mut cpu);
+                    let gpu: Vec<u32> = read_buffer(&ctx, &keys, n).unwrap();
+                    gpu.iter().zip(&cpu).filter(|(g, c)| g != c).count()
+                }
+            };
+            assert!(differ <= allowed_differences(n), "{differ} of {n} keys {key} differ");
+        }
     }
 }
 

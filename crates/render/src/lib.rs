@@ -27,6 +27,7 @@ mod reorder;
 
 use rayorder_accel::Bvh;
 use rayorder_core::camera::{Camera, CameraError};
+use rayorder_core::coherence::{lockstep_stats, LockstepStats};
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
 use rayorder_core::passes;
 use rayorder_core::report::{ao_checksum, FrameReport, PassReport, SkippedPass};
@@ -155,6 +156,36 @@ impl<'a> Renderer<'a> {
     /// Renders one frame as the spec describes, tracing the AO rays in
     /// `settings.order`.
     pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, RenderError> {
+        self.render_inspecting(camera, settings, &mut |_| {})
+    }
+
+    /// The [`LockstepStats`] of the frame's AO rays in `settings.order`
+    /// traced by subgroups of each of `lanes` rays (the key-precision study
+    /// of `rayorder bench`), and the frame. The statistics come from a
+    /// second, counting traversal of the same rays: the pass timings
+    /// exclude it, the frame's `total_ms` does not. Empty when the frame
+    /// makes no AO ray.
+    pub fn lockstep_stats(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        lanes: &[u32],
+    ) -> Result<(Vec<LockstepStats>, Frame), RenderError> {
+        let mut stats = Vec::new();
+        let frame = self.render_inspecting(camera, settings, &mut |rays| {
+            stats = lockstep_stats(self.bvh.nodes(), self.bvh.triangles(), rays, lanes)
+        })?;
+        Ok((stats, frame))
+    }
+
+    /// [`Renderer::render`], handing the AO rays in traced order to
+    /// `inspect` (not called when no AO ray is made).
+    fn render_inspecting(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        inspect: &mut dyn FnMut(&[AoRay]),
+    ) -> Result<Frame, RenderError> {
         settings.validate()?;
         let basis = camera.basis(settings.width, settings.height)?;
         let (width, height, spp) = (settings.width, settings.height, settings.spp);
@@ -206,6 +237,7 @@ impl<'a> Renderer<'a> {
             let ordered =
                 reorder::reorder(settings, &ao_rays, width, height, &hit_of_pixel, &mut log, &mut reorder_ms)?;
             let traced = ordered.as_deref().unwrap_or(&ao_rays);
+            inspect(traced);
             let mut occluded = vec![0u32; slots];
             let (_, ms) = log.run("any_hit", ao_rays_cast, || {
                 passes::any_hit(self.bvh.nodes(), self.bvh.triangles(), traced, &mut occluded)
@@ -244,6 +276,7 @@ impl<'a> Renderer<'a> {
             scramble: settings.scramble,
             order: settings.order.name().to_string(),
             sort: settings.sort.name().to_string(),
+            key: settings.key.name(),
             backend: "cpu".to_string(),
             adapter: None,
             sort_scope: "frame".to_string(),

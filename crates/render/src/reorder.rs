@@ -4,7 +4,7 @@
 
 use crate::PassLog;
 use rayorder_core::layout::AoRay;
-use rayorder_core::order::{gather, order_rays, OrderError};
+use rayorder_core::order::{gather, order_rays_keyed, OrderError};
 use rayorder_core::report::ReorderTimes;
 use rayorder_core::settings::{FrameSettings, Order};
 
@@ -29,7 +29,8 @@ pub(crate) fn reorder(
         }
         return Ok(None);
     }
-    let ordered = order_rays(order, settings.sort, rays, width, height, settings.spp, hit_of_pixel)?;
+    let ordered =
+        order_rays_keyed(order, settings.sort, settings.key, rays, width, height, settings.spp, hit_of_pixel)?;
     let t = ordered.timings;
     match order {
         Order::Static3d => {

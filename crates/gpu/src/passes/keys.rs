@@ -25,8 +25,11 @@ use crate::context::{GpuContext, GpuError};
 use crate::kernel::{read_buffer, storage_init, uniform, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use rayorder_core::keys::{KeyParams, COS_THETA_EDGES, PHI_EDGE_COS, PHI_EDGE_SIN};
+use rayorder_core::keys::{DirBins, KeyParams, KeySplit, COS_THETA_EDGES, PHI_EDGE_COS, PHI_EDGE_SIN};
 use rayorder_core::layout::AoRay;
+use rayorder_core::settings::{SettingsError, SortKey, MAX_KEY_DIR_BITS};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 /// The edge constants of the direction bins, from `rayorder_core::keys` (so
 /// both sides compare with the same f32 bits). Keep in sync with
@@ -190,7 +193,32 @@ impl RayAabb {
 pub struct Keys {
     hash32: Kernel,
     hash192: Kernel,
+    hash64: Kernel,
     edges: wgpu::Buffer,
+    /// The 256-bin edges of `hash64`.
+    edges256: wgpu::Buffer,
+    /// `hash_split32` pipelines and their edge buffers by `(origin_bits,
+    /// dir_bits)`, compiled on first use (pipeline constants).
+    splits: Mutex<HashMap<(u32, u32), Arc<SplitKernel>>>,
+}
+
+/// A `hash_split32` pipeline and the edge buffer of its bin count.
+type SplitKernel = (Kernel, wgpu::Buffer);
+
+fn bad_key(key: SortKey) -> GpuError {
+    GpuError::Settings(SettingsError::BadKey(key.name()))
+}
+
+/// The `dir_edges` buffer of `keys.wgsl` for `bins` bins: the theta, phi
+/// cosine and phi sine edges of [`DirBins`], one after the other (at least
+/// one float: a binding cannot be empty).
+fn dir_edge_buffer(ctx: &GpuContext, bins: &DirBins) -> wgpu::Buffer {
+    let (c, s) = bins.phi_edges();
+    let mut all: Vec<f32> = bins.cos_theta_edges().iter().chain(c).chain(s).copied().collect();
+    if all.is_empty() {
+        all.push(0.0);
+    }
+    storage_init(ctx, "key dir edges", &all)
 }
 
 impl Keys {
@@ -199,8 +227,108 @@ impl Keys {
         Ok(Keys {
             hash32: Kernel::new(ctx, "keys.wgsl", "hash32")?,
             hash192: Kernel::new(ctx, "keys.wgsl", "hash192")?,
+            hash64: Kernel::new(ctx, "keys.wgsl", "hash64")?,
             edges: uniform(ctx, "key edges", &KeyEdges::spec()),
+            edges256: dir_edge_buffer(ctx, &DirBins::new(256).map_err(|_| bad_key(SortKey::Key64))?),
+            splits: Mutex::new(HashMap::new()),
         })
+    }
+
+    /// The `hash_split32` pipeline of a split (compiled once per split).
+    fn split_kernel(&self, ctx: &GpuContext, origin_bits: u32, dir_bits: u32) -> Result<Arc<SplitKernel>, GpuError> {
+        let mut map = self.splits.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(k) = map.get(&(origin_bits, dir_bits)) {
+            return Ok(k.clone());
+        }
+        // The same bit budget as the CPU's `KeySplit` (checked before any
+        // pipeline is made), and the GPU's edge-loop bound.
+        let key = SortKey::Split32 { origin_bits: origin_bits as u8, dir_bits: dir_bits as u8 };
+        if dir_bits > MAX_KEY_DIR_BITS || KeySplit::new(origin_bits, dir_bits).is_err() {
+            return Err(bad_key(key));
+        }
+        let bins = DirBins::new(1 << dir_bits).map_err(|_| bad_key(key))?;
+        let c = [("ORIGIN_BITS", origin_bits as f64), ("DIR_BITS", dir_bits as f64)];
+        let kernel = Kernel::with_constants(ctx, "keys.wgsl", "hash_split32", &c)?;
+        let k = Arc::new((kernel, dir_edge_buffer(ctx, &bins)));
+        map.insert((origin_bits, dir_bits), k.clone());
+        Ok(k)
+    }
+
+    /// Records the keys of `key` (a [`SortKey::Split32`]; the spec's split
+    /// runs [`Keys::record_hash32`]) for `rays[0..count]`: `keys[offset +
+    /// i]`, `values[offset + i] = offset + i`. Timer label `keys_hash32`.
+    /// CPU twin: [`rayorder_core::keys::keys_split32`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_split32(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        params: &KeyParams,
+        key: SortKey,
+        rays: &wgpu::Buffer,
+        count: u32,
+        offset: u32,
+        keys: &wgpu::Buffer,
+        values: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
+        let SortKey::Split32 { origin_bits, dir_bits } = key else {
+            return Err(bad_key(key));
+        };
+        if key == SortKey::SPEC {
+            return self.record_hash32(ctx, timer, params, rays, count, offset, keys, values);
+        }
+        check_rays(ctx, rays, count)?;
+        let end = offset as u64 + count as u64;
+        check_slots(keys, end, "keys")?;
+        check_slots(values, end, "values")?;
+        let k = self.split_kernel(ctx, origin_bits as u32, dir_bits as u32)?;
+        if count == 0 {
+            return Ok(());
+        }
+        let (kernel, dir_edges) = &*k;
+        let p = uniform(ctx, "key params", params);
+        let b = uniform(ctx, "key batch", &KeyBatch { count, offset, _pad: [0; 2] });
+        let bind = kernel
+            .bind_at(ctx, &[(0, &p), (1, &self.edges), (2, &b), (3, rays), (4, keys), (5, values), (11, dir_edges)]);
+        timer.pass("keys_hash32", count as u64, |pass| kernel.dispatch(pass, &bind, count.div_ceil(KEYS_WORKGROUP)));
+        Ok(())
+    }
+
+    /// Records the 64-bit keys of `rays[0..count]` as words 0 (low) and 1
+    /// (high) of the 192-bit layout, words 2..5 zeroed, and `values[offset
+    /// + i] = offset + i`. Timer label `keys_hash64`. CPU twin:
+    /// [`rayorder_core::keys::keys_hash64`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_hash64(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        params: &KeyParams,
+        rays: &wgpu::Buffer,
+        count: u32,
+        offset: u32,
+        words: [&wgpu::Buffer; 6],
+        values: &wgpu::Buffer,
+    ) -> Result<(), GpuError> {
+        check_rays(ctx, rays, count)?;
+        let end = offset as u64 + count as u64;
+        for w in words {
+            check_slots(w, end, "key words")?;
+        }
+        check_slots(values, end, "values")?;
+        if count == 0 {
+            return Ok(());
+        }
+        let p = uniform(ctx, "key params", params);
+        let b = uniform(ctx, "key batch", &KeyBatch { count, offset, _pad: [0; 2] });
+        let mut entries: Vec<(u32, &wgpu::Buffer)> = vec![(0, &p), (1, &self.edges), (2, &b), (3, rays), (4, words[0])];
+        entries.extend([(5, values), (6, words[1]), (7, words[2]), (8, words[3]), (9, words[4]), (10, words[5])]);
+        entries.push((11, &self.edges256));
+        let bind = self.hash64.bind_at(ctx, &entries);
+        timer.pass("keys_hash64", count as u64, |pass| {
+            self.hash64.dispatch(pass, &bind, count.div_ceil(KEYS_WORKGROUP))
+        });
+        Ok(())
     }
 
     /// Records the 32-bit keys of `rays[0..count]`: `keys[offset + i]` and

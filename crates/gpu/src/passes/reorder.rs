@@ -77,6 +77,26 @@ impl GpuReorder {
         Ok(values.clone())
     }
 
+    /// `hash32` with the 64-bit key: words 0 and 1 of the 192-bit layout
+    /// (words 2..5 zero): the radix sort uses words 0 and 1 only, the
+    /// bitonic sort compares all six. `values` is permuted in place and
+    /// returned.
+    pub fn order_hash64(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        words: [&wgpu::Buffer; 6],
+        values: &wgpu::Buffer,
+        n: u32,
+        sort: SortAlgorithm,
+    ) -> Result<wgpu::Buffer, GpuError> {
+        match sort {
+            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, words, values, n, &[0, 1])?,
+            SortAlgorithm::Bitonic => self.bitonic.sort_pairs192(ctx, timer, words, values, n)?,
+        }
+        Ok(values.clone())
+    }
+
     /// `csd32`: the 32-bit keys through compress-sort-decompress; returns a
     /// new permutation buffer (`values` is not used: the permutation comes
     /// from the block starts; it is taken for symmetry with the other

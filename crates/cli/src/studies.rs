@@ -1,0 +1,276 @@
+//! The studies of `rayorder bench` beyond Table 1 (issue 4): the paper's
+//! Figure 3 (trace time against work-group size), and what accuracy costs
+//! in time: key precision against reorder, trace and lockstep coherence,
+//! and samples per pixel against image error.
+
+use crate::bench::{median, Backends, Samples};
+use anyhow::{bail, Context, Result};
+use indicatif::ProgressBar;
+use rayorder_core::camera::Camera;
+use rayorder_core::coherence::LockstepStats;
+use rayorder_core::report::FrameReport;
+use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
+use rayorder_render::{Frame, Renderer};
+use serde::Serialize;
+
+/// Work-group sizes of Figure 3 (paper: 32 to 512 threads).
+pub const WORKGROUP_SIZES: [u32; 5] = [32, 64, 128, 256, 512];
+/// Samples per pixel of the error study.
+pub const SAMPLE_COUNTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];
+/// Samples per pixel of the error study's reference image.
+pub const REFERENCE_SPP: u32 = 1024;
+/// Subgroup widths the lockstep model always reports besides the
+/// adapter's own: NVIDIA's 32 (and AMD RDNA's), so that a run on lavapipe
+/// (8) also says what a GPU's wider subgroups would see.
+pub const MODEL_LANES: [u32; 2] = [8, 32];
+
+/// Renders one warm-up frame and `runs` timed frames; returns the first
+/// frame and the timed frames' reports.
+pub fn timed_frames(
+    renderer: &Backends<'_>,
+    camera: &Camera,
+    settings: &FrameSettings,
+    runs: u32,
+    bar: &ProgressBar,
+) -> Result<(Frame, Vec<FrameReport>)> {
+    let mut first = None;
+    let mut reports = Vec::new();
+    for run in 0..=runs {
+        let frame = renderer.render(camera, settings)?;
+        bar.inc(1);
+        if run > 0 {
+            reports.push(frame.report.clone());
+        }
+        if first.is_none() {
+            first = Some(frame);
+        }
+    }
+    Ok((first.context("no frame rendered")?, reports))
+}
+
+fn samples(reports: &[FrameReport], f: impl Fn(&FrameReport) -> f64) -> Samples {
+    Samples::new(reports.iter().map(f).collect())
+}
+
+/// One point of Figure 3.
+#[derive(Clone, Debug, Serialize)]
+pub struct WorkgroupPoint {
+    /// Threads per work group of the `any_hit` pass.
+    pub workgroup_size: u32,
+    /// AO traversal time.
+    pub trace_ms: Samples,
+    /// AO rays per second at the median, millions.
+    pub mrays_per_s: f64,
+}
+
+/// Figure 3: `static-1d` trace time per work-group size. `None` for a
+/// backend without work groups (the CPU renderer).
+pub fn workgroup_sweep(
+    renderer: &mut Backends<'_>,
+    camera: &Camera,
+    base: &FrameSettings,
+    runs: u32,
+    bar: &ProgressBar,
+) -> Result<Option<Vec<WorkgroupPoint>>> {
+    let Backends::Gpu(gpu) = renderer else { return Ok(None) };
+    let default = gpu.any_hit_workgroup_size();
+    let max = gpu.context().limits.max_compute_invocations_per_workgroup;
+    let settings = FrameSettings { order: Order::Static1d, ..*base };
+    let mut points = Vec::new();
+    for size in WORKGROUP_SIZES.into_iter().filter(|&s| s <= max) {
+        bar.set_message(format!("figure 3: work groups of {size}"));
+        if let Backends::Gpu(gpu) = renderer {
+            gpu.set_any_hit_workgroup_size(size)?;
+        }
+        let (_, reports) = timed_frames(renderer, camera, &settings, runs, bar)?;
+        let trace_ms = samples(&reports, |r| r.trace_ms);
+        let rays = reports.first().map_or(0, |r| r.ao_rays);
+        let mrays_per_s = if trace_ms.median > 0.0 { rays as f64 / (trace_ms.median * 1e3) } else { 0.0 };
+        points.push(WorkgroupPoint { workgroup_size: size, trace_ms, mrays_per_s });
+    }
+    if let Backends::Gpu(gpu) = renderer {
+        gpu.set_any_hit_workgroup_size(default)?;
+    }
+    Ok(Some(points))
+}
+
+/// One row of the key-precision study.
+#[derive(Clone, Debug, Serialize)]
+pub struct KeyRow {
+    /// `O+D` (origin and direction bits) of a 32-bit key, `64`, `192`, or
+    /// `none` for the static orders (rows for comparison).
+    pub key: String,
+    /// The order the row ran.
+    pub order: String,
+    /// Key bits.
+    pub bits: u32,
+    /// Reordering (keys + radix sort + gather).
+    pub reorder_ms: Samples,
+    /// AO traversal.
+    pub trace_ms: Samples,
+    /// reorder + trace.
+    pub reorder_plus_trace_ms: f64,
+    /// The whole frame.
+    pub total_ms: Samples,
+    /// Lockstep coherence of the traced order, one entry per subgroup
+    /// width (see `rayorder_core::coherence`).
+    pub lockstep: Vec<LockstepStats>,
+}
+
+/// The key-precision study rows of a scene: the static orders, every
+/// [`SortKey::STUDY`] key with `hash32`, and `hash192`, all sorted by
+/// radix. Times from `renderer`; lockstep statistics from the CPU twin
+/// traversal of the same ordered rays (`cpu`), for `lanes`.
+#[allow(clippy::too_many_arguments)]
+pub fn key_study(
+    renderer: &Backends<'_>,
+    cpu: &Renderer<'_>,
+    camera: &Camera,
+    base: &FrameSettings,
+    runs: u32,
+    lanes: &[u32],
+    checksum: &str,
+    bar: &ProgressBar,
+) -> Result<Vec<KeyRow>> {
+    let mut rows = Vec::new();
+    let mut configs: Vec<(String, Order, SortKey, u32)> =
+        vec![("none".into(), Order::Static1d, SortKey::SPEC, 0), ("none".into(), Order::Static3d, SortKey::SPEC, 0)];
+    for key in SortKey::STUDY {
+        let bits = match key {
+            SortKey::Split32 { origin_bits, dir_bits } => 3 * origin_bits as u32 + 2 * dir_bits as u32,
+            SortKey::Key64 => 64,
+        };
+        configs.push((key.name(), Order::Hash32, key, bits));
+    }
+    configs.push(("192".into(), Order::Hash192, SortKey::SPEC, 192));
+    for (name, order, key, bits) in configs {
+        bar.set_message(format!("key precision: {} ({name})", order.name()));
+        let settings = FrameSettings { order, key, sort: SortAlgorithm::Radix, ..*base };
+        let (frame, reports) = timed_frames(renderer, camera, &settings, runs, bar)?;
+        if frame.report.ao_checksum != checksum {
+            bail!(
+                "key {name} ({}) gives AO checksum {}, not {checksum}: an order must not change the image",
+                order.name(),
+                frame.report.ao_checksum
+            );
+        }
+        let (lockstep, _) = cpu.lockstep_stats(camera, &settings, lanes)?;
+        bar.inc(1);
+        let reorder_ms = samples(&reports, |r| r.reorder_ms.total);
+        let trace_ms = samples(&reports, |r| r.trace_ms);
+        rows.push(KeyRow {
+            key: name,
+            order: order.name().to_string(),
+            bits,
+            reorder_plus_trace_ms: median(&reports.iter().map(|r| r.reorder_ms.total + r.trace_ms).collect::<Vec<_>>()),
+            reorder_ms,
+            trace_ms,
+            total_ms: samples(&reports, |r| r.total_ms),
+            lockstep,
+        });
+    }
+    Ok(rows)
+}
+
+/// Frames the key study renders per scene (for the progress bar): its
+/// configurations times the runs plus a warm-up, plus one CPU frame each.
+pub fn key_study_frames(runs: u32) -> u64 {
+    (SortKey::STUDY.len() as u64 + 3) * (runs as u64 + 2)
+}
+
+/// One point of the samples study.
+#[derive(Clone, Debug, Serialize)]
+pub struct SamplesPoint {
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Root mean square difference to the reference AO image over all pixels.
+    pub rmse: f64,
+    /// The whole frame.
+    pub total_ms: Samples,
+    /// AO traversal.
+    pub trace_ms: Samples,
+    /// AO rays cast.
+    pub ao_rays: u64,
+}
+
+/// The samples-against-error study of one scene.
+#[derive(Clone, Debug, Serialize)]
+pub struct SamplesStudy {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// The reference's samples per pixel.
+    pub reference_spp: u32,
+    /// The reference frame's time.
+    pub reference_total_ms: f64,
+    /// The order every frame used (the image does not depend on it).
+    pub order: String,
+    /// Always true: the points are Cranley-Patterson rotated per pixel, so
+    /// the error is noise rather than the structured aliasing of one shared
+    /// Halton set.
+    pub scrambled: bool,
+    /// One point per sample count.
+    pub points: Vec<SamplesPoint>,
+}
+
+/// Root mean square difference of two images of the same size.
+pub fn rmse(a: &[f32], b: &[f32]) -> f64 {
+    if a.is_empty() || a.len() != b.len() {
+        return f64::NAN;
+    }
+    let sum: f64 = a.iter().zip(b).map(|(x, y)| (*x as f64 - *y as f64).powi(2)).sum();
+    (sum / a.len() as f64).sqrt()
+}
+
+/// Samples per pixel against RMSE to a [`REFERENCE_SPP`] reference, all
+/// scrambled, `static-3d`, at `side x side` pixels.
+pub fn samples_study(
+    renderer: &Backends<'_>,
+    camera: &Camera,
+    base: &FrameSettings,
+    side: u32,
+    runs: u32,
+    bar: &ProgressBar,
+) -> Result<SamplesStudy> {
+    let settings = FrameSettings { width: side, height: side, scramble: true, order: Order::Static3d, ..*base };
+    bar.set_message(format!("samples: reference at {REFERENCE_SPP} spp"));
+    let reference = renderer.render(camera, &FrameSettings { spp: REFERENCE_SPP, ..settings })?;
+    bar.inc(1);
+    let mut points = Vec::new();
+    for spp in SAMPLE_COUNTS {
+        bar.set_message(format!("samples: {spp} spp"));
+        let (frame, reports) = timed_frames(renderer, camera, &FrameSettings { spp, ..settings }, runs, bar)?;
+        points.push(SamplesPoint {
+            spp,
+            rmse: rmse(&frame.ao, &reference.ao),
+            total_ms: samples(&reports, |r| r.total_ms),
+            trace_ms: samples(&reports, |r| r.trace_ms),
+            ao_rays: frame.report.ao_rays,
+        });
+    }
+    Ok(SamplesStudy {
+        width: side,
+        height: side,
+        reference_spp: REFERENCE_SPP,
+        reference_total_ms: reference.report.total_ms,
+        order: settings.order.name().to_string(),
+        scrambled: true,
+        points,
+    })
+}
+
+/// Frames the samples study renders per scene (for the progress bar).
+pub fn samples_study_frames(runs: u32) -> u64 {
+    1 + SAMPLE_COUNTS.len() as u64 * (runs as u64 + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn rmse_of_known_images() {
+        assert_eq!(super::rmse(&[0.0, 1.0], &[0.0, 1.0]), 0.0);
+        assert!((super::rmse(&[0.0, 0.0], &[1.0, 1.0]) - 1.0).abs() < 1e-12);
+        assert!(super::rmse(&[0.0], &[]).is_nan());
+    }
+}
