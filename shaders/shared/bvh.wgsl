@@ -51,6 +51,9 @@ const BVH_INVALID: u32 = 0xffffffffu;
 // holds at most BVH_STACK_SIZE - 1 entries.
 const BVH_STACK_SIZE: u32 = 64u;
 
+// Stack entries kept in registers (s0..s3 in `bvh_traverse`).
+const BVH_REG_STACK: u32 = 4u;
+
 // `rayorder_core::bvh::FAR_PAD`: 1 + 2 ulp(1) = 1 + 2^-22 (exact in f32),
 // Ize's widening of a box's exit distance ("Robust BVH Ray Traversal",
 // JCGT 2013).
@@ -204,8 +207,19 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) ->
     }
     var bound = t_max;
     let ray = bvh_slab_ray(origin, dir);
+    // The stack's top BVH_REG_STACK entries live in registers (s0 = top):
+    // a variable-indexed private array is slow on SIMD-on-CPU drivers
+    // (lavapipe keeps it in memory and stores lane by lane) and costs
+    // local memory traffic on GPUs, while AO rays rarely stack more than a
+    // few nodes. Deeper entries spill to `stack`: logical entry e (0 =
+    // bottom) sits in stack[e] once it is BVH_REG_STACK or more below the
+    // top. The order of pushes and pops is the twin's, unchanged.
     var stack: array<u32, BVH_STACK_SIZE>;
     var sp = 0u;
+    var s0 = 0u;
+    var s1 = 0u;
+    var s2 = 0u;
+    var s3 = 0u;
     var node_index = 0u;
     loop {
         let node = bvh_load_node(node_index);
@@ -268,12 +282,24 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) ->
             if (sp == 0u) {
                 break;
             }
+            node_index = s0;
+            s0 = s1;
+            s1 = s2;
+            s2 = s3;
+            if (sp > BVH_REG_STACK) {
+                s3 = stack[sp - BVH_REG_STACK - 1u];
+            }
             sp -= 1u;
-            node_index = stack[sp];
         } else if (n_next == 1u) {
             node_index = next0;
         } else {
-            stack[sp] = next1;
+            if (sp >= BVH_REG_STACK) {
+                stack[sp - BVH_REG_STACK] = s3;
+            }
+            s3 = s2;
+            s2 = s1;
+            s1 = s0;
+            s0 = next1;
             sp += 1u;
             node_index = next0;
         }

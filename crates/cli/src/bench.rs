@@ -424,13 +424,14 @@ pub fn run(args: BenchArgs) -> Result<()> {
         output::write_bytes(&args.out.join("workgroups.csv"), workgroups_csv(&bench).as_bytes())?;
     }
     let written = write_charts(&bench, &args.out)?;
+    output::write_bytes(&args.out.join("summary.md"), summary_md(&bench).as_bytes())?;
     print!("{table}");
     if studies {
         print!("\n{accuracy}");
     }
     eprintln!(
         "wrote table1.md, results.json, results.csv{}, the charts ({}) and the scene images to {}",
-        if studies { ", accuracy.md, keys.csv, samples.csv, workgroups.csv" } else { "" },
+        if studies { ", accuracy.md, keys.csv, samples.csv, workgroups.csv, summary.md" } else { ", summary.md" },
         written.join(", "),
         args.out.display()
     );
@@ -624,6 +625,74 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
         written.push("samples_error.png".to_string());
     }
     Ok(written)
+}
+
+/// What the results show, in a few sentences computed from the medians
+/// (the README's Results section quotes them): the best render-only and
+/// reorder + render speedups against `static-1d`, and what the keys do to
+/// lockstep coherence.
+fn summary_md(bench: &BenchResults) -> String {
+    let mut s = String::new();
+    let mut best_render: Option<(f64, String, String)> = None;
+    let mut best_both: Option<(f64, String, String)> = None;
+    let mut worst_both: Option<(f64, String, String)> = None;
+    for sc in &bench.scenes {
+        let Some(base) = cell(sc, "static-1d", "none") else { continue };
+        for c in sc.cells.iter().filter(|c| c.order != "static-1d") {
+            let r = base.render_ms.median / c.render_ms.median;
+            let b = (base.render_ms.median + base.reorder_ms.median) / (c.render_ms.median + c.reorder_ms.median);
+            let what = if c.sort == "none" { c.order.clone() } else { format!("{} ({})", c.order, c.sort) };
+            if r.is_finite() && best_render.as_ref().is_none_or(|x| r > x.0) {
+                best_render = Some((r, what.clone(), sc.label.clone()));
+            }
+            if b.is_finite() && best_both.as_ref().is_none_or(|x| b > x.0) {
+                best_both = Some((b, what.clone(), sc.label.clone()));
+            }
+            if b.is_finite() && worst_both.as_ref().is_none_or(|x| b < x.0) {
+                worst_both = Some((b, what, sc.label.clone()));
+            }
+        }
+    }
+    if let (Some(r), Some(b), Some(w)) = (best_render, best_both, worst_both) {
+        let _ = write!(
+            s,
+            "Against `static-1d`, the best render-only speedup is {:.2}x ({} on {}); counting the reordering \
+             as a user pays it, the best is {:.2}x ({} on {}) and the worst {:.2}x ({} on {}), so on this adapter \
+             a reorder pays only where its sort costs less than the trace time it saves.",
+            r.0, r.1, r.2, b.0, b.1, b.2, w.0, w.1, w.2
+        );
+    }
+    let mut lanes_line = Vec::new();
+    let mut finer_gain = Vec::new();
+    for sc in &bench.scenes {
+        let share = |key: &str, order: &str| {
+            sc.keys
+                .iter()
+                .find(|k| k.key == key && k.order == order)
+                .and_then(|k| k.lockstep.first())
+                .map(|l| (100.0 * l.active_lane_share, l.lanes))
+        };
+        if let (Some(a), Some(b), Some(c)) =
+            (share("none", "static-1d"), share("24+8", "hash32"), share("192", "hash192"))
+        {
+            lanes_line.push(format!(
+                "{}: {:.0}% of {}-wide lanes active in static-1d order, {:.0}% with the 24+8 key, {:.0}% with the 192-bit key",
+                sc.label, a.0, a.1, b.0, c.0
+            ));
+            finer_gain.push(c.0 - b.0);
+        }
+    }
+    if !lanes_line.is_empty() {
+        let gain = finer_gain.iter().sum::<f64>() / finer_gain.len() as f64;
+        let verdict = if gain < 2.0 {
+            format!("the 192-bit key adds sort time for {gain:+.1} points of active lanes on average")
+        } else {
+            format!("the 192-bit key buys {gain:+.1} points of active lanes on average at its higher sort time")
+        };
+        let _ = write!(s, " Sorting by key raises lockstep coherence ({}); {verdict}.", lanes_line.join("; "));
+    }
+    s.push('\n');
+    s
 }
 
 /// A key row's name in charts and tables: the order for the static rows,
