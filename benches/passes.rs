@@ -72,6 +72,8 @@ struct Config {
 }
 
 impl Config {
+    /// The run's settings from `RAYORDER_BENCH_QUICK`,
+    /// `RAYORDER_BENCH_BITONIC_16M` and criterion's mode (`--bench`).
     fn from_env() -> Self {
         let set = |v: &str| std::env::var(v).is_ok_and(|s| !s.is_empty() && s != "0");
         // Criterion runs each benchmark once, untimed, when the binary is
@@ -170,11 +172,15 @@ fn noise(n: usize, seed: u64) -> Vec<u32> {
 
 /// The city scene and its BVH (built once, on first use).
 struct City {
+    /// The scene.
     scene: rayorder::scene::Scene,
+    /// Its BVH.
     bvh: Bvh,
 }
 
 impl City {
+    /// Builds the scene and its BVH (internal invariants: the built-in
+    /// scene is valid, so failures are bugs).
     fn build() -> Self {
         let scene = rayorder::scene::builtin::build("city").expect("the built-in city scene builds");
         let bvh = Bvh::build(&scene).expect("the city BVH builds");
@@ -210,9 +216,13 @@ impl City {
 
 /// `n` AO ray slots and their keys.
 struct AoSet {
+    /// The slots' rays.
     rays: Vec<AoRay>,
+    /// Key parameters from the rays' AABB.
     params: KeyParams,
+    /// hash32 keys.
     keys32: Vec<u32>,
+    /// hash192 keys (made on first use: 400 MB at 16M).
     keys192: Option<Vec<[u32; 6]>>,
 }
 
@@ -220,11 +230,14 @@ struct AoSet {
 /// criterion filter skips their cost) and kept for the run.
 #[derive(Default)]
 struct Data {
+    /// The city scene.
     city: Option<City>,
+    /// AO ray sets by slot count.
     ao: HashMap<usize, AoSet>,
 }
 
 impl Data {
+    /// The city scene, built on first use.
     fn city(&mut self) -> &City {
         self.city.get_or_insert_with(City::build)
     }
@@ -274,20 +287,24 @@ fn batch_offsets(batches: &[(wgpu::Buffer, u32)]) -> impl Iterator<Item = (&wgpu
     })
 }
 
-/// A group named `name` with the run's sampling settings.
-fn group<'a>(c: &'a mut Criterion, cfg: &Config, name: &str) -> BenchmarkGroup<'a, criterion::measurement::WallTime> {
+/// Criterion with the run's sample count and times, which criterion's own
+/// command-line options (`--sample-size`, `--measurement-time`, ...) and
+/// filters then override.
+fn criterion(cfg: &Config) -> Criterion {
+    let (warm_up, measure) = if cfg.quick {
+        (Duration::from_millis(300), Duration::from_secs(1))
+    } else {
+        (Duration::from_secs(1), Duration::from_secs(3))
+    };
+    Criterion::default().sample_size(10).warm_up_time(warm_up).measurement_time(measure).configure_from_args()
+}
+
+/// A group named `name`.
+fn group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, criterion::measurement::WallTime> {
     let mut g = c.benchmark_group(name);
     // Flat sampling: the same iteration count per sample, so a pass that
     // takes seconds runs sample_size times, not 1 + 2 + ... + 10 times.
     g.sampling_mode(SamplingMode::Flat);
-    g.sample_size(10);
-    if cfg.quick {
-        g.warm_up_time(Duration::from_millis(300));
-        g.measurement_time(Duration::from_secs(1));
-    } else {
-        g.warm_up_time(Duration::from_secs(1));
-        g.measurement_time(Duration::from_secs(3));
-    }
     g
 }
 
@@ -304,7 +321,7 @@ fn bench_keys(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: &
         let mut rays_gpu = None;
         let mut acc = None;
 
-        let mut g = group(c, cfg, "ray_aabb");
+        let mut g = group(c, "ray_aabb");
         g.throughput(Throughput::Elements(n as u64));
         if let Some(ctx) = gpu {
             g.bench_function(BenchmarkId::new("gpu", &label), |b| {
@@ -334,7 +351,7 @@ fn bench_keys(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: &
             let mut outputs = None;
             let mut cpu_keys32 = None;
             let mut cpu_keys192 = None;
-            let mut g = group(c, cfg, if wide { "keys_hash192" } else { "keys_hash32" });
+            let mut g = group(c, if wide { "keys_hash192" } else { "keys_hash32" });
             g.throughput(Throughput::Elements(n as u64));
             if let Some(ctx) = gpu {
                 g.bench_function(BenchmarkId::new("gpu", &label), |b| {
@@ -388,7 +405,7 @@ fn bench_scan(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>) {
         let label = size_label(n);
         let input: Vec<u32> = noise(n, n as u64).into_iter().map(|x| if x % 4 == 0 { x } else { x % 8 }).collect();
         let mut bufs = None;
-        let mut g = group(c, cfg, "exclusive_scan");
+        let mut g = group(c, "exclusive_scan");
         g.throughput(Throughput::Elements(n as u64));
         if let Some(ctx) = gpu {
             g.bench_function(BenchmarkId::new("gpu", &label), |b| {
@@ -431,7 +448,7 @@ fn bench_rle_csd(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data
         let mut rle_out = None;
         let mut csd_values = None;
 
-        let mut g = group(c, cfg, "rle");
+        let mut g = group(c, "rle");
         g.throughput(Throughput::Elements(n as u64));
         if let Some(ctx) = gpu {
             g.bench_function(BenchmarkId::new("gpu", &label), |b| {
@@ -447,7 +464,7 @@ fn bench_rle_csd(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data
         });
         g.finish();
 
-        let mut g = group(c, cfg, "csd32_radix");
+        let mut g = group(c, "csd32_radix");
         g.throughput(Throughput::Elements(n as u64));
         if let Some(ctx) = gpu {
             g.bench_function(BenchmarkId::new("gpu", &label), |b| {
@@ -475,8 +492,11 @@ fn bench_rle_csd(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data
 /// Which sort a sort benchmark runs.
 #[derive(Clone, Copy, PartialEq)]
 enum Sort {
+    /// Radix sort of (32-bit key, slot) pairs.
     Radix32,
+    /// Radix sort of (192-bit key, slot) pairs.
     Radix192,
+    /// Bitonic sort of (32-bit key, slot) pairs.
     Bitonic32,
 }
 
@@ -504,7 +524,7 @@ fn bench_sorts(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
             let label = size_label(n);
             let slots: Vec<u32> = (0..n as u32).collect();
             let mut bufs = None;
-            let mut g = group(c, cfg, name);
+            let mut g = group(c, name);
             g.throughput(Throughput::Elements(n as u64));
             if let Some(ctx) = gpu {
                 g.bench_function(BenchmarkId::new("gpu", &label), |b| {
@@ -608,7 +628,7 @@ fn bench_trace(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
         let mut bufs = None;
         let mut cpu_hits = None;
 
-        let mut g = group(c, cfg, "closest_hit");
+        let mut g = group(c, "closest_hit");
         g.throughput(Throughput::Elements(n as u64));
         if let Some(ctx) = gpu {
             g.bench_function(BenchmarkId::new("gpu", &label), |b| {
@@ -644,7 +664,7 @@ fn bench_trace(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
         let mut bufs = None;
         let mut cpu_occluded = None;
 
-        let mut g = group(c, cfg, "any_hit");
+        let mut g = group(c, "any_hit");
         g.throughput(Throughput::Elements(n as u64));
         if let Some(ctx) = gpu {
             g.bench_function(BenchmarkId::new("gpu", &label), |b| {
@@ -677,9 +697,11 @@ fn bench_trace(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
     }
 }
 
+/// Runs every group in pipeline order (criterion's filters pick among
+/// them; inputs are made only for the benchmarks that run).
 fn main() {
     let cfg = Config::from_env();
-    let mut c = Criterion::default().configure_from_args();
+    let mut c = criterion(&cfg);
     let gpu = open_gpu();
     let gpu = gpu.as_ref();
     let mut data = Data::default();
