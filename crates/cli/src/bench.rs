@@ -37,7 +37,9 @@ const SAMPLES_SIDE: (u32, u32) = (256, 64);
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Scene file or `builtin:NAME`; repeatable (default: builtin:city, builtin:forest, builtin:armadillo).
+    /// Scene file or `builtin:NAME`; repeatable (default: builtin:city, builtin:forest,
+    /// builtin:armadillo). A camera for this scene alone may follow a `#`:
+    /// `PATH#eye=x,y,z;target=x,y,z;up=x,y,z;vfov=DEG` (any subset; it overrides --eye etc.).
     #[arg(long = "scene")]
     scenes: Vec<String>,
     /// Image width in pixels (default 1024; 192 with --quick).
@@ -152,6 +154,8 @@ struct SceneResult {
     triangles: u64,
     radius: f32,
     renderer_build_ms: f64,
+    /// The camera every frame of the scene used.
+    camera: rayorder_core::camera::Camera,
     ao_image: String,
     png_image: String,
     cells: Vec<CellResult>,
@@ -213,8 +217,47 @@ fn shade_ms(report: &FrameReport) -> f64 {
     pass_ms(report, "shade") + pass_ms(report, "ao_accumulate")
 }
 
+/// A camera given with one `--scene` (`PATH#eye=..;target=..;up=..;vfov=..`).
+#[derive(Debug, Default, PartialEq)]
+struct SceneCamera {
+    eye: Option<glam::Vec3>,
+    target: Option<glam::Vec3>,
+    up: Option<glam::Vec3>,
+    vfov: Option<f32>,
+}
+
+/// Splits a `--scene` value into the path and its own camera (see
+/// [`BenchArgs`]). A `#` not followed by `key=value` pairs is part of the path.
+fn split_scene_spec(spec: &str) -> Result<(String, SceneCamera)> {
+    let Some((path, cam)) = spec.rsplit_once('#').filter(|(_, c)| c.contains('=')) else {
+        return Ok((spec.to_string(), SceneCamera::default()));
+    };
+    let mut out = SceneCamera::default();
+    for item in cam.split(';').map(str::trim).filter(|i| !i.is_empty()) {
+        let (key, value) = item.split_once('=').with_context(|| format!("`{item}` in {spec}: expected key=value"))?;
+        let vec = || crate::parse_vec3(value).map_err(|e| anyhow::anyhow!("{key} in {spec}: {e}"));
+        match key.trim() {
+            "eye" => out.eye = Some(vec()?),
+            "target" => out.target = Some(vec()?),
+            "up" => out.up = Some(vec()?),
+            "vfov" => {
+                let v: f32 =
+                    value.trim().parse().with_context(|| format!("vfov in {spec}: `{value}` is not a number"))?;
+                if !(v.is_finite() && v > 0.0 && v < 180.0) {
+                    bail!("vfov in {spec}: {v} is outside (0, 180) degrees");
+                }
+                out.vfov = Some(v);
+            }
+            other => bail!("`{other}` in {spec}: the camera keys are eye, target, up, vfov"),
+        }
+    }
+    Ok((path.to_string(), out))
+}
+
 /// A file-name stem for a scene: the built-in's name, or the file stem.
 fn scene_label(spec: &str) -> String {
+    let spec = split_scene_spec(spec).map_or_else(|_| spec.to_string(), |(path, _)| path);
+    let spec = spec.as_str();
     let raw = spec
         .strip_prefix("builtin:")
         .map(str::to_string)
@@ -302,13 +345,14 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut results = Vec::new();
     for (spec, label) in scenes.iter().zip(&labels) {
         bar.set_message(format!("{label}: loading"));
-        let scene = rayorder_scene::open(spec).with_context(|| format!("loading scene {spec}"))?;
+        let (path, own) = split_scene_spec(spec)?;
+        let scene = rayorder_scene::open(&path).with_context(|| format!("loading scene {path}"))?;
         let framed = scene.camera_or_framed();
         let camera = rayorder_core::camera::Camera {
-            eye: args.camera.eye.unwrap_or(framed.eye),
-            target: args.camera.target.unwrap_or(framed.target),
-            up: args.camera.up.unwrap_or(framed.up),
-            vfov_deg: args.camera.vfov.unwrap_or(framed.vfov_deg),
+            eye: own.eye.or(args.camera.eye).unwrap_or(framed.eye),
+            target: own.target.or(args.camera.target).unwrap_or(framed.target),
+            up: own.up.or(args.camera.up).unwrap_or(framed.up),
+            vfov_deg: own.vfov.or(args.camera.vfov).unwrap_or(framed.vfov_deg),
         };
         camera.basis(width, height).context("invalid camera")?;
         bar.set_message(format!("{label}: building the renderer"));
@@ -375,6 +419,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             triangles: frame.report.triangles,
             radius: frame.report.radius,
             renderer_build_ms,
+            camera,
             ao_image,
             png_image,
             cells: cell_results,
@@ -1028,6 +1073,22 @@ mod tests {
     fn median_of_odd_and_even_counts() {
         assert_eq!(super::median(&[3.0, 1.0, 2.0]), 2.0);
         assert_eq!(super::median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
+
+    #[test]
+    fn scene_specs_carry_their_own_camera() {
+        use super::{split_scene_spec, SceneCamera};
+        let (path, cam) = split_scene_spec("a/sibenik.obj#eye=-17,-11,0;target=0,-8,0;vfov=60").unwrap();
+        assert_eq!(path, "a/sibenik.obj");
+        assert_eq!(cam.eye, Some(glam::Vec3::new(-17.0, -11.0, 0.0)));
+        assert_eq!(cam.target, Some(glam::Vec3::new(0.0, -8.0, 0.0)));
+        assert_eq!((cam.up, cam.vfov), (None, Some(60.0)));
+        assert_eq!(split_scene_spec("builtin:city").unwrap(), ("builtin:city".to_string(), SceneCamera::default()));
+        assert_eq!(split_scene_spec("odd#name.obj").unwrap().0, "odd#name.obj");
+        for bad in ["x.obj#eye=1,2", "x.obj#fov=3", "x.obj#vfov=200", "x.obj#eye=a,b,c"] {
+            assert!(split_scene_spec(bad).is_err(), "{bad}");
+        }
+        assert_eq!(super::scene_label("a/sibenik.obj#vfov=60"), "sibenik");
     }
 
     #[test]

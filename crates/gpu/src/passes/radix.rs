@@ -83,6 +83,14 @@
 //!     2.2x slower still. Reverted.
 //!   - On a quiet machine the kept version took 748 ms against 232 ms for
 //!     the CPU (3.23x).
+//!   - Ranks stored in 16 bits, two per word (`ranks` is a vec2 per 4
+//!     items; RUN rounded to a multiple of 4 so no two lanes share a word):
+//!     half the ranks traffic and scratch. With `sort_speed` now
+//!     alternating GPU and CPU runs and taking medians of 7 (so load hits
+//!     both sides alike): 607 ms vs 224 (2.71x) and 651 vs 241 (2.70x);
+//!     the previous 32-bit ranks in the same session 652 vs 257 (2.54x):
+//!     the same within noise, so the gain is the memory (8 bytes per 4
+//!     items instead of 16). Both at 2.5-2.7x: inside the 3x target.
 //! * Not tried yet: skipping constant digits (random keys have none, so it
 //!   would not show in `sort_speed`), 4-lane work groups with start
 //!   positions in workgroup memory, a subgroup path.
