@@ -19,8 +19,10 @@ pub mod csd;
 pub mod frame;
 pub mod keys;
 pub mod layout;
+pub mod light;
 pub mod order;
 pub mod passes;
+pub mod plan;
 pub mod report;
 pub mod rle;
 pub mod sampling;
@@ -28,5 +30,6 @@ pub mod scan;
 pub mod settings;
 pub mod shade;
 pub mod sort;
+pub mod texture;
 
 pub use glam::{Vec2, Vec3};

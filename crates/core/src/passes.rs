@@ -15,8 +15,10 @@ use crate::bvh::{self, BvhNode, BvhTriangle};
 use crate::camera::CameraBasis;
 use crate::frame::hit_point;
 use crate::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
+use crate::light::{light_at, shadow_ray, GpuLight, ShadeLitParams, ShadowParams};
 use crate::sampling::{cosine_hemisphere, offset_ray_origin, onb_duff, sample_point, to_world};
 use crate::shade::{dot_normal, encode_srgb8};
+use crate::texture::{sample_bilinear, TexMaterial, TextureInfo, TriangleUv};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -246,4 +248,123 @@ pub fn shade(
 /// Encodes a linear RGB image as 8-bit sRGB RGB bytes (spec section 5).
 pub fn encode_rgb8(rgb: &[[f32; 3]]) -> Vec<u8> {
     rgb.par_iter().flat_map_iter(|c| c.map(encode_srgb8)).collect()
+}
+
+/// `shadow_rays`: the shadow rays of slots `params.first ..
+/// params.first + rays.len()` (spec extension E2): slot `s` is hit `h` and
+/// light `l` as [`ShadowParams::split`] says, and its ray is
+/// [`crate::light::shadow_ray`], with `hit = s`.
+pub fn shadow_rays(params: &ShadowParams, lights: &[GpuLight], points: &[HitPoint], rays: &mut [AoRay]) {
+    rays.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+        for (i, ray) in chunk.iter_mut().enumerate() {
+            let slot = params.first + (c * CHUNK + i) as u32;
+            let (h, l) = params.split(slot);
+            *ray = shadow_ray(&lights[l as usize], &points[h as usize], slot);
+        }
+    });
+}
+
+/// `texture_fetch`: the albedo of every hit pixel `h < albedo.len()` (spec
+/// extension E4): the material's base colour times the bilinear sample of
+/// its base-colour texture at the hit's UV, or the base colour alone when
+/// the material has no texture or the triangle no UVs (0.8 grey past the
+/// material table). Returns the texels read, 4 per sample.
+#[allow(clippy::too_many_arguments)]
+pub fn texture_fetch(
+    materials: &[TexMaterial],
+    textures: &[TextureInfo],
+    texels: &[u32],
+    lut: &[f32; 256],
+    uvs: &[TriangleUv],
+    primary_hits: &[PrimaryHit],
+    hit_pixels: &[u32],
+    points: &[HitPoint],
+    albedo: &mut [[f32; 4]],
+) -> u64 {
+    albedo
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut fetched = 0u64;
+            for (i, out) in chunk.iter_mut().enumerate() {
+                let h = c * CHUNK + i;
+                let point = &points[h];
+                let Some(m) = materials.get(point.material as usize) else {
+                    *out = [0.8, 0.8, 0.8, 0.0];
+                    continue;
+                };
+                let hit = &primary_hits[hit_pixels[h] as usize];
+                let tri = uvs.get(hit.prim as usize).copied().unwrap_or_default();
+                let b = m.base_color;
+                *out = [b[0], b[1], b[2], 0.0];
+                if let (Some(tex), 1) = (textures.get(m.texture as usize), tri.has_uvs) {
+                    let w0 = 1.0 - hit.u - hit.v;
+                    let uv = [
+                        w0 * tri.uv0[0] + hit.u * tri.uv1[0] + hit.v * tri.uv2[0],
+                        w0 * tri.uv0[1] + hit.u * tri.uv1[1] + hit.v * tri.uv2[1],
+                    ];
+                    let t = sample_bilinear(tex, texels, lut, uv);
+                    *out = [b[0] * t[0], b[1] * t[1], b[2] * t[2], 0.0];
+                    fetched += 4;
+                }
+            }
+            fetched
+        })
+        .sum()
+}
+
+/// `shade_lit`: the AO image and the shaded colour of a frame with lights
+/// or textures (spec extension E3). Per hit pixel `h` with albedo `a`
+/// (`hit_albedo[h]` when `shade.textured`, else the material's):
+/// without lights `a * cos_view * ao` (the spec's dot-normal shading);
+/// with lights `a * (sum_l e_l max(0, ns . wi_l) V_l / pi + ambient * ao)`,
+/// `V_l = 1 - shadow_occluded[slot(h, l)]`. Background and AO as
+/// [`shade`].
+#[allow(clippy::too_many_arguments)]
+pub fn shade_lit(
+    params: &AoParams,
+    shade: &ShadeLitParams,
+    shadow: &ShadowParams,
+    albedo: &[[f32; 3]],
+    hit_albedo: &[[f32; 4]],
+    lights: &[GpuLight],
+    points: &[HitPoint],
+    visible: &[u32],
+    shadow_occluded: &[u32],
+    hit_of_pixel: &[u32],
+    ao_image: &mut [f32],
+    rgb: &mut [[f32; 3]],
+) {
+    ao_image.par_iter_mut().zip(rgb.par_iter_mut()).enumerate().for_each(|(p, (ao, color))| {
+        let h = hit_of_pixel[p];
+        if h == u32::MAX {
+            *ao = 1.0;
+            *color = shade.background;
+            return;
+        }
+        let point = &points[h as usize];
+        *ao = if params.spp == 0 { 1.0 } else { visible[h as usize] as f32 / params.spp as f32 };
+        let a = if shade.textured != 0 {
+            let t = hit_albedo[h as usize];
+            [t[0], t[1], t[2]]
+        } else {
+            albedo.get(point.material as usize).copied().unwrap_or([0.8; 3])
+        };
+        if shadow.light_count == 0 {
+            *color = dot_normal(a, point.cos_view, *ao);
+            return;
+        }
+        let ns = Vec3::from_array(point.shading_normal);
+        let origin = offset_ray_origin(Vec3::from_array(point.position), Vec3::from_array(point.geometric_normal));
+        let mut sum = Vec3::ZERO;
+        for (l, light) in lights.iter().enumerate().take(shadow.light_count as usize) {
+            if shadow_occluded[shadow.slot(h, l as u32) as usize] != 0 {
+                continue;
+            }
+            let (wi, _, e) = light_at(light, origin);
+            sum += e * ns.dot(wi).max(0.0);
+        }
+        let s = sum * std::f32::consts::FRAC_1_PI + Vec3::splat(shade.ambient * *ao);
+        *color = [a[0] * s.x, a[1] * s.y, a[2] * s.z];
+    });
 }

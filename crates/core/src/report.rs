@@ -119,6 +119,26 @@ pub struct FrameReport {
     pub ao_mean: f64,
     /// FNV-1a 64-bit hash of the AO image's little-endian f32 bytes, as 16 hex digits.
     pub ao_checksum: String,
+    /// Lights the scene declares (extension E1).
+    #[serde(default)]
+    pub lights: u32,
+    /// Shadow-ray slots: one per light per hit pixel (extension E2).
+    #[serde(default)]
+    pub shadow_rays: u64,
+    /// Of those, the rays traced (the rest face away from their light or
+    /// get nothing from it, and count as shadowed).
+    #[serde(default)]
+    pub shadow_rays_cast: u64,
+    /// Whether texturing was on (extension E4).
+    #[serde(default)]
+    pub textures: bool,
+    /// Texels read by `texture_fetch` (4 per bilinear sample).
+    #[serde(default)]
+    pub texel_fetches: u64,
+    /// The frame's pass plan: every pass, whether it ran and why
+    /// (extension E5). Its skipped entries are `skipped_passes`.
+    #[serde(default)]
+    pub plan: Vec<crate::plan::PlannedPass>,
 }
 
 /// The passes of the AO stage, which a frame skips as a whole when it has

@@ -245,6 +245,9 @@ pub struct FrameSettings {
     /// The key of `hash32` and `csd32` (default: the spec's 32-bit key).
     #[serde(default)]
     pub key: SortKey,
+    /// Sample base-colour textures (spec section 5: off by default; extension E4).
+    #[serde(default)]
+    pub textures: bool,
 }
 
 impl Default for FrameSettings {
@@ -259,6 +262,7 @@ impl Default for FrameSettings {
             sort: SortAlgorithm::Radix,
             background: [0.0; 3],
             key: SortKey::SPEC,
+            textures: false,
         }
     }
 }
