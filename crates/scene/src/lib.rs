@@ -21,6 +21,7 @@ pub mod export;
 pub mod load;
 
 pub use load::{load_scene, SceneError};
+pub use rayorder_core::light::{Light, LightKind};
 
 /// The most triangles a scene may have (after fanning polygons). Checked
 /// before allocating from a size a file declares.
@@ -125,6 +126,10 @@ pub struct Scene {
     pub textures: Vec<Texture>,
     /// The scene's own camera (a built-in's default, a glTF camera), if any.
     pub camera: Option<Camera>,
+    /// Punctual lights in world space (glTF `KHR_lights_punctual`, a
+    /// built-in's, or `--light` on the command line; extension E1). Empty:
+    /// the spec's unlit dot-normal shading.
+    pub lights: Vec<Light>,
     /// What loading did.
     pub report: LoadReport,
 }
@@ -186,7 +191,7 @@ impl Scene {
         if kept.is_empty() {
             return Err(SceneError::Empty { file: PathBuf::from(&source), dropped: report.dropped_triangles });
         }
-        Ok(Scene { name: name.into(), triangles: kept, materials, textures: Vec::new(), camera: None, report })
+        Ok(Scene { name: name.into(), triangles: kept, materials, textures: Vec::new(), camera: None, lights: Vec::new(), report })
     }
 
     /// The AABB `B` of the kept triangles' vertices (spec section 1).
@@ -212,6 +217,20 @@ impl Scene {
     /// vertical field of view. This choice is ours; the spec is silent.
     pub fn camera_or_framed(&self) -> Camera {
         self.camera.unwrap_or_else(|| frame_bounds(self.bounds()))
+    }
+
+    /// Materials with a base-colour texture that some triangle uses.
+    pub fn textured_materials(&self) -> u32 {
+        let mut used = vec![false; self.materials.len()];
+        for t in &self.triangles {
+            if let Some(u) = used.get_mut(t.material as usize) {
+                *u = true;
+            }
+        }
+        let textured = |(i, m): (usize, &Material)| {
+            used[i] && m.base_color_texture.is_some_and(|t| (t as usize) < self.textures.len())
+        };
+        self.materials.iter().enumerate().filter(|&im| textured(im)).count() as u32
     }
 }
 

@@ -23,6 +23,7 @@ const COUNTS: &[(&str, usize, usize)] = &[
     ("plane", 2, 512),
     ("box-inside", 12, 12),
     ("corner", 6, 6),
+    ("lit-room", 26, 26),
 ];
 
 fn build(name: &str) -> Scene {
@@ -471,6 +472,7 @@ fn cameras_frame_their_subjects() {
                 assert_eq!(rows(h - 1..h), 1.0, "plane: bottom row");
             }
             "corner" => assert!((0.5..1.0).contains(&frac), "corner hit fraction {frac}"),
+            "lit-room" => assert!((0.5..1.0).contains(&frac), "lit-room hit fraction {frac}"),
             _ => unreachable!(),
         }
     }
@@ -744,5 +746,27 @@ fn preview_images() {
             }
         }
         img.save(dir.join(format!("{name}.png"))).expect("save preview");
+    }
+}
+
+#[test]
+fn lit_room_has_two_valid_lights_and_textured_materials_with_uvs() {
+    let scene = build("lit-room");
+    assert_eq!(scene.lights.len(), 2);
+    for light in &scene.lights {
+        light.validate().unwrap();
+    }
+    assert_eq!(scene.textured_materials(), 2);
+    for t in &scene.textures {
+        assert_eq!(t.rgba8.len(), (t.width * t.height * 4) as usize, "{}", t.name);
+    }
+    for t in &scene.triangles {
+        let textured = scene.materials[t.material as usize].base_color_texture.is_some();
+        assert_eq!(t.uvs.is_some(), textured, "UVs exactly on the textured faces");
+    }
+    // The unlit built-ins declare no lights and no textures.
+    for name in ["corner", "plane", "box-inside"] {
+        let s = build(name);
+        assert!(s.lights.is_empty() && s.textured_materials() == 0, "{name}");
     }
 }

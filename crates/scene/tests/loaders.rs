@@ -4,7 +4,7 @@
 //! The real scenes of `../shared/scenes` are checked by an ignored test.
 
 use glam::{Vec2, Vec3};
-use rayorder_scene::{load_scene, SceneError};
+use rayorder_scene::{load_scene, LightKind, SceneError};
 use std::path::{Path, PathBuf};
 
 fn write(dir: &Path, name: &str, data: impl AsRef<[u8]>) -> PathBuf {
@@ -264,6 +264,48 @@ fn gltf_node_transforms_and_camera() {
     assert!(approx(cam.target, Vec3::new(0.0, 5.0, 4.0)));
     assert!(approx(cam.up, Vec3::Y));
     assert!((cam.vfov_deg - 0.8f32.to_degrees()).abs() < 1e-4);
+}
+
+#[test]
+fn gltf_khr_lights_punctual_with_node_transforms() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = triangle_buffer([0, 1, 2]);
+    // Node 1: a spot under a parent at (0, 5, 0), rotated 90 degrees about
+    // x (its -Z becomes -Y: pointing down); node 2: a directional light
+    // with the identity transform (along -Z); node 3: a point light.
+    let nodes = r#"[
+    {"translation": [0, 5, 0], "children": [1, 2, 3, 4]},
+    {"extensions": {"KHR_lights_punctual": {"light": 0}}, "rotation": [0.70710678, 0, 0, 0.70710678]},
+    {"extensions": {"KHR_lights_punctual": {"light": 1}}},
+    {"extensions": {"KHR_lights_punctual": {"light": 2}}, "translation": [1, 0, 0]},
+    {"mesh": 0}
+  ]"#;
+    let lights = r#", "extensionsUsed": ["KHR_lights_punctual"],
+  "extensions": {"KHR_lights_punctual": {"lights": [
+    {"type": "spot", "color": [1, 0.5, 0.25], "intensity": 20, "range": 9, "spot": {"innerConeAngle": 0.1, "outerConeAngle": 0.5}},
+    {"type": "directional", "intensity": 3},
+    {"type": "point"}
+  ]}}"#;
+    let path = write(dir.path(), "lights.gltf", triangle_gltf(&data_uri(&bin), nodes, lights));
+    let scene = load_scene(&path).unwrap();
+    assert_eq!(scene.lights.len(), 3, "{:?}", scene.report.warnings);
+    let spot = scene.lights[0];
+    assert_eq!(spot.kind, LightKind::Spot { inner_cone: 0.1, outer_cone: 0.5 });
+    assert!(approx(spot.position, Vec3::new(0.0, 5.0, 0.0)), "{:?}", spot.position);
+    // Rotating -Z by +90 degrees about x gives -Y... or +Y; either way vertical.
+    assert!((spot.direction.y.abs() - 1.0).abs() < 1e-5, "{:?}", spot.direction);
+    assert_eq!((spot.color, spot.intensity, spot.range), ([1.0, 0.5, 0.25], 20.0, Some(9.0)));
+    let sun = scene.lights[1];
+    assert_eq!(sun.kind, LightKind::Directional);
+    assert!(approx(sun.direction, Vec3::NEG_Z));
+    assert_eq!(sun.intensity, 3.0);
+    let point = scene.lights[2];
+    assert_eq!((point.kind, point.intensity, point.range, point.color), (LightKind::Point, 1.0, None, [1.0; 3]));
+    assert!(approx(point.position, Vec3::new(1.0, 5.0, 0.0)));
+    // A light index past the list is an error, not a panic.
+    let bad = nodes.replace(r#"{"light": 2}"#, r#"{"light": 7}"#);
+    let path = write(dir.path(), "bad.gltf", triangle_gltf(&data_uri(&bin), &bad, lights));
+    assert!(load_scene(&path).is_err());
 }
 
 /// Assembles a GLB from JSON and a BIN chunk.

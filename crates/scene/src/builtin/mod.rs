@@ -13,7 +13,9 @@
 //!
 //! Three more are small analytic scenes with known AO (`plane`: AO 1
 //! everywhere; `box-inside`: AO 0 everywhere with a radius past the box
-//! diagonal; `corner`: AO darkening toward the edges).
+//! diagonal; `corner`: AO darkening toward the edges), and `lit-room` is a
+//! small scene with two lights and textured materials for the extensions
+//! of `docs/spec-extensions.md`.
 //!
 //! Every scene is deterministic: its own seeded PCG32 (module `rng`), drawn
 //! sequentially on one thread, and no hash-map iteration or parallel
@@ -28,10 +30,11 @@ mod armadillo;
 mod city;
 mod forest;
 mod geom;
+mod lit_room;
 mod rng;
 
 /// Names of the built-in scenes, as `builtin:NAME` takes them.
-pub const NAMES: &[&str] = &["city", "forest", "armadillo", "plane", "box-inside", "corner"];
+pub const NAMES: &[&str] = &["city", "forest", "armadillo", "plane", "box-inside", "corner", "lit-room"];
 
 /// What the `rayorder scenes` listing shows for one built-in scene (the
 /// triangle count needs a build, so it is not here).
@@ -46,13 +49,14 @@ pub struct BuiltinInfo {
 }
 
 /// One-line descriptions, in [`NAMES`] order.
-const DESCRIPTIONS: [&str; 6] = [
+const DESCRIPTIONS: [&str; 7] = [
     "city blocks and towers on a ground plane, much empty sky (stands in for the paper's Serpentine City, ~139K tris)",
     "trees with thin non-manifold foliage filling the whole frame (stands in for the paper's Fairy Forest, ~174K tris)",
     "one closed, manifold, bumpy body (stands in for the paper's Armadillo, ~346K tris)",
     "an open flat square seen from above; AO is exactly 1 at every hit pixel",
     "a closed box seen from inside; AO is exactly 0 everywhere with a radius past the box diagonal",
     "a floor and two walls meeting at right angles; AO darkens toward the edges",
+    "a room with a box and a pillar, two lights (sun and point) and checker-textured floor (lights, shadows, textures)",
 ];
 
 /// The default camera of the built-in `name`, without building it.
@@ -64,6 +68,7 @@ fn camera_of(name: &str) -> Option<Camera> {
         "plane" => analytic::plane_camera(),
         "box-inside" => analytic::box_camera(),
         "corner" => analytic::corner_camera(),
+        "lit-room" => lit_room::camera(),
         _ => return None,
     })
 }
@@ -89,6 +94,7 @@ pub fn build(name: &str) -> Result<Scene, SceneError> {
         "plane" => analytic::plane(),
         "box-inside" => analytic::box_inside(),
         "corner" => analytic::corner(),
+        "lit-room" => lit_room::build(),
         _ => Err(SceneError::UnknownBuiltin { name: name.to_string(), known: NAMES.join(", ") }),
     }
 }

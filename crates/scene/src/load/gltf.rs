@@ -100,13 +100,14 @@ pub fn load_gltf(path: &Path) -> Result<Scene, SceneError> {
         buffers: &buffers,
         triangles: Vec::new(),
         camera: None,
+        lights: Vec::new(),
         cache: HashMap::new(),
         notes: BTreeMap::new(),
         warnings: Vec::new(),
         used_materials: vec![false; doc.materials().len() + 1],
     };
     loader.walk()?;
-    let Loader { triangles, camera, notes, mut warnings, used_materials, .. } = loader;
+    let Loader { triangles, camera, lights, notes, mut warnings, used_materials, .. } = loader;
 
     // Materials: the file's, then a default one for primitives without a
     // material, when any.
@@ -156,13 +157,7 @@ pub fn load_gltf(path: &Path) -> Result<Scene, SceneError> {
     for (note, count) in notes {
         warnings.push(format!("{count} x {note}"));
     }
-    if let Some(lights) = doc.lights() {
-        let n = lights.count();
-        if n > 0 {
-            warnings.push(format!("{n} KHR_lights_punctual lights ignored: the scene type has no lights"));
-        }
-    }
-    finish(path, Loaded { triangles, materials, textures, camera, fanned_polygons: 0, warnings })
+    finish(path, Loaded { triangles, materials, textures, camera, lights, fanned_polygons: 0, warnings })
 }
 
 /// Validates the document with `gl::json`'s checks (every index in range,
@@ -482,6 +477,8 @@ struct Loader<'a, 'b> {
     buffers: &'a [Cow<'b, [u8]>],
     triangles: Vec<Triangle>,
     camera: Option<Camera>,
+    /// `KHR_lights_punctual` lights of the nodes walked, world space.
+    lights: Vec<crate::Light>,
     cache: HashMap<(usize, usize), Rc<PrimData>>,
     /// Aggregated notes: text -> count.
     notes: BTreeMap<String, usize>,
@@ -540,6 +537,7 @@ impl Loader<'_, '_> {
                         self.camera(index, &camera, world)?;
                     }
                 }
+                self.light(index, world)?;
                 if let Some(mesh) = node.mesh() {
                     if node.skin().is_some() {
                         *self
@@ -575,6 +573,56 @@ impl Loader<'_, '_> {
             });
         }
         Ok(m)
+    }
+
+    /// The `KHR_lights_punctual` light of node `node`, if any, placed by
+    /// the node's world transform: position its translation, direction its
+    /// -Z (glTF: lights point along the node's -Z). Read from the JSON with
+    /// the index checked, rather than through `Node::light`, which panics
+    /// on a bad index.
+    fn light(&mut self, node: usize, world: Mat4) -> Result<(), SceneError> {
+        use gl::khr_lights_punctual::Kind;
+        let json = self.doc.as_json();
+        let Some(index) = json
+            .nodes
+            .get(node)
+            .and_then(|n| n.extensions.as_ref())
+            .and_then(|e| e.khr_lights_punctual.as_ref())
+            .map(|l| l.light.value())
+        else {
+            return Ok(());
+        };
+        let location = format!("node {node} KHR_lights_punctual light {index}");
+        let Some(light) = self.doc.lights().and_then(|mut lights| lights.nth(index)) else {
+            return Err(SceneError::IndexOutOfRange {
+                file: self.file.to_path_buf(),
+                location,
+                index: index as u64,
+                len: self.doc.lights().map(|l| l.count()).unwrap_or(0) as u64,
+            });
+        };
+        let kind = match light.kind() {
+            Kind::Directional => crate::LightKind::Directional,
+            Kind::Point => crate::LightKind::Point,
+            Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                crate::LightKind::Spot { inner_cone: inner_cone_angle, outer_cone: outer_cone_angle }
+            }
+        };
+        let l = crate::Light {
+            kind,
+            position: world.transform_point3(Vec3::ZERO),
+            direction: world.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
+            color: light.color(),
+            intensity: light.intensity(),
+            range: light.range(),
+        };
+        l.validate().map_err(|e| SceneError::Parse {
+            file: self.file.to_path_buf(),
+            location,
+            message: e.to_string(),
+        })?;
+        self.lights.push(l);
+        Ok(())
     }
 
     fn camera(&mut self, node: usize, camera: &gl::Camera<'_>, world: Mat4) -> Result<(), SceneError> {

@@ -268,6 +268,8 @@ pub(crate) struct Loaded {
     pub textures: Vec<Texture>,
     /// The file's own camera, if any.
     pub camera: Option<Camera>,
+    /// The file's lights (glTF `KHR_lights_punctual`).
+    pub lights: Vec<crate::Light>,
     /// Polygons with more than three corners that were fanned.
     pub fanned_polygons: usize,
     /// Notes for the report.
@@ -281,6 +283,7 @@ pub(crate) fn finish(path: &Path, loaded: Loaded) -> Result<Scene, SceneError> {
     let mut scene = Scene::from_triangles(name, path.display().to_string(), loaded.triangles, loaded.materials)?;
     scene.textures = loaded.textures;
     scene.camera = loaded.camera;
+    scene.lights = loaded.lights;
     scene.report.fanned_polygons = loaded.fanned_polygons;
     scene.report.warnings = loaded.warnings;
     Ok(scene)

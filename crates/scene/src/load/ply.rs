@@ -390,6 +390,7 @@ pub fn load_ply(path: &Path) -> Result<Scene, SceneError> {
             materials: Vec::new(),
             textures: Vec::new(),
             camera: None,
+            lights: Vec::new(),
             fanned_polygons: fanned,
             warnings,
         },
