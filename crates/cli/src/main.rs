@@ -5,6 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use rayorder_core::camera::Camera;
+use rayorder_core::light::{Light, LightKind};
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
 use rayorder_gpu::{GpuContext, GpuRenderer};
 use rayorder_render::{output, Renderer};
@@ -105,6 +106,19 @@ struct RenderArgs {
     /// Write the run report as JSON.
     #[arg(long)]
     report: Option<PathBuf>,
+    /// Add a light (repeatable; added to the scene's own glTF lights):
+    /// `directional:DX,DY,DZ[:INTENSITY[:R,G,B]]` (the direction the light travels, intensity in lux),
+    /// `point:X,Y,Z[:INTENSITY[:R,G,B[:RANGE]]]` (candela),
+    /// `spot:X,Y,Z:DX,DY,DZ[:INTENSITY[:R,G,B[:INNER,OUTER]]]` (cone angles in degrees, default 0,45).
+    /// Intensity defaults to 1, colour to white (glTF KHR_lights_punctual defaults).
+    #[arg(long = "light", value_parser = parse_light, allow_hyphen_values = true)]
+    lights: Vec<Light>,
+    /// Sample base-colour textures (glTF baseColorTexture, MTL map_Kd); off by default (spec section 5).
+    #[arg(long)]
+    textures: bool,
+    /// Print the frame's pass plan (what runs and what is skipped, and why) and exit without rendering.
+    #[arg(long)]
+    plan: bool,
 }
 
 #[derive(Args, Debug)]
@@ -141,6 +155,85 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
     Ok(Vec3::from_array(v))
 }
 
+/// Parses `r,g,b` or a number list of `n` finite values.
+fn parse_numbers(s: &str, n: usize, what: &str) -> Result<Vec<f32>, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != n {
+        return Err(format!("{what}: expected {n} comma-separated numbers, got `{s}`"));
+    }
+    parts
+        .iter()
+        .map(|p| {
+            let v = p.parse::<f32>().map_err(|e| format!("{what}: `{p}` is not a number: {e}"))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("{what}: `{p}` is not finite"))
+            }
+        })
+        .collect()
+}
+
+/// Parses a `--light` value (syntax in `RenderArgs::lights` and
+/// docs/spec-extensions.md E1) into a checked light.
+fn parse_light(s: &str) -> Result<Light, String> {
+    let fields: Vec<&str> = s.split(':').collect();
+    let vec3 = |i: usize, what: &str| -> Result<Vec3, String> {
+        let f = fields.get(i).ok_or_else(|| format!("`{s}`: missing {what}"))?;
+        parse_vec3(f).map_err(|e| format!("`{s}`: {what}: {e}"))
+    };
+    let kind = fields[0];
+    let first_opt = match kind {
+        "directional" | "point" => 2,
+        "spot" => 3,
+        _ => return Err(format!("`{s}`: light kind must be directional, point or spot")),
+    };
+    let intensity = match fields.get(first_opt) {
+        Some(t) => parse_numbers(t, 1, "intensity")?[0],
+        None => 1.0,
+    };
+    let color = match fields.get(first_opt + 1) {
+        Some(t) => {
+            let c = parse_numbers(t, 3, "colour")?;
+            [c[0], c[1], c[2]]
+        }
+        None => [1.0; 3],
+    };
+    let extra = fields.get(first_opt + 2);
+    if fields.len() > first_opt + 3 || (kind == "directional" && extra.is_some()) {
+        return Err(format!("`{s}`: too many fields"));
+    }
+    let light = match kind {
+        "directional" => Light::directional(vec3(1, "direction")?, intensity, color),
+        "point" => {
+            let mut l = Light::point(vec3(1, "position")?, intensity, color);
+            if let Some(r) = extra {
+                l.range = Some(parse_numbers(r, 1, "range")?[0]);
+            }
+            l
+        }
+        _ => {
+            let (inner, outer) = match extra {
+                Some(c) => {
+                    let c = parse_numbers(c, 2, "cone angles")?;
+                    (c[0], c[1])
+                }
+                None => (0.0, 45.0),
+            };
+            Light {
+                kind: LightKind::Spot { inner_cone: inner.to_radians(), outer_cone: outer.to_radians() },
+                position: vec3(1, "position")?,
+                direction: vec3(2, "direction")?,
+                color,
+                intensity,
+                range: None,
+            }
+        }
+    };
+    light.validate().map_err(|e| format!("`{s}`: {e}"))?;
+    Ok(light)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -159,7 +252,8 @@ fn main() -> ExitCode {
 }
 
 fn render(args: RenderArgs) -> Result<()> {
-    let scene = rayorder_scene::open(&args.scene).with_context(|| format!("loading scene {}", args.scene))?;
+    let mut scene = rayorder_scene::open(&args.scene).with_context(|| format!("loading scene {}", args.scene))?;
+    scene.lights.extend(args.lights.iter().copied());
     let base = scene.camera_or_framed();
     let camera = Camera {
         eye: args.camera.eye.unwrap_or(base.eye),
@@ -176,10 +270,26 @@ fn render(args: RenderArgs) -> Result<()> {
         order: args.order,
         sort: args.sort,
         key: args.key,
+        textures: args.textures,
         ..Default::default()
     };
     settings.validate()?;
     camera.basis(args.width, args.height).context("invalid camera")?;
+    if args.plan {
+        let plan = rayorder_render::plan(&scene, &settings, args.backend == Backend::Gpu);
+        println!(
+            "{}: {} lights, {} textured materials, textures {}, order {}, {} spp, backend {:?}",
+            scene.name,
+            scene.lights.len(),
+            scene.textured_materials(),
+            if args.textures { "on" } else { "off" },
+            settings.order,
+            settings.spp,
+            args.backend
+        );
+        print!("{}", plan.to_text());
+        return Ok(());
+    }
     let frame = match args.backend {
         Backend::Cpu => Renderer::new(&scene)?.render(&camera, &settings)?,
         Backend::Gpu => {
@@ -197,6 +307,16 @@ fn render(args: RenderArgs) -> Result<()> {
         "reorder {:.1} ms, trace {:.1} ms ({:.2} AO Mrays/s), frame {:.1} ms; AO mean {:.4}, checksum {}",
         r.reorder_ms.total, r.trace_ms, r.ao_mrays_per_s, r.total_ms, r.ao_mean, r.ao_checksum
     );
+    if r.lights > 0 || r.textures {
+        eprintln!(
+            "{} lights: {} shadow rays ({} cast); textures {}: {} texels fetched",
+            r.lights,
+            r.shadow_rays,
+            r.shadow_rays_cast,
+            if r.textures { "on" } else { "off" },
+            r.texel_fetches
+        );
+    }
     if let Some(path) = &args.out_ao {
         output::write_exr_y(path, frame.width, frame.height, &frame.ao)?;
     }

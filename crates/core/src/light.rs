@@ -52,14 +52,7 @@ pub struct Light {
 impl Light {
     /// A directional light travelling along `direction`.
     pub fn directional(direction: Vec3, intensity: f32, color: [f32; 3]) -> Light {
-        Light {
-            kind: LightKind::Directional,
-            position: Vec3::ZERO,
-            direction,
-            color,
-            intensity,
-            range: None,
-        }
+        Light { kind: LightKind::Directional, position: Vec3::ZERO, direction, color, intensity, range: None }
     }
 
     /// A point light at `position`.

@@ -114,7 +114,10 @@ impl PassPlan {
             None => {
                 plan.run(
                     "shadow_rays",
-                    &format!("one shadow ray per light per hit pixel, {} lights, {layout} (extension E2)", scene.lights),
+                    &format!(
+                        "one shadow ray per light per hit pixel, {} lights, {layout} (extension E2)",
+                        scene.lights
+                    ),
                 );
                 plan.run("shadow_any_hit", "any-hit traversal of the shadow rays (extension E2)");
             }

@@ -41,6 +41,9 @@ pub enum GpuError {
     /// The BVH could not be built.
     #[error(transparent)]
     Accel(#[from] rayorder_accel::AccelError),
+    /// A light of the scene is malformed (docs/spec-extensions.md E1).
+    #[error(transparent)]
+    Light(#[from] rayorder_core::light::LightError),
 }
 
 /// The optional features found on the adapter and enabled on the device.

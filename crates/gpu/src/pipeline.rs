@@ -41,6 +41,7 @@
 
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{read_buffer, storage, storage_init, PassTimer};
+use crate::passes::effects::{ShadeLit, ShadeLitBuffers, ShadowRays, TextureBuffers, TextureFetch, TextureParams};
 use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade, ShadeInputs};
 use crate::passes::keys::{Keys, RayAabb};
 use crate::passes::primary::PrimaryRays;
@@ -50,10 +51,13 @@ use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use rayorder_accel::Bvh;
 use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
-use rayorder_core::report::{self, ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes, SkippedPass};
+use rayorder_core::light::{GpuLight, ShadeLitParams, ShadowParams, AMBIENT};
+use rayorder_core::plan::{PassPlan, PlanScene};
+use rayorder_core::report::{self, ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes};
 use rayorder_core::sampling::halton_table;
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
-use rayorder_render::{surface_triangles, Frame};
+use rayorder_core::texture::srgb_decode_table;
+use rayorder_render::{gpu_lights, plan_scene, surface_triangles, texture_atlas, triangle_uvs, Frame};
 use rayorder_scene::Scene;
 use std::time::Instant;
 
@@ -72,6 +76,14 @@ pub struct GpuRenderer {
     albedo: wgpu::Buffer,
     materials: u32,
     max_batch_rays: u32,
+    /// The scene's lights (one dummy record when it has none).
+    lights: wgpu::Buffer,
+    /// The scene's textures, materials and UVs (docs/spec-extensions.md E4).
+    textures: TextureBuffers,
+    /// Material and texture table sizes of `textures`.
+    texture_counts: (u32, u32),
+    /// What the pass plan needs to know of the scene.
+    plan_scene: PlanScene,
     k: Kernels,
     /// The scene's camera, for warm-up frames.
     warm_camera: Camera,
@@ -91,13 +103,16 @@ struct Kernels {
     aabb: RayAabb,
     keys: Keys,
     reorder: GpuReorder,
+    shadow_rays: ShadowRays,
+    texture_fetch: TextureFetch,
+    shade_lit: ShadeLit,
 }
 
-/// The passes that ran and were skipped, with per-name sums.
+/// The passes that ran, with per-name sums (the skipped ones are the
+/// frame's [`PassPlan`]'s).
 #[derive(Default)]
 struct Log {
     passes: Vec<PassReport>,
-    skipped: Vec<SkippedPass>,
 }
 
 impl Log {
@@ -126,10 +141,6 @@ impl Log {
 
     fn ms(&self, name: &str) -> f64 {
         self.passes.iter().filter(|p| p.name == name).map(|p| p.ms).sum()
-    }
-
-    fn skip(&mut self, name: &str, reason: &str) {
-        self.skipped.push(SkippedPass { name: name.to_string(), reason: reason.to_string() });
     }
 }
 
@@ -183,6 +194,24 @@ impl GpuRenderer {
             aabb: RayAabb::new(ctx)?,
             keys: Keys::new(ctx)?,
             reorder: GpuReorder::new(ctx)?,
+            shadow_rays: ShadowRays::new(ctx)?,
+            texture_fetch: TextureFetch::new(ctx)?,
+            shade_lit: ShadeLit::new(ctx)?,
+        };
+        let lights = gpu_lights(scene)?;
+        let lights = if lights.is_empty() { vec![GpuLight::default()] } else { lights };
+        let atlas = texture_atlas(scene);
+        check_binding(ctx, "texture atlas", atlas.texels.len() as u64 * 4)?;
+        let texture_counts = (atlas.materials.len() as u32, atlas.textures.len() as u32);
+        let uvs = triangle_uvs(scene);
+        check_binding(ctx, "triangle UVs", uvs.len() as u64 * 32)?;
+        // Every bound array holds at least one record (wgpu's minimum binding size).
+        let textures = TextureBuffers {
+            materials: storage_init(ctx, "texture materials", &at_least_one(atlas.materials)),
+            textures: storage_init(ctx, "texture table", &at_least_one(atlas.textures)),
+            texels: storage_init(ctx, "texture atlas", &at_least_one(atlas.texels)),
+            lut: storage_init(ctx, "sRGB decode table", &srgb_decode_table()),
+            uvs: storage_init(ctx, "triangle UVs", &at_least_one(uvs)),
         };
         let renderer = GpuRenderer {
             ctx: ctx.clone(),
@@ -196,6 +225,10 @@ impl GpuRenderer {
             albedo: storage_init(ctx, "albedo", &albedo),
             materials,
             max_batch_rays: (ctx.max_binding_bytes() / RAY_BYTES).min(u32::MAX as u64) as u32,
+            lights: storage_init(ctx, "lights", &lights),
+            textures,
+            texture_counts,
+            plan_scene: plan_scene(scene, true),
             k,
             warm_camera: scene.camera_or_framed(),
         };
@@ -249,7 +282,9 @@ impl GpuRenderer {
             let sorts: &[SortAlgorithm] =
                 if order.is_dynamic() { &SortAlgorithm::ALL } else { &[SortAlgorithm::Radix] };
             for &sort in sorts {
-                let settings = FrameSettings { width: 8, height: 8, spp: 1, order, sort, ..Default::default() };
+                // Textures on: a textured scene's texture_fetch warms up too.
+                let settings =
+                    FrameSettings { width: 8, height: 8, spp: 1, order, sort, textures: true, ..Default::default() };
                 self.render(camera, &settings)?;
             }
         }
@@ -317,14 +352,27 @@ impl GpuRenderer {
         log.set_items("compact_hits", pixels64);
         let hit_count = read_buffer::<u32>(ctx, &total, 1)?.first().copied().unwrap_or(0);
         drop(offsets);
+        // The plan once the hit pixels are known (spec section 6).
+        let plan = PassPlan::build(settings, self.plan_scene, Some(hit_count as u64));
 
-        // Stage 2: hit points.
+        // Stage 2: hit points, texture fetch.
         let points = self.buffer("hit points", hit_count as u64, std::mem::size_of::<HitPoint>() as u64)?;
+        let hit_albedo = self.buffer("hit albedo", hit_count as u64, 16)?;
+        let texture_counter = storage(ctx, "texel counter", 16);
         let mut timer = PassTimer::new(ctx);
-        if hit_count > 0 {
+        if plan.runs("hit_points") {
             self.k.hit_points.record(ctx, &mut timer, &self.surface, &hits, &rays, &hit_pixels, &points, hit_count);
-        } else {
-            log.skip("hit_points", "no primary ray hit the scene");
+        }
+        if plan.runs("texture_fetch") {
+            timer.encoder().clear_buffer(&texture_counter, 0, None);
+            let tp = TextureParams {
+                count: hit_count,
+                materials: self.texture_counts.0,
+                textures: self.texture_counts.1,
+                _pad: 0,
+            };
+            let k = &self.k.texture_fetch;
+            k.record(ctx, &mut timer, &tp, &self.textures, &hits, &hit_pixels, &points, &hit_albedo, &texture_counter);
         }
         let visible = self.buffer("visible counts", hit_count as u64, 4)?;
         let counters = storage(ctx, "counters", 16);
@@ -352,37 +400,77 @@ impl GpuRenderer {
             height,
         };
         let mut reorder_ms = ReorderTimes::default();
-        if let Some(reason) = report::ao_skip_reason(spp, hit_count as u64) {
-            for name in report::AO_PASSES {
-                log.skip(name, reason);
-            }
-        } else {
+        if report::ao_skip_reason(spp, hit_count as u64).is_none() {
             match settings.order {
                 Order::Static1d => self.trace_static_1d(&fb, &mut log)?,
                 Order::Static3d => self.trace_static_3d(&fb, &mut log)?,
                 order => self.trace_sorted(&fb, order, settings.sort, settings.key, &mut log, &mut reorder_ms)?,
             }
         }
-        log.skip("texture_fetch", "texturing is off: albedo is the material base colour (spec section 5)");
+
+        // Stage 3b: shadow rays (docs/spec-extensions.md E2).
+        let light_count = self.plan_scene.lights;
+        let shadow_slots = hit_count as u64 * light_count as u64;
+        if shadow_slots > u32::MAX as u64 {
+            return Err(GpuError::Limits(format!(
+                "{hit_count} hit pixels x {light_count} lights = {shadow_slots} shadow rays do not fit u32 slot indices"
+            )));
+        }
+        let shadow = ShadowParams {
+            hit_count,
+            light_count,
+            light_major: (settings.order == Order::Static3d) as u32,
+            first: 0,
+            count: shadow_slots as u32,
+            _pad: [0; 3],
+        };
+        let shadow_occluded = self.buffer("shadow occluded flags", shadow_slots, 4)?;
+        let shadow_cast =
+            if plan.runs("shadow_rays") { self.trace_shadows(&fb, &shadow, &shadow_occluded, &mut log)? } else { 0 };
 
         // Stage 4: shading and readback.
         let mut timer = PassTimer::new(ctx);
-        let inputs = ShadeInputs { params, background: settings.background, materials: self.materials, pixels };
-        self.k.shade.record(
-            ctx,
-            &mut timer,
-            &inputs,
-            &self.albedo,
-            &fb.points,
-            &fb.visible,
-            &fb.hit_of_pixel,
-            &ao,
-            &rgb,
-        );
+        if plan.runs("shade_lit") {
+            let shade = ShadeLitParams {
+                background: settings.background,
+                pixels,
+                materials: self.materials,
+                textured: plan.runs("texture_fetch") as u32,
+                ambient: AMBIENT,
+                _pad: 0,
+            };
+            let buffers = ShadeLitBuffers {
+                albedo: &self.albedo,
+                hit_albedo: &hit_albedo,
+                lights: &self.lights,
+                points: &fb.points,
+                visible: &fb.visible,
+                shadow_occluded: &shadow_occluded,
+                hit_of_pixel: &fb.hit_of_pixel,
+                ao: &ao,
+                rgb: &rgb,
+            };
+            self.k.shade_lit.record(ctx, &mut timer, &params, &shade, &shadow, &buffers);
+        } else {
+            let inputs = ShadeInputs { params, background: settings.background, materials: self.materials, pixels };
+            self.k.shade.record(
+                ctx,
+                &mut timer,
+                &inputs,
+                &self.albedo,
+                &fb.points,
+                &fb.visible,
+                &fb.hit_of_pixel,
+                &ao,
+                &rgb,
+            );
+        }
         log.absorb(timer.finish()?, same);
         let ao_image: Vec<f32> = read_buffer(ctx, &ao, pixels as usize)?;
         let rgb_image: Vec<[f32; 3]> = read_buffer(ctx, &rgb, pixels as usize)?;
         let ao_rays_cast = if slots > 0 { read_buffer::<u32>(ctx, &fb.counters, 1)?[0] as u64 } else { 0 };
+        let texel_fetches =
+            if plan.runs("texture_fetch") { read_buffer::<u32>(ctx, &texture_counter, 1)?[0] as u64 } else { 0 };
         let total_ms = start.elapsed().as_secs_f64() * 1e3;
 
         log.set_items("any_hit", ao_rays_cast);
@@ -414,13 +502,19 @@ impl GpuRenderer {
             hit_pixels: hit_count as u64,
             bvh_build_ms: self.bvh_build_ms,
             passes: log.passes,
-            skipped_passes: log.skipped,
+            skipped_passes: plan.skipped(),
             reorder_ms,
             trace_ms,
             total_ms,
             ao_mrays_per_s: if trace_ms > 0.0 { ao_rays_cast as f64 / (trace_ms * 1e3) } else { 0.0 },
             ao_mean,
             ao_checksum: ao_checksum(&ao_image),
+            lights: light_count,
+            shadow_rays: if plan.runs("shadow_rays") { shadow_slots } else { 0 },
+            shadow_rays_cast: shadow_cast,
+            textures: settings.textures,
+            texel_fetches,
+            plan: plan.passes,
         };
         Ok(Frame { width, height, ao: ao_image, rgb: rgb_image, report })
     }
@@ -454,10 +548,56 @@ impl GpuRenderer {
             log.absorb(timer.finish()?, same);
             first += count;
         }
-        for name in ["ray_aabb", "keys", "sort", "gather"] {
-            log.skip(name, "order static-1d traces the rays in slot order: no reordering");
-        }
         Ok(())
+    }
+
+    /// The shadow rays of every hit pixel and light (docs/spec-extensions.md
+    /// E2) in batches of at most one binding of rays: per batch
+    /// `shadow_rays` -> `any_hit` (linear, reported as `shadow_any_hit`),
+    /// the flags landing in `occluded` at the batch's slots. Returns the
+    /// rays cast.
+    fn trace_shadows(
+        &self,
+        fb: &FrameBuffers,
+        shadow: &ShadowParams,
+        occluded: &wgpu::Buffer,
+        log: &mut Log,
+    ) -> Result<u64, GpuError> {
+        let ctx = &self.ctx;
+        let slots = shadow.count;
+        let batch = self.batch(slots);
+        let rays = self.buffer("shadow ray batch", batch as u64, RAY_BYTES)?;
+        let single = batch >= slots;
+        let batch_flags = if single { None } else { Some(self.buffer("shadow flag batch", batch as u64, 4)?) };
+        let counter = storage(ctx, "shadow ray counter", 16);
+        let mut first = 0u32;
+        while first < slots {
+            let count = batch.min(slots - first);
+            let params = ShadowParams { first, count, ..*shadow };
+            let mut timer = PassTimer::new(ctx);
+            if first == 0 {
+                timer.encoder().clear_buffer(&counter, 0, None);
+            }
+            self.k.shadow_rays.record(ctx, &mut timer, &params, &self.lights, &fb.points, &rays, &counter);
+            let flags = batch_flags.as_ref().unwrap_or(occluded);
+            self.k.any_hit.record_linear(
+                ctx,
+                &mut timer,
+                self.bvh.nodes(),
+                self.bvh.triangles(),
+                &rays,
+                count,
+                flags,
+            )?;
+            if let Some(b) = &batch_flags {
+                timer.encoder().copy_buffer_to_buffer(b, 0, occluded, first as u64 * 4, count as u64 * 4);
+            }
+            log.absorb(timer.finish()?, |l| if l == "any_hit" { "shadow_any_hit".into() } else { l.into() });
+            first += count;
+        }
+        let cast = read_buffer::<u32>(ctx, &counter, 1)?[0] as u64;
+        log.set_items("shadow_any_hit", cast);
+        Ok(cast)
     }
 
     /// `any_hit` (linear) and `ao_accumulate` of one batch.
@@ -507,11 +647,6 @@ impl GpuRenderer {
             self.k.accumulate.record(ctx, &mut timer, &rays, &occluded, &fb.visible, &fb.counters, count);
             log.absorb(timer.finish()?, same);
             k0 += k_count;
-        }
-        let reason = "order static-3d is a dispatch layout: any_hit traces an (x, y, k) grid of 8 x 16 x 1 work \
-                      groups over k-major ray batches; no keys, sort or gather";
-        for name in ["ray_aabb", "keys", "sort", "gather"] {
-            log.skip(name, reason);
         }
         Ok(())
     }
@@ -648,6 +783,14 @@ fn csd_phase(label: &str, csd_sort: &str) -> String {
         "csd_compress" | "csd_decompress" => label.to_string(),
         _ => csd_sort.to_string(),
     }
+}
+
+/// `v`, or one default record when it is empty.
+fn at_least_one<T: Default>(mut v: Vec<T>) -> Vec<T> {
+    if v.is_empty() {
+        v.push(T::default());
+    }
+    v
 }
 
 /// Refuses a buffer larger than one storage binding.

@@ -29,10 +29,14 @@ use rayorder_accel::Bvh;
 use rayorder_core::camera::{Camera, CameraError};
 use rayorder_core::coherence::{lockstep_stats, LockstepStats};
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
+use rayorder_core::light::{GpuLight, LightError, ShadeLitParams, ShadowParams, AMBIENT};
 use rayorder_core::passes;
-use rayorder_core::report::{ao_checksum, FrameReport, PassReport, SkippedPass};
+use rayorder_core::plan::{PassPlan, PlanScene};
+use rayorder_core::report::{ao_checksum, FrameReport, PassReport};
 use rayorder_core::sampling::halton_table;
+use rayorder_core::settings::Order;
 use rayorder_core::settings::{FrameSettings, SettingsError};
+use rayorder_core::texture::{pack_rgba8, srgb_decode_table, TexMaterial, TextureInfo, TriangleUv, NO_TEXTURE};
 use rayorder_scene::Scene;
 use std::time::Instant;
 
@@ -53,6 +57,9 @@ pub enum RenderError {
     /// The ray order could not be built.
     #[error(transparent)]
     Order(#[from] rayorder_core::order::OrderError),
+    /// A light of the scene is malformed (extension E1).
+    #[error(transparent)]
+    Light(#[from] LightError),
     /// The frame's buffers would not fit in memory on this machine's
     /// address space (the slot count overflows).
     #[error("frame too large: {hits} hit pixels x {spp} samples overflows the ray buffer index")]
@@ -93,13 +100,16 @@ pub struct Renderer<'a> {
     bvh: Bvh,
     surface: Vec<SurfaceTriangle>,
     albedo: Vec<[f32; 3]>,
+    lights: Vec<GpuLight>,
+    textures: TextureAtlas,
+    uvs: Vec<TriangleUv>,
 }
 
-/// Collects pass timings as the frame runs.
+/// Collects pass timings as the frame runs; the skipped passes come from
+/// the frame's [`PassPlan`].
 #[derive(Default)]
 struct PassLog {
     passes: Vec<PassReport>,
-    skipped: Vec<SkippedPass>,
 }
 
 impl PassLog {
@@ -110,9 +120,81 @@ impl PassLog {
         self.passes.push(PassReport { name: name.to_string(), ms, items });
         (out, ms)
     }
-    fn skip(&mut self, name: &str, reason: impl Into<String>) {
-        self.skipped.push(SkippedPass { name: name.to_string(), reason: reason.into() });
+}
+
+/// A scene's base-colour textures as the `texture_fetch` pass reads them
+/// (extension E4): per material its base colour and texture index, per
+/// texture its place in one atlas of packed RGBA8 texels.
+#[derive(Clone, Debug, Default)]
+pub struct TextureAtlas {
+    /// One per scene material.
+    pub materials: Vec<TexMaterial>,
+    /// One per scene texture.
+    pub textures: Vec<TextureInfo>,
+    /// Every texture's texels, packed `r | g << 8 | b << 16 | a << 24`.
+    pub texels: Vec<u32>,
+}
+
+/// The texture atlas of `scene`. A texture whose byte count does not match
+/// its size, or a material's texture index past the list, is treated as no
+/// texture.
+pub fn texture_atlas(scene: &Scene) -> TextureAtlas {
+    let mut atlas = TextureAtlas::default();
+    let mut valid = Vec::with_capacity(scene.textures.len());
+    for t in &scene.textures {
+        let ok = t.width > 0 && t.height > 0 && t.rgba8.len() as u64 == t.width as u64 * t.height as u64 * 4;
+        valid.push(ok);
+        atlas.textures.push(TextureInfo {
+            offset: atlas.texels.len() as u32,
+            width: t.width.max(1),
+            height: t.height.max(1),
+            _pad: 0,
+        });
+        if ok {
+            atlas.texels.extend(pack_rgba8(&t.rgba8));
+        } else {
+            atlas.texels.extend(std::iter::repeat_n(u32::MAX, (t.width.max(1) * t.height.max(1)) as usize));
+        }
     }
+    atlas.materials = scene
+        .materials
+        .iter()
+        .map(|m| TexMaterial {
+            base_color: m.base_color,
+            texture: m.base_color_texture.filter(|&t| valid.get(t as usize) == Some(&true)).unwrap_or(NO_TEXTURE),
+        })
+        .collect();
+    atlas
+}
+
+/// The corner UVs of every scene triangle, in scene order.
+pub fn triangle_uvs(scene: &Scene) -> Vec<TriangleUv> {
+    scene
+        .triangles
+        .iter()
+        .map(|t| match t.uvs {
+            Some(uv) => {
+                TriangleUv { uv0: uv[0].to_array(), uv1: uv[1].to_array(), uv2: uv[2].to_array(), has_uvs: 1, _pad: 0 }
+            }
+            None => TriangleUv::default(),
+        })
+        .collect()
+}
+
+/// The scene's lights as the passes read them, each checked first.
+pub fn gpu_lights(scene: &Scene) -> Result<Vec<GpuLight>, LightError> {
+    scene.lights.iter().map(|l| l.validate().map(|()| l.to_gpu())).collect()
+}
+
+/// What the pass plan needs to know of `scene` (extension E5).
+pub fn plan_scene(scene: &Scene, gpu: bool) -> PlanScene {
+    PlanScene { lights: scene.lights.len() as u32, textured_materials: scene.textured_materials(), gpu }
+}
+
+/// The pass plan of a frame of `scene` with `settings`, before any pass
+/// runs (what `rayorder render --plan` prints).
+pub fn plan(scene: &Scene, settings: &FrameSettings, gpu: bool) -> PassPlan {
+    PassPlan::build(settings, plan_scene(scene, gpu), None)
 }
 
 /// The scene triangles in the layout the hit-point pass reads.
@@ -145,7 +227,8 @@ impl<'a> Renderer<'a> {
         // Texturing is not part of the spec's default (section 5): the
         // base colour alone is the albedo.
         let albedo = scene.materials.iter().map(|m| m.base_color).collect();
-        Ok(Renderer { scene, bvh, surface, albedo })
+        let lights = gpu_lights(scene)?;
+        Ok(Renderer { scene, bvh, surface, albedo, lights, textures: texture_atlas(scene), uvs: triangle_uvs(scene) })
     }
 
     /// The BVH.
@@ -196,6 +279,7 @@ impl<'a> Renderer<'a> {
         }
         let mut log = PassLog::default();
         let frame_start = Instant::now();
+        let plan_scene = plan_scene(self.scene, false);
 
         let mut rays = vec![AoRay::default(); pixels];
         log.run("primary_rays", pixels as u64, || passes::primary_rays(&basis, &mut rays));
@@ -208,13 +292,32 @@ impl<'a> Renderer<'a> {
         let (hit_count, _) =
             log.run("compact_hits", pixels as u64, || passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels));
         let hit_count = hit_count as usize;
+        // The plan once the hit pixels are known (spec section 6).
+        let plan = PassPlan::build(settings, plan_scene, Some(hit_count as u64));
         let mut points = vec![HitPoint::default(); hit_count];
-        if hit_count > 0 {
+        if plan.runs("hit_points") {
             log.run("hit_points", hit_count as u64, || {
                 passes::hit_points(&self.surface, &hits, &rays, &hit_pixels, &mut points)
             });
-        } else {
-            log.skip("hit_points", "no primary ray hit the scene");
+        }
+        let mut hit_albedo = vec![[0f32; 4]; hit_count];
+        let mut texel_fetches = 0;
+        if plan.runs("texture_fetch") {
+            let lut = srgb_decode_table();
+            let t = &self.textures;
+            (texel_fetches, _) = log.run("texture_fetch", hit_count as u64, || {
+                passes::texture_fetch(
+                    &t.materials,
+                    &t.textures,
+                    &t.texels,
+                    &lut,
+                    &self.uvs,
+                    &hits,
+                    &hit_pixels,
+                    &points,
+                    &mut hit_albedo,
+                )
+            });
         }
         drop(hits);
 
@@ -225,11 +328,7 @@ impl<'a> Renderer<'a> {
         let mut reorder_ms = report::ReorderTimes::default();
         let mut trace_ms = 0.0;
         let mut ao_rays_cast = 0u64;
-        if let Some(reason) = report::ao_skip_reason(spp, hit_count as u64) {
-            for name in report::AO_PASSES {
-                log.skip(name, reason);
-            }
-        } else {
+        if report::ao_skip_reason(spp, hit_count as u64).is_none() {
             let halton = halton_table(spp);
             let mut ao_rays = vec![AoRay::default(); slots];
             log.run("ao_ray_gen", slots as u64, || passes::ao_ray_gen(&params, &halton, &points, &mut ao_rays));
@@ -245,22 +344,75 @@ impl<'a> Renderer<'a> {
             trace_ms = ms;
             log.run("ao_accumulate", slots as u64, || passes::ao_accumulate(traced, &occluded, &mut visible));
         }
-        log.skip("texture_fetch", "texturing is off: albedo is the material base colour (spec section 5)");
+
+        // Shadow rays (extension E2): one per light per hit pixel.
+        let light_count = self.lights.len() as u32;
+        let shadow_slots = hit_count as u64 * light_count as u64;
+        if shadow_slots > u32::MAX as u64 {
+            return Err(RenderError::TooManyRays { hits: hit_count as u64, spp: light_count });
+        }
+        let shadow = ShadowParams {
+            hit_count: hit_count as u32,
+            light_count,
+            light_major: (settings.order == Order::Static3d) as u32,
+            first: 0,
+            count: shadow_slots as u32,
+            _pad: [0; 3],
+        };
+        let mut shadow_occluded = vec![1u32; shadow_slots as usize];
+        let mut shadow_cast = 0u64;
+        if plan.runs("shadow_rays") {
+            let mut shadow_rays = vec![AoRay::default(); shadow_slots as usize];
+            log.run("shadow_rays", shadow_slots, || {
+                passes::shadow_rays(&shadow, &self.lights, &points, &mut shadow_rays)
+            });
+            shadow_cast = shadow_rays.iter().filter(|r| r.is_cast()).count() as u64;
+            log.run("shadow_any_hit", shadow_cast, || {
+                passes::any_hit(self.bvh.nodes(), self.bvh.triangles(), &shadow_rays, &mut shadow_occluded)
+            });
+        }
 
         let mut ao = vec![0f32; pixels];
         let mut rgb = vec![[0f32; 3]; pixels];
-        log.run("shade", pixels as u64, || {
-            passes::shade(
-                &params,
-                &self.albedo,
-                settings.background,
-                &points,
-                &visible,
-                &hit_of_pixel,
-                &mut ao,
-                &mut rgb,
-            )
-        });
+        if plan.runs("shade_lit") {
+            let shade = ShadeLitParams {
+                background: settings.background,
+                pixels: pixels as u32,
+                materials: self.albedo.len() as u32,
+                textured: plan.runs("texture_fetch") as u32,
+                ambient: AMBIENT,
+                _pad: 0,
+            };
+            log.run("shade_lit", pixels as u64, || {
+                passes::shade_lit(
+                    &params,
+                    &shade,
+                    &shadow,
+                    &self.albedo,
+                    &hit_albedo,
+                    &self.lights,
+                    &points,
+                    &visible,
+                    &shadow_occluded,
+                    &hit_of_pixel,
+                    &mut ao,
+                    &mut rgb,
+                )
+            });
+        } else {
+            log.run("shade", pixels as u64, || {
+                passes::shade(
+                    &params,
+                    &self.albedo,
+                    settings.background,
+                    &points,
+                    &visible,
+                    &hit_of_pixel,
+                    &mut ao,
+                    &mut rgb,
+                )
+            });
+        }
         let total_ms = frame_start.elapsed().as_secs_f64() * 1e3;
 
         let below = if spp == 0 { 0 } else { slots as u64 - ao_rays_cast };
@@ -287,13 +439,19 @@ impl<'a> Renderer<'a> {
             hit_pixels: hit_count as u64,
             bvh_build_ms: self.bvh.stats().build_ms,
             passes: log.passes,
-            skipped_passes: log.skipped,
+            skipped_passes: plan.skipped(),
             reorder_ms,
             trace_ms,
             total_ms,
             ao_mrays_per_s: if trace_ms > 0.0 { ao_rays_cast as f64 / (trace_ms * 1e3) } else { 0.0 },
             ao_mean,
             ao_checksum: ao_checksum(&ao),
+            lights: light_count,
+            shadow_rays: if plan.runs("shadow_rays") { shadow_slots } else { 0 },
+            shadow_rays_cast: shadow_cast,
+            textures: settings.textures,
+            texel_fetches,
+            plan: plan.passes,
         };
         Ok(Frame { width, height, ao, rgb, report })
     }

@@ -23,10 +23,8 @@ pub(crate) fn reorder(
 ) -> Result<Option<Vec<AoRay>>, OrderError> {
     let n = rays.len() as u64;
     let order = settings.order;
+    // The skipped reordering passes are named by the frame's pass plan.
     if order == Order::Static1d {
-        for name in ["ray_aabb", "keys", "sort", "gather"] {
-            log.skip(name, "order static-1d traces the rays in slot order: no reordering");
-        }
         return Ok(None);
     }
     let ordered =
@@ -35,7 +33,6 @@ pub(crate) fn reorder(
     match order {
         Order::Static3d => {
             log.passes.push(pass("static_3d_order", t.total_ms, n));
-            log.skip("keys", "order static-3d is a dispatch layout: no keys");
             times.sort = Some(t.total_ms);
         }
         Order::Hash32 | Order::Hash192 => {

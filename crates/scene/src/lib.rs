@@ -191,7 +191,15 @@ impl Scene {
         if kept.is_empty() {
             return Err(SceneError::Empty { file: PathBuf::from(&source), dropped: report.dropped_triangles });
         }
-        Ok(Scene { name: name.into(), triangles: kept, materials, textures: Vec::new(), camera: None, lights: Vec::new(), report })
+        Ok(Scene {
+            name: name.into(),
+            triangles: kept,
+            materials,
+            textures: Vec::new(),
+            camera: None,
+            lights: Vec::new(),
+            report,
+        })
     }
 
     /// The AABB `B` of the kept triangles' vertices (spec section 1).

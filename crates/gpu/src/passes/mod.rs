@@ -2,6 +2,7 @@
 
 pub mod bitonic;
 pub mod csd;
+pub mod effects;
 pub mod frame;
 pub mod keys;
 pub mod primary;

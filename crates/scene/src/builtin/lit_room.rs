@@ -28,7 +28,7 @@ pub(crate) fn camera() -> Camera {
 
 /// The two lights: a directional sun and a point light.
 pub(crate) fn lights() -> Vec<Light> {
-    let mut point = Light::point(Vec3::new(-0.8, 1.7, 0.9), 6.0, [1.0, 0.85, 0.7]);
+    let mut point = Light::point(Vec3::new(-0.8, 1.7, 0.9), 3.0, [1.0, 0.85, 0.7]);
     point.range = Some(8.0);
     vec![Light::directional(Vec3::new(-0.5, -1.0, -0.35), 2.5, [1.0, 1.0, 0.95]), point]
 }

@@ -366,7 +366,15 @@ impl Parser {
         }
         finish(
             file,
-            Loaded { triangles, materials, textures, camera: None, lights: Vec::new(), fanned_polygons: fanned, warnings: self.warnings },
+            Loaded {
+                triangles,
+                materials,
+                textures,
+                camera: None,
+                lights: Vec::new(),
+                fanned_polygons: fanned,
+                warnings: self.warnings,
+            },
         )
     }
 }
