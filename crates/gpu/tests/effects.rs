@@ -227,3 +227,89 @@ fn shadow_rays_match_the_cpu_twin() {
         assert_eq!(cast, gpu.iter().filter(|r| r.is_cast()).count(), "{what}: cast counter");
     }
 }
+
+#[test]
+fn texture_fetch_matches_the_cpu_twin() {
+    use rayorder_core::layout::PrimaryHit;
+    use rayorder_core::texture::{srgb_decode_table, TexMaterial, TextureInfo, TriangleUv, NO_TEXTURE};
+    use rayorder_gpu::passes::effects::{TextureBuffers, TextureFetch, TextureParams};
+    let Some(ctx) = test_context() else { return };
+    let pass = TextureFetch::new(&ctx).unwrap();
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 33) as u32
+    };
+    // Two textures (3 x 5 and 1 x 1) in one atlas; materials: textured,
+    // untextured, textured with the 1 x 1, and an index past the table.
+    let textures = [
+        TextureInfo { offset: 0, width: 3, height: 5, _pad: 0 },
+        TextureInfo { offset: 15, width: 1, height: 1, _pad: 0 },
+    ];
+    let texels: Vec<u32> = (0..16).map(|_| next()).collect();
+    let materials = [
+        TexMaterial { base_color: [1.0, 0.5, 0.25], texture: 0 },
+        TexMaterial { base_color: [0.3, 0.6, 0.9], texture: NO_TEXTURE },
+        TexMaterial { base_color: [1.0; 3], texture: 1 },
+    ];
+    let lut = srgb_decode_table();
+    let tris = 64usize;
+    let uvs: Vec<TriangleUv> = (0..tris)
+        .map(|t| {
+            let mut f = || (next() % 2000) as f32 / 250.0 - 4.0;
+            TriangleUv { uv0: [f(), f()], uv1: [f(), f()], uv2: [f(), f()], has_uvs: (t % 7 != 0) as u32, _pad: 0 }
+        })
+        .collect();
+    for count in [1usize, 255, 257, 1000] {
+        let hits: Vec<PrimaryHit> = (0..count)
+            .map(|_| {
+                let u = (next() % 1000) as f32 / 1000.0;
+                let v = (next() % 1000) as f32 / 1000.0 * (1.0 - u);
+                PrimaryHit { t: 1.0, u, v, prim: next() % tris as u32 }
+            })
+            .collect();
+        let hit_pixels: Vec<u32> = (0..count as u32).collect();
+        let pts: Vec<HitPoint> =
+            (0..count).map(|i| HitPoint { material: next() % 4, pixel: i as u32, ..Default::default() }).collect();
+        let buffers = TextureBuffers {
+            materials: storage_init(&ctx, "materials", &materials),
+            textures: storage_init(&ctx, "textures", &textures),
+            texels: storage_init(&ctx, "texels", &texels),
+            lut: storage_init(&ctx, "lut", &lut),
+            uvs: storage_init(&ctx, "uvs", &uvs),
+        };
+        let params = TextureParams { count: count as u32, materials: 3, textures: 2, _pad: 0 };
+        let albedo = storage(&ctx, "albedo", count as u64 * 16);
+        fill_noise(&ctx, &albedo, count as u32);
+        let counter = storage(&ctx, "counter", 16);
+        let (hb, pb, hp) = (
+            storage_init(&ctx, "hits", &hits),
+            storage_init(&ctx, "points", &pts),
+            storage_init(&ctx, "hit pixels", &hit_pixels),
+        );
+        let mut timer = PassTimer::new(&ctx);
+        timer.encoder().clear_buffer(&counter, 0, None);
+        pass.record(&ctx, &mut timer, &params, &buffers, &hb, &hp, &pb, &albedo, &counter);
+        timer.finish().unwrap();
+        let gpu: Vec<[f32; 4]> = read_buffer(&ctx, &albedo, count).unwrap();
+        let mut cpu = vec![[0f32; 4]; count];
+        let fetched = rayorder_core::passes::texture_fetch(
+            &materials,
+            &textures,
+            &texels,
+            &lut,
+            &uvs,
+            &hits,
+            &hit_pixels,
+            &pts,
+            &mut cpu,
+        );
+        assert_eq!(read_buffer::<u32>(&ctx, &counter, 1).unwrap()[0] as u64, fetched, "{count}: texels fetched");
+        assert!(fetched > 0);
+        for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+            for k in 0..4 {
+                assert!((g[k] - c[k]).abs() <= 1e-5, "{count}: hit {i} albedo {g:?} vs {c:?}");
+            }
+        }
+    }
+}
