@@ -124,3 +124,67 @@ fn a_failed_write_leaves_no_file_behind() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file may remain");
     let _ = Path::new(&target);
 }
+
+#[test]
+fn plan_prints_the_passes_without_rendering() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("never.png");
+    let out = rayorder()
+        .args(["render", "--scene", "builtin:corner", "--plan", "--spp", "0", "--light", "point:1,1,1:5"])
+        .arg("--out-png")
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("1 lights"), "{text}");
+    let line = |name: &str| text.lines().find(|l| l.split_whitespace().nth(1) == Some(name)).unwrap_or("").to_string();
+    assert!(line("shadow_rays").starts_with("run"), "{text}");
+    assert!(line("any_hit").starts_with("skip") && line("any_hit").contains("N = 0"), "{text}");
+    assert!(line("texture_fetch").starts_with("skip"), "{text}");
+    assert!(!png.exists(), "--plan must not render");
+}
+
+#[test]
+fn lit_textured_render_reports_its_plan_and_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("r.json");
+    let out = rayorder()
+        .args(["render", "--scene", "builtin:lit-room", "--width", "40", "--height", "30", "--spp", "2"])
+        .args(["--backend", "cpu", "--textures", "--light", "directional:0,-1,0:2:1,0.9,0.8"])
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    // The scene's two lights and the one from the command line.
+    assert_eq!(json["lights"], 3);
+    let hits = json["hit_pixels"].as_u64().unwrap();
+    assert_eq!(json["shadow_rays"].as_u64().unwrap(), 3 * hits);
+    assert!(json["texel_fetches"].as_u64().unwrap() > 0);
+    let plan = json["plan"].as_array().unwrap();
+    let skipped = json["skipped_passes"].as_array().unwrap();
+    assert_eq!(plan.iter().filter(|p| p["run"] == false).count(), skipped.len());
+    for p in json["passes"].as_array().unwrap() {
+        assert!(plan.iter().any(|q| q["name"] == p["name"] && q["run"] == true), "{p}");
+    }
+}
+
+#[test]
+fn malformed_lights_are_refused() {
+    for bad in [
+        "sun:0,-1,0",
+        "directional:0,0,0",
+        "directional:0,-1",
+        "point:1,1,1:-2",
+        "point:1,1,1:1:1,1",
+        "point:nan,1,1",
+        "spot:0,1,0:0,-1,0:1:1,1,1:50,40",
+        "directional:0,-1,0:1:1,1,1:9",
+    ] {
+        let out = rayorder().args(["render", "--scene", "builtin:corner", "--plan", "--light", bad]).output().unwrap();
+        assert!(!out.status.success(), "`{bad}` accepted");
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"), "`{bad}` panicked");
+    }
+}
