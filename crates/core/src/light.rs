@@ -81,7 +81,7 @@ impl Light {
             }
         }
         let needs_direction = !matches!(self.kind, LightKind::Point);
-        if needs_direction && !(self.direction.length() > 0.0) {
+        if needs_direction && self.direction.length() <= 0.0 {
             return Err(LightError::ZeroDirection);
         }
         if let LightKind::Spot { inner_cone, outer_cone } = self.kind {
@@ -266,7 +266,7 @@ pub fn light_at(light: &GpuLight, origin: Vec3) -> (Vec3, f32, Vec3) {
     let d = Vec3::from_array(light.position) - origin;
     let dist2 = d.dot(d);
     let dist = dist2.sqrt();
-    if !(dist > 0.0) {
+    if dist.is_nan() || dist <= 0.0 {
         return (Vec3::Z, 0.0, Vec3::ZERO);
     }
     let wi = d / dist;

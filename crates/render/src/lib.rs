@@ -100,6 +100,12 @@ pub struct Renderer<'a> {
     bvh: Bvh,
     surface: Vec<SurfaceTriangle>,
     albedo: Vec<[f32; 3]>,
+    /// Boxed so that a `Renderer` stays small beside a boxed GPU renderer.
+    effects: Box<Effects>,
+}
+
+/// The scene data of the passes of docs/spec-extensions.md.
+struct Effects {
     lights: Vec<GpuLight>,
     textures: TextureAtlas,
     uvs: Vec<TriangleUv>,
@@ -228,7 +234,8 @@ impl<'a> Renderer<'a> {
         // base colour alone is the albedo.
         let albedo = scene.materials.iter().map(|m| m.base_color).collect();
         let lights = gpu_lights(scene)?;
-        Ok(Renderer { scene, bvh, surface, albedo, lights, textures: texture_atlas(scene), uvs: triangle_uvs(scene) })
+        let effects = Box::new(Effects { lights, textures: texture_atlas(scene), uvs: triangle_uvs(scene) });
+        Ok(Renderer { scene, bvh, surface, albedo, effects })
     }
 
     /// The BVH.
@@ -304,14 +311,14 @@ impl<'a> Renderer<'a> {
         let mut texel_fetches = 0;
         if plan.runs("texture_fetch") {
             let lut = srgb_decode_table();
-            let t = &self.textures;
+            let t = &self.effects.textures;
             (texel_fetches, _) = log.run("texture_fetch", hit_count as u64, || {
                 passes::texture_fetch(
                     &t.materials,
                     &t.textures,
                     &t.texels,
                     &lut,
-                    &self.uvs,
+                    &self.effects.uvs,
                     &hits,
                     &hit_pixels,
                     &points,
@@ -346,7 +353,7 @@ impl<'a> Renderer<'a> {
         }
 
         // Shadow rays (extension E2): one per light per hit pixel.
-        let light_count = self.lights.len() as u32;
+        let light_count = self.effects.lights.len() as u32;
         let shadow_slots = hit_count as u64 * light_count as u64;
         if shadow_slots > u32::MAX as u64 {
             return Err(RenderError::TooManyRays { hits: hit_count as u64, spp: light_count });
@@ -364,7 +371,7 @@ impl<'a> Renderer<'a> {
         if plan.runs("shadow_rays") {
             let mut shadow_rays = vec![AoRay::default(); shadow_slots as usize];
             log.run("shadow_rays", shadow_slots, || {
-                passes::shadow_rays(&shadow, &self.lights, &points, &mut shadow_rays)
+                passes::shadow_rays(&shadow, &self.effects.lights, &points, &mut shadow_rays)
             });
             shadow_cast = shadow_rays.iter().filter(|r| r.is_cast()).count() as u64;
             log.run("shadow_any_hit", shadow_cast, || {
@@ -390,7 +397,7 @@ impl<'a> Renderer<'a> {
                     &shadow,
                     &self.albedo,
                     &hit_albedo,
-                    &self.lights,
+                    &self.effects.lights,
                     &points,
                     &visible,
                     &shadow_occluded,
