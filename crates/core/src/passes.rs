@@ -7,6 +7,11 @@
 //! them renders a 1024 x 1024 x 16 frame in seconds; their results do not
 //! depend on the thread count.
 //!
+//! The passes of the effects a scene may call for (`docs/spec-extensions.md`)
+//! are here too: [`shadow_rays`] (traced by [`any_hit`]), [`texture_fetch`]
+//! and [`shade_lit`]; which passes a frame runs is its
+//! [`crate::plan::PassPlan`].
+//!
 //! The reordering passes (keys, scans, RLE, sorts, gather) are in
 //! [`crate::keys`], [`crate::scan`], [`crate::rle`], [`crate::sort`],
 //! [`crate::csd`] and [`crate::order`].

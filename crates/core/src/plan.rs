@@ -8,7 +8,7 @@
 //! `plan` is the second; its skipped entries are the report's
 //! `skipped_passes`.
 
-use crate::report::SkippedPass;
+use crate::report::{ao_skip_reason, SkippedPass, AO_PASSES};
 use crate::settings::{FrameSettings, Order, SortKey};
 use serde::Serialize;
 
@@ -41,9 +41,6 @@ pub struct PassPlan {
     /// Every pass, run or skipped.
     pub passes: Vec<PlannedPass>,
 }
-
-/// The passes of the AO stage when it is skipped as a whole.
-const AO_STAGE: [&str; 4] = ["ao_ray_gen", "reorder", "any_hit", "ao_accumulate"];
 
 impl PassPlan {
     /// Plans a frame of `scene` with `settings`. `hit_pixels` is the number
@@ -79,15 +76,10 @@ impl PassPlan {
         }
 
         // AO (spec section 4).
-        let ao_reason = if settings.spp == 0 {
-            Some("N = 0: no AO samples (spec section 6)")
-        } else if no_hits {
-            Some("no hit pixels: background pixels cast no AO rays (spec section 6)")
-        } else {
-            None
-        };
-        if let Some(reason) = ao_reason {
-            for name in AO_STAGE {
+        // One definition of the AO stage's skip reasons (`report`); before
+        // the primary rays, hit pixels are assumed.
+        if let Some(reason) = ao_skip_reason(settings.spp, hit_pixels.unwrap_or(1)) {
+            for name in AO_PASSES {
                 plan.skip(name, reason);
             }
         } else {
