@@ -313,3 +313,35 @@ fn texture_fetch_matches_the_cpu_twin() {
         }
     }
 }
+
+/// Lit, textured real scenes of `../shared/scenes` (when present), GPU
+/// against CPU with the tolerances above; the files declare no lights, so
+/// two are added as `--light` would. Run with `--ignored`.
+#[test]
+#[ignore = "needs the shared scene folder; run with --ignored"]
+fn real_textured_scenes_lit_match_the_cpu_renderer() {
+    let Some(ctx) = test_context() else { return };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes");
+    if !root.join("README.md").is_file() {
+        eprintln!("no scene folder at {}; skipped", root.display());
+        return;
+    }
+    for file in
+        ["duck/Duck.glb", "box-textured/BoxTextured.glb", "damaged-helmet/DamagedHelmet.gltf", "the-city/the_city.obj"]
+    {
+        let mut scene = rayorder_scene::load_scene(&root.join(file)).unwrap();
+        let b = scene.bounds();
+        scene.lights = vec![
+            Light::directional(glam::Vec3::new(-0.4, -1.0, -0.3), 3.0, [1.0; 3]),
+            Light::point(b.center() + glam::Vec3::Y * b.diagonal() * 0.6, b.diagonal().powi(2), [1.0, 0.9, 0.8]),
+        ];
+        assert!(scene.textured_materials() > 0, "{file}");
+        let gpu = GpuRenderer::new(&ctx, &scene).unwrap();
+        let cpu = Renderer::new(&scene).unwrap();
+        let camera = scene.camera_or_framed();
+        let s = settings(Order::Static1d, true);
+        let (g, c) = (gpu.render(&camera, &s).unwrap(), cpu.render(&camera, &s).unwrap());
+        assert_close_to_cpu(&g, &c, file);
+        assert!(g.report.texel_fetches > 0, "{file}");
+    }
+}
