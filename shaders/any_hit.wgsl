@@ -36,7 +36,7 @@ fn trace_slot(slot: u32) -> vec2<u32> {
     if (!(ray.t_max > 0.0)) {
         return vec2<u32>(1u, 0u);
     }
-    let r = bvh_traverse(ray.origin, ray.dir, ray.t_max, true);
+    let r = bvh_traverse(ray.origin, ray.dir, ray.t_max, true, params.intersector);
     return vec2<u32>(u32(r.prim != MISS), r.node_visits);
 }
 

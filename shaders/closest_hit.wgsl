@@ -22,6 +22,6 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         return;
     }
     let ray = rays[i];
-    let r = bvh_traverse(ray.origin, ray.dir, bitcast<f32>(BVH_INF_BITS), false);
+    let r = bvh_traverse(ray.origin, ray.dir, bitcast<f32>(BVH_INF_BITS), false, params.intersector);
     hits[i] = PrimaryHit(r.t, r.u, r.v, r.prim);
 }

@@ -120,6 +120,193 @@ fn bvh_intersect(tri: BvhTriangle, origin: vec3<f32>, dir: vec3<f32>) -> vec3<f3
     return vec3<f32>(select(-1.0, t, inside), u, v);
 }
 
+// --- Watertight intersection (Woop, Benthin and Wald, "Watertight
+// Ray/Triangle Intersection", JCGT 2(1), 2013), the default intersector.
+// Keep in sync with `rayorder_core::bvh::{WatertightRay, exact_diff_sign,
+// edge_sign, intersect_watertight}`: every float operation below is the
+// CPU twin's, in the same order, so both give the same bits.
+
+// `TraceParams.intersector` (`rayorder_core::settings::Intersector::shader_id`).
+const BVH_WATERTIGHT: u32 = 0u;
+const BVH_MOLLER_TRUMBORE: u32 = 1u;
+
+// A ray prepared for the watertight test (`WatertightRay`): the axis kz of
+// the largest |dir| component (the lowest axis on a tie), kx and ky
+// (swapped when dir[kz] < 0 to keep the winding), and the shear
+// (dir[kx] / dir[kz], dir[ky] / dir[kz], 1 / dir[kz]).
+struct BvhWtRay {
+    origin: vec3<f32>,
+    axes: vec3<u32>,
+    shear: vec3<f32>,
+}
+
+fn bvh_wt_ray(origin: vec3<f32>, dir: vec3<f32>) -> BvhWtRay {
+    let a = abs(dir);
+    var kz = 0u;
+    if (a.y > a[kz]) {
+        kz = 1u;
+    }
+    if (a.z > a[kz]) {
+        kz = 2u;
+    }
+    var kx = select(kz + 1u, 0u, kz == 2u);
+    var ky = select(kx + 1u, 0u, kx == 2u);
+    if (dir[kz] < 0.0) {
+        let k = kx;
+        kx = ky;
+        ky = k;
+    }
+    let dz = dir[kz];
+    return BvhWtRay(origin, vec3<u32>(kx, ky, kz), vec3<f32>(dir[kx] / dz, dir[ky] / dz, 1.0 / dz));
+}
+
+// (24-bit significand, biased exponent >= 1) of a finite x: |x| = m 2^(e - 150).
+fn bvh_split(x: f32) -> vec2<u32> {
+    let bits = bitcast<u32>(x);
+    let e = (bits >> 23u) & 0xffu;
+    let m = bits & 0x7fffffu;
+    return select(vec2<u32>(m | 0x800000u, e), vec2<u32>(m, 1u), e == 0u);
+}
+
+// The 48-bit product of two 24-bit integers as (hi, lo) words, from 16-bit
+// limbs (WGSL has no u64): every partial product fits a u32.
+fn bvh_mul24(x: u32, y: u32) -> vec2<u32> {
+    let x0 = x & 0xffffu;
+    let x1 = x >> 16u;
+    let y0 = y & 0xffffu;
+    let y1 = y >> 16u;
+    let p00 = x0 * y0;
+    let mid = x0 * y1 + x1 * y0;
+    let lo = p00 + (mid << 16u);
+    let carry = select(0u, 1u, lo < p00);
+    return vec2<u32>(x1 * y1 + (mid >> 16u) + carry, lo);
+}
+
+// Bit length of a nonzero (hi, lo) value.
+fn bvh_bitlen(p: vec2<u32>) -> i32 {
+    return select(32 - i32(countLeadingZeros(p.y)), 64 - i32(countLeadingZeros(p.x)), p.x != 0u);
+}
+
+// (hi, lo) << s for s in 0..48 (WGSL takes shift counts modulo 32, hence the cases).
+fn bvh_shl(p: vec2<u32>, s: u32) -> vec2<u32> {
+    if (s == 0u) {
+        return p;
+    }
+    if (s >= 32u) {
+        return vec2<u32>(p.y << (s - 32u), 0u);
+    }
+    return vec2<u32>((p.x << s) | (p.y >> (32u - s)), p.y << s);
+}
+
+// Sign of a - b for (hi, lo) values.
+fn bvh_cmp64(a: vec2<u32>, b: vec2<u32>) -> i32 {
+    if (a.x != b.x) {
+        return select(-1, 1, a.x > b.x);
+    }
+    if (a.y != b.y) {
+        return select(-1, 1, a.y > b.y);
+    }
+    return 0;
+}
+
+// Sign of x * y from the bits: 0 when a significand is 0.
+fn bvh_prod_sign(x: f32, y: f32, mx: u32, my: u32) -> i32 {
+    if (mx == 0u || my == 0u) {
+        return 0;
+    }
+    let neg = ((bitcast<u32>(x) ^ bitcast<u32>(y)) & 0x80000000u) != 0u;
+    return select(1, -1, neg);
+}
+
+// The exact sign of a * b - c * d for finite a, b, c, d
+// (`rayorder_core::bvh::exact_diff_sign`): the paper's double-precision
+// fall-back, done on integer significands (WGSL has no portable f64).
+fn bvh_exact_diff_sign(a: f32, b: f32, c: f32, d: f32) -> i32 {
+    let sa = bvh_split(a);
+    let sb = bvh_split(b);
+    let sc = bvh_split(c);
+    let sd = bvh_split(d);
+    let s1 = bvh_prod_sign(a, b, sa.x, sb.x);
+    let s2 = bvh_prod_sign(c, d, sc.x, sd.x);
+    if (s1 != s2) {
+        return select(-1, 1, s1 > s2);
+    }
+    if (s1 == 0) {
+        return 0;
+    }
+    let p1 = bvh_mul24(sa.x, sb.x);
+    let p2 = bvh_mul24(sc.x, sd.x);
+    let e1 = i32(sa.y) + i32(sb.y);
+    let e2 = i32(sc.y) + i32(sd.y);
+    let l1 = bvh_bitlen(p1) + e1;
+    let l2 = bvh_bitlen(p2) + e2;
+    var ord = 0;
+    if (l1 != l2) {
+        ord = select(-1, 1, l1 > l2);
+    } else if (e1 >= e2) {
+        ord = bvh_cmp64(bvh_shl(p1, u32(e1 - e2)), p2);
+    } else {
+        ord = bvh_cmp64(p1, bvh_shl(p2, u32(e2 - e1)));
+    }
+    return s1 * ord;
+}
+
+fn bvh_fsign(x: f32) -> i32 {
+    return select(0, 1, x > 0.0) - select(0, 1, x < 0.0);
+}
+
+// Sign of an edge function e = x1 y1 - x2 y2 (`edge_sign`): the float sign
+// when e != 0 (never the wrong sign: rounding is monotonic); else the exact
+// sign; else the tie rule, the sign at the ray moved by (dx, dy),
+// dy >> dx > 0 (dy_coef's sign, or dx_coef's when that is 0): the same move
+// for every triangle, so a ray through a shared edge or vertex of a closed
+// mesh lands in exactly one. NaN gives 0 (a miss).
+fn bvh_edge_sign(e: f32, x1: f32, y1: f32, x2: f32, y2: f32, dy_coef: f32, dx_coef: f32) -> i32 {
+    if (e != 0.0) {
+        return bvh_fsign(e);
+    }
+    let s = bvh_exact_diff_sign(x1, y1, x2, y2);
+    if (s != 0) {
+        return s;
+    }
+    return bvh_fsign(select(dx_coef, dy_coef, dy_coef != 0.0));
+}
+
+// Watertight test without culling (`intersect_watertight`): returns
+// (t, u, v) with u weighing v1 and v weighing v2, t = -1 on a miss (which
+// every caller's t > 0 rejects); t itself is not range-checked.
+fn bvh_intersect_watertight(tri: BvhTriangle, ray: BvhWtRay) -> vec3<f32> {
+    let kx = ray.axes.x;
+    let ky = ray.axes.y;
+    let kz = ray.axes.z;
+    let sh = ray.shear;
+    let a = tri.v0 - ray.origin;
+    let b = tri.v1 - ray.origin;
+    let c = tri.v2 - ray.origin;
+    let ax = a[kx] - sh.x * a[kz];
+    let ay = a[ky] - sh.y * a[kz];
+    let bx = b[kx] - sh.x * b[kz];
+    let by = b[ky] - sh.y * b[kz];
+    let cx = c[kx] - sh.x * c[kz];
+    let cy = c[ky] - sh.y * c[kz];
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    let su = bvh_edge_sign(u, cx, by, cy, bx, bx - cx, cy - by);
+    let sv = bvh_edge_sign(v, ax, cy, ay, cx, cx - ax, ay - cy);
+    let sw = bvh_edge_sign(w, bx, ay, by, ax, ax - bx, by - ay);
+    let det = u + v + w;
+    if (su == 0 || su != sv || su != sw || det == 0.0) {
+        return vec3<f32>(-1.0, 0.0, 0.0);
+    }
+    let az = sh.z * a[kz];
+    let bz = sh.z * b[kz];
+    let cz = sh.z * c[kz];
+    let t = u * az + v * bz + w * cz;
+    let rcp = 1.0 / det;
+    return vec3<f32>(t * rcp, v * rcp, w * rcp);
+}
+
 // A ray prepared for slab tests (`rayorder_core::bvh::SlabRay`): inv_dir =
 // 1 / dir per axis (a +0 or -0 component gives +inf or -inf) and, per axis,
 // whether the ray enters through the box's hi plane (sign bit of inv_dir).
@@ -174,6 +361,8 @@ struct BvhTrace {
 }
 
 // The stack traversal of `rayorder_core::bvh::traverse`, step for step.
+// `intersector`: BVH_WATERTIGHT (`intersect_watertight`, the default) or
+// BVH_MOLLER_TRUMBORE (`intersect_triangle`).
 // `any_hit` false: closest hit over (0, t_max) (t_max = inf for primary
 // rays). `any_hit` true: stops at the first hit in (0, t_max]; an empty
 // interval (t_max <= 0 or NaN) hits nothing. A ray with a non-finite
@@ -190,7 +379,7 @@ struct BvhTrace {
 // specialises the function. The node and triangle indices come from a
 // layout checked by `rayorder_core::bvh::validate` (in range, a tree, at
 // most BVH_STACK_SIZE deep), so the loop ends and the stack never overflows.
-fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) -> BvhTrace {
+fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, intersector: u32) -> BvhTrace {
     var best = BvhTrace(bitcast<f32>(BVH_INF_BITS), 0.0, 0.0, 0xffffffffu, 0u, 0u);
     if (!bvh_finite3(origin) || !bvh_finite3(dir)) {
         return best;
@@ -204,6 +393,10 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) ->
     }
     var bound = t_max;
     let ray = bvh_slab_ray(origin, dir);
+    let wt_ray = bvh_wt_ray(origin, dir);
+    // Uniform across the dispatch (a TraceParams field), so this branch
+    // never diverges.
+    let watertight = intersector == BVH_WATERTIGHT;
     var stack: array<u32, BVH_STACK_SIZE>;
     var sp = 0u;
     var node_index = 0u;
@@ -238,7 +431,12 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) ->
                 for (var i = child; i < end; i += 1u) {
                     let tri = bvh_load_triangle(i);
                     best.triangle_tests += 1u;
-                    let h = bvh_intersect(tri, origin, dir);
+                    var h: vec3<f32>;
+                    if (watertight) {
+                        h = bvh_intersect_watertight(tri, wt_ray);
+                    } else {
+                        h = bvh_intersect(tri, origin, dir);
+                    }
                     if (any_hit) {
                         if (h.x > 0.0 && h.x <= t_max) {
                             best.t = h.x;
@@ -283,7 +481,9 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool) ->
 
 // The uniform of the trace passes. Keep in sync with
 // `crates/gpu/src/passes/trace.rs` (TraceParams). `count`: rays of a 1-D
-// dispatch; the rest describe the static-3d grid of `any_hit.wgsl:grid_3d`.
+// dispatch; `intersector` the triangle test (BVH_WATERTIGHT or
+// BVH_MOLLER_TRUMBORE); the rest describe the static-3d grid of
+// `any_hit.wgsl:grid_3d`.
 struct TraceParams {
     count: u32,
     width: u32,
@@ -291,6 +491,6 @@ struct TraceParams {
     hit_count: u32,
     k0: u32,
     k_count: u32,
-    pad0: u32,
+    intersector: u32,
     pad1: u32,
 }

@@ -1,6 +1,7 @@
-//! The flat BVH layout shared with the GPU trace passes, Möller-Trumbore
-//! ray-triangle intersection, and the closest-hit and any-hit traversals
-//! (the CPU twins of the trace passes).
+//! The flat BVH layout shared with the GPU trace passes, the two
+//! ray-triangle tests (watertight, the default, and Möller-Trumbore, the
+//! paper's), and the closest-hit and any-hit traversals (the CPU twins of
+//! the trace passes).
 //!
 //! Keep in sync with `shaders/shared/bvh.wgsl`: the WGSL passes read the
 //! same two buffers, in binding order `nodes` then `triangles`, with the same
@@ -30,8 +31,19 @@
 //! Nothing here uses an absolute epsilon: the determinant is compared with 0
 //! exactly, and the only widening is Ize's relative one of the box exit
 //! distance, so a scene scaled by `1e-4` traces like the original.
+//!
+//! # Intersectors
+//! [`Intersector::Watertight`] (the default, [`intersect_watertight`]) never
+//! lets a ray pass between two triangles that share an edge or a vertex, and
+//! with its tie rule a ray exactly through a shared edge or vertex of a
+//! closed mesh hits exactly one of the triangles there.
+//! [`Intersector::MollerTrumbore`] ([`intersect_triangle`]) is the paper's
+//! test: its edge tests are not consistent between neighbours, so a ray
+//! near a shared edge can miss both triangles. `docs/ROBUSTNESS.md` has the
+//! measurements.
 
 use crate::layout::PrimaryHit;
+use crate::settings::Intersector;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use thiserror::Error;
@@ -211,7 +223,13 @@ impl BvhTriangle {
         [Vec3::from_array(self.v0), Vec3::from_array(self.v1), Vec3::from_array(self.v2)]
     }
 
-    /// [`intersect_triangle`] with this triangle's vertices.
+    /// [`intersect_watertight`] with this triangle's vertices.
+    #[inline(always)]
+    pub fn intersect_watertight(&self, ray: &WatertightRay) -> Option<(f32, f32, f32)> {
+        intersect_watertight(Vec3::from_array(self.v0), Vec3::from_array(self.v1), Vec3::from_array(self.v2), ray)
+    }
+
+    /// [`intersect_triangle`] (Möller-Trumbore) with this triangle's vertices.
     #[inline(always)]
     pub fn intersect(&self, origin: Vec3, dir: Vec3) -> Option<(f32, f32, f32)> {
         intersect_triangle(Vec3::from_array(self.v0), Vec3::from_array(self.v1), Vec3::from_array(self.v2), origin, dir)
@@ -253,6 +271,180 @@ pub fn intersect_triangle(v0: Vec3, v1: Vec3, v2: Vec3, origin: Vec3, dir: Vec3)
     }
     let t = e2.dot(q) * inv_det;
     Some((t, u, v))
+}
+
+/// A ray prepared for [`intersect_watertight`] (Woop, Benthin and Wald,
+/// "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013, section 3):
+/// the axis `kz` where `|dir|` is largest (the lowest axis on a tie), the
+/// other two `kx`, `ky` (swapped when `dir[kz] < 0`, so that the winding of
+/// a triangle is kept), and the shear `(Sx, Sy, Sz) = (dir[kx] / dir[kz],
+/// dir[ky] / dir[kz], 1 / dir[kz])` that maps the ray to the `+z` axis.
+///
+/// Keep in sync with `bvh_wt_ray` in `shaders/shared/bvh.wgsl`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WatertightRay {
+    /// Ray origin.
+    pub origin: Vec3,
+    /// `[kx, ky, kz]`.
+    pub axes: [usize; 3],
+    /// `(Sx, Sy, Sz)`.
+    pub shear: Vec3,
+}
+
+impl WatertightRay {
+    /// Prepares `origin + t dir`. A zero `dir` gives a non-finite shear,
+    /// which makes every test a miss.
+    #[inline(always)]
+    pub fn new(origin: Vec3, dir: Vec3) -> Self {
+        let a = dir.abs();
+        // Strict `>`: ties go to the lower axis, as in the shader.
+        let mut kz = 0usize;
+        if a.y > a[kz] {
+            kz = 1;
+        }
+        if a.z > a[kz] {
+            kz = 2;
+        }
+        let mut kx = if kz == 2 { 0 } else { kz + 1 };
+        let mut ky = if kx == 2 { 0 } else { kx + 1 };
+        if dir[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let dz = dir[kz];
+        let shear = Vec3::new(dir[kx] / dz, dir[ky] / dz, 1.0 / dz);
+        WatertightRay { origin, axes: [kx, ky, kz], shear }
+    }
+}
+
+/// The 24-bit significand and the biased exponent (at least 1) of a finite
+/// `x`, so that `|x| = m * 2^(e - 150)` exactly (subnormals included).
+#[inline(always)]
+fn split_f32(x: f32) -> (u64, i32) {
+    let bits = x.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32;
+    let m = (bits & 0x7f_ffff) as u64;
+    if e == 0 {
+        (m, 1)
+    } else {
+        (m | 0x80_0000, e)
+    }
+}
+
+/// The exact sign (-1, 0 or 1) of `a * b - c * d` for finite `a, b, c, d`,
+/// computed on the integer significands, with no rounding.
+///
+/// This is the paper's fall-back "in double precision" of a zero edge
+/// function (Woop et al. 2013, section 3.3), which is exact there because
+/// the product of two floats fits a double. WGSL has no portable `f64`, so
+/// both the CPU and the shader use integers instead (the shader with
+/// 16-bit limbs, `bvh_exact_diff_sign`), and give the same answer by
+/// construction.
+pub fn exact_diff_sign(a: f32, b: f32, c: f32, d: f32) -> i32 {
+    let (ma, ea) = split_f32(a);
+    let (mb, eb) = split_f32(b);
+    let (mc, ec) = split_f32(c);
+    let (md, ed) = split_f32(d);
+    let sign = |x: f32, y: f32, mx: u64, my: u64| -> i32 {
+        if mx == 0 || my == 0 {
+            0
+        } else if x.is_sign_negative() != y.is_sign_negative() {
+            -1
+        } else {
+            1
+        }
+    };
+    let s1 = sign(a, b, ma, mb);
+    let s2 = sign(c, d, mc, md);
+    if s1 != s2 {
+        return if s1 > s2 { 1 } else { -1 };
+    }
+    if s1 == 0 {
+        return 0;
+    }
+    // |a b| = p1 * 2^e1 and |c d| = p2 * 2^e2 (up to a common factor).
+    let (p1, e1) = (ma * mb, ea + eb);
+    let (p2, e2) = (mc * md, ec + ed);
+    let l1 = (64 - p1.leading_zeros()) as i32 + e1;
+    let l2 = (64 - p2.leading_zeros()) as i32 + e2;
+    let ord = if l1 != l2 {
+        l1.cmp(&l2)
+    } else if e1 >= e2 {
+        // Same leading bit: the shift is the difference of bit lengths (< 48).
+        (p1 << (e1 - e2)).cmp(&p2)
+    } else {
+        p1.cmp(&(p2 << (e2 - e1)))
+    };
+    s1 * ord as i32
+}
+
+/// The sign of an edge function `e = x1 * y1 - x2 * y2` (Woop et al.'s
+/// `U`, `V` or `W`): its float sign when it is not 0; otherwise the exact
+/// sign; when that is 0 too (the ray passes exactly through the edge's line
+/// in the sheared 2-D space), the sign at the ray moved by an infinitesimal
+/// `(dx, dy)` with `dy >> dx > 0`: that of `dy_coef`, or of `dx_coef` when
+/// it is 0. The tie rule is the rasteriser's top-left rule written as a
+/// perturbation: every triangle sees the same moved ray, so a ray through a
+/// shared edge or vertex of a closed mesh lands in exactly one triangle.
+/// The two coefficients are float differences of sheared vertex
+/// coordinates, whose sign is exact. NaN gives 0 (a miss).
+#[inline(always)]
+fn edge_sign(e: f32, x1: f32, y1: f32, x2: f32, y2: f32, dy_coef: f32, dx_coef: f32) -> i32 {
+    if e != 0.0 {
+        return (e > 0.0) as i32 - (e < 0.0) as i32;
+    }
+    let s = exact_diff_sign(x1, y1, x2, y2);
+    if s != 0 {
+        return s;
+    }
+    let c = if dy_coef != 0.0 { dy_coef } else { dx_coef };
+    (c > 0.0) as i32 - (c < 0.0) as i32
+}
+
+/// Watertight ray-triangle intersection (Woop, Benthin and Wald 2013),
+/// without back-face culling, with the exact fall-back of
+/// [`exact_diff_sign`] and the tie rule of `edge_sign` in place of the
+/// paper's double precision and inclusive edges.
+///
+/// Returns `(t, u, v)` like [`intersect_triangle`] (`u` weighs `v1`, `v`
+/// weighs `v2`; `t` not range-checked) when the sheared edge functions
+/// `U`, `V`, `W` have one sign and `det = U + V + W != 0`. Every step is a
+/// float operation in the order of `bvh_intersect_watertight` in
+/// `shaders/shared/bvh.wgsl` (keep in sync), so the shader gives the same
+/// bits.
+#[inline(always)]
+pub fn intersect_watertight(v0: Vec3, v1: Vec3, v2: Vec3, ray: &WatertightRay) -> Option<(f32, f32, f32)> {
+    let [kx, ky, kz] = ray.axes;
+    let sh = ray.shear;
+    let a = v0 - ray.origin;
+    let b = v1 - ray.origin;
+    let c = v2 - ray.origin;
+    // Shear and scale the vertices (section 3.2).
+    let ax = a[kx] - sh.x * a[kz];
+    let ay = a[ky] - sh.y * a[kz];
+    let bx = b[kx] - sh.x * b[kz];
+    let by = b[ky] - sh.y * b[kz];
+    let cx = c[kx] - sh.x * c[kz];
+    let cy = c[ky] - sh.y * c[kz];
+    // Scaled barycentrics: 2-D edge functions (section 3.3).
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    let su = edge_sign(u, cx, by, cy, bx, bx - cx, cy - by);
+    let sv = edge_sign(v, ax, cy, ay, cx, cx - ax, ay - cy);
+    let sw = edge_sign(w, bx, ay, by, ax, ax - bx, by - ay);
+    if su == 0 || su != sv || su != sw {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let az = sh.z * a[kz];
+    let bz = sh.z * b[kz];
+    let cz = sh.z * c[kz];
+    let t = u * az + v * bz + w * cz;
+    let rcp = 1.0 / det;
+    Some((t * rcp, v * rcp, w * rcp))
 }
 
 /// A ray prepared for slab tests: origin, `inv_dir = 1 / dir` per axis (so
@@ -354,9 +546,10 @@ impl std::ops::AddAssign for TraversalCounts {
 }
 
 /// Closest hit of `origin + t dir` over `t in (0, inf)`, both faces, no
-/// culling (spec section 2). Returns the hit's `t`, barycentrics and the
-/// triangle's *original* index, or [`PrimaryHit::NONE`]. `dir` need not be
-/// unit length. Among triangles at the very same `t`, the first one met in
+/// culling (spec section 2), with the default [`Intersector`]
+/// (watertight). Returns the hit's `t`, barycentrics and the triangle's
+/// *original* index, or [`PrimaryHit::NONE`]. `dir` need not be unit
+/// length. Among triangles at the very same `t`, the first one met in
 /// traversal order wins.
 ///
 /// The twin of the primary trace pass. `nodes` and `triangles` must form a
@@ -364,8 +557,18 @@ impl std::ops::AddAssign for TraversalCounts {
 /// ray with a non-finite component. Panics if the layout indexes out of
 /// range or is deeper than [`STACK_SIZE`].
 pub fn closest_hit(nodes: &[BvhNode], triangles: &[BvhTriangle], origin: Vec3, dir: Vec3) -> PrimaryHit {
-    let mut counts = TraversalCounts::default();
-    traverse::<false>(nodes, triangles, origin, dir, f32::INFINITY, &mut counts)
+    closest_hit_counted_with(nodes, triangles, origin, dir, Intersector::default()).0
+}
+
+/// [`closest_hit`] with the given [`Intersector`].
+pub fn closest_hit_with(
+    nodes: &[BvhNode],
+    triangles: &[BvhTriangle],
+    origin: Vec3,
+    dir: Vec3,
+    intersector: Intersector,
+) -> PrimaryHit {
+    closest_hit_counted_with(nodes, triangles, origin, dir, intersector).0
 }
 
 /// [`closest_hit`] that also reports the work it did.
@@ -375,22 +578,50 @@ pub fn closest_hit_counted(
     origin: Vec3,
     dir: Vec3,
 ) -> (PrimaryHit, TraversalCounts) {
+    closest_hit_counted_with(nodes, triangles, origin, dir, Intersector::default())
+}
+
+/// [`closest_hit_with`] that also reports the work it did.
+pub fn closest_hit_counted_with(
+    nodes: &[BvhNode],
+    triangles: &[BvhTriangle],
+    origin: Vec3,
+    dir: Vec3,
+    intersector: Intersector,
+) -> (PrimaryHit, TraversalCounts) {
     let mut counts = TraversalCounts::default();
-    let hit = traverse::<false>(nodes, triangles, origin, dir, f32::INFINITY, &mut counts);
+    let hit = match intersector {
+        Intersector::Watertight => traverse::<false, true>(nodes, triangles, origin, dir, f32::INFINITY, &mut counts),
+        Intersector::MollerTrumbore => {
+            traverse::<false, false>(nodes, triangles, origin, dir, f32::INFINITY, &mut counts)
+        }
+    };
     (hit, counts)
 }
 
 /// Whether `origin + t dir` hits any triangle, either face, for some
-/// `t in (0, t_max]` (spec section 4). Stops at the first such hit. An empty
-/// interval (`t_max <= 0` or NaN, e.g. the `t_max = 0` of a sample below the
+/// `t in (0, t_max]` (spec section 4), with the default [`Intersector`]
+/// (watertight). Stops at the first such hit. An empty interval
+/// (`t_max <= 0` or NaN, e.g. the `t_max = 0` of a sample below the
 /// surface) hits nothing: counting such a sample as occluded is the
 /// caller's job.
 ///
 /// The twin of the AO trace pass; the same layout requirements and panics as
 /// [`closest_hit`].
 pub fn any_hit(nodes: &[BvhNode], triangles: &[BvhTriangle], origin: Vec3, dir: Vec3, t_max: f32) -> bool {
-    let mut counts = TraversalCounts::default();
-    traverse::<true>(nodes, triangles, origin, dir, t_max, &mut counts).is_hit()
+    any_hit_counted_with(nodes, triangles, origin, dir, t_max, Intersector::default()).0
+}
+
+/// [`any_hit`] with the given [`Intersector`].
+pub fn any_hit_with(
+    nodes: &[BvhNode],
+    triangles: &[BvhTriangle],
+    origin: Vec3,
+    dir: Vec3,
+    t_max: f32,
+    intersector: Intersector,
+) -> bool {
+    any_hit_counted_with(nodes, triangles, origin, dir, t_max, intersector).0
 }
 
 /// [`any_hit`] that also reports the work it did.
@@ -401,9 +632,24 @@ pub fn any_hit_counted(
     dir: Vec3,
     t_max: f32,
 ) -> (bool, TraversalCounts) {
+    any_hit_counted_with(nodes, triangles, origin, dir, t_max, Intersector::default())
+}
+
+/// [`any_hit_with`] that also reports the work it did.
+pub fn any_hit_counted_with(
+    nodes: &[BvhNode],
+    triangles: &[BvhTriangle],
+    origin: Vec3,
+    dir: Vec3,
+    t_max: f32,
+    intersector: Intersector,
+) -> (bool, TraversalCounts) {
     let mut counts = TraversalCounts::default();
-    let hit = traverse::<true>(nodes, triangles, origin, dir, t_max, &mut counts).is_hit();
-    (hit, counts)
+    let hit = match intersector {
+        Intersector::Watertight => traverse::<true, true>(nodes, triangles, origin, dir, t_max, &mut counts),
+        Intersector::MollerTrumbore => traverse::<true, false>(nodes, triangles, origin, dir, t_max, &mut counts),
+    };
+    (hit.is_hit(), counts)
 }
 
 /// Stack-based traversal shared by both queries.
@@ -413,9 +659,10 @@ pub fn any_hit_counted(
 /// distance, child 0 on a tie); a leaf child is intersected at once, an
 /// inner one is descended into, the far one pushed when both are inner.
 /// After a near leaf shortened `t_best`, the far child is culled if it
-/// starts beyond it. `ANY` stops at the first hit in `(0, t_max]`.
+/// starts beyond it. `ANY` stops at the first hit in `(0, t_max]`. `WT`
+/// selects [`intersect_watertight`] over [`intersect_triangle`].
 #[inline(always)]
-fn traverse<const ANY: bool>(
+fn traverse<const ANY: bool, const WT: bool>(
     nodes: &[BvhNode],
     triangles: &[BvhTriangle],
     origin: Vec3,
@@ -437,6 +684,7 @@ fn traverse<const ANY: bool>(
     // The box interval's end: t_best for closest hit, t_max for any hit.
     let mut bound = t_max;
     let ray = SlabRay::new(origin, dir);
+    let wt_ray = WatertightRay::new(origin, dir);
     let mut stack = [0u32; STACK_SIZE];
     let mut sp = 0usize;
     let mut node_index = 0u32;
@@ -467,7 +715,8 @@ fn traverse<const ANY: bool>(
                 let first = child as usize;
                 for tri in &triangles[first..first + count as usize] {
                     counts.triangle_tests += 1;
-                    if let Some((t, u, v)) = tri.intersect(origin, dir) {
+                    let hit = if WT { tri.intersect_watertight(&wt_ray) } else { tri.intersect(origin, dir) };
+                    if let Some((t, u, v)) = hit {
                         if ANY {
                             if t > 0.0 && t <= t_max {
                                 return PrimaryHit { t, u, v, prim: tri.prim };

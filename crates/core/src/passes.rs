@@ -16,6 +16,7 @@ use crate::camera::CameraBasis;
 use crate::frame::hit_point;
 use crate::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
 use crate::sampling::{cosine_hemisphere, offset_ray_origin, onb_duff, sample_point, to_world};
+use crate::settings::Intersector;
 use crate::shade::{dot_normal, encode_srgb8};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -42,11 +43,23 @@ pub fn primary_rays(camera: &CameraBasis, rays: &mut [AoRay]) {
 }
 
 /// `closest_hit`: the closest hit of each ray over `t in (0, inf)`, both
-/// faces (spec section 2).
+/// faces (spec section 2), with the default [`Intersector`] (watertight).
 pub fn closest_hit(nodes: &[BvhNode], tris: &[BvhTriangle], rays: &[AoRay], hits: &mut [PrimaryHit]) {
+    closest_hit_with(nodes, tris, rays, hits, Intersector::default())
+}
+
+/// [`closest_hit`] with the given [`Intersector`] (the shader's
+/// `TraceParams.intersector`).
+pub fn closest_hit_with(
+    nodes: &[BvhNode],
+    tris: &[BvhTriangle],
+    rays: &[AoRay],
+    hits: &mut [PrimaryHit],
+    intersector: Intersector,
+) {
     hits.par_chunks_mut(CHUNK).zip(rays.par_chunks(CHUNK)).for_each(|(hits, rays)| {
         for (hit, ray) in hits.iter_mut().zip(rays) {
-            *hit = bvh::closest_hit(nodes, tris, ray.origin(), ray.dir());
+            *hit = bvh::closest_hit_with(nodes, tris, ray.origin(), ray.dir(), intersector);
         }
     });
 }
@@ -193,11 +206,27 @@ pub fn gather_rays(
 /// `any_hit`: for each ray in the order given, whether anything is hit on
 /// either face inside `(0, t_max]` (spec section 4). A ray with
 /// `t_max = 0` is not traversed and reported occluded (it is a sample
-/// below the surface, which counts as occluded).
+/// below the surface, which counts as occluded). Uses the default
+/// [`Intersector`] (watertight).
 pub fn any_hit(nodes: &[BvhNode], tris: &[BvhTriangle], rays: &[AoRay], occluded: &mut [u32]) {
+    any_hit_with(nodes, tris, rays, occluded, Intersector::default())
+}
+
+/// [`any_hit`] with the given [`Intersector`].
+pub fn any_hit_with(
+    nodes: &[BvhNode],
+    tris: &[BvhTriangle],
+    rays: &[AoRay],
+    occluded: &mut [u32],
+    intersector: Intersector,
+) {
     occluded.par_chunks_mut(CHUNK).zip(rays.par_chunks(CHUNK)).for_each(|(occ, rays)| {
         for (o, ray) in occ.iter_mut().zip(rays) {
-            *o = if ray.is_cast() { bvh::any_hit(nodes, tris, ray.origin(), ray.dir(), ray.t_max) as u32 } else { 1 };
+            *o = if ray.is_cast() {
+                bvh::any_hit_with(nodes, tris, ray.origin(), ray.dir(), ray.t_max, intersector) as u32
+            } else {
+                1
+            };
         }
     });
 }

@@ -80,6 +80,8 @@ pub struct FrameReport {
     pub order: String,
     /// Sort algorithm name.
     pub sort: String,
+    /// Ray/triangle test of both trace passes (`watertight` or `mt`).
+    pub intersector: String,
     /// `cpu` or `gpu`.
     pub backend: String,
     /// The GPU adapter (`gpu` backend only).

@@ -120,6 +120,67 @@ impl FromStr for SortAlgorithm {
     }
 }
 
+/// The ray/triangle intersection test of both trace passes (primary rays
+/// and AO rays), on every backend.
+///
+/// `Watertight` is the default: it never lets a ray slip between two
+/// triangles that share an edge or a vertex (no AO leaks, no background
+/// speckles on closed meshes). `MollerTrumbore` is the paper's test
+/// (section 5), kept so that the cost of robustness can be measured. Both
+/// are documented in `docs/ROBUSTNESS.md`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Intersector {
+    /// Woop, Benthin and Wald, "Watertight Ray/Triangle Intersection"
+    /// (JCGT 2(1), 2013), with exact edge-function signs and a consistent
+    /// tie rule for rays exactly on an edge ([`crate::bvh::intersect_watertight`]).
+    #[default]
+    #[serde(rename = "watertight")]
+    Watertight,
+    /// Möller and Trumbore, "Fast, Minimum Storage Ray/Triangle
+    /// Intersection" (1997), the paper's test ([`crate::bvh::intersect_triangle`]).
+    #[serde(rename = "mt")]
+    MollerTrumbore,
+}
+
+impl Intersector {
+    /// Both tests, the default first.
+    pub const ALL: [Intersector; 2] = [Intersector::Watertight, Intersector::MollerTrumbore];
+
+    /// The name as the CLI and the run report write it (`watertight`, `mt`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Intersector::Watertight => "watertight",
+            Intersector::MollerTrumbore => "mt",
+        }
+    }
+
+    /// The value the trace shaders read (`TraceParams.intersector`; keep in
+    /// sync with `BVH_WATERTIGHT` in `shaders/shared/bvh.wgsl`).
+    pub fn shader_id(self) -> u32 {
+        match self {
+            Intersector::Watertight => 0,
+            Intersector::MollerTrumbore => 1,
+        }
+    }
+}
+
+impl fmt::Display for Intersector {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Intersector {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "watertight" => Ok(Intersector::Watertight),
+            "mt" | "moller-trumbore" => Ok(Intersector::MollerTrumbore),
+            _ => Err(UnknownName { kind: "intersector", given: s.to_string(), expected: "watertight, mt" }),
+        }
+    }
+}
+
 /// Everything about a frame that is not the scene or the camera.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrameSettings {
@@ -139,6 +200,9 @@ pub struct FrameSettings {
     pub sort: SortAlgorithm,
     /// Background colour, linear RGB (spec section 5; default black).
     pub background: [f32; 3],
+    /// The ray/triangle test of both trace passes (default watertight).
+    #[serde(default)]
+    pub intersector: Intersector,
 }
 
 impl Default for FrameSettings {
@@ -152,6 +216,7 @@ impl Default for FrameSettings {
             order: Order::Static1d,
             sort: SortAlgorithm::Radix,
             background: [0.0; 3],
+            intersector: Intersector::Watertight,
         }
     }
 }

@@ -46,13 +46,13 @@ use crate::passes::keys::{Keys, RayAabb};
 use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
 use crate::passes::scan::ExclusiveScan;
-use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
+use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh, Grid3d};
 use rayorder_accel::Bvh;
 use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
 use rayorder_core::report::{self, ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes, SkippedPass};
 use rayorder_core::sampling::halton_table;
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm};
 use rayorder_render::{surface_triangles, Frame};
 use rayorder_scene::Scene;
 use std::time::Instant;
@@ -145,6 +145,7 @@ struct FrameBuffers {
     counters: wgpu::Buffer,
     width: u32,
     height: u32,
+    intersector: Intersector,
 }
 
 impl GpuRenderer {
@@ -283,7 +284,16 @@ impl GpuRenderer {
         let total = storage(ctx, "hit count", 16);
         let mut timer = PassTimer::new(ctx);
         self.k.primary.record(ctx, &mut timer, &basis, &rays);
-        self.k.closest.record(ctx, &mut timer, self.bvh.nodes(), self.bvh.triangles(), &rays, pixels, &hits)?;
+        self.k.closest.record_with(
+            ctx,
+            &mut timer,
+            self.bvh.nodes(),
+            self.bvh.triangles(),
+            &rays,
+            pixels,
+            &hits,
+            settings.intersector,
+        )?;
         self.k.compact.record_flags(ctx, &mut timer, &hits, &offsets, pixels);
         self.k.scan.record(ctx, &mut timer, &offsets, &offsets, pixels, &total);
         self.k.compact.record_scatter(ctx, &mut timer, &hits, &offsets, &hit_pixels, &hit_of_pixel, pixels);
@@ -327,6 +337,7 @@ impl GpuRenderer {
             counters,
             width,
             height,
+            intersector: settings.intersector,
         };
         let mut reorder_ms = ReorderTimes::default();
         if let Some(reason) = report::ao_skip_reason(spp, hit_count as u64) {
@@ -376,6 +387,7 @@ impl GpuRenderer {
             scramble: settings.scramble,
             order: settings.order.name().to_string(),
             sort: settings.sort.name().to_string(),
+            intersector: settings.intersector.name().to_string(),
             backend: "gpu".to_string(),
             adapter: Some(AdapterReport {
                 name: ctx.info.name.clone(),
@@ -446,7 +458,8 @@ impl GpuRenderer {
         count: u32,
     ) -> Result<(), GpuError> {
         let ctx = &self.ctx;
-        self.k.any_hit.record_linear(ctx, timer, self.bvh.nodes(), self.bvh.triangles(), rays, count, occluded)?;
+        let (nodes, tris) = (self.bvh.nodes(), self.bvh.triangles());
+        self.k.any_hit.record_linear_with(ctx, timer, nodes, tris, rays, count, occluded, fb.intersector)?;
         self.k.accumulate.record(ctx, timer, rays, occluded, &fb.visible, &fb.counters, count);
         Ok(())
     }
@@ -466,7 +479,8 @@ impl GpuRenderer {
             let count = hits * k_count;
             let mut timer = PassTimer::new(ctx);
             self.k.ray_gen.record_k_major(ctx, &mut timer, &fb.params, &fb.halton, &fb.points, &rays, k0, k_count);
-            self.k.any_hit.record_grid_3d(
+            let grid = Grid3d { width: fb.width, height: fb.height, hit_count: hits, k0, k_count };
+            self.k.any_hit.record_grid_3d_with(
                 ctx,
                 &mut timer,
                 self.bvh.nodes(),
@@ -474,11 +488,8 @@ impl GpuRenderer {
                 &fb.hit_of_pixel,
                 &rays,
                 &occluded,
-                fb.width,
-                fb.height,
-                hits,
-                k0,
-                k_count,
+                grid,
+                fb.intersector,
             )?;
             self.k.accumulate.record(ctx, &mut timer, &rays, &occluded, &fb.visible, &fb.counters, count);
             log.absorb(timer.finish()?, same);

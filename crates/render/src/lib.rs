@@ -170,7 +170,7 @@ impl<'a> Renderer<'a> {
         log.run("primary_rays", pixels as u64, || passes::primary_rays(&basis, &mut rays));
         let mut hits = vec![PrimaryHit::NONE; pixels];
         log.run("closest_hit", pixels as u64, || {
-            passes::closest_hit(self.bvh.nodes(), self.bvh.triangles(), &rays, &mut hits)
+            passes::closest_hit_with(self.bvh.nodes(), self.bvh.triangles(), &rays, &mut hits, settings.intersector)
         });
         let mut hit_of_pixel = vec![0u32; pixels];
         let mut hit_pixels = Vec::new();
@@ -208,7 +208,13 @@ impl<'a> Renderer<'a> {
             let traced = ordered.as_deref().unwrap_or(&ao_rays);
             let mut occluded = vec![0u32; slots];
             let (_, ms) = log.run("any_hit", ao_rays_cast, || {
-                passes::any_hit(self.bvh.nodes(), self.bvh.triangles(), traced, &mut occluded)
+                passes::any_hit_with(
+                    self.bvh.nodes(),
+                    self.bvh.triangles(),
+                    traced,
+                    &mut occluded,
+                    settings.intersector,
+                )
             });
             trace_ms = ms;
             log.run("ao_accumulate", slots as u64, || passes::ao_accumulate(traced, &occluded, &mut visible));
@@ -244,6 +250,7 @@ impl<'a> Renderer<'a> {
             scramble: settings.scramble,
             order: settings.order.name().to_string(),
             sort: settings.sort.name().to_string(),
+            intersector: settings.intersector.name().to_string(),
             backend: "cpu".to_string(),
             adapter: None,
             sort_scope: "frame".to_string(),

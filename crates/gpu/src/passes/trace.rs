@@ -25,6 +25,7 @@ use crate::kernel::{storage_init, uniform, Kernel, PassTimer, MAX_GROUPS_PER_DIM
 use bytemuck::{Pod, Zeroable};
 use rayorder_core::bvh::{BvhNode, BvhTriangle, STACK_SIZE};
 use rayorder_core::layout::{AoRay, PrimaryHit};
+use rayorder_core::settings::Intersector;
 
 /// The uniform of the trace passes. Keep in sync with
 /// `shaders/shared/bvh.wgsl` (`TraceParams`).
@@ -43,8 +44,13 @@ pub struct TraceParams {
     pub k0: u32,
     /// Samples in the batch (`grid_3d`).
     pub k_count: u32,
-    /// Padding.
-    pub _pad0: u32,
+    /// The triangle test: [`Intersector::shader_id`] (0, the default, is
+    /// watertight). A uniform rather than a pipeline-overridable constant:
+    /// one compiled pipeline per entry point serves both tests, so a frame
+    /// can pick either without compiling or warming up a second set, and
+    /// the branch is the same for every invocation of a dispatch (it never
+    /// diverges).
+    pub intersector: u32,
     /// Padding.
     pub _pad1: u32,
 }
@@ -135,6 +141,21 @@ fn check_len(what: &str, buffer: &wgpu::Buffer, count: u64, size: usize) -> Resu
     Ok(())
 }
 
+/// The `static-3d` grid of one [`AnyHit::record_grid_3d_with`] batch.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Grid3d {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Hit pixels of the frame (the batch's slot stride per sample).
+    pub hit_count: u32,
+    /// First sample of the batch.
+    pub k0: u32,
+    /// Samples in the batch.
+    pub k_count: u32,
+}
+
 /// The compiled `closest_hit` pass (`shaders/closest_hit.wgsl`).
 pub struct ClosestHit {
     kernel: Kernel,
@@ -154,7 +175,8 @@ impl ClosestHit {
     /// `t_max` is ignored, the interval is `(0, inf)`) as a
     /// [`PrimaryHit`] with the triangle's original index, or
     /// [`PrimaryHit::NONE`]. `nodes` and `tris` are a [`GpuBvh`]'s buffers.
-    /// Fails when `rays` or `hits` is smaller than `count` records.
+    /// Fails when `rays` or `hits` is smaller than `count` records. Uses
+    /// the default [`Intersector`] (watertight).
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -166,6 +188,23 @@ impl ClosestHit {
         count: u32,
         hits: &wgpu::Buffer,
     ) -> Result<(), GpuError> {
+        self.record_with(ctx, timer, nodes, tris, rays, count, hits, Intersector::default())
+    }
+
+    /// [`ClosestHit::record`] with the given [`Intersector`] (twin:
+    /// [`rayorder_core::passes::closest_hit_with`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_with(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        nodes: &wgpu::Buffer,
+        tris: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+        count: u32,
+        hits: &wgpu::Buffer,
+        intersector: Intersector,
+    ) -> Result<(), GpuError> {
         check_len("closest_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("closest_hit: hits", hits, count as u64, std::mem::size_of::<PrimaryHit>())?;
         if count == 0 {
@@ -173,7 +212,11 @@ impl ClosestHit {
             timer.pass("closest_hit", 0, |_| {});
             return Ok(());
         }
-        let params = uniform(ctx, "closest_hit params", &TraceParams { count, ..Default::default() });
+        let params = uniform(
+            ctx,
+            "closest_hit params",
+            &TraceParams { count, intersector: intersector.shader_id(), ..Default::default() },
+        );
         let bind = self.kernel.bind(ctx, &[nodes, tris, &params, rays, hits]);
         timer.pass("closest_hit", count as u64, |pass| {
             self.kernel.dispatch(pass, &bind, count.div_ceil(Self::WORKGROUP))
@@ -230,7 +273,8 @@ impl AnyHit {
     /// Records `linear` (timer label `"any_hit"`; the `static-1d` dispatch
     /// when `rays` are in slot order): `occluded[i]` (a `u32`, 1 =
     /// occluded) for `rays[i]`, `i < count`. Fails when `rays` or
-    /// `occluded` is smaller than `count` records.
+    /// `occluded` is smaller than `count` records. Uses the default
+    /// [`Intersector`] (watertight).
     #[allow(clippy::too_many_arguments)]
     pub fn record_linear(
         &self,
@@ -242,6 +286,23 @@ impl AnyHit {
         count: u32,
         occluded: &wgpu::Buffer,
     ) -> Result<(), GpuError> {
+        self.record_linear_with(ctx, timer, nodes, tris, rays, count, occluded, Intersector::default())
+    }
+
+    /// [`AnyHit::record_linear`] with the given [`Intersector`] (twin:
+    /// [`rayorder_core::passes::any_hit_with`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_linear_with(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        nodes: &wgpu::Buffer,
+        tris: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+        count: u32,
+        occluded: &wgpu::Buffer,
+        intersector: Intersector,
+    ) -> Result<(), GpuError> {
         check_len("any_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
         if count == 0 {
@@ -249,7 +310,11 @@ impl AnyHit {
             timer.pass("any_hit", 0, |_| {});
             return Ok(());
         }
-        let params = uniform(ctx, "any_hit params", &TraceParams { count, ..Default::default() });
+        let params = uniform(
+            ctx,
+            "any_hit params",
+            &TraceParams { count, intersector: intersector.shader_id(), ..Default::default() },
+        );
         let bind = self.linear.bind(ctx, &[nodes, tris, &params, rays, occluded]);
         timer.pass("any_hit", count as u64, |pass| self.linear.dispatch(pass, &bind, count.div_ceil(self.workgroup)));
         Ok(())
@@ -259,6 +324,7 @@ impl AnyHit {
     /// nodes fetched for `rays[i]` (0 for a ray not traced), exactly as
     /// [`rayorder_core::bvh::any_hit_counted`] counts them (paper section
     /// 4: the traversal work a ray order saves). Timer label `"any_hit"`.
+    /// Uses the default [`Intersector`] (watertight).
     #[allow(clippy::too_many_arguments)]
     pub fn record_linear_counted(
         &self,
@@ -271,6 +337,33 @@ impl AnyHit {
         occluded: &wgpu::Buffer,
         node_visits: &wgpu::Buffer,
     ) -> Result<(), GpuError> {
+        self.record_linear_counted_with(
+            ctx,
+            timer,
+            nodes,
+            tris,
+            rays,
+            count,
+            occluded,
+            node_visits,
+            Intersector::default(),
+        )
+    }
+
+    /// [`AnyHit::record_linear_counted`] with the given [`Intersector`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_linear_counted_with(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        nodes: &wgpu::Buffer,
+        tris: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+        count: u32,
+        occluded: &wgpu::Buffer,
+        node_visits: &wgpu::Buffer,
+        intersector: Intersector,
+    ) -> Result<(), GpuError> {
         check_len("any_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
         check_len("any_hit: node_visits", node_visits, count as u64, 4)?;
@@ -279,7 +372,11 @@ impl AnyHit {
             timer.pass("any_hit", 0, |_| {});
             return Ok(());
         }
-        let params = uniform(ctx, "any_hit params", &TraceParams { count, ..Default::default() });
+        let params = uniform(
+            ctx,
+            "any_hit params",
+            &TraceParams { count, intersector: intersector.shader_id(), ..Default::default() },
+        );
         let bind = self.counted.bind(ctx, &[nodes, tris, &params, rays, occluded, node_visits]);
         timer.pass("any_hit", count as u64, |pass| self.counted.dispatch(pass, &bind, count.div_ceil(self.workgroup)));
         Ok(())
@@ -294,6 +391,7 @@ impl AnyHit {
     /// `occluded[k_local * hit_count + h]` for `rays[k_local * hit_count + h]`.
     /// Slots of background pixels are not written. Fails when a buffer is
     /// too small or the grid exceeds 65,535 work groups in a dimension.
+    /// Uses the default [`Intersector`] (watertight).
     #[allow(clippy::too_many_arguments)]
     pub fn record_grid_3d(
         &self,
@@ -310,6 +408,25 @@ impl AnyHit {
         k0: u32,
         k_count: u32,
     ) -> Result<(), GpuError> {
+        let grid = Grid3d { width, height, hit_count, k0, k_count };
+        self.record_grid_3d_with(ctx, timer, nodes, tris, hit_of_pixel, rays, occluded, grid, Intersector::default())
+    }
+
+    /// [`AnyHit::record_grid_3d`] with the given [`Intersector`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_grid_3d_with(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        nodes: &wgpu::Buffer,
+        tris: &wgpu::Buffer,
+        hit_of_pixel: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+        occluded: &wgpu::Buffer,
+        grid: Grid3d,
+        intersector: Intersector,
+    ) -> Result<(), GpuError> {
+        let Grid3d { width, height, hit_count, k0, k_count } = grid;
         let slots = hit_count as u64 * k_count as u64;
         check_len("any_hit: hit_of_pixel", hit_of_pixel, width as u64 * height as u64, 4)?;
         check_len("any_hit: rays", rays, slots, std::mem::size_of::<AoRay>())?;
@@ -328,7 +445,16 @@ impl AnyHit {
         let params = uniform(
             ctx,
             "any_hit params",
-            &TraceParams { count: 0, width, height, hit_count, k0, k_count, ..Default::default() },
+            &TraceParams {
+                count: 0,
+                width,
+                height,
+                hit_count,
+                k0,
+                k_count,
+                intersector: intersector.shader_id(),
+                ..Default::default()
+            },
         );
         let bind = self.grid.bind(ctx, &[nodes, tris, &params, rays, occluded, hit_of_pixel]);
         timer.pass("any_hit", slots, |pass| self.grid.dispatch_3d(pass, &bind, groups));
