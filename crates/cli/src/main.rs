@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use rayorder_core::camera::Camera;
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm};
 use rayorder_gpu::{GpuContext, GpuRenderer};
 use rayorder_render::{output, Renderer};
 use std::path::PathBuf;
@@ -86,6 +86,11 @@ struct RenderArgs {
     /// Sort of the dynamic orders: radix or bitonic.
     #[arg(long, default_value = "radix")]
     sort: SortAlgorithm,
+    /// Ray/triangle test of both trace passes: watertight (Woop, Benthin
+    /// and Wald 2013; no ray slips between triangles sharing an edge) or mt
+    /// (Möller-Trumbore, the paper's). See docs/ROBUSTNESS.md.
+    #[arg(long, default_value = "watertight")]
+    intersector: Intersector,
     /// Where the frame runs.
     #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
@@ -168,6 +173,7 @@ fn render(args: RenderArgs) -> Result<()> {
         scramble: args.scramble,
         order: args.order,
         sort: args.sort,
+        intersector: args.intersector,
         ..Default::default()
     };
     settings.validate()?;
@@ -182,8 +188,8 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     let r = &frame.report;
     eprintln!(
-        "{}: {} triangles, {}x{} x {} spp, order {} ({}), {} hit pixels, {} AO rays",
-        r.scene, r.triangles, r.width, r.height, r.spp, r.order, r.sort, r.hit_pixels, r.ao_rays
+        "{}: {} triangles, {}x{} x {} spp, order {} ({}), intersector {}, {} hit pixels, {} AO rays",
+        r.scene, r.triangles, r.width, r.height, r.spp, r.order, r.sort, r.intersector, r.hit_pixels, r.ao_rays
     );
     eprintln!(
         "reorder {:.1} ms, trace {:.1} ms ({:.2} AO Mrays/s), frame {:.1} ms; AO mean {:.4}, checksum {}",

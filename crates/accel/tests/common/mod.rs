@@ -1,11 +1,16 @@
 //! Shared test helpers: a seeded generator, procedural meshes, seeded rays
-//! and the brute-force reference (every triangle, the same Möller-Trumbore).
+//! and the brute-force reference (every triangle, the same watertight test as the default intersector).
 
 #![allow(dead_code)]
 
 use glam::Vec3;
 use rayorder_accel::Bvh;
-use rayorder_core::bvh::{intersect_triangle, ray_box, SlabRay};
+use rayorder_core::bvh::{intersect_watertight, ray_box, SlabRay, WatertightRay};
+
+/// The default intersector of the traversals (watertight), as brute force uses it.
+pub fn intersect_triangle(a: Vec3, b: Vec3, c: Vec3, origin: Vec3, dir: Vec3) -> Option<(f32, f32, f32)> {
+    intersect_watertight(a, b, c, &WatertightRay::new(origin, dir))
+}
 use rayorder_core::layout::PrimaryHit;
 
 /// SplitMix64: small, seeded, reproducible.
@@ -151,7 +156,7 @@ pub fn transform(tris: &[Tri], scale: f32, offset: Vec3) -> Vec<Tri> {
     tris.iter().map(|t| t.map(|v| v * scale + offset)).collect()
 }
 
-/// One triangle's hit as brute force sees it: the Möller-Trumbore
+/// One triangle's hit as brute force sees it: the watertight
 /// `(t, u, v)` with `t > 0`, and whether the ray enters the triangle's own
 /// AABB (the robust slab test of core) within `[0, t]`.
 #[derive(Clone, Copy, Debug)]
@@ -299,7 +304,7 @@ pub struct Checked {
 /// the same answer with and without the condition that the ray enters the
 /// hit triangle's own box within `[0, t]` (the robust slab test is
 /// monotone in the box, so the BVH visits every such triangle's leaf). Where
-/// the two differ (a rounding case: Möller-Trumbore's rounded `t` or edge
+/// the two differ (a rounding case: the intersector's rounded `t` or edge
 /// test says hit a hair outside the exact box), the BVH's answer must lie
 /// between them. Closest hits of different triangles are accepted as ties
 /// within 1e-6 relative.
