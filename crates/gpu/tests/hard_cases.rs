@@ -125,8 +125,7 @@ fn signed_zero_axis_rays_on_the_gpu() {
 
 /// GPU against CPU (spec 5a: the driver rounds the primary directions and
 /// the AO directions' sin, cos and sqrt its own way, so a grazing AO ray
-/// may flip, and a primary ray through the corner's edge may land on the
-/// other wall, changing many of that pixel's samples at N = 256): at most
+/// may flip, and at N = 256 several of one pixel's samples may): at most
 /// 1% of the pixels (at least 2) differ, each by a whole number of `1/N`
 /// (observed: 2 of 903 pixels at 129 x 7 x 256, by 3/256 and 7/256).
 fn assert_close(gpu: &Frame, cpu: &Frame, what: &str) {
@@ -154,7 +153,12 @@ fn edge_sizes_and_sample_counts_on_the_gpu() {
     let scene = rayorder_scene::builtin::build("corner").unwrap();
     let gpu = GpuRenderer::new(&ctx, &scene).unwrap();
     let cpu = Renderer::new(&scene).unwrap();
-    let camera = scene.camera_or_framed();
+    // The built-in camera looks down the corner's plane of symmetry, so the
+    // middle column of an odd-width image hits the corner's edge exactly,
+    // where the spec's offset (along the hit wall's normal only) leaves
+    // the AO origin on the other wall's plane and the AO of the pixel hangs
+    // on the last bit of the hit point (docs/ROBUSTNESS.md). Off that plane:
+    let camera = Camera { eye: Vec3::new(3.4, 2.8, 3.3), ..scene.camera_or_framed() };
     for (w, h) in [(1, 1), (129, 7), (7, 129), (1, 200)] {
         for spp in [0, 1, 256] {
             for order in [Order::Static1d, Order::Static3d, Order::Csd32] {
