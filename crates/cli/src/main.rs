@@ -12,6 +12,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod bench;
+mod parse;
+
+use parse::parse_vec3;
 
 /// Ray-cast ambient occlusion with ray reordering (Costa, Pereira, Jorge).
 #[derive(Parser, Debug)]
@@ -121,22 +124,6 @@ struct ScenesArgs {
     /// Export the built-in NAME as an OBJ file with normals: `--export NAME FILE.obj`.
     #[arg(long, num_args = 2, value_names = ["NAME", "FILE"])]
     export: Option<Vec<String>>,
-}
-
-/// Parses `x,y,z` into a finite vector.
-fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(format!("expected x,y,z (three comma-separated numbers), got `{s}`"));
-    }
-    let mut v = [0f32; 3];
-    for (out, p) in v.iter_mut().zip(&parts) {
-        *out = p.parse::<f32>().map_err(|e| format!("`{p}` is not a number: {e}"))?;
-        if !out.is_finite() {
-            return Err(format!("`{p}` is not finite"));
-        }
-    }
-    Ok(Vec3::from_array(v))
 }
 
 fn main() -> ExitCode {
