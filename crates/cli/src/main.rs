@@ -6,7 +6,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use rayorder_core::camera::Camera;
 use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm};
-use rayorder_gpu::{GpuContext, GpuRenderer};
+use rayorder_gpu::{GpuContext, GpuError, GpuRenderer};
 use rayorder_render::{output, Renderer};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -24,9 +24,27 @@ struct Cli {
     command: Command,
 }
 
+/// Exit status of a failed run: bad input, settings or files (and a frame
+/// refused before it started, e.g. larger than the device).
+const EXIT_ERROR: u8 = 1;
+/// Exit status when the GPU failed during the frame: device lost, out of
+/// memory, hung past the timeout, or a readback that could not complete.
+/// No output file is written then.
+const EXIT_DEVICE_FAULT: u8 = 3;
+
+const RENDER_AFTER_HELP: &str = "Exit status: 0 success; 1 bad input, settings or output (including a frame \
+refused before it started because it needs more than the device has: the message gives the bytes); 2 bad \
+command line; 3 the GPU failed during the frame (device lost, out of memory, no progress within \
+RAYORDER_GPU_TIMEOUT_S seconds, default 600), and no output file was written.
+
+Environment: RAYORDER_GPU_MEMORY_MB sets the device memory a frame may use (default: the host's available \
+memory on a CPU adapter such as lavapipe, else unknown); RAYORDER_GPU_TIMEOUT_S the wait before a GPU is called \
+hung; RAYORDER_FAULT=device-lost loses the device before the frame (to test the exit status).";
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Render one frame: AO as a one-channel EXR, shaded image as PNG, a JSON report.
+    #[command(after_help = RENDER_AFTER_HELP)]
     Render(RenderArgs),
     /// List the built-in scenes, or export one as OBJ.
     Scenes(ScenesArgs),
@@ -138,7 +156,8 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            let device_fault = e.chain().any(|c| c.downcast_ref::<GpuError>().is_some_and(GpuError::is_device_fault));
+            ExitCode::from(if device_fault { EXIT_DEVICE_FAULT } else { EXIT_ERROR })
         }
     }
 }
@@ -170,7 +189,13 @@ fn render(args: RenderArgs) -> Result<()> {
         Backend::Gpu => {
             let ctx = GpuContext::new()?;
             eprintln!("adapter: {}", ctx.adapter_description());
-            GpuRenderer::new(&ctx, &scene)?.render(&camera, &settings)?
+            let renderer = GpuRenderer::new(&ctx, &scene)?;
+            if std::env::var("RAYORDER_FAULT").is_ok_and(|f| f == "device-lost") {
+                // Fault injection for the exit-status test: what a driver
+                // reset between frames looks like to the renderer.
+                ctx.device.destroy();
+            }
+            renderer.render(&camera, &settings)?
         }
     };
     let r = &frame.report;

@@ -19,4 +19,3 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
     }
     Ok(Vec3::from_array(v))
 }
-

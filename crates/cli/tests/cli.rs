@@ -42,6 +42,7 @@ fn render_writes_exr_png_and_a_report_with_every_key() {
         "radius",
         "order",
         "sort",
+        "intersector",
         "backend",
         "primary_rays",
         "ao_rays",
@@ -59,6 +60,7 @@ fn render_writes_exr_png_and_a_report_with_every_key() {
     assert_eq!(json["order"], "csd32");
     assert_eq!(json["sort"], "bitonic");
     assert_eq!(json["backend"], "cpu");
+    assert_eq!(json["intersector"], "watertight");
     assert_eq!(json["primary_rays"], 1200);
     for pass in json["passes"].as_array().unwrap() {
         assert!(pass["name"].is_string() && pass["ms"].is_number() && pass["items"].is_number());
@@ -123,4 +125,65 @@ fn a_failed_write_leaves_no_file_behind() {
     assert!(!target.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file may remain");
     let _ = Path::new(&target);
+}
+
+/// Whether a GPU adapter exists (the GPU cases skip without one, outside CI).
+fn has_gpu() -> bool {
+    rayorder_gpu::context::test_context().is_some()
+}
+
+#[test]
+fn intersector_flag_is_reported_and_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("r.json");
+    let out = rayorder()
+        .args(["render", "--scene", "builtin:corner", "--width", "16", "--height", "12", "--spp", "2"])
+        .args(["--backend", "cpu", "--intersector", "mt", "--report"])
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_eq!(json["intersector"], "mt");
+    let out = rayorder().args(["render", "--backend", "cpu", "--intersector", "fast"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "a bad value is a command-line error");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("watertight, mt"));
+}
+
+#[test]
+fn a_lost_device_exits_3_and_writes_nothing() {
+    if !has_gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (png, report) = (dir.path().join("img.png"), dir.path().join("r.json"));
+    let out = rayorder()
+        .env("RAYORDER_FAULT", "device-lost")
+        .args(["render", "--scene", "builtin:corner", "--width", "16", "--height", "12", "--spp", "2", "--out-png"])
+        .arg(&png)
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("device was lost"), "{stderr}");
+    assert!(!png.exists() && !report.exists(), "no output after a device fault");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file left either");
+}
+
+#[test]
+fn a_frame_larger_than_the_device_memory_is_refused_with_its_numbers() {
+    if !has_gpu() {
+        return;
+    }
+    let out = rayorder()
+        .env("RAYORDER_GPU_MEMORY_MB", "4")
+        .args(["render", "--scene", "builtin:corner", "--width", "1024", "--height", "1024", "--spp", "1"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    // 1024 x 1024 pixels x 76 bytes, against 4 MiB.
+    assert!(stderr.contains("79691776") && stderr.contains("4194304"), "{stderr}");
 }

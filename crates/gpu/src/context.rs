@@ -1,7 +1,14 @@
 //! The GPU device: instance, adapter, device and queue, with the adapter's
 //! limits and the optional features this project uses.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// How long [`GpuContext::wait`] waits for submitted work before it calls
+/// the device hung ([`GpuError::Timeout`]), unless
+/// `RAYORDER_GPU_TIMEOUT_S` says otherwise: generous, since one bitonic
+/// sort of 16.7M keys takes up to a minute on lavapipe.
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(600);
 
 /// Why no GPU context could be made.
 #[derive(Debug, thiserror::Error)]
@@ -15,13 +22,39 @@ pub enum GpuError {
     /// The adapter refused the device.
     #[error("the GPU adapter refused to create a device: {0}")]
     RequestDevice(#[from] wgpu::RequestDeviceError),
-    /// A GPU operation failed (validation, out of memory, device lost).
+    /// A GPU operation failed validation.
     #[error("GPU error during {during}: {message}")]
     Device {
         /// What was running.
         during: String,
         /// What wgpu said.
         message: String,
+    },
+    /// The device ran out of memory during a frame (wgpu's out-of-memory
+    /// error scope caught it). The frame is abandoned; nothing is written.
+    #[error("the GPU ran out of memory during {during}: {message}")]
+    OutOfMemory {
+        /// What was running.
+        during: String,
+        /// What wgpu said.
+        message: String,
+    },
+    /// The device was lost (driver reset, removal, or `Device::destroy`),
+    /// as the device-lost callback reported it.
+    #[error("the GPU device was lost during {during}: {reason}")]
+    DeviceLost {
+        /// What was running.
+        during: String,
+        /// The callback's reason and message.
+        reason: String,
+    },
+    /// Submitted work did not finish within the timeout: the device hung.
+    #[error("the GPU did not finish {during} within {seconds} s (set RAYORDER_GPU_TIMEOUT_S to wait longer)")]
+    Timeout {
+        /// What was running.
+        during: String,
+        /// The timeout.
+        seconds: u64,
     },
     /// Reading a buffer back failed.
     #[error("reading a GPU buffer back failed: {0}")]
@@ -41,6 +74,19 @@ pub enum GpuError {
     /// The BVH could not be built.
     #[error(transparent)]
     Accel(#[from] rayorder_accel::AccelError),
+}
+
+impl GpuError {
+    /// Whether the device itself failed (lost, out of memory, hung, or a
+    /// readback that could not complete), as opposed to bad input or a
+    /// frame refused before it started. The CLI exits with its own status
+    /// for these (`rayorder render --help`).
+    pub fn is_device_fault(&self) -> bool {
+        matches!(
+            self,
+            GpuError::OutOfMemory { .. } | GpuError::DeviceLost { .. } | GpuError::Timeout { .. } | GpuError::Map(_)
+        )
+    }
 }
 
 /// The optional features found on the adapter and enabled on the device.
@@ -68,6 +114,15 @@ pub struct GpuContext {
     pub limits: wgpu::Limits,
     /// Optional features enabled.
     pub features: GpuFeatures,
+    /// Set by the device-lost callback: the reason, once the device is lost.
+    lost: Arc<Mutex<Option<String>>>,
+    /// The first error no error scope caught (wgpu's default handler
+    /// would panic on it), until [`GpuContext::check_errors`] takes it.
+    uncaptured: Arc<Mutex<Option<String>>>,
+    /// The device memory a frame may use, and where the number came from.
+    memory_budget: Option<(u64, String)>,
+    /// How long [`GpuContext::wait`] waits.
+    timeout: Duration,
 }
 
 impl std::fmt::Debug for GpuContext {
@@ -116,6 +171,10 @@ impl GpuContext {
     /// Wraps a device that a host application already has. The features
     /// and limits are read from the device, so passes use only what it
     /// enabled.
+    ///
+    /// This installs the device's lost callback (replacing any the host
+    /// set): a lost device makes every later frame fail with
+    /// [`GpuError::DeviceLost`] instead of hanging or reading garbage.
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
         let f = device.features();
         let features = GpuFeatures {
@@ -124,7 +183,90 @@ impl GpuContext {
             subgroups: f.contains(wgpu::Features::SUBGROUP),
         };
         let limits = device.limits();
-        GpuContext { device: Arc::new(device), queue: Arc::new(queue), info, limits, features }
+        let lost: Arc<Mutex<Option<String>>> = Arc::default();
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut l) = flag.lock() {
+                l.get_or_insert_with(|| format!("{reason:?}: {message}"));
+            }
+        });
+        // wgpu panics on an error outside an error scope unless a handler
+        // is installed: record it instead, for `check_errors` to return.
+        let uncaptured: Arc<Mutex<Option<String>>> = Arc::default();
+        let sink = uncaptured.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut u) = sink.lock() {
+                u.get_or_insert_with(|| e.to_string());
+            }
+        }));
+        let memory_budget = memory_budget_from_env().or_else(|| {
+            // lavapipe (and any CPU adapter) allocates device memory from the host.
+            (info.device_type == wgpu::DeviceType::Cpu)
+                .then(host_memory_available)
+                .flatten()
+                .map(|b| (b, "the host's MemAvailable (a CPU adapter's memory is the host's)".to_string()))
+        });
+        let timeout = std::env::var("RAYORDER_GPU_TIMEOUT_S")
+            .ok()
+            .and_then(|s| s.trim().parse::<u64>().ok())
+            .filter(|&s| s > 0)
+            .map(Duration::from_secs)
+            .unwrap_or(DEFAULT_TIMEOUT);
+        GpuContext {
+            device: Arc::new(device),
+            queue: Arc::new(queue),
+            info,
+            limits,
+            features,
+            lost,
+            uncaptured,
+            memory_budget,
+            timeout,
+        }
+    }
+
+    /// This context with a device memory budget of `bytes` for every frame
+    /// (what `RAYORDER_GPU_MEMORY_MB` sets; tests use it to check the
+    /// refusal of a frame larger than the device).
+    pub fn with_memory_budget(mut self, bytes: u64, source: &str) -> Self {
+        self.memory_budget = Some((bytes, source.to_string()));
+        self
+    }
+
+    /// The device memory a frame may use, in bytes, and where the number
+    /// comes from: `RAYORDER_GPU_MEMORY_MB`, else for a CPU adapter the
+    /// host's available memory. `None`: unknown (wgpu reports no device
+    /// memory size), and only wgpu's out-of-memory errors guard a frame.
+    pub fn memory_budget(&self) -> Option<(u64, &str)> {
+        self.memory_budget.as_ref().map(|(b, s)| (*b, s.as_str()))
+    }
+
+    /// The reason the device was lost, once it has been.
+    pub fn lost(&self) -> Option<String> {
+        self.lost.lock().ok().and_then(|l| l.clone())
+    }
+
+    /// [`GpuError::DeviceLost`] if the device is lost, else the first error
+    /// that no error scope caught since the last call
+    /// ([`GpuError::OutOfMemory`] when wgpu called it that, else
+    /// [`GpuError::Device`]).
+    pub fn check_errors(&self, during: &str) -> Result<(), GpuError> {
+        self.check_lost(during)?;
+        match self.uncaptured.lock().ok().and_then(|mut u| u.take()) {
+            Some(message) if message.to_ascii_lowercase().contains("out of memory") => {
+                Err(GpuError::OutOfMemory { during: during.into(), message })
+            }
+            Some(message) => Err(GpuError::Device { during: during.into(), message }),
+            None => Ok(()),
+        }
+    }
+
+    /// [`GpuError::DeviceLost`] during `during` if the device is lost.
+    pub fn check_lost(&self, during: &str) -> Result<(), GpuError> {
+        match self.lost() {
+            Some(reason) => Err(GpuError::DeviceLost { during: during.into(), reason }),
+            None => Ok(()),
+        }
     }
 
     /// `name (driver, backend)`.
@@ -137,13 +279,36 @@ impl GpuContext {
         self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
     }
 
-    /// Waits for all submitted work, turning a lost device into an error.
+    /// Waits for all submitted work, at most the timeout
+    /// ([`DEFAULT_TIMEOUT`] or `RAYORDER_GPU_TIMEOUT_S`), turning a lost
+    /// device into [`GpuError::DeviceLost`] and a hung one into
+    /// [`GpuError::Timeout`].
     pub fn wait(&self) -> Result<(), GpuError> {
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map(|_| ())
-            .map_err(|e| GpuError::Device { during: "wait".into(), message: e.to_string() })
+        self.check_lost("a wait for the GPU")?;
+        let result = self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(self.timeout) });
+        self.check_lost("a wait for the GPU")?;
+        match result {
+            Ok(_) => Ok(()),
+            Err(wgpu::PollError::Timeout) => {
+                Err(GpuError::Timeout { during: "submitted work".into(), seconds: self.timeout.as_secs() })
+            }
+            Err(e) => Err(GpuError::Device { during: "wait".into(), message: e.to_string() }),
+        }
     }
+}
+
+/// `RAYORDER_GPU_MEMORY_MB`, when set to a positive whole number.
+fn memory_budget_from_env() -> Option<(u64, String)> {
+    let mb = std::env::var("RAYORDER_GPU_MEMORY_MB").ok()?.trim().parse::<u64>().ok().filter(|&m| m > 0)?;
+    Some((mb.saturating_mul(1 << 20), "RAYORDER_GPU_MEMORY_MB".to_string()))
+}
+
+/// `MemAvailable` of `/proc/meminfo` in bytes (Linux; `None` elsewhere).
+fn host_memory_available() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb.saturating_mul(1024))
 }
 
 /// For tests: the GPU context, or `None` to skip when no adapter exists

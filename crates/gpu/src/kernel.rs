@@ -4,7 +4,6 @@
 use crate::context::{GpuContext, GpuError};
 use crate::shader;
 use bytemuck::Pod;
-use wgpu::util::DeviceExt;
 
 /// A compute pipeline built from one entry point of a pass's WGSL file.
 /// Its bind group layout is derived from the shader (binding `i` of group
@@ -153,21 +152,31 @@ pub const STORAGE: wgpu::BufferUsages =
 /// A storage buffer holding `data` (at least 16 bytes, so an empty array
 /// still binds).
 pub fn storage_init<T: Pod>(ctx: &GpuContext, label: &str, data: &[T]) -> wgpu::Buffer {
-    let bytes: &[u8] = bytemuck::cast_slice(data);
-    if bytes.len() < 16 {
-        let mut padded = bytes.to_vec();
-        padded.resize(16, 0);
-        return ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: &padded,
-            usage: STORAGE,
-        });
-    }
-    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+    init_buffer(ctx, label, bytemuck::cast_slice(data), 16, STORAGE)
+}
+
+/// A buffer of at least `min` bytes holding `bytes` (zero-padded to a
+/// multiple of 4), made with `create_buffer` and filled with
+/// `Queue::write_buffer` rather than `create_buffer_init`: on a lost device
+/// wgpu's `create_buffer_init` panics (its mapped-at-creation range is
+/// invalid), while this records an error that the frame's error scopes and
+/// the device-lost check turn into [`crate::GpuError`] (issue 5).
+fn init_buffer(ctx: &GpuContext, label: &str, bytes: &[u8], min: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    let size = (bytes.len() as u64).max(min).next_multiple_of(4);
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
-        contents: bytes,
-        usage: STORAGE,
-    })
+        size,
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    if bytes.len() % 4 == 0 {
+        ctx.queue.write_buffer(&buffer, 0, bytes);
+    } else {
+        let mut padded = bytes.to_vec();
+        padded.resize(bytes.len().next_multiple_of(4), 0);
+        ctx.queue.write_buffer(&buffer, 0, &padded);
+    }
+    buffer
 }
 
 /// An uninitialised storage buffer of `bytes` bytes (at least 16).
@@ -182,11 +191,7 @@ pub fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
 
 /// A uniform buffer holding `value`.
 pub fn uniform<T: Pod>(ctx: &GpuContext, label: &str, value: &T) -> wgpu::Buffer {
-    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents: bytemuck::bytes_of(value),
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-    })
+    init_buffer(ctx, label, bytemuck::bytes_of(value), 4, wgpu::BufferUsages::UNIFORM)
 }
 
 /// Fills `buffer` with deterministic noise (for tests: no pass may rely on
@@ -226,7 +231,11 @@ pub fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer, count: usize
         let _ = tx.send(r);
     });
     ctx.wait()?;
-    rx.recv().map_err(|e| GpuError::Map(e.to_string()))?.map_err(|e| GpuError::Map(e.to_string()))?;
+    // The callback has run after a completed wait; a lost device may never
+    // run it, so a bounded wait keeps a readback from hanging.
+    let outcome = rx.recv_timeout(std::time::Duration::from_secs(10)).map_err(|e| GpuError::Map(e.to_string()));
+    ctx.check_errors("a readback")?;
+    outcome?.map_err(|e| GpuError::Map(e.to_string()))?;
     let data = slice.get_mapped_range().map_err(|e| GpuError::Map(e.to_string()))?;
     let out = bytemuck::cast_slice::<u8, T>(&data[..bytes as usize]).to_vec();
     drop(data);

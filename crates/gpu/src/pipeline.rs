@@ -197,6 +197,8 @@ impl GpuRenderer {
             max_batch_rays: (ctx.max_binding_bytes() / RAY_BYTES).min(u32::MAX as u64) as u32,
             k,
         };
+        // Uploads run outside a frame's error scopes: surface their errors.
+        ctx.check_errors("the scene upload")?;
         renderer.warm_up(&scene.camera_or_framed())?;
         Ok(renderer)
     }
@@ -245,17 +247,58 @@ impl GpuRenderer {
     /// storage binding (the message names the buffer, its bytes and the
     /// limit); [`GpuError::Device`] for a validation or out-of-memory error
     /// raised by wgpu during the frame; [`GpuError::Map`] for a failed readback.
+    ///
+    /// Device faults end the frame with an error, never a hang or a
+    /// partial image (the caller writes files only from an `Ok` frame):
+    /// [`GpuError::DeviceLost`] when the device-lost callback fired (checked
+    /// before the frame, after every wait and at the end),
+    /// [`GpuError::OutOfMemory`] when wgpu's out-of-memory scope caught an
+    /// allocation, [`GpuError::Timeout`] when a wait passed the context's
+    /// timeout; [`GpuError::is_device_fault`] tells these apart. A frame
+    /// whose buffers would exceed the context's memory budget
+    /// ([`GpuContext::memory_budget`]) is refused with [`GpuError::Limits`]
+    /// before its buffers are made, with the bytes it needs and has.
     pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
         let device = &self.ctx.device;
+        // A poll runs pending callbacks, the device-lost one among them.
+        let _ = device.poll(wgpu::PollType::Poll);
+        self.ctx.check_lost("the start of a frame")?;
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = self.render_frame(camera, settings);
         let v = pollster::block_on(validation.pop());
         let o = pollster::block_on(oom.pop());
-        if let Some(e) = v.or(o) {
+        // A lost device explains every other error of the frame.
+        self.ctx.check_lost("a frame")?;
+        if let Some(e) = o {
+            return Err(GpuError::OutOfMemory { during: "a frame".into(), message: e.to_string() });
+        }
+        if let Some(e) = v {
             return Err(GpuError::Device { during: "a frame".into(), message: e.to_string() });
         }
         result
+    }
+
+    /// Refuses a frame stage whose buffers need more than the context's
+    /// memory budget, before they are made (`what` names the stage).
+    fn check_memory(&self, what: &str, parts: &[(&str, u64)]) -> Result<(), GpuError> {
+        let Some((budget, source)) = self.ctx.memory_budget() else { return Ok(()) };
+        let need: u64 = parts.iter().map(|p| p.1).sum::<u64>() + self.resident_bytes();
+        if need > budget {
+            let list: Vec<String> = parts.iter().map(|(n, b)| format!("{n} {b}")).collect();
+            return Err(GpuError::Limits(format!(
+                "frame too large for this device's memory: {what} needs {need} bytes ({}, plus {} bytes of scene \
+                 buffers), more than the {budget} bytes available ({source})",
+                list.join(", "),
+                self.resident_bytes()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Bytes of the scene's buffers (BVH, surface triangles, albedo).
+    fn resident_bytes(&self) -> u64 {
+        self.bvh.nodes().size() + self.bvh.triangles().size() + self.surface.size() + self.albedo.size()
     }
 
     fn render_frame(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
@@ -272,6 +315,9 @@ impl GpuRenderer {
             .map_err(|_| GpuError::Limits(format!("{width}x{height} pixels do not fit u32 pixel indices")))?;
         let start = Instant::now();
         let mut log = Log::default();
+        // Stage 1's buffers, per pixel: ray 32, hit 16, flag/offset 4,
+        // hit list 4, hit map 4, AO 4, RGB 12 (the allocations below).
+        self.check_memory("stage 1 (primary rays and hits)", &[("per-pixel buffers", pixels64 * 76)])?;
 
         // Stage 1: primary rays, closest hit, compaction.
         let rays = self.buffer("primary rays", pixels64, RAY_BYTES)?;
@@ -304,6 +350,27 @@ impl GpuRenderer {
         log.set_items("compact_hits", pixels64);
         let hit_count = read_buffer::<u32>(ctx, &total, 1)?.first().copied().unwrap_or(0);
         drop(offsets);
+
+        // Stage 2 and 3: what stays of stage 1 (hit map, AO, RGB: 20 B a
+        // pixel), the hit points, and the AO stage's largest buffers.
+        let slots64 = hit_count as u64 * spp as u64;
+        let batch64 = slots64.min(self.max_batch_rays as u64);
+        let sort_bytes = match settings.order {
+            // values, keys (one or six words), the sort's double buffers and
+            // the permutation; csd's blocks fit in the same.
+            Order::Hash192 => slots64 * (4 + 24 + 28 + 4),
+            Order::Hash32 | Order::Csd32 => slots64 * (4 + 4 + 8 + 4 + 12),
+            Order::Static1d | Order::Static3d => 0,
+        };
+        self.check_memory(
+            "the AO stage",
+            &[
+                ("per-pixel images", pixels64 * 20),
+                ("hit points", hit_count as u64 * (std::mem::size_of::<HitPoint>() as u64 + 4)),
+                ("AO ray batch", batch64 * (RAY_BYTES + 4)),
+                ("sort buffers", sort_bytes),
+            ],
+        )?;
 
         // Stage 2: hit points.
         let points = self.buffer("hit points", hit_count as u64, std::mem::size_of::<HitPoint>() as u64)?;
