@@ -16,7 +16,9 @@
 //!   machine swap) is written to `fuzz/out/TARGET/` and counted.
 //!
 //! Usage: `fuzz [--target obj|ply|gltf|cli|all] [--seconds S] [--seed N]
-//! [--save] [--hang-ms MS] [--max-alloc-mb MB]`.
+//! [--save] [--minimize] [--hang-ms MS] [--max-alloc-mb MB]`. `--save`
+//! writes new-coverage inputs of at most 4 KiB to the corpus; `--minimize`
+//! replays the corpus smallest first and deletes what adds no coverage.
 
 #[path = "../../crates/cli/src/parse.rs"]
 mod parse;
@@ -725,7 +727,7 @@ fn fuzz(target: Target, seconds: f64, seed: u64, save: bool, hang: Duration, max
             );
         } else if new_cov || (coverage.seen.is_empty() && new_shape) {
             corpus.push(input.clone());
-            if save && input.len() <= 16 << 10 && saved < 150 {
+            if save && input.len() <= 4 << 10 && saved < 150 {
                 std::fs::create_dir_all(&corpus_dir).expect("corpus dir");
                 let name = format!("{:016x}.{}", fnv(&input), target.extension(&input));
                 let p = corpus_dir.join(name);
@@ -756,6 +758,49 @@ fn fuzz(target: Target, seconds: f64, seed: u64, save: bool, hang: Duration, max
     stats
 }
 
+/// Keeps the committed corpus small: replays the generated seeds, then the
+/// corpus files smallest first, and deletes every file that adds no new
+/// coverage (libFuzzer's `-merge=1`, in spirit). Needs the coverage build.
+fn minimize(target: Target, root: &Path) -> (usize, usize) {
+    let dir = root.join("corpus").join(target.name());
+    let work = std::env::temp_dir().join(format!("rayorder-fuzz-min-{}-{}", std::process::id(), target.name()));
+    std::fs::create_dir_all(&work).expect("work dir");
+    let mut coverage = Coverage::new();
+    assert!(!coverage.seen.is_empty(), "--minimize needs the coverage build (scripts/fuzz)");
+    let run = |input: &[u8], coverage: &mut Coverage| {
+        let path = work.join(format!("input.{}", target.extension(input)));
+        if target != Target::Cli {
+            std::fs::write(&path, input).expect("write input");
+        }
+        coverage.reset();
+        let _ = catch_unwind(AssertUnwindSafe(|| match target {
+            Target::Cli => run_cli(input),
+            _ => outcome_shape(&rayorder_scene::load_scene(&path)),
+        }));
+        coverage.record()
+    };
+    for seed in target.seeds() {
+        run(&seed, &mut coverage);
+    }
+    let mut files: Vec<(u64, PathBuf)> = std::fs::read_dir(&dir)
+        .map(|d| d.filter_map(|e| e.ok()).map(|e| (e.metadata().map(|m| m.len()).unwrap_or(0), e.path())).collect())
+        .unwrap_or_default();
+    files.sort();
+    let (mut kept, mut removed) = (0, 0);
+    for (_, path) in files {
+        let input = std::fs::read(&path).unwrap_or_default();
+        if run(&input, &mut coverage) {
+            kept += 1;
+        } else {
+            std::fs::remove_file(&path).expect("remove corpus file");
+            removed += 1;
+        }
+    }
+    let _ = std::fs::remove_dir_all(&work);
+    println!("{}: corpus minimized: kept {kept}, removed {removed}", target.name());
+    (kept, removed)
+}
+
 fn fnv(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
 }
@@ -763,7 +808,7 @@ fn fnv(bytes: &[u8]) -> u64 {
 fn main() {
     let mut args = std::env::args().skip(1);
     let (mut targets, mut seconds, mut seed, mut save) = (vec![], 60.0, 1u64, false);
-    let (mut hang_ms, mut max_alloc_mb) = (2000u64, 256usize);
+    let (mut hang_ms, mut max_alloc_mb, mut min) = (2000u64, 256usize, false);
     while let Some(a) = args.next() {
         let mut value = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
         match a.as_str() {
@@ -773,6 +818,7 @@ fn main() {
             "--hang-ms" => hang_ms = value().parse().expect("--hang-ms"),
             "--max-alloc-mb" => max_alloc_mb = value().parse().expect("--max-alloc-mb"),
             "--save" => save = true,
+            "--minimize" => min = true,
             other => panic!("unknown argument {other}"),
         }
     }
@@ -803,6 +849,10 @@ fn main() {
             "cli" => Target::Cli,
             other => panic!("unknown target {other}"),
         };
+        if min {
+            minimize(target, &root);
+            continue;
+        }
         let s = fuzz(target, seconds, seed, save, Duration::from_millis(hang_ms), max_alloc_mb << 20, &root);
         findings += s.findings;
     }
