@@ -113,11 +113,8 @@ fn axis_aligned_rays_with_signed_zeros_hit_the_cube_walls() {
 
 fn transformed(name: &str, scale: f32, offset: Vec3) -> (Scene, Camera) {
     let base = rayorder::scene::builtin::build(name).unwrap();
-    let tris: Vec<Triangle> = base
-        .triangles
-        .iter()
-        .map(|t| Triangle { positions: t.positions.map(|p| p * scale + offset), ..t.clone() })
-        .collect();
+    let tris: Vec<Triangle> =
+        base.triangles.iter().map(|t| Triangle { positions: t.positions.map(|p| p * scale + offset), ..*t }).collect();
     let scene =
         Scene::from_triangles(format!("{name} x{scale} +{offset}"), "test", tris, base.materials.clone()).unwrap();
     let c = base.camera_or_framed();
@@ -211,9 +208,9 @@ pub fn with_bad_triangles(clean: &[Triangle]) -> (Vec<Triangle>, usize, usize) {
             let b = bad[(i / 7) % bad.len()];
             non_finite += !b.iter().all(|p| p.is_finite()) as usize;
             dropped += 1;
-            out.push(Triangle { positions: b, ..t.clone() });
+            out.push(Triangle { positions: b, ..*t });
         }
-        out.push(t.clone());
+        out.push(*t);
     }
     (out, dropped, non_finite)
 }

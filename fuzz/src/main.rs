@@ -278,7 +278,8 @@ fn gltf_seed(tris: &[[Vec3; 3]], glb: bool) -> Vec<u8> {
     while bin.len() % 4 != 0 {
         bin.push(0);
     }
-    let uri = if glb { String::new() } else { format!(r#","uri":"data:application/octet-stream;base64,{}""#, base64(&bin)) };
+    let uri =
+        if glb { String::new() } else { format!(r#","uri":"data:application/octet-stream;base64,{}""#, base64(&bin)) };
     let json = format!(
         r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0,"translation":[0.5,0,0],"children":[1]}},{{"mesh":0,"scale":[1,2,1]}}],
 "cameras":[{{"type":"perspective","perspective":{{"yfov":0.8,"znear":0.01}}}}],
@@ -335,9 +336,41 @@ fn cli_seeds() -> Vec<Vec<u8>> {
 // ---------------------------------------------------------------- mutation
 
 const INTERESTING_NUMBERS: &[&str] = &[
-    "0", "-0", "1", "-1", "2", "3", "255", "256", "65535", "65536", "2147483647", "2147483648", "4294967295",
-    "4294967296", "18446744073709551615", "99999999999999999999", "-2147483648", "nan", "NaN", "inf", "-inf",
-    "1e39", "-1e39", "1e-45", "3.4028235e38", "0.1", "1e308", "", "+", "-", ".", "1e", "0x10", "7,", "1 2",
+    "0",
+    "-0",
+    "1",
+    "-1",
+    "2",
+    "3",
+    "255",
+    "256",
+    "65535",
+    "65536",
+    "2147483647",
+    "2147483648",
+    "4294967295",
+    "4294967296",
+    "18446744073709551615",
+    "99999999999999999999",
+    "-2147483648",
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "1e39",
+    "-1e39",
+    "1e-45",
+    "3.4028235e38",
+    "0.1",
+    "1e308",
+    "",
+    "+",
+    "-",
+    ".",
+    "1e",
+    "0x10",
+    "7,",
+    "1 2",
 ];
 
 const OBJ_LINES: &[&str] = &[
@@ -387,9 +420,31 @@ const PLY_HEADER_LINES: &[&str] = &[
 ];
 
 const JSON_VALUES: &[&str] = &[
-    "0", "-1", "1", "4294967295", "1e20", "null", "true", "\"x\"", "[]", "{}", "5120", "5121", "5122", "5125",
-    "5126", "\"VEC2\"", "\"MAT4\"", "\"SCALAR\"", "0.5", "[0,0,0]", "[1e39,0,0]", "\"data:,\"", "\"../x.bin\"",
-    "\"/etc/passwd\"", "\"data:application/octet-stream;base64,AAAA\"",
+    "0",
+    "-1",
+    "1",
+    "4294967295",
+    "1e20",
+    "null",
+    "true",
+    "\"x\"",
+    "[]",
+    "{}",
+    "5120",
+    "5121",
+    "5122",
+    "5125",
+    "5126",
+    "\"VEC2\"",
+    "\"MAT4\"",
+    "\"SCALAR\"",
+    "0.5",
+    "[0,0,0]",
+    "[1e39,0,0]",
+    "\"data:,\"",
+    "\"../x.bin\"",
+    "\"/etc/passwd\"",
+    "\"data:application/octet-stream;base64,AAAA\"",
 ];
 
 fn is_num(b: u8) -> bool {

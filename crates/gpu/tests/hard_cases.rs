@@ -215,11 +215,8 @@ fn no_nan_on_any_builtin_order_or_intersector_on_the_gpu() {
 
 fn transformed(name: &str, scale: f32, offset: Vec3) -> (Scene, Camera) {
     let base = rayorder_scene::builtin::build(name).unwrap();
-    let tris: Vec<Triangle> = base
-        .triangles
-        .iter()
-        .map(|t| Triangle { positions: t.positions.map(|p| p * scale + offset), ..t.clone() })
-        .collect();
+    let tris: Vec<Triangle> =
+        base.triangles.iter().map(|t| Triangle { positions: t.positions.map(|p| p * scale + offset), ..*t }).collect();
     let scene = Scene::from_triangles(name, "test", tris, base.materials.clone()).unwrap();
     let c = base.camera_or_framed();
     (scene, Camera { eye: c.eye * scale + offset, target: c.target * scale + offset, ..c })
@@ -254,9 +251,9 @@ fn degenerate_triangles_change_nothing_on_the_gpu() {
                 [Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0), Vec3::Z],
                 [Vec3::ZERO, Vec3::X, Vec3::new(0.0, f32::INFINITY, 0.0)],
             ][i % 3];
-            tris.push(Triangle { positions: bad, ..t.clone() });
+            tris.push(Triangle { positions: bad, ..*t });
         }
-        tris.push(t.clone());
+        tris.push(*t);
     }
     let dirty = Scene::from_triangles("corner", "test", tris, clean.materials.clone()).unwrap();
     assert!(dirty.report.dropped_triangles > 0);
