@@ -169,7 +169,7 @@ impl Rng {
         }
     }
     fn chance(&mut self, one_in: u64) -> bool {
-        self.next() % one_in == 0
+        self.next().is_multiple_of(one_in)
     }
     fn pick<'a, T>(&mut self, xs: &'a [T]) -> &'a T {
         &xs[self.below(xs.len())]
@@ -734,7 +734,7 @@ fn fuzz(target: Target, seconds: f64, seed: u64, save: bool, hang: Duration, max
             }
         }
     }
-    let mut rng = Rng(seed ^ target.name().len() as u64 * 0x1234_5678);
+    let mut rng = Rng(seed ^ (target.name().len() as u64 * 0x1234_5678));
     let mut coverage = Coverage::new();
     let mut shapes: HashSet<String> = HashSet::new();
     let mut stats = Stats { execs: 0, corpus: corpus.len(), findings: 0, largest_alloc: 0, slowest: Duration::ZERO };
