@@ -6,15 +6,18 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use rayorder_core::camera::Camera;
 use rayorder_core::light::{Light, LightKind};
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
-use rayorder_gpu::{GpuContext, GpuRenderer};
+use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm, SortKey};
+use rayorder_gpu::{GpuContext, GpuError, GpuRenderer};
 use rayorder_render::{output, Renderer};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod bench;
 mod charts;
+mod parse;
 mod studies;
+
+use parse::parse_vec3;
 
 /// Ray-cast ambient occlusion with ray reordering (Costa, Pereira, Jorge).
 #[derive(Parser, Debug)]
@@ -24,9 +27,27 @@ struct Cli {
     command: Command,
 }
 
+/// Exit status of a failed run: bad input, settings or files (and a frame
+/// refused before it started, e.g. larger than the device).
+const EXIT_ERROR: u8 = 1;
+/// Exit status when the GPU failed during the frame: device lost, out of
+/// memory, hung past the timeout, or a readback that could not complete.
+/// No output file is written then.
+const EXIT_DEVICE_FAULT: u8 = 3;
+
+const RENDER_AFTER_HELP: &str = "Exit status: 0 success; 1 bad input, settings or output (including a frame \
+refused before it started because it needs more than the device has: the message gives the bytes); 2 bad \
+command line; 3 the GPU failed during the frame (device lost, out of memory, no progress within \
+RAYORDER_GPU_TIMEOUT_S seconds, default 600), and no output file was written.
+
+Environment: RAYORDER_GPU_MEMORY_MB sets the device memory a frame may use (default: the host's available \
+memory on a CPU adapter such as lavapipe, else unknown); RAYORDER_GPU_TIMEOUT_S the wait before a GPU is called \
+hung; RAYORDER_FAULT=device-lost loses the device before the frame (to test the exit status).";
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Render one frame: AO as a one-channel EXR, shaded image as PNG, a JSON report.
+    #[command(after_help = RENDER_AFTER_HELP)]
     Render(RenderArgs),
     /// List the built-in scenes, or export one as OBJ.
     Scenes(ScenesArgs),
@@ -90,6 +111,11 @@ struct RenderArgs {
     /// Sort of the dynamic orders: radix or bitonic.
     #[arg(long, default_value = "radix")]
     sort: SortAlgorithm,
+    /// Ray/triangle test of both trace passes: watertight (Woop, Benthin
+    /// and Wald 2013; no ray slips between triangles sharing an edge) or mt
+    /// (Möller-Trumbore, the paper's). See docs/ROBUSTNESS.md.
+    #[arg(long, default_value = "watertight")]
+    intersector: Intersector,
     /// Key of hash32 and csd32: the spec's `24+8` (origin + direction bits), another 32-bit
     /// split `O+D` (O a multiple of 3, D even, at most 8 bits per angle), or `64` (hash32 only).
     #[arg(long, default_value = "24+8")]
@@ -137,22 +163,6 @@ struct ScenesArgs {
     /// Export the built-in NAME as an OBJ file with normals: `--export NAME FILE.obj`.
     #[arg(long, num_args = 2, value_names = ["NAME", "FILE"])]
     export: Option<Vec<String>>,
-}
-
-/// Parses `x,y,z` into a finite vector.
-fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(format!("expected x,y,z (three comma-separated numbers), got `{s}`"));
-    }
-    let mut v = [0f32; 3];
-    for (out, p) in v.iter_mut().zip(&parts) {
-        *out = p.parse::<f32>().map_err(|e| format!("`{p}` is not a number: {e}"))?;
-        if !out.is_finite() {
-            return Err(format!("`{p}` is not finite"));
-        }
-    }
-    Ok(Vec3::from_array(v))
 }
 
 /// Parses `r,g,b` or a number list of `n` finite values.
@@ -246,7 +256,8 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            let device_fault = e.chain().any(|c| c.downcast_ref::<GpuError>().is_some_and(GpuError::is_device_fault));
+            ExitCode::from(if device_fault { EXIT_DEVICE_FAULT } else { EXIT_ERROR })
         }
     }
 }
@@ -269,6 +280,7 @@ fn render(args: RenderArgs) -> Result<()> {
         scramble: args.scramble,
         order: args.order,
         sort: args.sort,
+        intersector: args.intersector,
         key: args.key,
         textures: args.textures,
         ..Default::default()
@@ -295,13 +307,19 @@ fn render(args: RenderArgs) -> Result<()> {
         Backend::Gpu => {
             let ctx = GpuContext::new()?;
             eprintln!("adapter: {}", ctx.adapter_description());
-            GpuRenderer::new(&ctx, &scene)?.render(&camera, &settings)?
+            let renderer = GpuRenderer::new(&ctx, &scene)?;
+            if std::env::var("RAYORDER_FAULT").is_ok_and(|f| f == "device-lost") {
+                // Fault injection for the exit-status test: what a driver
+                // reset between frames looks like to the renderer.
+                ctx.device.destroy();
+            }
+            renderer.render(&camera, &settings)?
         }
     };
     let r = &frame.report;
     eprintln!(
-        "{}: {} triangles, {}x{} x {} spp, order {} ({}), {} hit pixels, {} AO rays",
-        r.scene, r.triangles, r.width, r.height, r.spp, r.order, r.sort, r.hit_pixels, r.ao_rays
+        "{}: {} triangles, {}x{} x {} spp, order {} ({}), intersector {}, {} hit pixels, {} AO rays",
+        r.scene, r.triangles, r.width, r.height, r.spp, r.order, r.sort, r.intersector, r.hit_pixels, r.ao_rays
     );
     eprintln!(
         "reorder {:.1} ms, trace {:.1} ms ({:.2} AO Mrays/s), frame {:.1} ms; AO mean {:.4}, checksum {}",

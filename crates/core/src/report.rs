@@ -80,6 +80,8 @@ pub struct FrameReport {
     pub order: String,
     /// Sort algorithm name.
     pub sort: String,
+    /// Ray/triangle test of both trace passes (`watertight` or `mt`).
+    pub intersector: String,
     /// The key of `hash32` / `csd32` (`24+8` is the spec's; see
     /// `settings::SortKey`). Written for every order.
     #[serde(default)]

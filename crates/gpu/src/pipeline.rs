@@ -47,7 +47,7 @@ use crate::passes::keys::{Keys, RayAabb};
 use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
 use crate::passes::scan::ExclusiveScan;
-use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
+use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh, Grid3d};
 use rayorder_accel::Bvh;
 use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
@@ -55,7 +55,7 @@ use rayorder_core::light::{GpuLight, ShadeLitParams, ShadowParams, AMBIENT};
 use rayorder_core::plan::{PassPlan, PlanScene};
 use rayorder_core::report::{self, ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes};
 use rayorder_core::sampling::halton_table;
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
+use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm, SortKey};
 use rayorder_core::texture::srgb_decode_table;
 use rayorder_render::{gpu_lights, plan_scene, surface_triangles, texture_atlas, triangle_uvs, Frame};
 use rayorder_scene::Scene;
@@ -158,6 +158,7 @@ struct FrameBuffers {
     counters: wgpu::Buffer,
     width: u32,
     height: u32,
+    intersector: Intersector,
 }
 
 impl GpuRenderer {
@@ -232,6 +233,8 @@ impl GpuRenderer {
             k,
             warm_camera: scene.camera_or_framed(),
         };
+        // Uploads run outside a frame's error scopes: surface their errors.
+        ctx.check_errors("the scene upload")?;
         renderer.warm_up(&renderer.warm_camera)?;
         Ok(renderer)
     }
@@ -302,17 +305,58 @@ impl GpuRenderer {
     /// storage binding (the message names the buffer, its bytes and the
     /// limit); [`GpuError::Device`] for a validation or out-of-memory error
     /// raised by wgpu during the frame; [`GpuError::Map`] for a failed readback.
+    ///
+    /// Device faults end the frame with an error, never a hang or a
+    /// partial image (the caller writes files only from an `Ok` frame):
+    /// [`GpuError::DeviceLost`] when the device-lost callback fired (checked
+    /// before the frame, after every wait and at the end),
+    /// [`GpuError::OutOfMemory`] when wgpu's out-of-memory scope caught an
+    /// allocation, [`GpuError::Timeout`] when a wait passed the context's
+    /// timeout; [`GpuError::is_device_fault`] tells these apart. A frame
+    /// whose buffers would exceed the context's memory budget
+    /// ([`GpuContext::memory_budget`]) is refused with [`GpuError::Limits`]
+    /// before its buffers are made, with the bytes it needs and has.
     pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
         let device = &self.ctx.device;
+        // A poll runs pending callbacks, the device-lost one among them.
+        let _ = device.poll(wgpu::PollType::Poll);
+        self.ctx.check_lost("the start of a frame")?;
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = self.render_frame(camera, settings);
         let v = pollster::block_on(validation.pop());
         let o = pollster::block_on(oom.pop());
-        if let Some(e) = v.or(o) {
+        // A lost device explains every other error of the frame.
+        self.ctx.check_lost("a frame")?;
+        if let Some(e) = o {
+            return Err(GpuError::OutOfMemory { during: "a frame".into(), message: e.to_string() });
+        }
+        if let Some(e) = v {
             return Err(GpuError::Device { during: "a frame".into(), message: e.to_string() });
         }
         result
+    }
+
+    /// Refuses a frame stage whose buffers need more than the context's
+    /// memory budget, before they are made (`what` names the stage).
+    fn check_memory(&self, what: &str, parts: &[(&str, u64)]) -> Result<(), GpuError> {
+        let Some((budget, source)) = self.ctx.memory_budget() else { return Ok(()) };
+        let need: u64 = parts.iter().map(|p| p.1).sum::<u64>() + self.resident_bytes();
+        if need > budget {
+            let list: Vec<String> = parts.iter().map(|(n, b)| format!("{n} {b}")).collect();
+            return Err(GpuError::Limits(format!(
+                "frame too large for this device's memory: {what} needs {need} bytes ({}, plus {} bytes of scene \
+                 buffers), more than the {budget} bytes available ({source})",
+                list.join(", "),
+                self.resident_bytes()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Bytes of the scene's buffers (BVH, surface triangles, albedo).
+    fn resident_bytes(&self) -> u64 {
+        self.bvh.nodes().size() + self.bvh.triangles().size() + self.surface.size() + self.albedo.size()
     }
 
     fn render_frame(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
@@ -329,6 +373,9 @@ impl GpuRenderer {
             .map_err(|_| GpuError::Limits(format!("{width}x{height} pixels do not fit u32 pixel indices")))?;
         let start = Instant::now();
         let mut log = Log::default();
+        // Stage 1's buffers, per pixel: ray 32, hit 16, flag/offset 4,
+        // hit list 4, hit map 4, AO 4, RGB 12 (the allocations below).
+        self.check_memory("stage 1 (primary rays and hits)", &[("per-pixel buffers", pixels64 * 76)])?;
 
         // Stage 1: primary rays, closest hit, compaction.
         let rays = self.buffer("primary rays", pixels64, RAY_BYTES)?;
@@ -341,7 +388,16 @@ impl GpuRenderer {
         let total = storage(ctx, "hit count", 16);
         let mut timer = PassTimer::new(ctx);
         self.k.primary.record(ctx, &mut timer, &basis, &rays);
-        self.k.closest.record(ctx, &mut timer, self.bvh.nodes(), self.bvh.triangles(), &rays, pixels, &hits)?;
+        self.k.closest.record_with(
+            ctx,
+            &mut timer,
+            self.bvh.nodes(),
+            self.bvh.triangles(),
+            &rays,
+            pixels,
+            &hits,
+            settings.intersector,
+        )?;
         self.k.compact.record_flags(ctx, &mut timer, &hits, &offsets, pixels);
         self.k.scan.record(ctx, &mut timer, &offsets, &offsets, pixels, &total);
         self.k.compact.record_scatter(ctx, &mut timer, &hits, &offsets, &hit_pixels, &hit_of_pixel, pixels);
@@ -354,6 +410,28 @@ impl GpuRenderer {
         drop(offsets);
         // The plan once the hit pixels are known (spec section 6).
         let plan = PassPlan::build(settings, self.plan_scene, Some(hit_count as u64));
+
+        // Stage 2 and 3: what stays of stage 1 (hit map, AO, RGB: 20 B a
+        // pixel), the hit points, and the AO stage's largest buffers.
+        let slots64 = hit_count as u64 * spp as u64;
+        let batch64 = slots64.min(self.max_batch_rays as u64);
+        let sort_bytes = match settings.order {
+            // values, keys (one or six words), the sort's double buffers and
+            // the permutation; csd's blocks fit in the same.
+            Order::Hash192 => slots64 * (4 + 24 + 28 + 4),
+            Order::Hash32 | Order::Csd32 => slots64 * (4 + 4 + 8 + 4 + 12),
+            Order::Static1d | Order::Static3d => 0,
+        };
+        self.check_memory(
+            "the AO stage",
+            &[
+                ("per-pixel images", pixels64 * 20),
+                ("hit points", hit_count as u64 * (std::mem::size_of::<HitPoint>() as u64 + 4)),
+                ("hit albedo", hit_count as u64 * 16),
+                ("AO ray batch", batch64 * (RAY_BYTES + 4)),
+                ("sort buffers", sort_bytes),
+            ],
+        )?;
 
         // Stage 2: hit points, texture fetch.
         let points = self.buffer("hit points", hit_count as u64, std::mem::size_of::<HitPoint>() as u64)?;
@@ -398,6 +476,7 @@ impl GpuRenderer {
             counters,
             width,
             height,
+            intersector: settings.intersector,
         };
         let mut reorder_ms = ReorderTimes::default();
         if report::ao_skip_reason(spp, hit_count as u64).is_none() {
@@ -487,6 +566,7 @@ impl GpuRenderer {
             scramble: settings.scramble,
             order: settings.order.name().to_string(),
             sort: settings.sort.name().to_string(),
+            intersector: settings.intersector.name().to_string(),
             key: settings.key.name(),
             backend: "gpu".to_string(),
             adapter: Some(AdapterReport {
@@ -580,7 +660,7 @@ impl GpuRenderer {
             }
             self.k.shadow_rays.record(ctx, &mut timer, &params, &self.lights, &fb.points, &rays, &counter);
             let flags = batch_flags.as_ref().unwrap_or(occluded);
-            self.k.any_hit.record_linear(
+            self.k.any_hit.record_linear_with(
                 ctx,
                 &mut timer,
                 self.bvh.nodes(),
@@ -588,6 +668,7 @@ impl GpuRenderer {
                 &rays,
                 count,
                 flags,
+                fb.intersector,
             )?;
             if let Some(b) = &batch_flags {
                 timer.encoder().copy_buffer_to_buffer(b, 0, occluded, first as u64 * 4, count as u64 * 4);
@@ -610,7 +691,8 @@ impl GpuRenderer {
         count: u32,
     ) -> Result<(), GpuError> {
         let ctx = &self.ctx;
-        self.k.any_hit.record_linear(ctx, timer, self.bvh.nodes(), self.bvh.triangles(), rays, count, occluded)?;
+        let (nodes, tris) = (self.bvh.nodes(), self.bvh.triangles());
+        self.k.any_hit.record_linear_with(ctx, timer, nodes, tris, rays, count, occluded, fb.intersector)?;
         self.k.accumulate.record(ctx, timer, rays, occluded, &fb.visible, &fb.counters, count);
         Ok(())
     }
@@ -630,7 +712,8 @@ impl GpuRenderer {
             let count = hits * k_count;
             let mut timer = PassTimer::new(ctx);
             self.k.ray_gen.record_k_major(ctx, &mut timer, &fb.params, &fb.halton, &fb.points, &rays, k0, k_count);
-            self.k.any_hit.record_grid_3d(
+            let grid = Grid3d { width: fb.width, height: fb.height, hit_count: hits, k0, k_count };
+            self.k.any_hit.record_grid_3d_with(
                 ctx,
                 &mut timer,
                 self.bvh.nodes(),
@@ -638,11 +721,8 @@ impl GpuRenderer {
                 &fb.hit_of_pixel,
                 &rays,
                 &occluded,
-                fb.width,
-                fb.height,
-                hits,
-                k0,
-                k_count,
+                grid,
+                fb.intersector,
             )?;
             self.k.accumulate.record(ctx, &mut timer, &rays, &occluded, &fb.visible, &fb.counters, count);
             log.absorb(timer.finish()?, same);

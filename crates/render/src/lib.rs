@@ -292,7 +292,7 @@ impl<'a> Renderer<'a> {
         log.run("primary_rays", pixels as u64, || passes::primary_rays(&basis, &mut rays));
         let mut hits = vec![PrimaryHit::NONE; pixels];
         log.run("closest_hit", pixels as u64, || {
-            passes::closest_hit(self.bvh.nodes(), self.bvh.triangles(), &rays, &mut hits)
+            passes::closest_hit_with(self.bvh.nodes(), self.bvh.triangles(), &rays, &mut hits, settings.intersector)
         });
         let mut hit_of_pixel = vec![0u32; pixels];
         let mut hit_pixels = Vec::new();
@@ -346,7 +346,13 @@ impl<'a> Renderer<'a> {
             inspect(traced);
             let mut occluded = vec![0u32; slots];
             let (_, ms) = log.run("any_hit", ao_rays_cast, || {
-                passes::any_hit(self.bvh.nodes(), self.bvh.triangles(), traced, &mut occluded)
+                passes::any_hit_with(
+                    self.bvh.nodes(),
+                    self.bvh.triangles(),
+                    traced,
+                    &mut occluded,
+                    settings.intersector,
+                )
             });
             trace_ms = ms;
             log.run("ao_accumulate", slots as u64, || passes::ao_accumulate(traced, &occluded, &mut visible));
@@ -375,7 +381,13 @@ impl<'a> Renderer<'a> {
             });
             shadow_cast = shadow_rays.iter().filter(|r| r.is_cast()).count() as u64;
             log.run("shadow_any_hit", shadow_cast, || {
-                passes::any_hit(self.bvh.nodes(), self.bvh.triangles(), &shadow_rays, &mut shadow_occluded)
+                passes::any_hit_with(
+                    self.bvh.nodes(),
+                    self.bvh.triangles(),
+                    &shadow_rays,
+                    &mut shadow_occluded,
+                    settings.intersector,
+                )
             });
         }
 
@@ -435,6 +447,7 @@ impl<'a> Renderer<'a> {
             scramble: settings.scramble,
             order: settings.order.name().to_string(),
             sort: settings.sort.name().to_string(),
+            intersector: settings.intersector.name().to_string(),
             key: settings.key.name(),
             backend: "cpu".to_string(),
             adapter: None,
