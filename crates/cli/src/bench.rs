@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::charts::{self, Bars, Lines};
-use crate::studies::{self, KeyRow, SamplesStudy, WorkgroupPoint};
+use crate::studies::{self, EffectsRow, KeyRow, SamplesStudy, WorkgroupPoint};
 use crate::{Backend, CameraArgs};
 
 /// The scenes of the paper's Table 1 (stand-ins of Serpentine City, Fairy Forest, Armadillo).
@@ -188,6 +188,10 @@ struct BenchResults {
     /// What each time means.
     definitions: BTreeMap<&'static str, &'static str>,
     scenes: Vec<SceneResult>,
+    /// The effects study (lights, shadows, textures, `N = 0`): empty with
+    /// `--table-only`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    effects: Vec<EffectsRow>,
 }
 
 pub(crate) fn median(values: &[f64]) -> f64 {
@@ -335,7 +339,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
             frames_per_scene += studies::WORKGROUP_SIZES.len() as u64 * (runs as u64 + 1);
         }
     }
-    let bar = ProgressBar::with_draw_target(Some(frames_per_scene * scenes.len() as u64), ProgressDrawTarget::stderr());
+    let effects_frames = if studies { studies::effects_study_frames(runs) } else { 0 };
+    let bar = ProgressBar::with_draw_target(
+        Some(frames_per_scene * scenes.len() as u64 + effects_frames),
+        ProgressDrawTarget::stderr(),
+    );
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} frames  {msg}")
             .context("progress bar template")?
@@ -429,6 +437,23 @@ pub fn run(args: BenchArgs) -> Result<()> {
             samples,
         });
     }
+    // The effects study: once per bench, on built-in scenes.
+    let mut effects = Vec::new();
+    if studies {
+        bar.set_message("effects: building the renderers");
+        let lit_scene = rayorder_scene::open(studies::EFFECTS_SCENE)?;
+        let unlit_scene = rayorder_scene::open("builtin:corner")?;
+        let (lit, unlit) = match &ctx {
+            Some(ctx) => (
+                Backends::Gpu(Box::new(GpuRenderer::new(ctx, &lit_scene)?)),
+                Backends::Gpu(Box::new(GpuRenderer::new(ctx, &unlit_scene)?)),
+            ),
+            None => (Backends::Cpu(Renderer::new(&lit_scene)?), Backends::Cpu(Renderer::new(&unlit_scene)?)),
+        };
+        let (camera, unlit_camera) = (lit_scene.camera_or_framed(), unlit_scene.camera_or_framed());
+        effects = studies::effects_study(&lit, &unlit, &camera, &unlit_camera, &base_settings, runs, &bar)
+            .context("effects study")?;
+    }
     bar.finish_and_clear();
 
     let definitions = BTreeMap::from([
@@ -456,9 +481,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
         },
         definitions,
         scenes: results,
+        effects,
     };
     let table = table1(&bench);
-    let accuracy = accuracy_md(&bench);
+    let accuracy = accuracy_md(&bench) + &effects_md(&bench);
     output::write_bytes(&args.out.join("table1.md"), table.as_bytes())?;
     output::write_bytes(&args.out.join("results.json"), &serde_json::to_vec_pretty(&bench)?)?;
     output::write_bytes(&args.out.join("results.csv"), csv(&bench).as_bytes())?;
@@ -467,6 +493,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         output::write_bytes(&args.out.join("keys.csv"), keys_csv(&bench).as_bytes())?;
         output::write_bytes(&args.out.join("samples.csv"), samples_csv(&bench).as_bytes())?;
         output::write_bytes(&args.out.join("workgroups.csv"), workgroups_csv(&bench).as_bytes())?;
+        output::write_bytes(&args.out.join("effects.csv"), effects_csv(&bench).as_bytes())?;
     }
     let written = write_charts(&bench, &args.out)?;
     output::write_bytes(&args.out.join("summary.md"), summary_md(&bench).as_bytes())?;
@@ -476,7 +503,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     eprintln!(
         "wrote table1.md, results.json, results.csv{}, the charts ({}) and the scene images to {}",
-        if studies { ", accuracy.md, keys.csv, samples.csv, workgroups.csv, summary.md" } else { ", summary.md" },
+        if studies {
+            ", accuracy.md, keys.csv, samples.csv, workgroups.csv, effects.csv, summary.md"
+        } else {
+            ", summary.md"
+        },
         written.join(", "),
         args.out.display()
     );
@@ -818,6 +849,69 @@ fn accuracy_md(bench: &BenchResults) -> String {
             }
             s.push('\n');
         }
+    }
+    s
+}
+
+/// The effects study as a Markdown table (part of accuracy.md and stdout).
+fn effects_md(bench: &BenchResults) -> String {
+    let mut s = String::new();
+    if bench.effects.is_empty() {
+        return s;
+    }
+    let st = &bench.settings;
+    let _ = writeln!(
+        s,
+        "**Effects: a frame costs what its scene calls for** (built-in lit-room: 2 lights, textured; {} x {}, {} spp unless N = 0; median of {} runs; AO = ao_ray_gen + AO reorder + any_hit + ao_accumulate, shadows = every shadow_* pass)\n",
+        st.width, st.height, st.spp, st.runs
+    );
+    let _ = writeln!(s, "| frame | passes run | AO | shadows | of which shadow reorder | texture fetch | frame | shadow rays | texels | skipped |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+    // A phase that did not run shows as "none", not as a time.
+    let time = |ms: f64| if ms == 0.0 { "none".to_string() } else { fmt_ms(ms) };
+    for e in &bench.effects {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            e.frame,
+            e.passes_run,
+            time(e.ao_ms.median),
+            time(e.shadow_ms.median),
+            time(e.shadow_reorder_ms.median),
+            time(e.texture_ms.median),
+            fmt_ms(e.total_ms.median),
+            e.shadow_rays_cast,
+            e.texel_fetches,
+            e.skipped.join(", ")
+        );
+    }
+    s.push('\n');
+    s
+}
+
+fn effects_csv(bench: &BenchResults) -> String {
+    let mut s = String::from(
+        "frame,scene,spp,order,textures,passes_run,ao_ms,shadow_ms,shadow_reorder_ms,texture_ms,total_ms,shadow_rays_cast,texel_fetches,skipped\n",
+    );
+    for e in &bench.effects {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}",
+            csv_field(&e.frame),
+            e.scene,
+            e.spp,
+            e.order,
+            e.textures,
+            e.passes_run,
+            e.ao_ms.median,
+            e.shadow_ms.median,
+            e.shadow_reorder_ms.median,
+            e.texture_ms.median,
+            e.total_ms.median,
+            e.shadow_rays_cast,
+            e.texel_fetches,
+            csv_field(&e.skipped.join(" "))
+        );
     }
     s
 }

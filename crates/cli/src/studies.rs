@@ -265,6 +265,112 @@ pub fn samples_study_frames(runs: u32) -> u64 {
     1 + SAMPLE_COUNTS.len() as u64 * (runs as u64 + 1)
 }
 
+/// The built-in scene of the effects study: two lights, textured materials.
+pub const EFFECTS_SCENE: &str = "builtin:lit-room";
+
+/// One frame configuration of the effects study (issue 6: a frame costs
+/// only what its scene and settings call for).
+#[derive(Clone, Debug, Serialize)]
+pub struct EffectsRow {
+    /// What the frame renders, e.g. `lit-room, N = 0`.
+    pub frame: String,
+    /// The scene.
+    pub scene: String,
+    /// AO samples per pixel.
+    pub spp: u32,
+    /// The frame's order (its shadow rays follow it).
+    pub order: String,
+    /// Whether texturing was on.
+    pub textures: bool,
+    /// Passes that ran, and passes the plan skipped.
+    pub passes_run: usize,
+    /// The skipped passes' names.
+    pub skipped: Vec<String>,
+    /// AO stage: `ao_ray_gen`, the AO reordering, `any_hit`, `ao_accumulate`.
+    pub ao_ms: Samples,
+    /// Every `shadow_*` pass (generation, reordering, trace, scatter).
+    pub shadow_ms: Samples,
+    /// Of that, the shadow rays' reordering (`shadow_reorder_ms.total`).
+    pub shadow_reorder_ms: Samples,
+    /// `texture_fetch`.
+    pub texture_ms: Samples,
+    /// The whole frame.
+    pub total_ms: Samples,
+    /// Shadow rays traced, and texels read, in the first frame.
+    pub shadow_rays_cast: u64,
+    /// Texels read.
+    pub texel_fetches: u64,
+}
+
+/// The AO stage's time in a report: its passes and the AO reordering.
+fn ao_stage_ms(r: &FrameReport) -> f64 {
+    let passes = r
+        .passes
+        .iter()
+        .filter(|p| ["ao_ray_gen", "any_hit", "ao_accumulate"].contains(&p.name.as_str()))
+        .fold(0.0, |a, p| a + p.ms);
+    passes + r.reorder_ms.total
+}
+
+/// The frame configurations of the effects study, on the lit, textured
+/// built-in scene and the unlit `corner`: what each effect costs, and that
+/// what a frame does not call for costs nothing (no AO with `N = 0`, no
+/// shadow pass without lights, no texel without texturing).
+pub fn effects_study(
+    lit: &Backends<'_>,
+    unlit: &Backends<'_>,
+    camera: &Camera,
+    unlit_camera: &Camera,
+    base: &FrameSettings,
+    runs: u32,
+    bar: &ProgressBar,
+) -> Result<Vec<EffectsRow>> {
+    let spp = base.spp;
+    let s = |spp: u32, order: Order, textures: bool| FrameSettings { spp, order, textures, ..*base };
+    let configs = [
+        ("lit-room, N = 0 (lights only)", true, s(0, Order::Static1d, false)),
+        ("lit-room, static-1d", true, s(spp, Order::Static1d, false)),
+        ("lit-room, static-3d", true, s(spp, Order::Static3d, false)),
+        ("lit-room, hash32 (shadow rays sorted too)", true, s(spp, Order::Hash32, false)),
+        ("lit-room, static-1d, textures", true, s(spp, Order::Static1d, true)),
+        ("corner (no lights), static-1d, textures on", false, s(spp, Order::Static1d, true)),
+    ];
+    let mut rows = Vec::new();
+    for (frame, is_lit, settings) in configs {
+        bar.set_message(format!("effects: {frame}"));
+        let (renderer, cam, scene) = if is_lit { (lit, camera, "lit-room") } else { (unlit, unlit_camera, "corner") };
+        let (first, reports) = timed_frames(renderer, cam, &settings, runs, bar)?;
+        let r = &first.report;
+        // `fold` from +0: an empty f64 `sum` is -0.
+        let shadow =
+            |r: &FrameReport| r.passes.iter().filter(|p| p.name.starts_with("shadow_")).fold(0.0, |a, p| a + p.ms);
+        let texture =
+            |r: &FrameReport| r.passes.iter().filter(|p| p.name == "texture_fetch").fold(0.0, |a, p| a + p.ms);
+        rows.push(EffectsRow {
+            frame: frame.to_string(),
+            scene: scene.to_string(),
+            spp: settings.spp,
+            order: settings.order.name().to_string(),
+            textures: settings.textures,
+            passes_run: r.passes.len(),
+            skipped: r.skipped_passes.iter().map(|p| p.name.clone()).collect(),
+            ao_ms: samples(&reports, ao_stage_ms),
+            shadow_ms: samples(&reports, shadow),
+            shadow_reorder_ms: samples(&reports, |r| r.shadow_reorder_ms.total),
+            texture_ms: samples(&reports, texture),
+            total_ms: samples(&reports, |r| r.total_ms),
+            shadow_rays_cast: r.shadow_rays_cast,
+            texel_fetches: r.texel_fetches,
+        });
+    }
+    Ok(rows)
+}
+
+/// Frames the effects study renders (for the progress bar).
+pub fn effects_study_frames(runs: u32) -> u64 {
+    6 * (runs as u64 + 1)
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

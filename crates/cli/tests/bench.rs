@@ -53,8 +53,16 @@ fn median(cell: &Value, key: &str) -> f64 {
 fn check(backend: &str) {
     let dir = tempfile::tempdir().unwrap();
     let stdout = run_bench(backend, dir.path());
-    for file in ["table1.md", "accuracy.md", "results.json", "results.csv", "keys.csv", "samples.csv", "workgroups.csv"]
-    {
+    for file in [
+        "table1.md",
+        "accuracy.md",
+        "results.json",
+        "results.csv",
+        "keys.csv",
+        "samples.csv",
+        "workgroups.csv",
+        "effects.csv",
+    ] {
         assert!(dir.path().join(file).is_file(), "{file} missing");
     }
     let mut charts =
@@ -139,6 +147,24 @@ fn check(backend: &str) {
             assert!(sweep.is_null());
         }
     }
+    // Effects: what a frame does not call for costs nothing.
+    let effects = json["effects"].as_array().unwrap();
+    assert_eq!(effects.len(), 6);
+    for e in effects {
+        let ms = |k: &str| number(&e[k]["median"], k);
+        let frame = e["frame"].as_str().unwrap();
+        let skipped: Vec<&str> = e["skipped"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        assert_eq!(e["spp"] == 0, ms("ao_ms") == 0.0, "{frame}: AO time without AO");
+        assert_eq!(e["spp"] == 0, skipped.contains(&"any_hit"), "{frame}");
+        let lit = e["scene"] == "lit-room";
+        assert_eq!(lit, ms("shadow_ms") > 0.0, "{frame}: shadow time");
+        assert_eq!(lit, e["shadow_rays_cast"].as_u64().unwrap() > 0, "{frame}");
+        assert_eq!(e["order"] == "hash32", ms("shadow_reorder_ms") > 0.0, "{frame}: shadow reorder");
+        let fetched = e["texel_fetches"].as_u64().unwrap() > 0;
+        assert_eq!(fetched, lit && e["textures"] == true, "{frame}: texels");
+        assert_eq!(fetched, ms("texture_ms") > 0.0, "{frame}: texture time");
+    }
+    assert_eq!(std::fs::read_to_string(dir.path().join("effects.csv")).unwrap().lines().count(), 7);
     let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + SCENES.len() * CELLS.len());
 

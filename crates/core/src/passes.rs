@@ -298,6 +298,40 @@ pub fn shadow_rays(params: &ShadowParams, lights: &[GpuLight], points: &[HitPoin
     });
 }
 
+/// `shadow_rays` entry `gather`: `rays[i]` = the shadow ray of slot
+/// `perm[params.first + i]`, `i < rays.len()`, regenerated from the lights
+/// and hit points as [`shadow_rays`] makes it (so the same bits), for the
+/// dynamic orders (extension E2). Equal to [`crate::order::gather`] of the
+/// [`shadow_rays`] output.
+pub fn shadow_gather(
+    params: &ShadowParams,
+    lights: &[GpuLight],
+    points: &[HitPoint],
+    perm: &[u32],
+    rays: &mut [AoRay],
+) {
+    let first = params.first as usize;
+    rays.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+        for (i, ray) in chunk.iter_mut().enumerate() {
+            let slot = perm[first + c * CHUNK + i];
+            let (h, l) = params.split(slot);
+            *ray = shadow_ray(&lights[l as usize], &points[h as usize], slot);
+        }
+    });
+}
+
+/// `shadow_rays` entry `scatter`: the occlusion flag of each traced shadow
+/// ray back to its slot, `occluded[rays[i].hit] = flags[i]` (the rays of a
+/// dynamic order are traced sorted; shading reads the flags by slot).
+/// Slots are distinct, so the writes do not race.
+pub fn shadow_scatter(rays: &[AoRay], flags: &[u32], occluded: &mut [u32]) {
+    for (ray, &flag) in rays.iter().zip(flags) {
+        if let Some(o) = occluded.get_mut(ray.hit as usize) {
+            *o = flag;
+        }
+    }
+}
+
 /// `texture_fetch`: the albedo of every hit pixel `h < albedo.len()` (spec
 /// extension E4): the material's base colour times the bilinear sample of
 /// its base-colour texture at the hit's UV, or the base colour alone when

@@ -42,6 +42,19 @@ pub struct PassPlan {
     pub passes: Vec<PlannedPass>,
 }
 
+/// The order a frame traces its shadow rays in (the report's
+/// `shadow_order`): `none` without shadow rays, `pixel-major` for
+/// `static-1d`, `light-major` for `static-3d`, else the dynamic order and
+/// its sort, e.g. `hash32 (radix)`.
+pub fn shadow_order(settings: &FrameSettings, shadows_run: bool) -> String {
+    match settings.order {
+        _ if !shadows_run => "none".to_string(),
+        Order::Static1d => "pixel-major".to_string(),
+        Order::Static3d => "light-major".to_string(),
+        order => format!("{} ({})", order.name(), settings.sort.name()),
+    }
+}
+
 impl PassPlan {
     /// Plans a frame of `scene` with `settings`. `hit_pixels` is the number
     /// of hit pixels once known (`None` before the primary rays).
@@ -97,11 +110,31 @@ impl PassPlan {
         } else {
             None
         };
-        let layout = if settings.order == Order::Static3d { "light-major (static-3d)" } else { "pixel-major" };
+        let layout = match settings.order {
+            Order::Static3d => "light-major (static-3d)".to_string(),
+            Order::Static1d => "pixel-major".to_string(),
+            order => format!("pixel-major, traced in {order} order"),
+        };
         match shadow_reason {
             Some(r) => {
                 plan.skip("shadow_rays", r);
                 plan.skip("shadow_any_hit", r);
+            }
+            // The frame's order applies to shadow rays too: the static ones
+            // as the slot layout ("applicable to shadow rays", paper 3.1),
+            // the dynamic ones as a sort of the shadow rays by their own
+            // keys (extension E2).
+            None if settings.order.is_dynamic() => {
+                plan.run(
+                    "shadow_rays",
+                    &format!(
+                        "one shadow ray per light per hit pixel, {} lights, {layout} (extension E2)",
+                        scene.lights
+                    ),
+                );
+                plan.sorted("shadow_", "shadow ray", settings.order, settings.sort.name(), settings.key);
+                plan.run("shadow_any_hit", "any-hit traversal of the shadow rays (extension E2)");
+                plan.run("shadow_scatter", "occlusion flags back to their (hit pixel, light) slots");
             }
             None => {
                 plan.run(
@@ -154,26 +187,29 @@ impl PassPlan {
                 self.skip("keys", "order static-3d is a dispatch layout: no keys");
                 self.run("gather", "rays into the traced order");
             }
-            Order::Hash32 | Order::Hash192 => {
-                let keys = match (order, key) {
-                    (Order::Hash192, _) => "keys_hash192",
-                    (_, SortKey::Key64) => "keys_hash64",
-                    _ => "keys_hash32",
-                };
-                self.run("ray_aabb", "AABB of the AO ray origins (spec section 7)");
-                self.run(keys, "ray keys (spec section 7)");
-                self.run(&format!("sort_{sort}"), "stable sort of the keys (spec section 7)");
-                self.run("gather", "rays into the sorted order");
-            }
-            Order::Csd32 => {
-                self.run("ray_aabb", "AABB of the AO ray origins (spec section 7)");
-                self.run("keys_hash32", "32-bit ray keys (spec section 7)");
-                self.run("csd_compress", "run-length blocks of equal keys (paper 3.3)");
-                self.run(&format!("csd_sort_{sort}"), "sort of the blocks (paper 3.3)");
-                self.run("csd_decompress", "blocks back to rays (paper 3.3)");
-                self.run("gather", "rays into the sorted order");
-            }
+            Order::Hash32 | Order::Hash192 | Order::Csd32 => self.sorted("", "AO ray", order, sort, key),
         }
+    }
+
+    /// The passes of a dynamic `order` over a ray set whose pass names
+    /// start with `prefix` (`""` for the AO rays, `"shadow_"` for the
+    /// shadow rays).
+    fn sorted(&mut self, prefix: &str, rays: &str, order: Order, sort: &str, key: SortKey) {
+        let keys = match (order, key) {
+            (Order::Hash192, _) => "keys_hash192",
+            (Order::Hash32, SortKey::Key64) => "keys_hash64",
+            _ => "keys_hash32",
+        };
+        self.run(&format!("{prefix}ray_aabb"), &format!("AABB of the {rays} origins (spec section 7)"));
+        self.run(&format!("{prefix}{keys}"), &format!("{rays} keys (spec section 7)"));
+        if order == Order::Csd32 {
+            self.run(&format!("{prefix}csd_compress"), "run-length blocks of equal keys (paper 3.3)");
+            self.run(&format!("{prefix}csd_sort_{sort}"), "sort of the blocks (paper 3.3)");
+            self.run(&format!("{prefix}csd_decompress"), "blocks back to rays (paper 3.3)");
+        } else {
+            self.run(&format!("{prefix}sort_{sort}"), "stable sort of the keys (spec section 7)");
+        }
+        self.run(&format!("{prefix}gather"), &format!("{rays}s into the sorted order"));
     }
 
     fn run(&mut self, name: &str, reason: &str) {
@@ -255,6 +291,30 @@ mod tests {
                 assert_eq!(plan.runs(&format!("sort_{sort}")), matches!(order, Order::Hash32 | Order::Hash192));
                 assert_eq!(plan.runs("csd_compress"), order == Order::Csd32);
             }
+        }
+    }
+
+    #[test]
+    fn shadow_rays_follow_the_frame_order() {
+        let lit = PlanScene { lights: 2, gpu: true, ..Default::default() };
+        for order in Order::ALL {
+            let s = FrameSettings { order, ..Default::default() };
+            let plan = PassPlan::build(&s, lit, Some(10));
+            for name in ["shadow_ray_aabb", "shadow_gather", "shadow_scatter"] {
+                assert_eq!(plan.runs(name), order.is_dynamic(), "{order}: {name}");
+            }
+            assert_eq!(plan.runs("shadow_sort_radix"), matches!(order, Order::Hash32 | Order::Hash192), "{order}");
+            assert_eq!(plan.runs("shadow_csd_compress"), order == Order::Csd32, "{order}");
+            let expected = match order {
+                Order::Static1d => "pixel-major".to_string(),
+                Order::Static3d => "light-major".to_string(),
+                o => format!("{o} (radix)"),
+            };
+            assert_eq!(shadow_order(&s, true), expected);
+            assert_eq!(shadow_order(&s, false), "none");
+            // No lights: no shadow pass of any kind runs.
+            let unlit = PassPlan::build(&s, PlanScene { gpu: true, ..Default::default() }, Some(10));
+            assert!(!unlit.passes.iter().any(|p| p.run && p.name.starts_with("shadow_")), "{order}");
         }
     }
 }

@@ -131,6 +131,14 @@ pub struct FrameReport {
     /// get nothing from it, and count as shadowed).
     #[serde(default)]
     pub shadow_rays_cast: u64,
+    /// The order the shadow rays were traced in: `pixel-major`
+    /// (`static-1d`), `light-major` (`static-3d`), the dynamic order's name
+    /// (sorted by the shadow rays' own keys), or `none` without shadow rays.
+    #[serde(default)]
+    pub shadow_order: String,
+    /// Where the shadow rays' reordering time went (dynamic orders only).
+    #[serde(default)]
+    pub shadow_reorder_ms: ReorderTimes,
     /// Whether texturing was on (extension E4).
     #[serde(default)]
     pub textures: bool,

@@ -483,7 +483,9 @@ impl GpuRenderer {
             match settings.order {
                 Order::Static1d => self.trace_static_1d(&fb, &mut log)?,
                 Order::Static3d => self.trace_static_3d(&fb, &mut log)?,
-                order => self.trace_sorted(&fb, order, settings.sort, settings.key, &mut log, &mut reorder_ms)?,
+                order => {
+                    self.trace_sorted(&fb, RaySet::Ao, order, settings.sort, settings.key, &mut log, &mut reorder_ms)?
+                }
             }
         }
 
@@ -504,8 +506,12 @@ impl GpuRenderer {
             _pad: [0; 3],
         };
         let shadow_occluded = self.buffer("shadow occluded flags", shadow_slots, 4)?;
-        let shadow_cast =
-            if plan.runs("shadow_rays") { self.trace_shadows(&fb, &shadow, &shadow_occluded, &mut log)? } else { 0 };
+        let mut shadow_reorder_ms = ReorderTimes::default();
+        let shadow_cast = if plan.runs("shadow_rays") {
+            self.trace_shadows(&fb, &shadow, settings, &shadow_occluded, &mut log, &mut shadow_reorder_ms)?
+        } else {
+            0
+        };
 
         // Stage 4: shading and readback.
         let mut timer = PassTimer::new(ctx);
@@ -592,6 +598,8 @@ impl GpuRenderer {
             lights: light_count,
             shadow_rays: if plan.runs("shadow_rays") { shadow_slots } else { 0 },
             shadow_rays_cast: shadow_cast,
+            shadow_order: rayorder_core::plan::shadow_order(settings, plan.runs("shadow_rays")),
+            shadow_reorder_ms,
             textures: settings.textures,
             texel_fetches,
             plan: plan.passes,
@@ -634,16 +642,27 @@ impl GpuRenderer {
     /// The shadow rays of every hit pixel and light (docs/spec-extensions.md
     /// E2) in batches of at most one binding of rays: per batch
     /// `shadow_rays` -> `any_hit` (linear, reported as `shadow_any_hit`),
-    /// the flags landing in `occluded` at the batch's slots. Returns the
-    /// rays cast.
+    /// the flags landing in `occluded` at the batch's slots; the dynamic
+    /// orders sort the shadow rays by their own keys first
+    /// ([`GpuRenderer::trace_sorted`]). Returns the rays cast.
     fn trace_shadows(
         &self,
         fb: &FrameBuffers,
         shadow: &ShadowParams,
+        settings: &FrameSettings,
         occluded: &wgpu::Buffer,
         log: &mut Log,
+        times: &mut ReorderTimes,
     ) -> Result<u64, GpuError> {
         let ctx = &self.ctx;
+        if settings.order.is_dynamic() {
+            let counter = storage(ctx, "shadow ray counter", 16);
+            let set = RaySet::Shadow { shadow, occluded, counter: &counter };
+            self.trace_sorted(fb, set, settings.order, settings.sort, settings.key, log, times)?;
+            let cast = read_buffer::<u32>(ctx, &counter, 1)?[0] as u64;
+            log.set_items("shadow_any_hit", cast);
+            return Ok(cast);
+        }
         let slots = shadow.count;
         let batch = self.batch(slots);
         let rays = self.buffer("shadow ray batch", batch as u64, RAY_BYTES)?;
@@ -731,11 +750,15 @@ impl GpuRenderer {
         Ok(())
     }
 
-    /// `hash32`, `hash192`, `csd32`: keys of every slot, a whole-frame sort,
-    /// then per trace batch gather (regenerate), trace, accumulate.
+    /// `hash32`, `hash192`, `csd32`: keys of every slot of `set`, a
+    /// whole-frame sort, then per trace batch gather (regenerate), trace,
+    /// and accumulate (AO rays) or scatter the flags to their slots (shadow
+    /// rays). Pass names of the shadow set start with `shadow_`.
+    #[allow(clippy::too_many_arguments)]
     fn trace_sorted(
         &self,
         fb: &FrameBuffers,
+        set: RaySet<'_>,
         order: Order,
         sort: SortAlgorithm,
         key: SortKey,
@@ -743,10 +766,36 @@ impl GpuRenderer {
         times: &mut ReorderTimes,
     ) -> Result<(), GpuError> {
         let ctx = &self.ctx;
-        let slots = fb.params.hit_count * fb.params.spp;
+        let (slots, prefix) = match set {
+            RaySet::Ao => (fb.params.hit_count * fb.params.spp, ""),
+            RaySet::Shadow { shadow, .. } => (shadow.count, "shadow_"),
+        };
+        // Kernel labels under the set's pass names.
+        let rename = |l: &str| -> String {
+            match (set, l) {
+                (RaySet::Ao, "gather_rays") => "gather".into(),
+                (RaySet::Ao, _) => l.into(),
+                (RaySet::Shadow { .. }, _) if l.starts_with("shadow_") => l.into(),
+                (RaySet::Shadow { .. }, _) => format!("shadow_{l}"),
+            }
+        };
         let batch = self.batch(slots);
-        let rays = self.buffer("AO ray batch", batch as u64, RAY_BYTES)?;
+        let rays_label = if prefix.is_empty() { "AO ray batch" } else { "shadow ray batch" };
+        let rays = self.buffer(rays_label, batch as u64, RAY_BYTES)?;
         let single_batch = batch >= slots;
+        // Writes the rays of slots `first .. first + count` (slot order).
+        let generate = |timer: &mut PassTimer<'_>, first: u32, count: u32| match set {
+            RaySet::Ao => {
+                self.k.ray_gen.record_slots(ctx, timer, &fb.params, &fb.halton, &fb.points, &rays, first, count)
+            }
+            RaySet::Shadow { shadow, counter, .. } => {
+                if first == 0 {
+                    timer.encoder().clear_buffer(counter, 0, None);
+                }
+                let params = ShadowParams { first, count, ..*shadow };
+                self.k.shadow_rays.record(ctx, timer, &params, &self.lights, &fb.points, &rays, counter)
+            }
+        };
 
         // The ray AABB over every batch, then the one readback.
         let aabb = RayAabb::new_buffer(ctx);
@@ -754,9 +803,9 @@ impl GpuRenderer {
         while first < slots {
             let count = batch.min(slots - first);
             let mut timer = PassTimer::new(ctx);
-            self.k.ray_gen.record_slots(ctx, &mut timer, &fb.params, &fb.halton, &fb.points, &rays, first, count);
+            generate(&mut timer, first, count);
             self.k.aabb.record(ctx, &mut timer, &rays, count, &aabb)?;
-            log.absorb(timer.finish()?, same);
+            log.absorb(timer.finish()?, rename);
             first += count;
         }
         let key_params = RayAabb::read_params(ctx, &aabb)?;
@@ -771,18 +820,20 @@ impl GpuRenderer {
             (_, true) => "keys_hash64",
             _ => "keys_hash32",
         };
-        let values = self.buffer("sort values (slot ids)", slots as u64, 4)?;
+        let values = self.buffer(&format!("{prefix}sort values (slot ids)"), slots as u64, 4)?;
         let words: Vec<wgpu::Buffer> = if wide {
-            (0..6).map(|w| self.buffer(&format!("192-bit key word {w}"), slots as u64, 4)).collect::<Result<_, _>>()?
+            (0..6)
+                .map(|w| self.buffer(&format!("{prefix}192-bit key word {w}"), slots as u64, 4))
+                .collect::<Result<_, _>>()?
         } else {
-            vec![self.buffer("32-bit keys", slots as u64, 4)?]
+            vec![self.buffer(&format!("{prefix}32-bit keys"), slots as u64, 4)?]
         };
         let mut first = 0u32;
         while first < slots {
             let count = batch.min(slots - first);
             let mut timer = PassTimer::new(ctx);
             if !single_batch {
-                self.k.ray_gen.record_slots(ctx, &mut timer, &fb.params, &fb.halton, &fb.points, &rays, first, count);
+                generate(&mut timer, first, count);
             }
             if wide {
                 let w = [&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]];
@@ -795,7 +846,7 @@ impl GpuRenderer {
                 let keys = &words[0];
                 self.k.keys.record_split32(ctx, &mut timer, &key_params, key, &rays, count, first, keys, &values)?;
             }
-            log.absorb(timer.finish()?, same);
+            log.absorb(timer.finish()?, rename);
             first += count;
         }
 
@@ -814,15 +865,16 @@ impl GpuRenderer {
             _ => self.k.reorder.order_hash32(ctx, &mut timer, &words[0], &values, slots, sort)?,
         };
         let sort_entries = timer.finish()?;
-        let sort_name = format!("sort_{}", sort.name());
+        let sort_name = format!("{prefix}sort_{}", sort.name());
         match order {
             Order::Csd32 => {
                 let csd_sort = format!("csd_sort_{}", sort.name());
-                log.absorb(sort_entries, |l| csd_phase(l, &csd_sort));
-                for name in ["csd_compress", csd_sort.as_str(), "csd_decompress"] {
+                log.absorb(sort_entries, |l| format!("{prefix}{}", csd_phase(l, &csd_sort)));
+                let names = ["csd_compress", csd_sort.as_str(), "csd_decompress"].map(|n| format!("{prefix}{n}"));
+                for name in &names {
                     log.set_items(name, slots as u64);
                 }
-                let phases = [log.ms("csd_compress"), log.ms(&csd_sort), log.ms("csd_decompress")];
+                let phases = names.each_ref().map(|n| log.ms(n));
                 times.csd = Some(phases.iter().sum());
                 times.csd_phases = Some(phases);
             }
@@ -834,26 +886,50 @@ impl GpuRenderer {
         }
         drop(words);
         drop(values);
-        times.keys = Some(log.ms("ray_aabb") + log.ms(key_name));
+        times.keys = Some(log.ms(&format!("{prefix}ray_aabb")) + log.ms(&format!("{prefix}{key_name}")));
 
         // Trace batches in the sorted order.
-        let occluded = self.buffer("occluded flags", batch as u64, 4)?;
+        let flags = self.buffer(&format!("{prefix}occluded flags"), batch as u64, 4)?;
         let mut first = 0u32;
         while first < slots {
             let count = batch.min(slots - first);
             let mut timer = PassTimer::new(ctx);
-            self.k.gather.record(ctx, &mut timer, &fb.params, &fb.halton, &fb.points, &perm, &rays, first, count);
-            self.trace_batch(&mut timer, fb, &rays, &occluded, count)?;
-            log.absorb(timer.finish()?, |l| if l == "gather_rays" { "gather".into() } else { l.into() });
+            match set {
+                RaySet::Ao => {
+                    let (params, halton, points) = (&fb.params, &fb.halton, &fb.points);
+                    self.k.gather.record(ctx, &mut timer, params, halton, points, &perm, &rays, first, count);
+                    self.trace_batch(&mut timer, fb, &rays, &flags, count)?;
+                }
+                RaySet::Shadow { shadow, occluded, .. } => {
+                    let params = ShadowParams { first, count, ..*shadow };
+                    let (lights, points) = (&self.lights, &fb.points);
+                    self.k.shadow_rays.record_gather(ctx, &mut timer, &params, lights, points, &perm, &rays);
+                    let (nodes, tris) = (self.bvh.nodes(), self.bvh.triangles());
+                    let k = &self.k.any_hit;
+                    k.record_linear_with(ctx, &mut timer, nodes, tris, &rays, count, &flags, fb.intersector)?;
+                    self.k.shadow_rays.record_scatter(ctx, &mut timer, count, &rays, &flags, occluded);
+                }
+            }
+            log.absorb(timer.finish()?, rename);
             first += count;
         }
-        times.gather = Some(log.ms("gather"));
+        times.gather = Some(log.ms(&format!("{prefix}gather")));
         times.total = times.keys.unwrap_or(0.0)
             + times.sort.unwrap_or(0.0)
             + times.csd.unwrap_or(0.0)
             + times.gather.unwrap_or(0.0);
         Ok(())
     }
+}
+
+/// The rays a sorted trace orders (`GpuRenderer::trace_sorted`).
+#[derive(Clone, Copy)]
+enum RaySet<'a> {
+    /// The AO rays (slot `h * N + k`), accumulated into `visible`.
+    Ao,
+    /// The shadow rays (extension E2, pixel-major slots), their flags
+    /// scattered into `occluded` by slot; `counter[0]` counts the rays cast.
+    Shadow { shadow: &'a ShadowParams, occluded: &'a wgpu::Buffer, counter: &'a wgpu::Buffer },
 }
 
 /// The csd phase a label of `GpuReorder::order_csd32` belongs to

@@ -68,7 +68,7 @@ fn lit_textured_room_matches_the_cpu_renderer() {
     let cpu = Renderer::new(&scene).unwrap();
     let camera = scene.camera_or_framed();
     let mut first: Option<Frame> = None;
-    for order in [Order::Static1d, Order::Static3d, Order::Hash32, Order::Csd32] {
+    for order in [Order::Static1d, Order::Static3d, Order::Hash32, Order::Hash192, Order::Csd32] {
         for textures in [false, true] {
             let s = settings(order, textures);
             let g = gpu.render(&camera, &s).unwrap();
@@ -80,6 +80,12 @@ fn lit_textured_room_matches_the_cpu_renderer() {
                 assert!(passes.contains(&p), "{what}: {passes:?}");
             }
             assert!(!passes.contains(&"shade"), "{what}");
+            // Dynamic orders sort the shadow rays too, on both backends.
+            for p in ["shadow_ray_aabb", "shadow_gather", "shadow_scatter"] {
+                assert_eq!(passes.contains(&p), order.is_dynamic(), "{what}: {p} in {passes:?}");
+            }
+            assert_eq!(g.report.shadow_order, c.report.shadow_order, "{what}");
+            assert_eq!(g.report.shadow_reorder_ms.total > 0.0, order.is_dynamic(), "{what}");
             assert_eq!(passes.contains(&"texture_fetch"), textures, "{what}");
             assert_eq!(g.report.texel_fetches > 0, textures, "{what}");
             // The GPU plan: the same effects as the CPU's (the reorder
@@ -147,10 +153,18 @@ fn shadow_batches_give_the_same_image_as_one_batch() {
     let one = GpuRenderer::new(&ctx, &scene).unwrap();
     let small = GpuRenderer::new(&ctx, &scene).unwrap().with_max_batch_rays(1001);
     let camera = scene.camera_or_framed();
-    for order in [Order::Static1d, Order::Static3d] {
-        let s = FrameSettings { sort: SortAlgorithm::Radix, ..settings(order, true) };
+    let reference = one.render(&camera, &settings(Order::Static1d, true)).unwrap();
+    for (order, sort) in [
+        (Order::Static1d, SortAlgorithm::Radix),
+        (Order::Static3d, SortAlgorithm::Radix),
+        (Order::Hash32, SortAlgorithm::Radix),
+        (Order::Hash192, SortAlgorithm::Bitonic),
+        (Order::Csd32, SortAlgorithm::Radix),
+    ] {
+        let s = FrameSettings { sort, ..settings(order, true) };
         let a = one.render(&camera, &s).unwrap();
         let b = small.render(&camera, &s).unwrap();
+        assert_eq!(a.rgb, reference.rgb, "{order}: the order changes the time, not the image");
         assert!(a.report.shadow_rays > 4 * 1001, "needs several shadow batches");
         assert_eq!(a.rgb, b.rgb, "{order}");
         assert_eq!(a.report.shadow_rays_cast, b.report.shadow_rays_cast, "{order}");
@@ -225,6 +239,83 @@ fn shadow_rays_match_the_cpu_twin() {
         assert!(cast_differ * 1000 <= count as usize, "{what}: {cast_differ} rays cast differently");
         let cast = read_buffer::<u32>(&ctx, &counter, 1).unwrap()[0] as usize;
         assert_eq!(cast, gpu.iter().filter(|r| r.is_cast()).count(), "{what}: cast counter");
+    }
+}
+
+#[test]
+fn shadow_gather_and_scatter_match_the_cpu_twins() {
+    let Some(ctx) = test_context() else { return };
+    let pass = ShadowRays::new(&ctx).unwrap();
+    let lights: Vec<GpuLight> = [
+        Light::directional(glam::Vec3::new(1.0, -2.0, 0.5), 1.0, [1.0; 3]),
+        Light::point(glam::Vec3::new(0.5, 4.0, 0.0), 5.0, [1.0, 0.5, 0.2]),
+    ]
+    .iter()
+    .map(|l| l.to_gpu())
+    .collect();
+    // Sizes around the work group of 256, and a batch past the start.
+    for (hits, first, count) in
+        [(1u32, 0u32, 0u32), (1, 0, 1), (128, 0, 255), (128, 0, 256), (300, 0, 257), (300, 41, 500)]
+    {
+        let slots = hits * 2;
+        let pts = points(hits as usize, 7 + hits as u64);
+        // A seeded permutation of the slots (Fisher-Yates).
+        let mut perm: Vec<u32> = (0..slots).collect();
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64 ^ count as u64;
+        for i in (1..perm.len()).rev() {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            perm.swap(i, (seed >> 33) as usize % (i + 1));
+        }
+        let params = ShadowParams { hit_count: hits, light_count: 2, light_major: 0, first, count, _pad: [0; 3] };
+        let (lb, pb, permb) = (
+            storage_init(&ctx, "lights", &lights),
+            storage_init(&ctx, "points", &pts),
+            storage_init(&ctx, "perm", &perm),
+        );
+        let rays = storage(&ctx, "rays", count.max(1) as u64 * 32);
+        fill_noise(&ctx, &rays, count + 3);
+        let mut timer = PassTimer::new(&ctx);
+        pass.record_gather(&ctx, &mut timer, &params, &lb, &pb, &permb, &rays);
+        timer.finish().unwrap();
+        let gpu: Vec<AoRay> = read_buffer(&ctx, &rays, count as usize).unwrap();
+        let mut cpu = vec![AoRay::default(); count as usize];
+        rayorder_core::passes::shadow_gather(&params, &lights, &pts, &perm, &mut cpu);
+        let what = format!("gather of {count} from {first}");
+        let mut cast_differ = 0;
+        for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+            assert_eq!((g.hit, g.origin), (c.hit, c.origin), "{what}: ray {i} slot and origin (exact)");
+            if g.is_cast() != c.is_cast() {
+                cast_differ += 1;
+                continue;
+            }
+            assert!((g.dir() - c.dir()).length() < 1e-6, "{what}: ray {i} direction");
+            let rel = ((g.t_max - c.t_max) / c.t_max.max(1e-30)).abs();
+            assert!(g.t_max == c.t_max || rel < 1e-6, "{what}: ray {i} t_max {} vs {}", g.t_max, c.t_max);
+        }
+        assert!(cast_differ * 1000 <= count as usize, "{what}: {cast_differ} rays cast differently");
+
+        // Scatter the CPU rays' seeded flags into a noise-filled slot array.
+        let flags: Vec<u32> = (0..count).map(|i| (i.wrapping_mul(2654435761) >> 7) & 1).collect();
+        let (raysb, flagsb) =
+            (storage_init(&ctx, "rays", &at_least_one(&cpu)), storage_init(&ctx, "flags", &at_least_one(&flags)));
+        let occluded = storage(&ctx, "occluded", slots as u64 * 4);
+        fill_noise(&ctx, &occluded, slots + 11);
+        let mut expected: Vec<u32> = read_buffer(&ctx, &occluded, slots as usize).unwrap();
+        rayorder_core::passes::shadow_scatter(&cpu, &flags, &mut expected);
+        let mut timer = PassTimer::new(&ctx);
+        pass.record_scatter(&ctx, &mut timer, count, &raysb, &flagsb, &occluded);
+        timer.finish().unwrap();
+        let got: Vec<u32> = read_buffer(&ctx, &occluded, slots as usize).unwrap();
+        assert_eq!(got, expected, "scatter of {count}");
+    }
+}
+
+/// `v`, or one default element when empty (a binding cannot be empty).
+fn at_least_one<T: Clone + Default>(v: &[T]) -> Vec<T> {
+    if v.is_empty() {
+        vec![T::default()]
+    } else {
+        v.to_vec()
     }
 }
 

@@ -341,7 +341,7 @@ impl<'a> Renderer<'a> {
             log.run("ao_ray_gen", slots as u64, || passes::ao_ray_gen(&params, &halton, &points, &mut ao_rays));
             ao_rays_cast = ao_rays.iter().filter(|r| r.is_cast()).count() as u64;
             let ordered =
-                reorder::reorder(settings, &ao_rays, width, height, &hit_of_pixel, &mut log, &mut reorder_ms)?;
+                reorder::reorder(settings, "", &ao_rays, spp, width, height, &hit_of_pixel, &mut log, &mut reorder_ms)?;
             let traced = ordered.as_deref().unwrap_or(&ao_rays);
             inspect(traced);
             let mut occluded = vec![0u32; slots];
@@ -374,21 +374,42 @@ impl<'a> Renderer<'a> {
         };
         let mut shadow_occluded = vec![1u32; shadow_slots as usize];
         let mut shadow_cast = 0u64;
+        let mut shadow_reorder_ms = report::ReorderTimes::default();
         if plan.runs("shadow_rays") {
             let mut shadow_rays = vec![AoRay::default(); shadow_slots as usize];
             log.run("shadow_rays", shadow_slots, || {
                 passes::shadow_rays(&shadow, &self.effects.lights, &points, &mut shadow_rays)
             });
             shadow_cast = shadow_rays.iter().filter(|r| r.is_cast()).count() as u64;
-            log.run("shadow_any_hit", shadow_cast, || {
-                passes::any_hit_with(
-                    self.bvh.nodes(),
-                    self.bvh.triangles(),
+            // Dynamic orders sort the shadow rays by their own keys; the
+            // static ones are the slot layout itself (`ShadowParams`).
+            let sorted = if settings.order.is_dynamic() {
+                reorder::reorder(
+                    settings,
+                    "shadow_",
                     &shadow_rays,
-                    &mut shadow_occluded,
-                    settings.intersector,
-                )
+                    light_count,
+                    width,
+                    height,
+                    &hit_of_pixel,
+                    &mut log,
+                    &mut shadow_reorder_ms,
+                )?
+            } else {
+                None
+            };
+            let traced = sorted.as_deref().unwrap_or(&shadow_rays);
+            let mut flags = vec![1u32; traced.len()];
+            log.run("shadow_any_hit", shadow_cast, || {
+                passes::any_hit_with(self.bvh.nodes(), self.bvh.triangles(), traced, &mut flags, settings.intersector)
             });
+            if sorted.is_some() {
+                log.run("shadow_scatter", shadow_slots, || {
+                    passes::shadow_scatter(traced, &flags, &mut shadow_occluded)
+                });
+            } else {
+                shadow_occluded = flags;
+            }
         }
 
         let mut ao = vec![0f32; pixels];
@@ -469,6 +490,8 @@ impl<'a> Renderer<'a> {
             lights: light_count,
             shadow_rays: if plan.runs("shadow_rays") { shadow_slots } else { 0 },
             shadow_rays_cast: shadow_cast,
+            shadow_order: rayorder_core::plan::shadow_order(settings, plan.runs("shadow_rays")),
+            shadow_reorder_ms,
             textures: settings.textures,
             texel_fetches,
             plan: plan.passes,

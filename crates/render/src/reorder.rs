@@ -6,15 +6,19 @@ use crate::PassLog;
 use rayorder_core::layout::AoRay;
 use rayorder_core::order::{gather, order_rays_keyed, OrderError};
 use rayorder_core::report::ReorderTimes;
-use rayorder_core::settings::{FrameSettings, Order};
+use rayorder_core::settings::{FrameSettings, Order, SortKey};
 
 /// Orders `rays` (slot order `h * N + k`) as `settings.order` says and
 /// returns them gathered into that order, or `None` for `static-1d`,
-/// whose order is the slot order itself. Records the phases in `log` and
-/// `times`.
+/// whose order is the slot order itself. Records the phases in `log`
+/// (pass names prefixed with `prefix`: `""` for the AO rays, `"shadow_"`
+/// for the shadow rays, whose `N` is the light count) and `times`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn reorder(
     settings: &FrameSettings,
+    prefix: &str,
     rays: &[AoRay],
+    spp: u32,
     width: u32,
     height: u32,
     hit_of_pixel: &[u32],
@@ -27,16 +31,20 @@ pub(crate) fn reorder(
     if order == Order::Static1d {
         return Ok(None);
     }
-    let ordered =
-        order_rays_keyed(order, settings.sort, settings.key, rays, width, height, settings.spp, hit_of_pixel)?;
+    let ordered = order_rays_keyed(order, settings.sort, settings.key, rays, width, height, spp, hit_of_pixel)?;
     let t = ordered.timings;
+    let pass = |name: &str, ms: f64, items: u64| pass(&format!("{prefix}{name}"), ms, items);
     match order {
         Order::Static3d => {
             log.passes.push(pass("static_3d_order", t.total_ms, n));
             times.sort = Some(t.total_ms);
         }
         Order::Hash32 | Order::Hash192 => {
-            let key_pass = if order == Order::Hash32 { "keys_hash32" } else { "keys_hash192" };
+            let key_pass = match (order, settings.key) {
+                (Order::Hash192, _) => "keys_hash192",
+                (_, SortKey::Key64) => "keys_hash64",
+                _ => "keys_hash32",
+            };
             log.passes.push(pass("ray_aabb", t.aabb_ms, n));
             log.passes.push(pass(key_pass, t.keys_ms, n));
             log.passes.push(pass(&format!("sort_{}", settings.sort.name()), t.sort_ms, n));
@@ -56,7 +64,7 @@ pub(crate) fn reorder(
         Order::Static1d => {}
     }
     let mut out = vec![AoRay::default(); rays.len()];
-    let (_, gather_ms) = log.run("gather", n, || gather(rays, &ordered.perm, &mut out));
+    let (_, gather_ms) = log.run(&format!("{prefix}gather"), n, || gather(rays, &ordered.perm, &mut out));
     times.gather = Some(gather_ms);
     times.total = t.total_ms + gather_ms;
     Ok(Some(out))

@@ -66,10 +66,16 @@ fn two_lights_cast_exactly_two_shadow_rays_per_hit_pixel() {
 fn shadow_ray_layout_does_not_change_the_image() {
     let scene = rayorder_scene::builtin::build("lit-room").unwrap();
     let base = render(&scene, &small());
-    for order in [Order::Static3d, Order::Hash32, Order::Csd32] {
+    for order in [Order::Static3d, Order::Hash32, Order::Hash192, Order::Csd32] {
         let f = render(&scene, &FrameSettings { order, ..small() });
         assert_eq!(f.rgb, base.rgb, "{order}");
         assert_eq!(f.report.shadow_rays_cast, base.report.shadow_rays_cast, "{order}");
+        // Dynamic orders sort the shadow rays by their own keys.
+        for pass in ["shadow_ray_aabb", "shadow_gather", "shadow_scatter"] {
+            assert_eq!(ran(&f, pass), order.is_dynamic(), "{order}: {pass}");
+        }
+        let sorted = f.report.passes.iter().find(|p| p.name == "shadow_gather");
+        assert!(sorted.is_none_or(|p| p.items == f.report.shadow_rays), "{order}");
     }
 }
 

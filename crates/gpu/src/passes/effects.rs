@@ -18,14 +18,61 @@ fn groups(items: u64) -> u32 {
 
 /// `shadow_rays.wgsl`: the shadow rays of one batch of slots. CPU twin:
 /// [`rayorder_core::passes::shadow_rays`].
+/// Its entries `gather` and `scatter` serve the dynamic orders, which trace
+/// the shadow rays sorted by their own keys.
 pub struct ShadowRays {
     kernel: Kernel,
+    gather: Kernel,
+    scatter: Kernel,
 }
 
 impl ShadowRays {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(ShadowRays { kernel: Kernel::new(ctx, "shadow_rays.wgsl", "main")? })
+        Ok(ShadowRays {
+            kernel: Kernel::new(ctx, "shadow_rays.wgsl", "main")?,
+            gather: Kernel::new(ctx, "shadow_rays.wgsl", "gather")?,
+            scatter: Kernel::new(ctx, "shadow_rays.wgsl", "scatter")?,
+        })
+    }
+
+    /// Records `rays[i]` = the shadow ray of slot `perm[params.first + i]`,
+    /// `i < params.count` (entry `gather`; timer label `shadow_gather`).
+    /// CPU twin: [`rayorder_core::passes::shadow_gather`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_gather(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        params: &ShadowParams,
+        lights: &wgpu::Buffer,
+        points: &wgpu::Buffer,
+        perm: &wgpu::Buffer,
+        rays: &wgpu::Buffer,
+    ) {
+        let p = uniform(ctx, "shadow params", params);
+        let bind = self.gather.bind_at(ctx, &[(0, &p), (1, lights), (2, points), (3, rays), (5, perm)]);
+        let items = params.count as u64;
+        timer.pass("shadow_gather", items, |pass| self.gather.dispatch(pass, &bind, groups(items)));
+    }
+
+    /// Records `occluded[rays[i].hit] = flags[i]`, `i < count` (entry
+    /// `scatter`; timer label `shadow_scatter`). CPU twin:
+    /// [`rayorder_core::passes::shadow_scatter`].
+    pub fn record_scatter(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        count: u32,
+        rays: &wgpu::Buffer,
+        flags: &wgpu::Buffer,
+        occluded: &wgpu::Buffer,
+    ) {
+        let params = ShadowParams { count, ..ShadowParams::default() };
+        let p = uniform(ctx, "shadow params", &params);
+        let bind = self.scatter.bind_at(ctx, &[(0, &p), (3, rays), (6, flags), (7, occluded)]);
+        let items = count as u64;
+        timer.pass("shadow_scatter", items, |pass| self.scatter.dispatch(pass, &bind, groups(items)));
     }
 
     /// Records `rays[i]` = the shadow ray of slot `params.first + i`,
