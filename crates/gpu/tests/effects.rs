@@ -430,9 +430,21 @@ fn real_textured_scenes_lit_match_the_cpu_renderer() {
         let gpu = GpuRenderer::new(&ctx, &scene).unwrap();
         let cpu = Renderer::new(&scene).unwrap();
         let camera = scene.camera_or_framed();
-        let s = settings(Order::Static1d, true);
-        let (g, c) = (gpu.render(&camera, &s).unwrap(), cpu.render(&camera, &s).unwrap());
-        assert_close_to_cpu(&g, &c, file);
-        assert!(g.report.texel_fetches > 0, "{file}");
+        let mut first: Option<Frame> = None;
+        for order in [Order::Static1d, Order::Hash32] {
+            let s = settings(order, true);
+            let (g, c) = (gpu.render(&camera, &s).unwrap(), cpu.render(&camera, &s).unwrap());
+            assert_close_to_cpu(&g, &c, &format!("{file} {order}"));
+            assert!(g.report.texel_fetches > 0, "{file}");
+            eprintln!(
+                "{file} {order}: {} hit pixels, {} shadow rays cast, {} texels, shadow order {}",
+                g.report.hit_pixels, g.report.shadow_rays_cast, g.report.texel_fetches, g.report.shadow_order
+            );
+            // The shadow rays' order changes the time, not the image.
+            match &first {
+                None => first = Some(g),
+                Some(f) => assert_eq!(f.rgb, g.rgb, "{file}: {order} colours differ from static-1d"),
+            }
+        }
     }
 }
