@@ -494,6 +494,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         output::write_bytes(&args.out.join("samples.csv"), samples_csv(&bench).as_bytes())?;
         output::write_bytes(&args.out.join("workgroups.csv"), workgroups_csv(&bench).as_bytes())?;
         output::write_bytes(&args.out.join("effects.csv"), effects_csv(&bench).as_bytes())?;
+        output::write_bytes(&args.out.join("effects.md"), effects_md(&bench).as_bytes())?;
     }
     let written = write_charts(&bench, &args.out)?;
     output::write_bytes(&args.out.join("summary.md"), summary_md(&bench).as_bytes())?;

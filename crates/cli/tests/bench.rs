@@ -62,6 +62,7 @@ fn check(backend: &str) {
         "samples.csv",
         "workgroups.csv",
         "effects.csv",
+        "effects.md",
     ] {
         assert!(dir.path().join(file).is_file(), "{file} missing");
     }
