@@ -30,10 +30,10 @@ use crate::{Backend, CameraArgs};
 /// The scenes of the paper's Table 1 (stand-ins of Serpentine City, Fairy Forest, Armadillo).
 const DEFAULT_SCENES: [&str; 3] = ["builtin:city", "builtin:forest", "builtin:armadillo"];
 /// `--quick`: image side, samples per pixel and timed runs.
-const QUICK: (u32, u32, u32) = (192, 4, 3);
+const QUICK: (u32, u32, u32) = (128, 4, 3);
 /// Image side of the samples study (its 1024-spp reference costs 1024 rays
 /// per pixel): full run and `--quick`.
-const SAMPLES_SIDE: (u32, u32) = (256, 64);
+const SAMPLES_SIDE: (u32, u32) = (256, 32);
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -57,7 +57,8 @@ pub struct BenchArgs {
     /// Cranley-Patterson rotation of the Halton points per pixel.
     #[arg(long)]
     scramble: bool,
-    /// A small benchmark: 192 x 192, 4 spp, 3 runs, samples study at 64 x 64 (explicit flags still win).
+    /// A small benchmark: 128 x 128, 4 spp, 3 timed runs for Table 1 and one for the studies, samples study at
+    /// 32 x 32 (explicit flags still win; about 35 s on lavapipe here).
     #[arg(long)]
     quick: bool,
     /// Camera for every scene (default: each scene's own camera or framing).
@@ -176,6 +177,9 @@ struct BenchSettings {
     spp: u32,
     scramble: bool,
     runs: u32,
+    /// Timed runs of the studies (figure 3, key precision, samples,
+    /// effects): `runs`, or 1 with `--quick` unless `--runs` is given.
+    study_runs: u32,
     warm_up_runs: u32,
     backend: String,
     quick: bool,
@@ -188,6 +192,9 @@ struct BenchResults {
     /// What each time means.
     definitions: BTreeMap<&'static str, &'static str>,
     scenes: Vec<SceneResult>,
+    /// Wall time of each phase of this bench run, seconds, summed over the
+    /// scenes: where the run's own time went.
+    phase_s: BTreeMap<&'static str, f64>,
     /// The effects study (lights, shadows, textures, `N = 0`): empty with
     /// `--table-only`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -299,6 +306,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if runs == 0 {
         bail!("--runs must be at least 1");
     }
+    // `--quick` times the studies once each (after the warm-up): they are
+    // a preview there, and Table 1 keeps its medians.
+    let study_runs = if args.quick && args.runs.is_none() { 1 } else { runs };
     let scenes: Vec<String> = if args.scenes.is_empty() {
         DEFAULT_SCENES.iter().map(|s| s.to_string()).collect()
     } else {
@@ -334,12 +344,12 @@ pub fn run(args: BenchArgs) -> Result<()> {
     lanes.extend(studies::MODEL_LANES.iter().filter(|l| !lanes.contains(l)).collect::<Vec<_>>());
     let mut frames_per_scene = cells.len() as u64 * (runs as u64 + 1);
     if studies {
-        frames_per_scene += studies::key_study_frames(runs) + studies::samples_study_frames(runs);
+        frames_per_scene += studies::key_study_frames(study_runs) + studies::samples_study_frames(study_runs);
         if ctx.is_some() {
-            frames_per_scene += studies::WORKGROUP_SIZES.len() as u64 * (runs as u64 + 1);
+            frames_per_scene += studies::WORKGROUP_SIZES.len() as u64 * (study_runs as u64 + 1);
         }
     }
-    let effects_frames = if studies { studies::effects_study_frames(runs) } else { 0 };
+    let effects_frames = if studies { studies::effects_study_frames(study_runs) } else { 0 };
     let bar = ProgressBar::with_draw_target(
         Some(frames_per_scene * scenes.len() as u64 + effects_frames),
         ProgressDrawTarget::stderr(),
@@ -350,6 +360,13 @@ pub fn run(args: BenchArgs) -> Result<()> {
             .progress_chars("=> "),
     );
 
+    let mut phase_s: BTreeMap<&'static str, f64> = BTreeMap::new();
+    let mut clock = Instant::now();
+    // Adds the time since the last call to `phase`.
+    let mut lap = |phase: &'static str| {
+        *phase_s.entry(phase).or_default() += clock.elapsed().as_secs_f64();
+        clock = Instant::now();
+    };
     let mut results = Vec::new();
     for (spec, label) in scenes.iter().zip(&labels) {
         bar.set_message(format!("{label}: loading"));
@@ -370,6 +387,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             None => Backends::Cpu(Renderer::new(&scene)?),
         };
         let renderer_build_ms = started.elapsed().as_secs_f64() * 1e3;
+        lap("scenes, renderers, images");
 
         let mut cell_results = Vec::new();
         let mut first_frame: Option<Frame> = None;
@@ -403,19 +421,23 @@ pub fn run(args: BenchArgs) -> Result<()> {
             cell_results.push(summarize(*cell, &reports));
         }
         let frame = first_frame.context("no frame rendered")?;
+        lap("table 1");
         let (mut workgroup_sweep, mut keys, mut samples) = (None, Vec::new(), None);
         if studies {
-            workgroup_sweep = studies::workgroup_sweep(&mut renderer, &camera, &base_settings, runs, &bar)
+            workgroup_sweep = studies::workgroup_sweep(&mut renderer, &camera, &base_settings, study_runs, &bar)
                 .with_context(|| format!("{spec}: figure 3"))?;
+            lap("figure 3");
             bar.set_message(format!("{label}: CPU twin for the lockstep statistics"));
             let cpu = Renderer::new(&scene)?;
             let checksum = frame.report.ao_checksum.clone();
-            keys = studies::key_study(&renderer, &cpu, &camera, &base_settings, runs, &lanes, &checksum, &bar)
+            keys = studies::key_study(&renderer, &cpu, &camera, &base_settings, study_runs, &lanes, &checksum, &bar)
                 .with_context(|| format!("{spec}: key precision"))?;
+            lap("key precision");
             samples = Some(
-                studies::samples_study(&renderer, &camera, &base_settings, samples_side, runs, &bar)
+                studies::samples_study(&renderer, &camera, &base_settings, samples_side, study_runs, &bar)
                     .with_context(|| format!("{spec}: samples"))?,
             );
+            lap("samples");
         }
         let ao_image = format!("{label}-ao.exr");
         let png_image = format!("{label}.png");
@@ -451,8 +473,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
             None => (Backends::Cpu(Renderer::new(&lit_scene)?), Backends::Cpu(Renderer::new(&unlit_scene)?)),
         };
         let (camera, unlit_camera) = (lit_scene.camera_or_framed(), unlit_scene.camera_or_framed());
-        effects = studies::effects_study(&lit, &unlit, &camera, &unlit_camera, &base_settings, runs, &bar)
+        effects = studies::effects_study(&lit, &unlit, &camera, &unlit_camera, &base_settings, study_runs, &bar)
             .context("effects study")?;
+        lap("effects");
     }
     bar.finish_and_clear();
 
@@ -472,6 +495,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             spp,
             scramble: args.scramble,
             runs,
+            study_runs,
             warm_up_runs: 1,
             backend: match args.backend {
                 Backend::Gpu => "gpu".into(),
@@ -481,6 +505,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         },
         definitions,
         scenes: results,
+        phase_s,
         effects,
     };
     let table = table1(&bench);
@@ -790,13 +815,13 @@ fn accuracy_md(bench: &BenchResults) -> String {
         if !sc.keys.is_empty() {
             let _ = writeln!(
                 s,
-                "**Key precision, {}** ({} x {}, {} spp{}, radix sort, median of {} runs; lockstep model: subgroups of {} lanes)\n",
+                "**Key precision, {}** ({} x {}, {} spp{}, radix sort, {}; lockstep model: subgroups of {} lanes)\n",
                 sc.label,
                 st.width,
                 st.height,
                 st.spp,
                 if st.scramble { ", scrambled" } else { "" },
-                st.runs,
+                timed_runs(st.study_runs),
                 sc.lanes.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(" / ")
             );
             let lane_cols: String =
@@ -826,14 +851,14 @@ fn accuracy_md(bench: &BenchResults) -> String {
         if let Some(sm) = &sc.samples {
             let _ = writeln!(
                 s,
-                "**Samples against error, {}** ({} x {}, scrambled, {}; RMSE over all pixels to a {}-spp reference that took {}; median of {} runs)\n",
+                "**Samples against error, {}** ({} x {}, scrambled, {}; RMSE over all pixels to a {}-spp reference that took {}; {})\n",
                 sc.label,
                 sm.width,
                 sm.height,
                 sm.order,
                 sm.reference_spp,
                 fmt_ms(sm.reference_total_ms),
-                st.runs
+                timed_runs(st.study_runs)
             );
             let _ = writeln!(s, "| spp | RMSE | frame | trace | AO rays |");
             let _ = writeln!(s, "|---:|---:|---:|---:|---:|");
@@ -854,6 +879,15 @@ fn accuracy_md(bench: &BenchResults) -> String {
     s
 }
 
+/// `median of K runs`, or `one timed run` (the studies under `--quick`).
+fn timed_runs(runs: u32) -> String {
+    if runs == 1 {
+        "one timed run".to_string()
+    } else {
+        format!("median of {runs} runs")
+    }
+}
+
 /// The effects study as a Markdown table (part of accuracy.md and stdout).
 fn effects_md(bench: &BenchResults) -> String {
     let mut s = String::new();
@@ -863,8 +897,11 @@ fn effects_md(bench: &BenchResults) -> String {
     let st = &bench.settings;
     let _ = writeln!(
         s,
-        "**Effects: a frame costs what its scene calls for** (built-in lit-room: 2 lights, textured; {} x {}, {} spp unless N = 0; median of {} runs; AO = ao_ray_gen + AO reorder + any_hit + ao_accumulate, shadows = every shadow_* pass)\n",
-        st.width, st.height, st.spp, st.runs
+        "**Effects: a frame costs what its scene calls for** (built-in lit-room: 2 lights, textured; {} x {}, {} spp unless N = 0; {}; AO = ao_ray_gen + AO reorder + any_hit + ao_accumulate, shadows = every shadow_* pass)\n",
+        st.width,
+        st.height,
+        st.spp,
+        timed_runs(st.study_runs)
     );
     let _ = writeln!(s, "| frame | passes run | AO | shadows | of which shadow reorder | texture fetch | frame | shadow rays | texels | skipped |");
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");

@@ -148,6 +148,11 @@ fn check(backend: &str) {
             assert!(sweep.is_null());
         }
     }
+    // Where the run's own time went, and the studies' run count.
+    for phase in ["table 1", "figure 3", "key precision", "samples", "effects"] {
+        assert!(number(&json["phase_s"][phase], phase) >= 0.0);
+    }
+    assert_eq!(json["settings"]["study_runs"], 1);
     // Effects: what a frame does not call for costs nothing.
     let effects = json["effects"].as_array().unwrap();
     assert_eq!(effects.len(), 6);
