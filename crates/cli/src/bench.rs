@@ -530,7 +530,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     eprintln!(
         "wrote table1.md, results.json, results.csv{}, the charts ({}) and the scene images to {}",
         if studies {
-            ", accuracy.md, keys.csv, samples.csv, workgroups.csv, effects.csv, summary.md"
+            ", accuracy.md, keys.csv, samples.csv, workgroups.csv, effects.md, effects.csv, summary.md"
         } else {
             ", summary.md"
         },
