@@ -31,7 +31,7 @@ use rayorder::core::passes;
 use rayorder::core::rle::rle_compress;
 use rayorder::core::sampling::halton_table;
 use rayorder::core::scan::{exclusive_scan, par_exclusive_scan};
-use rayorder::core::settings::SortAlgorithm;
+use rayorder::core::settings::{Intersector, SortAlgorithm};
 use rayorder::core::sort::{
     bitonic_sort_pairs32, par_radix_sort_pairs192, par_radix_sort_pairs32, radix_sort_pairs192, radix_sort_pairs32,
 };
@@ -644,7 +644,16 @@ fn bench_trace(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
                     sum_iters(iters, || {
                         gpu_time(ctx, |t| {
                             for (rays, count) in batches {
-                                pass.record(ctx, t, bvh.nodes(), bvh.triangles(), rays, *count, hits)?;
+                                pass.record(
+                                    ctx,
+                                    t,
+                                    bvh.nodes(),
+                                    bvh.triangles(),
+                                    rays,
+                                    *count,
+                                    hits,
+                                    Intersector::default(),
+                                )?;
                             }
                             Ok(())
                         })
@@ -678,7 +687,8 @@ fn bench_trace(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
                     sum_iters(iters, || {
                         gpu_time(ctx, |t| {
                             for (rays, count) in batches {
-                                pass.record_linear(ctx, t, bvh.nodes(), bvh.triangles(), rays, *count, occluded)?;
+                                let wt = Intersector::default();
+                                pass.record_linear(ctx, t, bvh.nodes(), bvh.triangles(), rays, *count, occluded, wt)?;
                             }
                             Ok(())
                         })

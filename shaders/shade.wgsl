@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/ratio.wgsl
 // Shading (spec sections 4, 5). CPU twin: `rayorder_core::passes::shade`.
 //
 // Per pixel p: background (hit_of_pixel[p] == 0xffffffff): ao = 1, colour =
@@ -30,40 +30,6 @@ struct Shade {
 @group(0) @binding(5) var<storage, read> hit_of_pixel: array<u32>;
 @group(0) @binding(6) var<storage, read_write> ao_image: array<f32>;
 @group(0) @binding(7) var<storage, read_write> rgb: array<f32>;
-
-// num / den correctly rounded to f32 (ties to even), for num <= den < 2^31.
-fn ratio(num: u32, den: u32) -> f32 {
-    if (num == 0u) {
-        return 0.0;
-    }
-    if (num >= den) {
-        return 1.0;
-    }
-    // Normalise: r in [den, 2 den), value = 2^-e * r / den.
-    var r = num;
-    var e = 0u;
-    while (r < den) {
-        r = r << 1u;
-        e = e + 1u;
-    }
-    // 24 quotient bits.
-    var q = 0u;
-    for (var i = 0u; i < 24u; i = i + 1u) {
-        q = q << 1u;
-        if (r >= den) {
-            q = q | 1u;
-            r = r - den;
-        }
-        r = r << 1u;
-    }
-    // r = 2 * remainder: round to nearest, ties to even.
-    if (r > den || (r == den && (q & 1u) == 1u)) {
-        q = q + 1u;
-    }
-    // q * 2^(-e - 23); e <= 31, so the power of two is a normal f32.
-    let scale = bitcast<f32>((127u - e - 23u) << 23u);
-    return f32(q) * scale;
-}
 
 @compute @workgroup_size(256)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,

@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/lights.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/lights.wgsl shared/ratio.wgsl
 // Shading with lights or textures (docs/spec-extensions.md E3). CPU twin:
 // `rayorder_core::passes::shade_lit`. Runs instead of shade.wgsl when the
 // scene declares lights or texture_fetch ran; shade.wgsl is the spec's
@@ -36,37 +36,6 @@ const INV_PI: f32 = 0.318309886183790671538;
 @group(0) @binding(9) var<storage, read> hit_of_pixel: array<u32>;
 @group(0) @binding(10) var<storage, read_write> ao_image: array<f32>;
 @group(0) @binding(11) var<storage, read_write> rgb: array<f32>;
-
-// num / den correctly rounded to f32 (ties to even), for num <= den < 2^31:
-// the same function as shade.wgsl's (bit-identical to the CPU's division).
-fn ratio(num: u32, den: u32) -> f32 {
-    if (num == 0u) {
-        return 0.0;
-    }
-    if (num >= den) {
-        return 1.0;
-    }
-    var r = num;
-    var e = 0u;
-    while (r < den) {
-        r = r << 1u;
-        e = e + 1u;
-    }
-    var q = 0u;
-    for (var i = 0u; i < 24u; i = i + 1u) {
-        q = q << 1u;
-        if (r >= den) {
-            q = q | 1u;
-            r = r - den;
-        }
-        r = r << 1u;
-    }
-    if (r > den || (r == den && (q & 1u) == 1u)) {
-        q = q + 1u;
-    }
-    let scale = bitcast<f32>((127u - e - 23u) << 23u);
-    return f32(q) * scale;
-}
 
 @compute @workgroup_size(256)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,

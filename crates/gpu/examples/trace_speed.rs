@@ -23,7 +23,7 @@ use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::order::{gather, order_rays};
 use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
-use rayorder_core::settings::{Order, SortAlgorithm};
+use rayorder_core::settings::{Intersector, Order, SortAlgorithm};
 use rayorder_gpu::kernel::{storage, storage_init, PassTimer};
 use rayorder_gpu::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use rayorder_gpu::{GpuContext, GpuError};
@@ -66,7 +66,8 @@ fn time_any_hit(ctx: &GpuContext, pass: &AnyHit, bvh: &GpuBvh, b: &Batches) -> R
         let cpu0 = cpu_ms();
         for (rays, count) in &b.rays {
             let mut timer = PassTimer::new(ctx);
-            pass.record_linear(ctx, &mut timer, bvh.nodes(), bvh.triangles(), rays, *count, &b.occluded)?;
+            let wt = Intersector::default();
+            pass.record_linear(ctx, &mut timer, bvh.nodes(), bvh.triangles(), rays, *count, &b.occluded, wt)?;
             total += timer.finish()?.iter().map(|p| p.1).sum::<f64>();
         }
         // Repetition 0 is the warm-up (JIT compilation of the pipeline).
@@ -146,6 +147,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 &prim_buf,
                 pixels as u32,
                 &hits_buf,
+                Intersector::default(),
             )?;
             let ms = timer.finish()?[0].1;
             if rep > 0 {

@@ -388,7 +388,7 @@ impl GpuRenderer {
         let total = storage(ctx, "hit count", 16);
         let mut timer = PassTimer::new(ctx);
         self.k.primary.record(ctx, &mut timer, &basis, &rays);
-        self.k.closest.record_with(
+        self.k.closest.record(
             ctx,
             &mut timer,
             self.bvh.nodes(),
@@ -679,7 +679,7 @@ impl GpuRenderer {
             }
             self.k.shadow_rays.record(ctx, &mut timer, &params, &self.lights, &fb.points, &rays, &counter);
             let flags = batch_flags.as_ref().unwrap_or(occluded);
-            self.k.any_hit.record_linear_with(
+            self.k.any_hit.record_linear(
                 ctx,
                 &mut timer,
                 self.bvh.nodes(),
@@ -711,7 +711,7 @@ impl GpuRenderer {
     ) -> Result<(), GpuError> {
         let ctx = &self.ctx;
         let (nodes, tris) = (self.bvh.nodes(), self.bvh.triangles());
-        self.k.any_hit.record_linear_with(ctx, timer, nodes, tris, rays, count, occluded, fb.intersector)?;
+        self.k.any_hit.record_linear(ctx, timer, nodes, tris, rays, count, occluded, fb.intersector)?;
         self.k.accumulate.record(ctx, timer, rays, occluded, &fb.visible, &fb.counters, count);
         Ok(())
     }
@@ -732,7 +732,7 @@ impl GpuRenderer {
             let mut timer = PassTimer::new(ctx);
             self.k.ray_gen.record_k_major(ctx, &mut timer, &fb.params, &fb.halton, &fb.points, &rays, k0, k_count);
             let grid = Grid3d { width: fb.width, height: fb.height, hit_count: hits, k0, k_count };
-            self.k.any_hit.record_grid_3d_with(
+            self.k.any_hit.record_grid_3d(
                 ctx,
                 &mut timer,
                 self.bvh.nodes(),
@@ -906,7 +906,7 @@ impl GpuRenderer {
                     self.k.shadow_rays.record_gather(ctx, &mut timer, &params, lights, points, &perm, &rays);
                     let (nodes, tris) = (self.bvh.nodes(), self.bvh.triangles());
                     let k = &self.k.any_hit;
-                    k.record_linear_with(ctx, &mut timer, nodes, tris, &rays, count, &flags, fb.intersector)?;
+                    k.record_linear(ctx, &mut timer, nodes, tris, &rays, count, &flags, fb.intersector)?;
                     self.k.shadow_rays.record_scatter(ctx, &mut timer, count, &rays, &flags, occluded);
                 }
             }

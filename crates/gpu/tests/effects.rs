@@ -193,6 +193,26 @@ fn points(n: usize, seed: u64) -> Vec<HitPoint> {
         .collect()
 }
 
+/// GPU shadow rays against their CPU twin's: slot and origin exact (an
+/// integer offset), direction within 1e-6, `t_max` within 1e-6 relative,
+/// and at most 0.1% of rays cast on one side only (a grazing light).
+fn assert_shadow_rays_close(gpu: &[AoRay], cpu: &[AoRay], what: &str) {
+    assert_eq!(gpu.len(), cpu.len(), "{what}: ray count");
+    let mut cast_differ = 0;
+    for (i, (g, c)) in gpu.iter().zip(cpu).enumerate() {
+        assert_eq!(g.hit, c.hit, "{what}: ray {i} slot");
+        assert_eq!(g.origin, c.origin, "{what}: ray {i} origin (integer offset, exact)");
+        if g.is_cast() != c.is_cast() {
+            cast_differ += 1;
+            continue;
+        }
+        assert!((g.dir() - c.dir()).length() < 1e-6, "{what}: ray {i} direction");
+        let rel = ((g.t_max - c.t_max) / c.t_max.max(1e-30)).abs();
+        assert!(g.t_max == c.t_max || rel < 1e-6, "{what}: ray {i} t_max {} vs {}", g.t_max, c.t_max);
+    }
+    assert!(cast_differ * 1000 <= cpu.len(), "{what}: {cast_differ} rays cast differently");
+}
+
 #[test]
 fn shadow_rays_match_the_cpu_twin() {
     let Some(ctx) = test_context() else { return };
@@ -224,19 +244,7 @@ fn shadow_rays_match_the_cpu_twin() {
         let mut cpu = vec![AoRay::default(); count as usize];
         rayorder_core::passes::shadow_rays(&params, &lights, &pts, &mut cpu);
         let what = format!("{hits} hits, light_major {light_major}, first {first}");
-        let mut cast_differ = 0;
-        for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
-            assert_eq!(g.hit, c.hit, "{what}: ray {i} slot");
-            assert_eq!(g.origin, c.origin, "{what}: ray {i} origin (integer offset, exact)");
-            if g.is_cast() != c.is_cast() {
-                cast_differ += 1;
-                continue;
-            }
-            assert!((g.dir() - c.dir()).length() < 1e-6, "{what}: ray {i} direction");
-            let rel = ((g.t_max - c.t_max) / c.t_max.max(1e-30)).abs();
-            assert!(g.t_max == c.t_max || rel < 1e-6, "{what}: ray {i} t_max {} vs {}", g.t_max, c.t_max);
-        }
-        assert!(cast_differ * 1000 <= count as usize, "{what}: {cast_differ} rays cast differently");
+        assert_shadow_rays_close(&gpu, &cpu, &what);
         let cast = read_buffer::<u32>(&ctx, &counter, 1).unwrap()[0] as usize;
         assert_eq!(cast, gpu.iter().filter(|r| r.is_cast()).count(), "{what}: cast counter");
     }
@@ -280,19 +288,7 @@ fn shadow_gather_and_scatter_match_the_cpu_twins() {
         let gpu: Vec<AoRay> = read_buffer(&ctx, &rays, count as usize).unwrap();
         let mut cpu = vec![AoRay::default(); count as usize];
         rayorder_core::passes::shadow_gather(&params, &lights, &pts, &perm, &mut cpu);
-        let what = format!("gather of {count} from {first}");
-        let mut cast_differ = 0;
-        for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
-            assert_eq!((g.hit, g.origin), (c.hit, c.origin), "{what}: ray {i} slot and origin (exact)");
-            if g.is_cast() != c.is_cast() {
-                cast_differ += 1;
-                continue;
-            }
-            assert!((g.dir() - c.dir()).length() < 1e-6, "{what}: ray {i} direction");
-            let rel = ((g.t_max - c.t_max) / c.t_max.max(1e-30)).abs();
-            assert!(g.t_max == c.t_max || rel < 1e-6, "{what}: ray {i} t_max {} vs {}", g.t_max, c.t_max);
-        }
-        assert!(cast_differ * 1000 <= count as usize, "{what}: {cast_differ} rays cast differently");
+        assert_shadow_rays_close(&gpu, &cpu, &format!("gather of {count} from {first}"));
 
         // Scatter the CPU rays' seeded flags into a noise-filled slot array.
         let flags: Vec<u32> = (0..count).map(|i| (i.wrapping_mul(2654435761) >> 7) & 1).collect();

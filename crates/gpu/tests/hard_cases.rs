@@ -43,8 +43,8 @@ fn gpu_trace(ctx: &GpuContext, bvh: &GpuBvh, rays: &[AoRay], intersector: Inters
     fill_noise(ctx, &hits, 3);
     fill_noise(ctx, &occluded, 4);
     let mut timer = PassTimer::new(ctx);
-    closest.record_with(ctx, &mut timer, bvh.nodes(), bvh.triangles(), &ray_buf, n, &hits, intersector).unwrap();
-    any.record_linear_with(ctx, &mut timer, bvh.nodes(), bvh.triangles(), &ray_buf, n, &occluded, intersector).unwrap();
+    closest.record(ctx, &mut timer, bvh.nodes(), bvh.triangles(), &ray_buf, n, &hits, intersector).unwrap();
+    any.record_linear(ctx, &mut timer, bvh.nodes(), bvh.triangles(), &ray_buf, n, &occluded, intersector).unwrap();
     timer.finish().unwrap();
     (read_buffer(ctx, &hits, rays.len()).unwrap(), read_buffer(ctx, &occluded, rays.len()).unwrap())
 }

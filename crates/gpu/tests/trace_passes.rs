@@ -12,9 +12,10 @@ use rayorder_accel::Bvh;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
+use rayorder_core::settings::Intersector;
 use rayorder_gpu::context::{test_context, GpuContext};
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
-use rayorder_gpu::passes::trace::{AnyHit, ClosestHit, GpuBvh};
+use rayorder_gpu::passes::trace::{AnyHit, ClosestHit, GpuBvh, Grid3d};
 use rayorder_scene::Scene;
 
 /// Ray batch sizes around the work group (128), and a large batch.
@@ -146,7 +147,8 @@ fn gpu_closest(ctx: &GpuContext, pass: &ClosestHit, s: &Setup, rays: &[AoRay], s
     let hits = storage(ctx, "hits", (rays.len() * std::mem::size_of::<PrimaryHit>()) as u64);
     fill_noise(ctx, &hits, seed);
     let mut timer = PassTimer::new(ctx);
-    pass.record(ctx, &mut timer, s.gpu_bvh.nodes(), s.gpu_bvh.triangles(), &ray_buf, rays.len() as u32, &hits).unwrap();
+    let (nodes, tris) = (s.gpu_bvh.nodes(), s.gpu_bvh.triangles());
+    pass.record(ctx, &mut timer, nodes, tris, &ray_buf, rays.len() as u32, &hits, Intersector::default()).unwrap();
     let times = timer.finish().unwrap();
     assert_eq!(times[0].0, "closest_hit");
     read_buffer(ctx, &hits, rays.len()).unwrap()
@@ -165,6 +167,7 @@ fn gpu_any_linear(ctx: &GpuContext, pass: &AnyHit, s: &Setup, rays: &[AoRay], se
         &ray_buf,
         rays.len() as u32,
         &occluded,
+        Intersector::default(),
     )
     .unwrap();
     let times = timer.finish().unwrap();
@@ -334,6 +337,7 @@ fn any_hit_counted_matches_any_hit_counted() {
             n as u32,
             &occluded,
             &visits,
+            Intersector::default(),
         )
         .unwrap();
         timer.finish().unwrap();
@@ -390,11 +394,14 @@ fn grid_3d_matches_linear() {
                 &map,
                 &ray_buf,
                 &occluded,
-                frame.width,
-                frame.height,
-                frame.hit_count,
-                k0 as u32,
-                k_count as u32,
+                Grid3d {
+                    width: frame.width,
+                    height: frame.height,
+                    hit_count: frame.hit_count,
+                    k0: k0 as u32,
+                    k_count: k_count as u32,
+                },
+                Intersector::default(),
             )
             .unwrap();
             let times = timer.finish().unwrap();
@@ -437,9 +444,10 @@ fn undersized_buffers_are_rejected() {
     let out = storage(&ctx, "out", 16 * 10);
     let mut timer = PassTimer::new(&ctx);
     let closest = ClosestHit::new(&ctx).unwrap();
-    assert!(closest.record(&ctx, &mut timer, s.gpu_bvh.nodes(), s.gpu_bvh.triangles(), &rays, 11, &out).is_err());
+    let (nodes, tris, wt) = (s.gpu_bvh.nodes(), s.gpu_bvh.triangles(), Intersector::default());
+    assert!(closest.record(&ctx, &mut timer, nodes, tris, &rays, 11, &out, wt).is_err());
     let any = AnyHit::new(&ctx).unwrap();
-    assert!(any.record_linear(&ctx, &mut timer, s.gpu_bvh.nodes(), s.gpu_bvh.triangles(), &rays, 41, &out).is_err());
+    assert!(any.record_linear(&ctx, &mut timer, nodes, tris, &rays, 41, &out, wt).is_err());
     timer.finish().unwrap();
     assert_eq!(s.gpu_bvh.node_count(), s.bvh.nodes().len());
     assert_eq!(s.gpu_bvh.triangle_count(), s.bvh.triangles().len());

@@ -141,7 +141,7 @@ fn check_len(what: &str, buffer: &wgpu::Buffer, count: u64, size: usize) -> Resu
     Ok(())
 }
 
-/// The `static-3d` grid of one [`AnyHit::record_grid_3d_with`] batch.
+/// The `static-3d` grid of one [`AnyHit::record_grid_3d`] batch.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Grid3d {
     /// Image width.
@@ -174,9 +174,10 @@ impl ClosestHit {
     /// `hits[i]` = the closest hit of `rays[i]` ([`AoRay`]s; their
     /// `t_max` is ignored, the interval is `(0, inf)`) as a
     /// [`PrimaryHit`] with the triangle's original index, or
-    /// [`PrimaryHit::NONE`]. `nodes` and `tris` are a [`GpuBvh`]'s buffers.
-    /// Fails when `rays` or `hits` is smaller than `count` records. Uses
-    /// the default [`Intersector`] (watertight).
+    /// [`PrimaryHit::NONE`], with `intersector` (twin:
+    /// [`rayorder_core::passes::closest_hit_with`]). `nodes` and `tris` are
+    /// a [`GpuBvh`]'s buffers. Fails when `rays` or `hits` is smaller than
+    /// `count` records.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -187,42 +188,46 @@ impl ClosestHit {
         rays: &wgpu::Buffer,
         count: u32,
         hits: &wgpu::Buffer,
-    ) -> Result<(), GpuError> {
-        self.record_with(ctx, timer, nodes, tris, rays, count, hits, Intersector::default())
-    }
-
-    /// [`ClosestHit::record`] with the given [`Intersector`] (twin:
-    /// [`rayorder_core::passes::closest_hit_with`]).
-    #[allow(clippy::too_many_arguments)]
-    pub fn record_with(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        nodes: &wgpu::Buffer,
-        tris: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
-        count: u32,
-        hits: &wgpu::Buffer,
         intersector: Intersector,
     ) -> Result<(), GpuError> {
-        check_len("closest_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("closest_hit: hits", hits, count as u64, std::mem::size_of::<PrimaryHit>())?;
-        if count == 0 {
-            // Nothing to trace (and an empty ray buffer may be too small to bind).
-            timer.pass("closest_hit", 0, |_| {});
-            return Ok(());
-        }
-        let params = uniform(
-            ctx,
-            "closest_hit params",
-            &TraceParams { count, intersector: intersector.shader_id(), ..Default::default() },
-        );
-        let bind = self.kernel.bind(ctx, &[nodes, tris, &params, rays, hits]);
-        timer.pass("closest_hit", count as u64, |pass| {
-            self.kernel.dispatch(pass, &bind, count.div_ceil(Self::WORKGROUP))
-        });
-        Ok(())
+        let pass = ("closest_hit", &self.kernel, Self::WORKGROUP);
+        record_1d(ctx, timer, pass, nodes, tris, rays, &[hits], count, intersector)
     }
+}
+
+/// Records a 1-D trace dispatch of `count` rays (`closest_hit` and
+/// `any_hit`'s `linear` entries): bindings `nodes, tris, params, rays`, then
+/// `outputs`. Checks the ray buffer (the caller checks its outputs);
+/// `count = 0` records an empty timer entry (an empty ray buffer may be
+/// too small to bind).
+#[allow(clippy::too_many_arguments)]
+fn record_1d(
+    ctx: &GpuContext,
+    timer: &mut PassTimer<'_>,
+    (label, kernel, workgroup): (&str, &Kernel, u32),
+    nodes: &wgpu::Buffer,
+    tris: &wgpu::Buffer,
+    rays: &wgpu::Buffer,
+    outputs: &[&wgpu::Buffer],
+    count: u32,
+    intersector: Intersector,
+) -> Result<(), GpuError> {
+    check_len(&format!("{label}: rays"), rays, count as u64, std::mem::size_of::<AoRay>())?;
+    if count == 0 {
+        timer.pass(label, 0, |_| {});
+        return Ok(());
+    }
+    let params = uniform(
+        ctx,
+        &format!("{label} params"),
+        &TraceParams { count, intersector: intersector.shader_id(), ..Default::default() },
+    );
+    let mut bound = vec![nodes, tris, &params, rays];
+    bound.extend_from_slice(outputs);
+    let bind = kernel.bind(ctx, &bound);
+    timer.pass(label, count as u64, |pass| kernel.dispatch(pass, &bind, count.div_ceil(workgroup)));
+    Ok(())
 }
 
 /// The compiled `any_hit` pass (`shaders/any_hit.wgsl`): AO visibility,
@@ -272,9 +277,9 @@ impl AnyHit {
 
     /// Records `linear` (timer label `"any_hit"`; the `static-1d` dispatch
     /// when `rays` are in slot order): `occluded[i]` (a `u32`, 1 =
-    /// occluded) for `rays[i]`, `i < count`. Fails when `rays` or
-    /// `occluded` is smaller than `count` records. Uses the default
-    /// [`Intersector`] (watertight).
+    /// occluded) for `rays[i]`, `i < count`, with `intersector` (twin:
+    /// [`rayorder_core::passes::any_hit_with`]). Fails when `rays` or
+    /// `occluded` is smaller than `count` records.
     #[allow(clippy::too_many_arguments)]
     pub fn record_linear(
         &self,
@@ -285,46 +290,17 @@ impl AnyHit {
         rays: &wgpu::Buffer,
         count: u32,
         occluded: &wgpu::Buffer,
-    ) -> Result<(), GpuError> {
-        self.record_linear_with(ctx, timer, nodes, tris, rays, count, occluded, Intersector::default())
-    }
-
-    /// [`AnyHit::record_linear`] with the given [`Intersector`] (twin:
-    /// [`rayorder_core::passes::any_hit_with`]).
-    #[allow(clippy::too_many_arguments)]
-    pub fn record_linear_with(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        nodes: &wgpu::Buffer,
-        tris: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
-        count: u32,
-        occluded: &wgpu::Buffer,
         intersector: Intersector,
     ) -> Result<(), GpuError> {
-        check_len("any_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
-        if count == 0 {
-            // Nothing to trace (and an empty ray buffer may be too small to bind).
-            timer.pass("any_hit", 0, |_| {});
-            return Ok(());
-        }
-        let params = uniform(
-            ctx,
-            "any_hit params",
-            &TraceParams { count, intersector: intersector.shader_id(), ..Default::default() },
-        );
-        let bind = self.linear.bind(ctx, &[nodes, tris, &params, rays, occluded]);
-        timer.pass("any_hit", count as u64, |pass| self.linear.dispatch(pass, &bind, count.div_ceil(self.workgroup)));
-        Ok(())
+        let pass = ("any_hit", &self.linear, self.workgroup);
+        record_1d(ctx, timer, pass, nodes, tris, rays, &[occluded], count, intersector)
     }
 
     /// [`AnyHit::record_linear`] that also writes `node_visits[i]`, the
     /// nodes fetched for `rays[i]` (0 for a ray not traced), exactly as
     /// [`rayorder_core::bvh::any_hit_counted`] counts them (paper section
     /// 4: the traversal work a ray order saves). Timer label `"any_hit"`.
-    /// Uses the default [`Intersector`] (watertight).
     #[allow(clippy::too_many_arguments)]
     pub fn record_linear_counted(
         &self,
@@ -336,85 +312,25 @@ impl AnyHit {
         count: u32,
         occluded: &wgpu::Buffer,
         node_visits: &wgpu::Buffer,
-    ) -> Result<(), GpuError> {
-        self.record_linear_counted_with(
-            ctx,
-            timer,
-            nodes,
-            tris,
-            rays,
-            count,
-            occluded,
-            node_visits,
-            Intersector::default(),
-        )
-    }
-
-    /// [`AnyHit::record_linear_counted`] with the given [`Intersector`].
-    #[allow(clippy::too_many_arguments)]
-    pub fn record_linear_counted_with(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        nodes: &wgpu::Buffer,
-        tris: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
-        count: u32,
-        occluded: &wgpu::Buffer,
-        node_visits: &wgpu::Buffer,
         intersector: Intersector,
     ) -> Result<(), GpuError> {
-        check_len("any_hit: rays", rays, count as u64, std::mem::size_of::<AoRay>())?;
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
         check_len("any_hit: node_visits", node_visits, count as u64, 4)?;
-        if count == 0 {
-            // Nothing to trace (and an empty ray buffer may be too small to bind).
-            timer.pass("any_hit", 0, |_| {});
-            return Ok(());
-        }
-        let params = uniform(
-            ctx,
-            "any_hit params",
-            &TraceParams { count, intersector: intersector.shader_id(), ..Default::default() },
-        );
-        let bind = self.counted.bind(ctx, &[nodes, tris, &params, rays, occluded, node_visits]);
-        timer.pass("any_hit", count as u64, |pass| self.counted.dispatch(pass, &bind, count.div_ceil(self.workgroup)));
-        Ok(())
+        let pass = ("any_hit", &self.counted, self.workgroup);
+        record_1d(ctx, timer, pass, nodes, tris, rays, &[occluded, node_visits], count, intersector)
     }
 
     /// Records `grid_3d` (timer label `"any_hit"`), the paper's
     /// `static-3d` dispatch (spec section 7): work groups of 8 x 16 x 1
     /// over `(x, y, k_local)`, `x < width`, `y < height`, `k_local <
-    /// k_count`, for a batch holding samples `k0 .. k0 + k_count`. Thread
-    /// `(x, y, k_local)` reads `h = hit_of_pixel[y * width + x]`
+    /// k_count`, for a batch holding samples `k0 .. k0 + k_count` (`grid`).
+    /// Thread `(x, y, k_local)` reads `h = hit_of_pixel[y * width + x]`
     /// (`u32::MAX`: background, nothing to do) and writes
     /// `occluded[k_local * hit_count + h]` for `rays[k_local * hit_count + h]`.
     /// Slots of background pixels are not written. Fails when a buffer is
     /// too small or the grid exceeds 65,535 work groups in a dimension.
-    /// Uses the default [`Intersector`] (watertight).
     #[allow(clippy::too_many_arguments)]
     pub fn record_grid_3d(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        nodes: &wgpu::Buffer,
-        tris: &wgpu::Buffer,
-        hit_of_pixel: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
-        occluded: &wgpu::Buffer,
-        width: u32,
-        height: u32,
-        hit_count: u32,
-        k0: u32,
-        k_count: u32,
-    ) -> Result<(), GpuError> {
-        let grid = Grid3d { width, height, hit_count, k0, k_count };
-        self.record_grid_3d_with(ctx, timer, nodes, tris, hit_of_pixel, rays, occluded, grid, Intersector::default())
-    }
-
-    /// [`AnyHit::record_grid_3d`] with the given [`Intersector`].
-    #[allow(clippy::too_many_arguments)]
-    pub fn record_grid_3d_with(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
