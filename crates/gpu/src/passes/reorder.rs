@@ -70,11 +70,7 @@ impl GpuReorder {
         n: u32,
         sort: SortAlgorithm,
     ) -> Result<wgpu::Buffer, GpuError> {
-        match sort {
-            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, words, values, n, &SPEC192_WORDS)?,
-            SortAlgorithm::Bitonic => self.bitonic.sort_pairs192(ctx, timer, words, values, n)?,
-        }
-        Ok(values.clone())
+        self.order_words(ctx, timer, words, values, n, sort, &SPEC192_WORDS)
     }
 
     /// `hash32` with the 64-bit key: words 0 and 1 of the 192-bit layout
@@ -90,8 +86,24 @@ impl GpuReorder {
         n: u32,
         sort: SortAlgorithm,
     ) -> Result<wgpu::Buffer, GpuError> {
+        self.order_words(ctx, timer, words, values, n, sort, &[0, 1])
+    }
+
+    /// The multi-word orders: the radix sort passes over `radix_words`
+    /// (the words that can be non-zero), the bitonic sort compares all six.
+    #[allow(clippy::too_many_arguments)]
+    fn order_words(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        words: [&wgpu::Buffer; 6],
+        values: &wgpu::Buffer,
+        n: u32,
+        sort: SortAlgorithm,
+        radix_words: &[usize],
+    ) -> Result<wgpu::Buffer, GpuError> {
         match sort {
-            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, words, values, n, &[0, 1])?,
+            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, words, values, n, radix_words)?,
             SortAlgorithm::Bitonic => self.bitonic.sort_pairs192(ctx, timer, words, values, n)?,
         }
         Ok(values.clone())
