@@ -205,7 +205,7 @@ impl City {
         let mut hit_pixels = Vec::new();
         let hit_count = passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels);
         let mut points = vec![HitPoint::default(); hit_count as usize];
-        let surface = rayorder::render::surface_triangles(&self.scene);
+        let surface = rayorder::scene::records::surface_triangles(&self.scene);
         passes::hit_points(&surface, &hits, &prim, &hit_pixels, &mut points);
         let params = AoParams { spp: SPP, scramble: 0, radius: 0.1 * self.scene.bounds().diagonal(), hit_count };
         let mut rays = vec![AoRay::default(); hit_count as usize * SPP as usize];

@@ -288,7 +288,7 @@ fn render(args: RenderArgs) -> Result<()> {
     settings.validate()?;
     camera.basis(args.width, args.height).context("invalid camera")?;
     if args.plan {
-        let plan = rayorder_render::plan(&scene, &settings, args.backend == Backend::Gpu);
+        let plan = rayorder_render::plan(&scene, &settings)?;
         println!(
             "{}: {} lights, {} textured materials, textures {}, order {}, {} spp, backend {:?}",
             scene.name,

@@ -15,6 +15,18 @@ pub struct PassReport {
     pub items: u64,
 }
 
+/// One pass of the frame's plan: whether it runs, and why (or why not)
+/// (the report's `plan`; `rayorder_core::schedule` makes it).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct PlannedPass {
+    /// The pass name, as the report's `passes` writes it.
+    pub name: String,
+    /// Whether the pass runs.
+    pub run: bool,
+    /// What the pass is for, or why the frame does not call for it.
+    pub reason: String,
+}
+
 /// One pass that did not run, and why (spec section 6).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SkippedPass {
@@ -148,24 +160,7 @@ pub struct FrameReport {
     /// The frame's pass plan: every pass, whether it ran and why
     /// (extension E5). Its skipped entries are `skipped_passes`.
     #[serde(default)]
-    pub plan: Vec<crate::plan::PlannedPass>,
-}
-
-/// The passes of the AO stage, which a frame skips as a whole when it has
-/// no AO work (spec section 6).
-pub const AO_PASSES: [&str; 4] = ["ao_ray_gen", "reorder", "any_hit", "ao_accumulate"];
-
-/// Why a frame with `spp` samples and `hit_pixels` hit pixels runs no AO
-/// pass, or `None` when it has AO work (spec section 6: no AO rays when
-/// `N = 0`, none for background pixels).
-pub fn ao_skip_reason(spp: u32, hit_pixels: u64) -> Option<&'static str> {
-    if spp == 0 {
-        Some("N = 0: no AO samples (spec section 6)")
-    } else if hit_pixels == 0 {
-        Some("no hit pixels: background pixels cast no AO rays (spec section 6)")
-    } else {
-        None
-    }
+    pub plan: Vec<PlannedPass>,
 }
 
 /// FNV-1a 64 over the little-endian bytes of `values`: the `ao_checksum`

@@ -123,7 +123,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut hit_pixels = Vec::new();
         let hit_count = passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels);
         let mut points = vec![HitPoint::default(); hit_count as usize];
-        passes::hit_points(&rayorder_render::surface_triangles(&scene), &hits, &prim, &hit_pixels, &mut points);
+        passes::hit_points(&rayorder_scene::records::surface_triangles(&scene), &hits, &prim, &hit_pixels, &mut points);
         let params = AoParams { spp, scramble: 1, radius: 0.1 * scene.bounds().diagonal(), hit_count };
         let mut rays = vec![AoRay::default(); hit_count as usize * spp as usize];
         passes::ao_ray_gen(&params, &halton_table(spp), &points, &mut rays);

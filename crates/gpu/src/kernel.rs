@@ -312,6 +312,17 @@ impl<'a> PassTimer<'a> {
         }
     }
 
+    /// The passes recorded so far (the index of the next pass's entry in
+    /// [`PassTimer::finish`]'s result).
+    pub fn len(&self) -> usize {
+        self.labels.len()
+    }
+
+    /// Whether no pass has been recorded.
+    pub fn is_empty(&self) -> bool {
+        self.labels.is_empty()
+    }
+
     /// Records a non-pass command (a copy) into the same encoder.
     pub fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
         self.encoder.get_or_insert_with(|| self.ctx.device.create_command_encoder(&Default::default()))

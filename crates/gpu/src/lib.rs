@@ -7,11 +7,13 @@
 
 #![warn(missing_docs)]
 
+mod backend;
 pub mod context;
 pub mod kernel;
 pub mod passes;
-pub mod pipeline;
+pub mod renderer;
 pub mod shader;
 
 pub use context::{GpuContext, GpuError, GpuFeatures};
-pub use pipeline::GpuRenderer;
+pub use rayorder_core::schedule::engine::Frame;
+pub use renderer::GpuRenderer;

@@ -103,7 +103,7 @@ fn cpu_frame(scene: &Scene, bvh: &Bvh, width: u32, height: u32, spp: u32) -> Fra
     let mut hit_of_pixel = vec![0u32; pixels];
     let mut hit_pixels = Vec::new();
     let hit_count = passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels);
-    let surface = rayorder_render::surface_triangles(scene);
+    let surface = rayorder_scene::records::surface_triangles(scene);
     let mut points = vec![HitPoint::default(); hit_count as usize];
     passes::hit_points(&surface, &hits, &rays, &hit_pixels, &mut points);
     let params = AoParams { spp, scramble: 1, radius: 0.1 * scene.bounds().diagonal(), hit_count };

@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 pub mod builtin;
 pub mod export;
 pub mod load;
+pub mod records;
 
 pub use load::{load_scene, SceneError};
 pub use rayorder_core::light::{Light, LightKind};

@@ -112,7 +112,7 @@ pub struct TextureParams {
 }
 const _: () = assert!(std::mem::size_of::<TextureParams>() == 16);
 
-/// The buffers of a scene's textures (`rayorder_render::TextureAtlas` on the device).
+/// The buffers of a scene's textures (`rayorder_scene::records::TextureAtlas` on the device).
 pub struct TextureBuffers {
     /// `TexMaterial` per material.
     pub materials: wgpu::Buffer,

@@ -1,0 +1,277 @@
+//! The one engine that runs a frame's [`Schedule`] on a [`Backend`]: the
+//! GPU pipeline (`rayorder-gpu`) and the CPU reference renderer
+//! (`rayorder-render`) implement the backend; the order of the passes,
+//! the batching, the pass log and the [`FrameReport`] are written here
+//! once.
+
+use crate::camera::Camera;
+use crate::passes;
+use crate::report::{ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes};
+use crate::schedule::{shadow_order, Pass, Phase, RaySet, SceneInfo, Schedule, ScheduleError, Step};
+use crate::settings::FrameSettings;
+use std::time::Instant;
+
+/// A counter a backend reads back after the steps that write it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Counter {
+    /// Pixels whose primary ray hit the scene (after `compact_hits`).
+    HitPixels,
+    /// AO rays cast (samples above the surface; after the AO stage).
+    AoRaysCast,
+    /// Shadow rays cast (after the shadow stage).
+    ShadowRaysCast,
+    /// Texels read by `texture_fetch`.
+    TexelFetches,
+}
+
+/// A frame's AO image and linear RGB image, `p = y * width + x`.
+pub type Images = (Vec<f32>, Vec<[f32; 3]>);
+
+/// What runs the steps of a schedule: the GPU pipeline or the CPU
+/// reference renderer.
+pub trait Backend {
+    /// The backend's error; schedule errors convert into it.
+    type Error: From<ScheduleError>;
+
+    /// Enters `phase`: frees the buffers no longer live and makes those
+    /// that start in it, as `schedule.sizes` lists them (refusing what
+    /// exceeds the device's limits before any is made).
+    fn prepare(&mut self, phase: Phase, schedule: &Schedule) -> Result<(), Self::Error>;
+
+    /// Runs (or records) one step.
+    fn run(&mut self, step: &Step, schedule: &Schedule) -> Result<(), Self::Error>;
+
+    /// Finishes every step run or recorded so far; returns the time of
+    /// each, `(step id, ms)` (GPU timestamps, or wall time).
+    fn submit(&mut self) -> Result<Vec<(usize, f64)>, Self::Error>;
+
+    /// Reads a counter (after [`Backend::submit`]).
+    fn read(&mut self, counter: Counter) -> Result<u64, Self::Error>;
+
+    /// The AO image and the linear RGB image, `p = y * width + x`.
+    fn images(&mut self) -> Result<Images, Self::Error>;
+}
+
+/// A rendered frame: the AO image, the shaded image and the report.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// The AO term per pixel, `p = y * width + x` (contract section 4).
+    pub ao: Vec<f32>,
+    /// Shaded colour per pixel, linear RGB (contract section 5).
+    pub rgb: Vec<[f32; 3]>,
+    /// What ran, how long it took, and the checksum.
+    pub report: FrameReport,
+}
+
+impl Frame {
+    /// The shaded image as 8-bit sRGB RGB bytes (contract section 5).
+    pub fn rgb8(&self) -> Vec<u8> {
+        passes::encode_rgb8(&self.rgb)
+    }
+}
+
+/// What the report says of the renderer and the scene.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RendererInfo {
+    /// Scene name or path.
+    pub scene: String,
+    /// Triangles kept.
+    pub triangles: u64,
+    /// Triangles dropped at load as degenerate (contract section 1).
+    pub dropped_triangles: u64,
+    /// BVH build time in milliseconds.
+    pub bvh_build_ms: f64,
+    /// `cpu` or `gpu`.
+    pub backend: &'static str,
+    /// The GPU adapter (`gpu` only).
+    pub adapter: Option<AdapterReport>,
+}
+
+/// One frame to run: settings, camera, scene facts, batch size.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameJob<'a> {
+    /// The settings (already validated by the renderer).
+    pub settings: &'a FrameSettings,
+    /// The camera.
+    pub camera: &'a Camera,
+    /// The AO radius in use (contract section 4).
+    pub radius: f32,
+    /// What the schedule needs of the scene.
+    pub scene: SceneInfo,
+    /// The most rays per trace batch.
+    pub max_batch_rays: u32,
+    /// Renderer and scene facts for the report.
+    pub info: &'a RendererInfo,
+}
+
+/// The passes that ran, with per-name sums, in the order they first ran.
+#[derive(Default)]
+struct PassLog {
+    passes: Vec<PassReport>,
+}
+
+impl PassLog {
+    fn add(&mut self, name: &str, ms: f64, items: u64) {
+        match self.passes.iter_mut().find(|p| p.name == name) {
+            Some(p) => {
+                p.ms += ms;
+                p.items += items;
+            }
+            None => self.passes.push(PassReport { name: name.to_string(), ms, items }),
+        }
+    }
+
+    fn ms(&self, pass: Pass) -> Option<f64> {
+        let name = pass.name();
+        self.passes.iter().find(|p| p.name == name).map(|p| p.ms)
+    }
+
+    fn set_items(&mut self, pass: Pass, items: u64) {
+        let name = pass.name();
+        if let Some(p) = self.passes.iter_mut().find(|p| p.name == name) {
+            p.items = items;
+        }
+    }
+}
+
+/// Runs the steps of `phase` of `schedule` (from step `from` on), submitting
+/// at each batch end, into `log`.
+fn run_phase<B: Backend>(
+    backend: &mut B,
+    schedule: &Schedule,
+    phase: Phase,
+    log: &mut PassLog,
+) -> Result<(), B::Error> {
+    backend.prepare(phase, schedule)?;
+    let mut pending = false;
+    for step in schedule.steps.iter().filter(|s| s.phase == phase) {
+        // Log every step, so names appear in the order the steps run.
+        log.add(&step.pass.name(), 0.0, step.items);
+        backend.run(step, schedule)?;
+        pending = true;
+        if step.ends_batch {
+            add_times(log, schedule, backend.submit()?);
+            pending = false;
+        }
+    }
+    if pending {
+        add_times(log, schedule, backend.submit()?);
+    }
+    Ok(())
+}
+
+fn add_times(log: &mut PassLog, schedule: &Schedule, times: Vec<(usize, f64)>) {
+    for (id, ms) in times {
+        if let Some(step) = schedule.steps.get(id) {
+            log.add(&step.pass.name(), ms, 0);
+        }
+    }
+}
+
+/// Where a ray set's reordering time went (the report's `reorder_ms`).
+fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTimes {
+    let mut t = ReorderTimes::default();
+    let sorted = schedule.runs(Pass::Gather(set));
+    if !sorted {
+        return t;
+    }
+    let sort = schedule.plan.iter().find_map(|p| match p.pass {
+        Pass::Sort(s, Some(alg)) | Pass::CsdSort(s, alg) if s == set => Some(alg),
+        _ => None,
+    });
+    let aabb = log.ms(Pass::RayAabb(set)).unwrap_or(0.0);
+    t.keys = Some(aabb + log.ms(Pass::Keys(set, Some(schedule.key))).unwrap_or(0.0));
+    if let Some(alg) = sort {
+        if schedule.runs(Pass::CsdCompress(set)) {
+            let phases = [
+                log.ms(Pass::CsdCompress(set)).unwrap_or(0.0),
+                log.ms(Pass::CsdSort(set, alg)).unwrap_or(0.0),
+                log.ms(Pass::CsdDecompress(set)).unwrap_or(0.0),
+            ];
+            t.csd = Some(phases.iter().sum());
+            t.csd_phases = Some(phases);
+        } else {
+            t.sort = log.ms(Pass::Sort(set, Some(alg)));
+        }
+    }
+    t.gather = log.ms(Pass::Gather(set));
+    t.total = t.keys.unwrap_or(0.0) + t.sort.unwrap_or(0.0) + t.csd.unwrap_or(0.0) + t.gather.unwrap_or(0.0);
+    t
+}
+
+/// Runs one frame on `backend`: the head of the schedule, the hit-pixel
+/// count, the schedule of the rest, every phase, the counters and the
+/// images; then the report.
+pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame, B::Error> {
+    let settings = job.settings;
+    let start = Instant::now();
+    let mut log = PassLog::default();
+    let head = Schedule::build(settings, job.scene, None, job.max_batch_rays)?;
+    run_phase(backend, &head, Phase::Head, &mut log)?;
+    let hits = backend.read(crate::schedule::engine::Counter::HitPixels)?;
+    // The schedule once the hit pixels are known (contract section 6).
+    let schedule = Schedule::build(settings, job.scene, Some(hits), job.max_batch_rays)?;
+    for phase in &Phase::ALL[1..] {
+        run_phase(backend, &schedule, *phase, &mut log)?;
+    }
+    let ao_runs = schedule.runs(Pass::AnyHit(RaySet::Ao));
+    let shadows_run = schedule.runs(Pass::ShadowRays);
+    let ao_rays = if ao_runs { backend.read(Counter::AoRaysCast)? } else { 0 };
+    let shadow_rays_cast = if shadows_run { backend.read(Counter::ShadowRaysCast)? } else { 0 };
+    let texel_fetches = if schedule.runs(Pass::TextureFetch) { backend.read(Counter::TexelFetches)? } else { 0 };
+    let (ao, rgb) = backend.images()?;
+    let total_ms = start.elapsed().as_secs_f64() * 1e3;
+
+    log.set_items(Pass::AnyHit(RaySet::Ao), ao_rays);
+    log.set_items(Pass::AnyHit(RaySet::Shadow), shadow_rays_cast);
+    let trace_ms = log.ms(Pass::AnyHit(RaySet::Ao)).unwrap_or(0.0);
+    let (width, height) = (settings.width, settings.height);
+    let pixels = width as u64 * height as u64;
+    let slots = if ao_runs { hits * settings.spp as u64 } else { 0 };
+    let ao_mean = if pixels == 0 { 0.0 } else { ao.iter().map(|&a| a as f64).sum::<f64>() / pixels as f64 };
+    let info = job.info;
+    let report = FrameReport {
+        scene: info.scene.clone(),
+        triangles: info.triangles,
+        dropped_triangles: info.dropped_triangles,
+        width,
+        height,
+        spp: settings.spp,
+        radius: job.radius,
+        scramble: settings.scramble,
+        order: settings.order.name().to_string(),
+        sort: settings.sort.name().to_string(),
+        intersector: settings.intersector.name().to_string(),
+        key: settings.key.name(),
+        backend: info.backend.to_string(),
+        adapter: info.adapter.clone(),
+        sort_scope: "frame".to_string(),
+        camera: *job.camera,
+        primary_rays: pixels,
+        ao_rays,
+        ao_samples_below_surface: slots.saturating_sub(ao_rays),
+        hit_pixels: hits,
+        bvh_build_ms: info.bvh_build_ms,
+        reorder_ms: reorder_times(&log, &schedule, RaySet::Ao),
+        shadow_reorder_ms: reorder_times(&log, &schedule, RaySet::Shadow),
+        passes: log.passes,
+        skipped_passes: schedule.skipped(),
+        trace_ms,
+        total_ms,
+        ao_mrays_per_s: if trace_ms > 0.0 { ao_rays as f64 / (trace_ms * 1e3) } else { 0.0 },
+        ao_mean,
+        ao_checksum: ao_checksum(&ao),
+        lights: job.scene.lights,
+        shadow_rays: if shadows_run { hits * job.scene.lights as u64 } else { 0 },
+        shadow_rays_cast,
+        shadow_order: shadow_order(settings, shadows_run),
+        textures: settings.textures,
+        texel_fetches,
+        plan: schedule.planned(),
+    };
+    Ok(Frame { width, height, ao, rgb, report })
+}

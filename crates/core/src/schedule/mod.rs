@@ -1,0 +1,532 @@
+//! The frame schedule: one list of steps per frame, built once from the
+//! scene and the settings and executed by both renderers (render contract
+//! section 6, extension E5).
+//!
+//! A frame is scheduled twice: before the primary rays (`hits = None`:
+//! the plan assumes hit pixels and the steps are the head only, what
+//! `rayorder render --plan` prints) and again once the hit pixels are
+//! counted, when every step is known with its batch. The plan
+//! ([`Schedule::plan`]) names every pass, run or skipped, with its reason;
+//! the steps ([`Schedule::steps`]) are what runs, in order, batches
+//! expanded. [`engine::execute`] runs them on a [`engine::Backend`] (the
+//! GPU pipeline or the CPU reference renderer), so the sequence of passes,
+//! the batching and the report are written once, here. The model is
+//! vello's `Recording`, one recording run by one engine on GPU or CPU
+//! shaders.
+//!
+//! Batching: a ray set (AO or shadow rays) is generated and traced in
+//! batches of at most `max_batch_rays` rays (one storage binding of ray
+//! records on the GPU). The dynamic orders key every slot of the set and
+//! sort the whole set at once (`sort_scope: "frame"`), then regenerate
+//! each batch's rays in sorted order (`gather`), so no whole-set copy of
+//! the rays exists. `static-3d` batches by samples `k` (every hit pixel of
+//! a sample in one batch).
+
+pub mod engine;
+pub mod pass;
+pub mod sizes;
+
+pub use pass::{KeyKind, Pass, RaySet};
+pub use sizes::{FrameBuffer, FrameSizes, Phase, SizeInput};
+
+use crate::light::ShadowParams;
+use crate::report::{PlannedPass, SkippedPass};
+use crate::settings::{FrameSettings, Order, SortKey};
+
+/// The span of items a step covers: slots `first .. first + count` of its
+/// ray set (samples `first .. first + count` for `static-3d`'s AO batches),
+/// or everything (`first = 0`, `count` = all items).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Span {
+    /// First item (slot, or sample `k` for a `static-3d` AO batch).
+    pub first: u32,
+    /// Items in the span.
+    pub count: u32,
+}
+
+/// One step of a frame: a pass over a span.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Step {
+    /// Its position in [`Schedule::steps`].
+    pub id: usize,
+    /// The pass.
+    pub pass: Pass,
+    /// The items it covers.
+    pub span: Span,
+    /// The items the report counts for it (pixels, hits, rays).
+    pub items: u64,
+    /// The frame phase it runs in (buffer lifetimes).
+    pub phase: Phase,
+    /// Whether it ends a batch: the engine submits the recorded work there.
+    pub ends_batch: bool,
+}
+
+/// What the schedule needs to know of the scene (extension E5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct SceneInfo {
+    /// Lights the scene declares (extension E1).
+    pub lights: u32,
+    /// Materials with a base-colour texture that some triangle uses.
+    pub textured_materials: u32,
+}
+
+/// One entry of the plan: a pass, whether it runs, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PlanEntry {
+    /// The pass.
+    pub pass: Pass,
+    /// Whether it runs.
+    pub run: bool,
+    /// What it is for, or why the frame does not call for it.
+    pub reason: String,
+}
+
+/// A frame's schedule (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Schedule {
+    /// Every pass, run or skipped, in order.
+    pub plan: Vec<PlanEntry>,
+    /// The steps that run, in order, batches expanded (the head only
+    /// before the hit pixels are counted).
+    pub steps: Vec<Step>,
+    /// The frame's buffers.
+    pub sizes: FrameSizes,
+    /// The key a dynamic order sorts by.
+    pub key: KeyKind,
+    /// Hit pixels (`None` before compaction).
+    pub hits: Option<u64>,
+}
+
+/// A frame the schedule cannot index.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ScheduleError {
+    /// More slots than `u32` slot indices address.
+    #[error("{hits} hit pixels x {per_hit} {what} = {slots} ray slots do not fit u32 slot indices")]
+    TooManySlots {
+        /// Hit pixels.
+        hits: u64,
+        /// Rays per hit pixel.
+        per_hit: u32,
+        /// `samples` or `lights`.
+        what: &'static str,
+        /// The product.
+        slots: u64,
+    },
+    /// More pixels than `u32` pixel indices address.
+    #[error("{width}x{height} pixels do not fit u32 pixel indices")]
+    TooManyPixels {
+        /// Image width.
+        width: u32,
+        /// Image height.
+        height: u32,
+    },
+}
+
+/// Why a frame with `spp` samples and `hit_pixels` hit pixels runs no AO
+/// pass, or `None` when it has AO work (contract section 6: no AO rays
+/// when `N = 0`, none for background pixels).
+pub fn ao_skip_reason(spp: u32, hit_pixels: u64) -> Option<&'static str> {
+    if spp == 0 {
+        Some("N = 0: no AO samples (spec section 6)")
+    } else if hit_pixels == 0 {
+        Some("no hit pixels: background pixels cast no AO rays (spec section 6)")
+    } else {
+        None
+    }
+}
+
+/// The order a frame traces its shadow rays in (the report's
+/// `shadow_order`): `none` without shadow rays, `pixel-major` for
+/// `static-1d`, `light-major` for `static-3d`, else the dynamic order and
+/// its sort, e.g. `hash32 (radix)`.
+pub fn shadow_order(settings: &FrameSettings, shadows_run: bool) -> String {
+    match settings.order {
+        _ if !shadows_run => "none".to_string(),
+        Order::Static1d => "pixel-major".to_string(),
+        Order::Static3d => "light-major".to_string(),
+        order => format!("{} ({})", order.name(), settings.sort.name()),
+    }
+}
+
+/// The shadow-ray parameters of slots `first .. first + count` of a frame
+/// with `hits` hit pixels and `lights` lights (extension E2): light-major
+/// slots for `static-3d`, pixel-major for every other order.
+pub fn shadow_params(settings: &FrameSettings, hits: u32, lights: u32, first: u32, count: u32) -> ShadowParams {
+    ShadowParams {
+        hit_count: hits,
+        light_count: lights,
+        light_major: (settings.order == Order::Static3d) as u32,
+        first,
+        count,
+        _pad: [0; 3],
+    }
+}
+
+/// The key `settings` sort by.
+pub fn key_kind(settings: &FrameSettings) -> KeyKind {
+    match (settings.order, settings.key) {
+        (Order::Hash192, _) => KeyKind::Hash192,
+        (Order::Hash32, SortKey::Key64) => KeyKind::Hash64,
+        _ => KeyKind::Hash32,
+    }
+}
+
+impl Schedule {
+    /// Schedules a frame of a scene described by `scene` with `settings`.
+    /// `hits` is the number of hit pixels once known (`None` before the
+    /// primary rays: the plan assumes hits, the steps are the head only);
+    /// `max_batch_rays` the most rays per trace batch (at least 1).
+    pub fn build(
+        settings: &FrameSettings,
+        scene: SceneInfo,
+        hits: Option<u64>,
+        max_batch_rays: u32,
+    ) -> Result<Schedule, ScheduleError> {
+        let (width, height) = (settings.width, settings.height);
+        let pixels = width as u64 * height as u64;
+        if pixels > u32::MAX as u64 {
+            return Err(ScheduleError::TooManyPixels { width, height });
+        }
+        let max_batch = max_batch_rays.max(1) as u64;
+        let key = key_kind(settings);
+        let mut b = Builder { plan: Vec::new(), steps: Vec::new(), phase: Phase::Head };
+        let no_hits = hits == Some(0);
+        let whole = |n: u64| Span { first: 0, count: n as u32 };
+
+        // Stage 1: one ray per pixel, closest hit, compaction.
+        b.run(Pass::PrimaryRays, "one ray per pixel (spec section 2)");
+        b.step(Pass::PrimaryRays, whole(pixels), pixels, false);
+        b.run(Pass::ClosestHit, "closest hit of every primary ray (spec section 2)");
+        b.step(Pass::ClosestHit, whole(pixels), pixels, false);
+        b.run(Pass::CompactHits, "list of hit pixels: only they spawn AO and shadow rays (spec section 6)");
+        b.step(Pass::CompactHits, whole(pixels), pixels, true);
+        let h = hits.unwrap_or(0);
+
+        // Stage 2: hit points, textures (extension E4).
+        b.phase = Phase::Hits;
+        if no_hits {
+            b.skip(Pass::HitPoints, "no primary ray hit the scene");
+        } else {
+            b.run(Pass::HitPoints, "shading frame of every hit pixel (spec section 3)");
+            b.step(Pass::HitPoints, whole(h), h, false);
+        }
+        let texture_reason = if !settings.textures {
+            Some("texturing is off: albedo is the material base colour (spec section 5)".to_string())
+        } else if scene.textured_materials == 0 {
+            Some("no material has a base-colour texture: no texel fetches (spec section 6)".to_string())
+        } else if no_hits {
+            Some("no hit pixels: nothing to texture".to_string())
+        } else {
+            None
+        };
+        let textured = texture_reason.is_none();
+        match texture_reason {
+            Some(r) => b.skip(Pass::TextureFetch, &r),
+            None => {
+                let why = format!("{} textured materials, bilinear, repeat (extension E4)", scene.textured_materials);
+                b.run(Pass::TextureFetch, &why);
+                b.step(Pass::TextureFetch, whole(h), h, false);
+            }
+        }
+        b.end_batch();
+
+        // Stage 3: AO rays (contract section 4), batched.
+        b.phase = Phase::Ao;
+        let spp = settings.spp;
+        let ao_slots = slots(h, spp, "samples")?;
+        let ao_runs = ao_skip_reason(spp, hits.unwrap_or(1)).is_none();
+        let mut ao_batch = max_batch.min(ao_slots.max(1));
+        if let Some(reason) = ao_skip_reason(spp, hits.unwrap_or(1)) {
+            for pass in [Pass::AoRayGen, Pass::Reorder, Pass::AnyHit(RaySet::Ao), Pass::AoAccumulate] {
+                b.skip(pass, reason);
+            }
+        } else {
+            b.run(Pass::AoRayGen, &format!("{spp} AO rays per hit pixel (spec section 4)"));
+            match settings.order {
+                Order::Static1d | Order::Static3d => {
+                    let reason = if settings.order == Order::Static1d {
+                        "order static-1d traces the rays in slot order: no reordering"
+                    } else {
+                        "order static-3d is a dispatch layout: any_hit traces an (x, y, k) grid of 8 x 16 x 1 \
+                         work groups over k-major ray batches; no keys, sort or gather"
+                    };
+                    for pass in [
+                        Pass::RayAabb(RaySet::Ao),
+                        Pass::Keys(RaySet::Ao, None),
+                        Pass::Sort(RaySet::Ao, None),
+                        Pass::Gather(RaySet::Ao),
+                    ] {
+                        b.skip(pass, reason);
+                    }
+                }
+                order => b.plan_sorted(RaySet::Ao, order, settings, key),
+            }
+            b.run(Pass::AnyHit(RaySet::Ao), "any-hit traversal of the AO rays (spec section 4)");
+            b.run(Pass::AoAccumulate, "unoccluded samples per hit pixel (spec section 4)");
+            if hits.is_some() {
+                match settings.order {
+                    Order::Static1d => {
+                        for span in spans(ao_slots, ao_batch) {
+                            b.step(Pass::AoRayGen, span, span.count as u64, false);
+                            b.step(Pass::AnyHit(RaySet::Ao), span, span.count as u64, false);
+                            b.step(Pass::AoAccumulate, span, span.count as u64, true);
+                        }
+                    }
+                    Order::Static3d => {
+                        // A batch holds whole samples: every hit pixel of k.
+                        let k_batch = (max_batch / h.max(1)).clamp(1, spp as u64);
+                        ao_batch = h * k_batch;
+                        for span in spans(spp as u64, k_batch) {
+                            let rays = h * span.count as u64;
+                            b.step(Pass::AoRayGen, span, rays, false);
+                            b.step(Pass::AnyHit(RaySet::Ao), span, rays, false);
+                            b.step(Pass::AoAccumulate, span, rays, true);
+                        }
+                    }
+                    order => b.steps_sorted(RaySet::Ao, order, settings, key, ao_slots, ao_batch),
+                }
+            }
+        }
+
+        // Stage 3b: shadow rays (extension E2).
+        b.phase = Phase::Shadows;
+        let lights = scene.lights;
+        let shadow_slots = slots(h, lights, "lights")?;
+        let shadow_batch = max_batch.min(shadow_slots.max(1));
+        let shadow_reason = if lights == 0 {
+            Some("the scene declares no lights: no shadow rays (spec section 6)")
+        } else if no_hits {
+            Some("no hit pixels: no shadow rays")
+        } else {
+            None
+        };
+        let shadows_run = shadow_reason.is_none();
+        match shadow_reason {
+            Some(r) => {
+                b.skip(Pass::ShadowRays, r);
+                b.skip(Pass::AnyHit(RaySet::Shadow), r);
+            }
+            None => {
+                let layout = match settings.order {
+                    Order::Static3d => "light-major (static-3d)".to_string(),
+                    Order::Static1d => "pixel-major".to_string(),
+                    order => format!("pixel-major, traced in {order} order"),
+                };
+                let why = format!("one shadow ray per light per hit pixel, {lights} lights, {layout} (extension E2)");
+                b.run(Pass::ShadowRays, &why);
+                let dynamic = settings.order.is_dynamic();
+                // The frame's order applies to shadow rays too: the static
+                // ones as the slot layout ("applicable to shadow rays",
+                // paper 3.1), the dynamic ones as a sort of the shadow rays
+                // by their own keys (extension E2).
+                if dynamic {
+                    b.plan_sorted(RaySet::Shadow, settings.order, settings, key);
+                }
+                b.run(Pass::AnyHit(RaySet::Shadow), "any-hit traversal of the shadow rays (extension E2)");
+                if dynamic {
+                    b.run(Pass::ShadowScatter, "occlusion flags back to their (hit pixel, light) slots");
+                }
+                if hits.is_some() {
+                    if dynamic {
+                        b.steps_sorted(RaySet::Shadow, settings.order, settings, key, shadow_slots, shadow_batch);
+                    } else {
+                        for span in spans(shadow_slots, shadow_batch) {
+                            b.step(Pass::ShadowRays, span, span.count as u64, false);
+                            b.step(Pass::AnyHit(RaySet::Shadow), span, span.count as u64, true);
+                        }
+                    }
+                }
+            }
+        }
+
+        // Stage 4: shading, the contract's pass when neither lights nor
+        // textures apply.
+        b.phase = Phase::Shade;
+        let lit = lights > 0;
+        if lit || textured {
+            b.skip(Pass::Shade, "lights or textures: shade_lit shades the frame");
+            let what = match (lit, textured) {
+                (true, true) => "lights with shadows, AO-weighted ambient, textured albedo (extension E3)",
+                (true, false) => "lights with shadows and AO-weighted ambient (extension E3)",
+                _ => "dot-normal shading with textured albedo (spec section 5, extension E4)",
+            };
+            b.run(Pass::ShadeLit, what);
+            b.step(Pass::ShadeLit, whole(pixels), pixels, true);
+        } else {
+            b.run(Pass::Shade, "dot-normal shading (spec section 5)");
+            b.step(Pass::Shade, whole(pixels), pixels, true);
+            b.skip(Pass::ShadeLit, "no lights and no textures: the spec's dot-normal shading");
+        }
+
+        if hits.is_none() {
+            b.steps.retain(|s| s.phase == Phase::Head);
+        }
+        let sizes = FrameSizes::new(&SizeInput {
+            pixels,
+            hits,
+            spp: if ao_runs { spp } else { 0 },
+            lights: if shadows_run { lights } else { 0 },
+            order: settings.order,
+            key,
+            ao_batch,
+            shadow_batch,
+        });
+        Ok(Schedule { plan: b.plan, steps: b.steps, sizes, key, hits })
+    }
+
+    /// Whether the plan runs `pass`.
+    pub fn runs(&self, pass: Pass) -> bool {
+        self.plan.iter().any(|p| p.pass == pass && p.run)
+    }
+
+    /// The plan as the report writes it (`plan`).
+    pub fn planned(&self) -> Vec<PlannedPass> {
+        self.plan
+            .iter()
+            .map(|p| PlannedPass { name: p.pass.name().into_owned(), run: p.run, reason: p.reason.clone() })
+            .collect()
+    }
+
+    /// The skipped passes with their reasons, in plan order (the report's
+    /// `skipped_passes`).
+    pub fn skipped(&self) -> Vec<SkippedPass> {
+        self.plan
+            .iter()
+            .filter(|p| !p.run)
+            .map(|p| SkippedPass { name: p.pass.name().into_owned(), reason: p.reason.clone() })
+            .collect()
+    }
+
+    /// The names of the passes that run, in order (each once).
+    pub fn run_names(&self) -> Vec<String> {
+        self.plan.iter().filter(|p| p.run).map(|p| p.pass.name().into_owned()).collect()
+    }
+
+    /// The plan as text, one pass a line: `run   NAME  reason` or
+    /// `skip  NAME  reason` (what `rayorder render --plan` prints).
+    pub fn to_text(&self) -> String {
+        let names: Vec<String> = self.plan.iter().map(|p| p.pass.name().into_owned()).collect();
+        let width = names.iter().map(String::len).max().unwrap_or(0);
+        let mut out = String::new();
+        for (p, name) in self.plan.iter().zip(&names) {
+            let tag = if p.run { "run " } else { "skip" };
+            out.push_str(&format!("{tag}  {name:<width$}  {}\n", p.reason));
+        }
+        out
+    }
+}
+
+/// `hits * per_hit`, refused past `u32` slot indices.
+fn slots(hits: u64, per_hit: u32, what: &'static str) -> Result<u64, ScheduleError> {
+    let slots = hits * per_hit as u64;
+    if slots > u32::MAX as u64 {
+        return Err(ScheduleError::TooManySlots { hits, per_hit, what, slots });
+    }
+    Ok(slots)
+}
+
+/// `0..n` in spans of at most `batch`.
+fn spans(n: u64, batch: u64) -> impl Iterator<Item = Span> {
+    let batch = batch.max(1);
+    (0..n.div_ceil(batch)).map(move |i| {
+        let first = i * batch;
+        Span { first: first as u32, count: batch.min(n - first) as u32 }
+    })
+}
+
+struct Builder {
+    plan: Vec<PlanEntry>,
+    steps: Vec<Step>,
+    phase: Phase,
+}
+
+impl Builder {
+    fn run(&mut self, pass: Pass, reason: &str) {
+        self.plan.push(PlanEntry { pass, run: true, reason: reason.to_string() });
+    }
+
+    fn skip(&mut self, pass: Pass, reason: &str) {
+        self.plan.push(PlanEntry { pass, run: false, reason: reason.to_string() });
+    }
+
+    fn step(&mut self, pass: Pass, span: Span, items: u64, ends_batch: bool) {
+        let id = self.steps.len();
+        self.steps.push(Step { id, pass, span, items, phase: self.phase, ends_batch });
+    }
+
+    fn end_batch(&mut self) {
+        if let Some(last) = self.steps.last_mut() {
+            last.ends_batch = true;
+        }
+    }
+
+    /// The plan entries of a dynamic order over `set`.
+    fn plan_sorted(&mut self, set: RaySet, order: Order, settings: &FrameSettings, key: KeyKind) {
+        let rays = match set {
+            RaySet::Ao => "AO ray",
+            RaySet::Shadow => "shadow ray",
+        };
+        let sort = settings.sort;
+        self.run(Pass::RayAabb(set), &format!("AABB of the {rays} origins (spec section 7)"));
+        self.run(Pass::Keys(set, Some(key)), &format!("{rays} keys (spec section 7)"));
+        if order == Order::Csd32 {
+            self.run(Pass::CsdCompress(set), "run-length blocks of equal keys (paper 3.3)");
+            self.run(Pass::CsdSort(set, sort), "sort of the blocks (paper 3.3)");
+            self.run(Pass::CsdDecompress(set), "blocks back to rays (paper 3.3)");
+        } else {
+            self.run(Pass::Sort(set, Some(sort)), "stable sort of the keys (spec section 7)");
+        }
+        self.run(Pass::Gather(set), &format!("{rays}s into the sorted order"));
+    }
+
+    /// The steps of a dynamic order over `set`: the origins' AABB over
+    /// every batch, the keys of every slot (regenerating the rays when the
+    /// set has more than one batch), one sort of the whole set, then per
+    /// batch the sorted rays regenerated, traced, and accumulated (AO) or
+    /// scattered to their slots (shadows).
+    fn steps_sorted(
+        &mut self,
+        set: RaySet,
+        order: Order,
+        settings: &FrameSettings,
+        key: KeyKind,
+        slots: u64,
+        batch: u64,
+    ) {
+        let generate = match set {
+            RaySet::Ao => Pass::AoRayGen,
+            RaySet::Shadow => Pass::ShadowRays,
+        };
+        let batches: Vec<Span> = spans(slots, batch).collect();
+        for &span in &batches {
+            self.step(generate, span, span.count as u64, false);
+            self.step(Pass::RayAabb(set), span, span.count as u64, true);
+        }
+        for &span in &batches {
+            if batches.len() > 1 {
+                self.step(generate, span, span.count as u64, false);
+            }
+            self.step(Pass::Keys(set, Some(key)), span, span.count as u64, true);
+        }
+        let all = Span { first: 0, count: slots as u32 };
+        if order == Order::Csd32 {
+            self.step(Pass::CsdCompress(set), all, slots, false);
+            self.step(Pass::CsdSort(set, settings.sort), all, slots, false);
+            self.step(Pass::CsdDecompress(set), all, slots, true);
+        } else {
+            self.step(Pass::Sort(set, Some(settings.sort)), all, slots, true);
+        }
+        let last = match set {
+            RaySet::Ao => Pass::AoAccumulate,
+            RaySet::Shadow => Pass::ShadowScatter,
+        };
+        for &span in &batches {
+            self.step(Pass::Gather(set), span, span.count as u64, false);
+            self.step(Pass::AnyHit(set), span, span.count as u64, false);
+            self.step(last, span, span.count as u64, true);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,512 @@
+//! The GPU backend of the frame engine: each step of the schedule
+//! (`rayorder_core::schedule`) records its WGSL pass; the steps of one
+//! batch share a command encoder and are submitted together at the batch's
+//! end (the engine's [`Backend::submit`]). Buffers are made from the
+//! schedule's `FrameSizes`, phase by phase, after the memory budget and the
+//! per-binding limit have been checked against the same sizes.
+
+use crate::context::{GpuContext, GpuError};
+use crate::kernel::{read_buffer, storage, storage_init, PassTimer};
+use crate::passes::csd::SortedBlocks;
+use crate::passes::effects::{ShadeLitBuffers, TextureParams};
+use crate::passes::frame::ShadeInputs;
+use crate::passes::keys::RayAabb;
+use crate::passes::rle::RleBuffers;
+use crate::passes::trace::Grid3d;
+use crate::renderer::{check_binding, GpuRenderer};
+use rayorder_core::camera::CameraBasis;
+use rayorder_core::keys::KeyParams;
+use rayorder_core::layout::AoParams;
+use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
+use rayorder_core::sampling::halton_table;
+use rayorder_core::schedule::engine::{Backend, Counter, Images};
+use rayorder_core::schedule::sizes::BufferSize;
+use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, Schedule, ScheduleError, Step};
+use rayorder_core::settings::{FrameSettings, Order};
+use std::collections::HashMap;
+
+impl From<ScheduleError> for GpuError {
+    fn from(e: ScheduleError) -> Self {
+        GpuError::Limits(e.to_string())
+    }
+}
+
+/// The reordering state of one ray set on the device.
+#[derive(Default)]
+struct SortState {
+    aabb: Option<wgpu::Buffer>,
+    params: Option<KeyParams>,
+    blocks: Option<RleBuffers>,
+    sorted: Option<SortedBlocks>,
+    perm: Option<wgpu::Buffer>,
+}
+
+/// What a step made that later steps read.
+enum Made {
+    Nothing,
+    Perm(RaySet, wgpu::Buffer),
+    Blocks(RaySet, RleBuffers),
+    Sorted(RaySet, SortedBlocks),
+}
+
+/// A frame on the device.
+pub(crate) struct GpuBackend<'r> {
+    r: &'r GpuRenderer,
+    ctx: &'r GpuContext,
+    settings: FrameSettings,
+    basis: CameraBasis,
+    params: AoParams,
+    buffers: HashMap<FrameBuffer, wgpu::Buffer>,
+    halton: Option<wgpu::Buffer>,
+    /// Hit count, AO counters (rays cast), texels read, shadow rays cast.
+    hit_total: wgpu::Buffer,
+    counters: wgpu::Buffer,
+    texel_counter: wgpu::Buffer,
+    shadow_counter: wgpu::Buffer,
+    ao_sort: SortState,
+    shadow_sort: SortState,
+    timer: Option<PassTimer<'r>>,
+    /// `(step id, first timer entry, end)` of the steps in `timer`.
+    recorded: Vec<(usize, usize, usize)>,
+}
+
+impl<'r> GpuBackend<'r> {
+    pub(crate) fn new(r: &'r GpuRenderer, settings: &FrameSettings, basis: CameraBasis, radius: f32) -> Self {
+        let ctx = &r.ctx;
+        GpuBackend {
+            r,
+            ctx,
+            settings: *settings,
+            basis,
+            params: AoParams { spp: settings.spp, scramble: settings.scramble as u32, radius, hit_count: 0 },
+            buffers: HashMap::new(),
+            halton: None,
+            hit_total: storage(ctx, "hit count", 16),
+            counters: storage(ctx, "counters", 16),
+            texel_counter: storage(ctx, "texel counter", 16),
+            shadow_counter: storage(ctx, "shadow ray counter", 16),
+            ao_sort: SortState::default(),
+            shadow_sort: SortState::default(),
+            timer: None,
+            recorded: Vec::new(),
+        }
+    }
+
+    fn timer(&mut self) -> &mut PassTimer<'r> {
+        let ctx = self.ctx;
+        self.timer.get_or_insert_with(|| PassTimer::new(ctx))
+    }
+
+    /// The frame buffer `b`, which the schedule must have sized.
+    fn buf(&self, b: FrameBuffer) -> Result<&wgpu::Buffer, GpuError> {
+        self.buffers
+            .get(&b)
+            .ok_or_else(|| GpuError::Limits(format!("internal: the {} buffer is not in this frame's sizes", b.label())))
+    }
+
+    fn shadow_params(&self, first: u32, count: u32) -> ShadowParams {
+        schedule::shadow_params(&self.settings, self.params.hit_count, self.r.scene_lights(), first, count)
+    }
+
+    fn sort_state(&mut self, set: RaySet) -> &mut SortState {
+        match set {
+            RaySet::Ao => &mut self.ao_sort,
+            RaySet::Shadow => &mut self.shadow_sort,
+        }
+    }
+
+    /// Refuses `phases` when their largest live set of buffers, plus the
+    /// scene's, passes the context's memory budget.
+    fn check_memory(&self, schedule: &Schedule, phases: &[Phase]) -> Result<(), GpuError> {
+        let Some((budget, source)) = self.ctx.memory_budget() else { return Ok(()) };
+        let Some((phase, frame)) = schedule.sizes.peak(phases) else { return Ok(()) };
+        let resident = self.r.resident_bytes();
+        let need = frame + resident;
+        if need > budget {
+            let list: Vec<String> =
+                schedule.sizes.live_in(phase).map(|b| format!("{} {}", b.buffer.label(), b.bytes())).collect();
+            return Err(GpuError::Limits(format!(
+                "frame too large for this device's memory: {} needs {need} bytes ({frame} bytes of frame buffers: \
+                 {}; plus {resident} bytes of scene buffers), more than the {budget} bytes available ({source})",
+                phase.name(),
+                list.join(", ")
+            )));
+        }
+        Ok(())
+    }
+
+    fn make(&self, size: &BufferSize) -> Result<wgpu::Buffer, GpuError> {
+        let label = size.buffer.label();
+        check_binding(self.ctx, &label, size.bytes())?;
+        Ok(storage(self.ctx, &label, size.bytes().max(size.item_bytes)))
+    }
+
+    fn record(&mut self, step: &Step, schedule: &Schedule) -> Result<(), GpuError> {
+        use FrameBuffer as B;
+        let (first, count) = (step.span.first, step.span.count);
+        let ctx = self.ctx;
+        let r = self.r;
+        let k = &r.k;
+        let (nodes, tris) = (r.bvh.nodes(), r.bvh.triangles());
+        let intersector = self.settings.intersector;
+        let pixels = schedule.sizes.items(B::AoImage) as u32;
+        let hits = self.params.hit_count;
+        let params = self.params;
+        let mut timer = self.timer.take().unwrap_or_else(|| PassTimer::new(ctx));
+        let t = &mut timer;
+        let result = (|| -> Result<Made, GpuError> {
+            match step.pass {
+                Pass::PrimaryRays => k.primary.record(ctx, t, &self.basis, self.buf(B::PrimaryRays)?),
+                Pass::ClosestHit => {
+                    let (rays, out) = (self.buf(B::PrimaryRays)?, self.buf(B::PrimaryHits)?);
+                    k.closest.record(ctx, t, nodes, tris, rays, pixels, out, intersector)?
+                }
+                Pass::CompactHits => {
+                    let (hits_buf, offsets) = (self.buf(B::PrimaryHits)?, self.buf(B::HitOffsets)?);
+                    k.compact.record_flags(ctx, t, hits_buf, offsets, pixels);
+                    k.scan.record(ctx, t, offsets, offsets, pixels, &self.hit_total);
+                    let (list, map) = (self.buf(B::HitPixels)?, self.buf(B::HitOfPixel)?);
+                    k.compact.record_scatter(ctx, t, hits_buf, offsets, list, map, pixels);
+                }
+                Pass::HitPoints => {
+                    let (hits_buf, rays) = (self.buf(B::PrimaryHits)?, self.buf(B::PrimaryRays)?);
+                    let (list, points) = (self.buf(B::HitPixels)?, self.buf(B::HitPoints)?);
+                    k.hit_points.record(ctx, t, &r.surface, hits_buf, rays, list, points, hits);
+                }
+                Pass::TextureFetch => {
+                    t.encoder().clear_buffer(&self.texel_counter, 0, None);
+                    let (materials, textures) = r.texture_counts;
+                    let tp = TextureParams { count: hits, materials, textures, _pad: 0 };
+                    let (hits_buf, list) = (self.buf(B::PrimaryHits)?, self.buf(B::HitPixels)?);
+                    let (points, albedo) = (self.buf(B::HitPoints)?, self.buf(B::HitAlbedo)?);
+                    k.texture_fetch.record(
+                        ctx,
+                        t,
+                        &tp,
+                        &r.textures,
+                        hits_buf,
+                        list,
+                        points,
+                        albedo,
+                        &self.texel_counter,
+                    );
+                }
+                Pass::AoRayGen => {
+                    let halton =
+                        self.halton.as_ref().ok_or_else(|| GpuError::Limits("internal: no Halton table".into()))?;
+                    let (points, rays) = (self.buf(B::HitPoints)?, self.buf(B::RayBatch(RaySet::Ao))?);
+                    if self.settings.order == Order::Static3d {
+                        k.ray_gen.record_k_major(ctx, t, &params, halton, points, rays, first, count);
+                    } else {
+                        k.ray_gen.record_slots(ctx, t, &params, halton, points, rays, first, count);
+                    }
+                }
+                Pass::ShadowRays => {
+                    if first == 0 {
+                        t.encoder().clear_buffer(&self.shadow_counter, 0, None);
+                    }
+                    let sp = self.shadow_params(first, count);
+                    let (points, rays) = (self.buf(B::HitPoints)?, self.buf(B::RayBatch(RaySet::Shadow))?);
+                    k.shadow_rays.record(ctx, t, &sp, &r.lights, points, rays, &self.shadow_counter);
+                }
+                Pass::RayAabb(set) => {
+                    let rays = self.buf(B::RayBatch(set))?;
+                    let state = match set {
+                        RaySet::Ao => &self.ao_sort,
+                        RaySet::Shadow => &self.shadow_sort,
+                    };
+                    let aabb =
+                        state.aabb.as_ref().ok_or_else(|| GpuError::Limits("internal: no AABB buffer".into()))?;
+                    k.aabb.record(ctx, t, rays, count, aabb)?;
+                }
+                Pass::Keys(set, kind) => {
+                    let state = match set {
+                        RaySet::Ao => &self.ao_sort,
+                        RaySet::Shadow => &self.shadow_sort,
+                    };
+                    let kp = state.params.ok_or_else(|| GpuError::Limits("internal: keys before the AABB".into()))?;
+                    let (rays, values) = (self.buf(B::RayBatch(set))?, self.buf(B::SortValues(set))?);
+                    match kind {
+                        Some(KeyKind::Hash192) | Some(KeyKind::Hash64) => {
+                            let w = self.words(set)?;
+                            if kind == Some(KeyKind::Hash64) {
+                                k.keys.record_hash64(ctx, t, &kp, rays, count, first, w, values)?;
+                            } else {
+                                k.keys.record_hash192(ctx, t, &kp, rays, count, first, w, values)?;
+                            }
+                        }
+                        _ => {
+                            let keys = self.buf(B::SortKeyWord(set, 0))?;
+                            k.keys.record_split32(ctx, t, &kp, self.settings.key, rays, count, first, keys, values)?;
+                        }
+                    }
+                }
+                Pass::Sort(set, Some(alg)) => {
+                    let values = self.buf(B::SortValues(set))?;
+                    let perm = match schedule.key {
+                        KeyKind::Hash192 => k.reorder.order_hash192(ctx, t, self.words(set)?, values, count, alg)?,
+                        KeyKind::Hash64 => k.reorder.order_hash64(ctx, t, self.words(set)?, values, count, alg)?,
+                        KeyKind::Hash32 => {
+                            let keys = self.buf(B::SortKeyWord(set, 0))?;
+                            k.reorder.order_hash32(ctx, t, keys, values, count, alg)?
+                        }
+                    };
+                    return Ok(Made::Perm(set, perm));
+                }
+                Pass::CsdCompress(set) => {
+                    let blocks = k.reorder.csd.compress(ctx, t, self.buf(B::SortKeyWord(set, 0))?, count)?;
+                    return Ok(Made::Blocks(set, blocks));
+                }
+                Pass::CsdSort(set, alg) => {
+                    let state = match set {
+                        RaySet::Ao => &self.ao_sort,
+                        RaySet::Shadow => &self.shadow_sort,
+                    };
+                    let blocks =
+                        state.blocks.as_ref().ok_or_else(|| GpuError::Limits("internal: no c.s.d. blocks".into()))?;
+                    let sorted = k.reorder.csd.sort(ctx, t, blocks, alg, &k.reorder.radix, &k.reorder.bitonic)?;
+                    return Ok(Made::Sorted(set, sorted));
+                }
+                Pass::CsdDecompress(set) => {
+                    let state = match set {
+                        RaySet::Ao => &self.ao_sort,
+                        RaySet::Shadow => &self.shadow_sort,
+                    };
+                    let (Some(blocks), Some(sorted)) = (&state.blocks, &state.sorted) else {
+                        return Err(GpuError::Limits("internal: c.s.d. decompress before its sort".into()));
+                    };
+                    let perm = k.reorder.csd.decompress(ctx, t, blocks, sorted)?;
+                    return Ok(Made::Perm(set, perm));
+                }
+                Pass::Gather(set) => {
+                    let state = match set {
+                        RaySet::Ao => &self.ao_sort,
+                        RaySet::Shadow => &self.shadow_sort,
+                    };
+                    let perm = state
+                        .perm
+                        .as_ref()
+                        .ok_or_else(|| GpuError::Limits("internal: gather before the sort".into()))?;
+                    let (points, rays) = (self.buf(B::HitPoints)?, self.buf(B::RayBatch(set))?);
+                    match set {
+                        RaySet::Ao => {
+                            let halton = self
+                                .halton
+                                .as_ref()
+                                .ok_or_else(|| GpuError::Limits("internal: no Halton table".into()))?;
+                            k.gather.record(ctx, t, &params, halton, points, perm, rays, first, count);
+                        }
+                        RaySet::Shadow => {
+                            let sp = self.shadow_params(first, count);
+                            k.shadow_rays.record_gather(ctx, t, &sp, &r.lights, points, perm, rays);
+                        }
+                    }
+                }
+                Pass::AnyHit(RaySet::Ao) => {
+                    let (rays, flags) = (self.buf(B::RayBatch(RaySet::Ao))?, self.buf(B::FlagBatch(RaySet::Ao))?);
+                    if self.settings.order == Order::Static3d {
+                        let grid = Grid3d {
+                            width: self.settings.width,
+                            height: self.settings.height,
+                            hit_count: hits,
+                            k0: first,
+                            k_count: count,
+                        };
+                        let map = self.buf(B::HitOfPixel)?;
+                        k.any_hit.record_grid_3d(ctx, t, nodes, tris, map, rays, flags, grid, intersector)?;
+                    } else {
+                        k.any_hit.record_linear(ctx, t, nodes, tris, rays, count, flags, intersector)?;
+                    }
+                }
+                Pass::AnyHit(RaySet::Shadow) => {
+                    let rays = self.buf(B::RayBatch(RaySet::Shadow))?;
+                    let occluded = self.buf(B::ShadowOccluded)?;
+                    let slots = schedule.sizes.items(B::ShadowOccluded);
+                    let direct = !self.settings.order.is_dynamic() && first == 0 && count as u64 == slots;
+                    // A static layout's flags land at their slots: directly
+                    // when one batch holds every slot, else copied there.
+                    let flags = if direct { occluded } else { self.buf(B::FlagBatch(RaySet::Shadow))? };
+                    k.any_hit.record_linear(ctx, t, nodes, tris, rays, count, flags, intersector)?;
+                    if !direct && !self.settings.order.is_dynamic() {
+                        t.encoder().copy_buffer_to_buffer(flags, 0, occluded, first as u64 * 4, count as u64 * 4);
+                    }
+                }
+                Pass::AoAccumulate => {
+                    let rays_in_batch = match self.settings.order {
+                        Order::Static3d => hits * count,
+                        _ => count,
+                    };
+                    let (rays, flags) = (self.buf(B::RayBatch(RaySet::Ao))?, self.buf(B::FlagBatch(RaySet::Ao))?);
+                    k.accumulate.record(ctx, t, rays, flags, self.buf(B::Visible)?, &self.counters, rays_in_batch);
+                }
+                Pass::ShadowScatter => {
+                    let rays = self.buf(B::RayBatch(RaySet::Shadow))?;
+                    let flags = self.buf(B::FlagBatch(RaySet::Shadow))?;
+                    k.shadow_rays.record_scatter(ctx, t, count, rays, flags, self.buf(B::ShadowOccluded)?);
+                }
+                Pass::Shade => {
+                    let inputs =
+                        ShadeInputs { params, background: self.settings.background, materials: r.materials, pixels };
+                    let (points, visible) = (self.buf(B::HitPoints)?, self.buf(B::Visible)?);
+                    let (map, ao, rgb) = (self.buf(B::HitOfPixel)?, self.buf(B::AoImage)?, self.buf(B::RgbImage)?);
+                    k.shade.record(ctx, t, &inputs, &r.albedo, points, visible, map, ao, rgb);
+                }
+                Pass::ShadeLit => {
+                    let shade = ShadeLitParams {
+                        background: self.settings.background,
+                        pixels,
+                        materials: r.materials,
+                        textured: schedule.runs(Pass::TextureFetch) as u32,
+                        ambient: AMBIENT,
+                        _pad: 0,
+                    };
+                    let slots = schedule.sizes.items(B::ShadowOccluded) as u32;
+                    let shadow = self.shadow_params(0, slots);
+                    // Without shadow rays the flags are never read; a
+                    // one-record stand-in binds.
+                    let no_shadows;
+                    let shadow_occluded = match self.buffers.get(&B::ShadowOccluded) {
+                        Some(b) => b,
+                        None => {
+                            no_shadows = storage(ctx, "shadow occluded flags", 16);
+                            &no_shadows
+                        }
+                    };
+                    let buffers = ShadeLitBuffers {
+                        albedo: &r.albedo,
+                        hit_albedo: self.buf(B::HitAlbedo)?,
+                        lights: &r.lights,
+                        points: self.buf(B::HitPoints)?,
+                        visible: self.buf(B::Visible)?,
+                        shadow_occluded,
+                        hit_of_pixel: self.buf(B::HitOfPixel)?,
+                        ao: self.buf(B::AoImage)?,
+                        rgb: self.buf(B::RgbImage)?,
+                    };
+                    k.shade_lit.record(ctx, t, &params, &shade, &shadow, &buffers);
+                }
+                // Group names of skipped plan entries never run.
+                Pass::Reorder | Pass::Sort(_, None) => {}
+            }
+            Ok(Made::Nothing)
+        })();
+        self.timer = Some(timer);
+        match result? {
+            Made::Nothing => {}
+            Made::Perm(set, perm) => self.sort_state(set).perm = Some(perm),
+            Made::Blocks(set, blocks) => self.sort_state(set).blocks = Some(blocks),
+            Made::Sorted(set, sorted) => self.sort_state(set).sorted = Some(sorted),
+        }
+        Ok(())
+    }
+
+    /// The six key-word buffers of a wide key.
+    fn words(&self, set: RaySet) -> Result<[&wgpu::Buffer; 6], GpuError> {
+        let w = |i: u8| self.buf(FrameBuffer::SortKeyWord(set, i));
+        Ok([w(0)?, w(1)?, w(2)?, w(3)?, w(4)?, w(5)?])
+    }
+}
+
+impl Backend for GpuBackend<'_> {
+    type Error = GpuError;
+
+    fn prepare(&mut self, phase: Phase, schedule: &Schedule) -> Result<(), GpuError> {
+        let sizes = &schedule.sizes;
+        match phase {
+            // Stage 1 is checked alone; once the hit count is known, every
+            // later phase is checked before any of its buffers is made.
+            Phase::Head => self.check_memory(schedule, &[Phase::Head])?,
+            Phase::Hits => self.check_memory(schedule, &Phase::ALL[1..])?,
+            _ => {}
+        }
+        // Free what is dead, then make what starts here (every size is
+        // checked against the binding limit first).
+        self.buffers.retain(|b, _| sizes.get(*b).is_some_and(|s| s.lives_in(phase)));
+        let new: Vec<&BufferSize> = sizes
+            .live_in(phase)
+            .filter(|s| !self.buffers.contains_key(&s.buffer) && !matches!(s.buffer, FrameBuffer::SortScratch(_)))
+            .collect();
+        for size in &new {
+            check_binding(self.ctx, &size.buffer.label(), size.bytes())?;
+        }
+        for size in new {
+            let buffer = self.make(size)?;
+            self.buffers.insert(size.buffer, buffer);
+        }
+        match phase {
+            Phase::Hits => {
+                let hits = schedule.hits.unwrap_or(0);
+                self.params.hit_count = hits as u32;
+                let visible = self.buf(FrameBuffer::Visible)?.clone();
+                let counters = self.counters.clone();
+                self.r.k.accumulate.clear(self.timer(), &visible, &counters);
+            }
+            Phase::Ao if sizes.get(FrameBuffer::RayBatch(RaySet::Ao)).is_some() => {
+                self.halton = Some(storage_init(self.ctx, "halton", &halton_table(self.settings.spp.max(1))));
+                self.ao_sort = SortState::default();
+                if self.settings.order.is_dynamic() {
+                    self.ao_sort.aabb = Some(RayAabb::new_buffer(self.ctx));
+                }
+            }
+            Phase::Shadows => {
+                self.ao_sort = SortState::default();
+                if self.settings.order.is_dynamic() {
+                    self.shadow_sort.aabb = Some(RayAabb::new_buffer(self.ctx));
+                }
+            }
+            Phase::Shade => self.shadow_sort = SortState::default(),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn run(&mut self, step: &Step, schedule: &Schedule) -> Result<(), GpuError> {
+        // The key pass needs the AABB on the host (its `KeyParams` are
+        // built with the CPU's exact bits); the engine has submitted the
+        // AABB batches before the first key batch.
+        if let Pass::Keys(set, _) = step.pass {
+            let state = match set {
+                RaySet::Ao => &self.ao_sort,
+                RaySet::Shadow => &self.shadow_sort,
+            };
+            if state.params.is_none() {
+                let aabb = state.aabb.as_ref().ok_or_else(|| GpuError::Limits("internal: no AABB buffer".into()))?;
+                let params = RayAabb::read_params(self.ctx, aabb)?;
+                self.sort_state(set).params = Some(params);
+            }
+        }
+        let start = self.timer.as_ref().map_or(0, PassTimer::len);
+        self.record(step, schedule)?;
+        let end = self.timer.as_ref().map_or(0, PassTimer::len);
+        self.recorded.push((step.id, start, end));
+        Ok(())
+    }
+
+    fn submit(&mut self) -> Result<Vec<(usize, f64)>, GpuError> {
+        let entries = match self.timer.take() {
+            Some(timer) => timer.finish()?,
+            None => Vec::new(),
+        };
+        Ok(std::mem::take(&mut self.recorded)
+            .into_iter()
+            .map(|(id, a, b)| (id, entries.get(a..b).map_or(0.0, |e| e.iter().map(|(_, ms, _)| ms).sum())))
+            .collect())
+    }
+
+    fn read(&mut self, counter: Counter) -> Result<u64, GpuError> {
+        let buffer = match counter {
+            Counter::HitPixels => &self.hit_total,
+            Counter::AoRaysCast => &self.counters,
+            Counter::ShadowRaysCast => &self.shadow_counter,
+            Counter::TexelFetches => &self.texel_counter,
+        };
+        Ok(read_buffer::<u32>(self.ctx, buffer, 1)?.first().copied().unwrap_or(0) as u64)
+    }
+
+    fn images(&mut self) -> Result<Images, GpuError> {
+        let pixels = self.settings.width as usize * self.settings.height as usize;
+        let ao = read_buffer(self.ctx, self.buf(FrameBuffer::AoImage)?, pixels)?;
+        let rgb = read_buffer(self.ctx, self.buf(FrameBuffer::RgbImage)?, pixels)?;
+        Ok((ao, rgb))
+    }
+}

@@ -1,0 +1,325 @@
+//! The staged GPU pipeline of the paper's Figure 5: [`GpuRenderer`], a
+//! scene on the device ready to render frames.
+//!
+//! A frame is the schedule of `rayorder_core::schedule` run by its one
+//! engine (`rayorder_core::schedule::engine::execute`) on the GPU backend
+//! of [`crate::backend`]: every step a WGSL compute pass (or a few
+//! dispatches of one), batched as the schedule says. The CPU reference
+//! renderer (`rayorder-render`) runs the same schedule on the passes' CPU
+//! twins.
+//!
+//! A frame whose buffers (the schedule's `FrameSizes`) exceed one storage
+//! binding is refused with [`GpuError::Limits`] naming the buffer, its
+//! size and the limit; nothing is truncated. Pass times come from
+//! [`crate::kernel::PassTimer`] (timestamp queries when the device has
+//! them, else wall time around each pass), summed per pass over batches.
+
+use crate::backend::GpuBackend;
+use crate::context::{GpuContext, GpuError};
+use crate::kernel::storage_init;
+use crate::passes::effects::{ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
+use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
+use crate::passes::keys::{Keys, RayAabb};
+use crate::passes::primary::PrimaryRays;
+use crate::passes::reorder::GpuReorder;
+use crate::passes::scan::ExclusiveScan;
+use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
+use rayorder_accel::Bvh;
+use rayorder_core::camera::Camera;
+use rayorder_core::layout::{AoRay, SurfaceTriangle};
+use rayorder_core::light::GpuLight;
+use rayorder_core::report::AdapterReport;
+use rayorder_core::schedule::engine::{execute, Frame, FrameJob, RendererInfo};
+use rayorder_core::schedule::SceneInfo;
+use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_core::texture::srgb_decode_table;
+use rayorder_scene::records::{gpu_lights, scene_info, surface_triangles, texture_atlas, triangle_uvs};
+use rayorder_scene::Scene;
+
+const RAY_BYTES: u64 = std::mem::size_of::<AoRay>() as u64;
+
+/// A scene on the GPU, ready to render frames with every stage on the device.
+pub struct GpuRenderer {
+    pub(crate) ctx: GpuContext,
+    scene_name: String,
+    triangles: u64,
+    dropped_triangles: u64,
+    diagonal: f32,
+    bvh_build_ms: f64,
+    pub(crate) bvh: GpuBvh,
+    pub(crate) surface: wgpu::Buffer,
+    pub(crate) albedo: wgpu::Buffer,
+    pub(crate) materials: u32,
+    max_batch_rays: u32,
+    /// The scene's lights (one dummy record when it has none).
+    pub(crate) lights: wgpu::Buffer,
+    /// The scene's textures, materials and UVs (docs/spec-extensions.md E4).
+    pub(crate) textures: TextureBuffers,
+    /// Material and texture table sizes of `textures`.
+    pub(crate) texture_counts: (u32, u32),
+    /// What the frame schedule needs to know of the scene.
+    scene_info: SceneInfo,
+    pub(crate) k: Kernels,
+    /// The scene's camera, for warm-up frames.
+    warm_camera: Camera,
+}
+
+/// Every compiled pass of a frame.
+pub(crate) struct Kernels {
+    pub(crate) primary: PrimaryRays,
+    pub(crate) closest: ClosestHit,
+    pub(crate) compact: CompactHits,
+    pub(crate) scan: ExclusiveScan,
+    pub(crate) hit_points: HitPoints,
+    pub(crate) ray_gen: AoRayGen,
+    pub(crate) gather: GatherRays,
+    pub(crate) any_hit: AnyHit,
+    pub(crate) accumulate: AoAccumulate,
+    pub(crate) shade: Shade,
+    pub(crate) aabb: RayAabb,
+    pub(crate) keys: Keys,
+    pub(crate) reorder: GpuReorder,
+    pub(crate) shadow_rays: ShadowRays,
+    pub(crate) texture_fetch: TextureFetch,
+    pub(crate) shade_lit: ShadeLit,
+}
+
+impl GpuRenderer {
+    /// Builds the BVH of `scene` (with `rayorder_accel`), uploads it with
+    /// the scene's triangles and materials, compiles every kernel and runs
+    /// a tiny warm-up frame of every order and sort, so that the driver's
+    /// first-dispatch compilation is not in a timed frame. A scene the BVH
+    /// builder refuses (empty, too many triangles) is a [`GpuError::Accel`].
+    pub fn new(ctx: &GpuContext, scene: &Scene) -> Result<Self, GpuError> {
+        let bvh = Bvh::build(scene)?;
+        let surface = surface_triangles(scene);
+        // Texturing is off (spec section 5): the base colour is the albedo.
+        let albedo: Vec<[f32; 4]> =
+            scene.materials.iter().map(|m| [m.base_color[0], m.base_color[1], m.base_color[2], 0.0]).collect();
+        let materials = albedo.len() as u32;
+        let albedo = if albedo.is_empty() { vec![[0.8, 0.8, 0.8, 0.0]] } else { albedo };
+        let surface_buf = if surface.is_empty() {
+            storage_init(ctx, "surface", &[SurfaceTriangle::default()])
+        } else {
+            check_binding(ctx, "surface triangles", surface.len() as u64 * 96)?;
+            storage_init(ctx, "surface", &surface)
+        };
+        let k = Kernels {
+            primary: PrimaryRays::new(ctx)?,
+            closest: ClosestHit::new(ctx)?,
+            compact: CompactHits::new(ctx)?,
+            scan: ExclusiveScan::new(ctx)?,
+            hit_points: HitPoints::new(ctx)?,
+            ray_gen: AoRayGen::new(ctx)?,
+            gather: GatherRays::new(ctx)?,
+            any_hit: AnyHit::new(ctx)?,
+            accumulate: AoAccumulate::new(ctx)?,
+            shade: Shade::new(ctx)?,
+            aabb: RayAabb::new(ctx)?,
+            keys: Keys::new(ctx)?,
+            reorder: GpuReorder::new(ctx)?,
+            shadow_rays: ShadowRays::new(ctx)?,
+            texture_fetch: TextureFetch::new(ctx)?,
+            shade_lit: ShadeLit::new(ctx)?,
+        };
+        let lights = gpu_lights(scene)?;
+        let lights = if lights.is_empty() { vec![GpuLight::default()] } else { lights };
+        let atlas = texture_atlas(scene);
+        check_binding(ctx, "texture atlas", atlas.texels.len() as u64 * 4)?;
+        let texture_counts = (atlas.materials.len() as u32, atlas.textures.len() as u32);
+        let uvs = triangle_uvs(scene);
+        check_binding(ctx, "triangle UVs", uvs.len() as u64 * 32)?;
+        // Every bound array holds at least one record (wgpu's minimum binding size).
+        let textures = TextureBuffers {
+            materials: storage_init(ctx, "texture materials", &at_least_one(atlas.materials)),
+            textures: storage_init(ctx, "texture table", &at_least_one(atlas.textures)),
+            texels: storage_init(ctx, "texture atlas", &at_least_one(atlas.texels)),
+            lut: storage_init(ctx, "sRGB decode table", &srgb_decode_table()),
+            uvs: storage_init(ctx, "triangle UVs", &at_least_one(uvs)),
+        };
+        let renderer = GpuRenderer {
+            ctx: ctx.clone(),
+            scene_name: scene.name.clone(),
+            triangles: scene.triangles.len() as u64,
+            dropped_triangles: scene.report.dropped_triangles as u64,
+            diagonal: scene.bounds().diagonal(),
+            bvh_build_ms: bvh.stats().build_ms,
+            bvh: GpuBvh::upload(ctx, &bvh)?,
+            surface: surface_buf,
+            albedo: storage_init(ctx, "albedo", &albedo),
+            materials,
+            max_batch_rays: (ctx.max_binding_bytes() / RAY_BYTES).min(u32::MAX as u64) as u32,
+            lights: storage_init(ctx, "lights", &lights),
+            textures,
+            texture_counts,
+            scene_info: scene_info(scene),
+            k,
+            warm_camera: scene.camera_or_framed(),
+        };
+        // Uploads run outside a frame's error scopes: surface their errors.
+        ctx.check_errors("the scene upload")?;
+        renderer.warm_up(&renderer.warm_camera)?;
+        Ok(renderer)
+    }
+
+    /// For tests: traces at most `rays` AO rays per batch (at least 1; a
+    /// `static-3d` batch still holds at least one sample of every hit
+    /// pixel), so that small frames run the batching path.
+    #[doc(hidden)]
+    pub fn with_max_batch_rays(mut self, rays: u32) -> Self {
+        self.max_batch_rays = rays.max(1);
+        self
+    }
+
+    /// Rebuilds the `any_hit` pass of the 1-D orders (`static-1d` and the
+    /// sorted orders) with `size` threads per work group (default
+    /// [`AnyHit::WORKGROUP`], the paper's 128), for the paper's Figure 3
+    /// (trace time against work-group size); warms the new pipeline up so
+    /// the next frame's timing does not include its compilation. `static-3d`
+    /// keeps its 8 x 16 x 1 layout.
+    pub fn set_any_hit_workgroup_size(&mut self, size: u32) -> Result<(), GpuError> {
+        if size == self.k.any_hit.workgroup_size() {
+            return Ok(());
+        }
+        self.k.any_hit = AnyHit::with_workgroup_size(&self.ctx, size)?;
+        let probe = FrameSettings { width: 8, height: 8, spp: 1, ..Default::default() };
+        self.render(&self.warm_camera, &probe).map(|_| ())
+    }
+
+    /// The `any_hit` work-group size of the 1-D orders.
+    pub fn any_hit_workgroup_size(&self) -> u32 {
+        self.k.any_hit.workgroup_size()
+    }
+
+    /// The most AO rays per trace batch.
+    pub fn max_batch_rays(&self) -> u32 {
+        self.max_batch_rays
+    }
+
+    /// The device context.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// Renders 8 x 8 x 1 spp frames of every order and sort (both
+    /// scramble settings share kernels), so every pipeline has run once.
+    fn warm_up(&self, camera: &Camera) -> Result<(), GpuError> {
+        for order in Order::ALL {
+            let sorts: &[SortAlgorithm] =
+                if order.is_dynamic() { &SortAlgorithm::ALL } else { &[SortAlgorithm::Radix] };
+            for &sort in sorts {
+                // Textures on: a textured scene's texture_fetch warms up too.
+                let settings =
+                    FrameSettings { width: 8, height: 8, spp: 1, order, sort, textures: true, ..Default::default() };
+                self.render(camera, &settings)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Renders one frame as the spec describes, every stage on the GPU,
+    /// tracing the AO rays in `settings.order`. The AO image is the CPU
+    /// reference's up to floating-point ties (spec section 5a), and the same
+    /// for every order and sort, bit for bit (integer counts).
+    ///
+    /// Errors: [`GpuError::Settings`] for settings outside the stated limits,
+    /// [`GpuError::Camera`] for a camera that cannot make rays,
+    /// [`GpuError::Limits`] for a frame whose buffers exceed one
+    /// storage binding (the message names the buffer, its bytes and the
+    /// limit); [`GpuError::Device`] for a validation or out-of-memory error
+    /// raised by wgpu during the frame; [`GpuError::Map`] for a failed readback.
+    ///
+    /// Device faults end the frame with an error, never a hang or a
+    /// partial image (the caller writes files only from an `Ok` frame):
+    /// [`GpuError::DeviceLost`] when the device-lost callback fired (checked
+    /// before the frame, after every wait and at the end),
+    /// [`GpuError::OutOfMemory`] when wgpu's out-of-memory scope caught an
+    /// allocation, [`GpuError::Timeout`] when a wait passed the context's
+    /// timeout; [`GpuError::is_device_fault`] tells these apart. A frame
+    /// whose buffers would exceed the context's memory budget
+    /// ([`GpuContext::memory_budget`]) is refused with [`GpuError::Limits`]
+    /// before its buffers are made, with the bytes it needs and has.
+    pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
+        let device = &self.ctx.device;
+        // A poll runs pending callbacks, the device-lost one among them.
+        let _ = device.poll(wgpu::PollType::Poll);
+        self.ctx.check_lost("the start of a frame")?;
+        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let result = self.render_frame(camera, settings);
+        let v = pollster::block_on(validation.pop());
+        let o = pollster::block_on(oom.pop());
+        // A lost device explains every other error of the frame.
+        self.ctx.check_lost("a frame")?;
+        if let Some(e) = o {
+            return Err(GpuError::OutOfMemory { during: "a frame".into(), message: e.to_string() });
+        }
+        if let Some(e) = v {
+            return Err(GpuError::Device { during: "a frame".into(), message: e.to_string() });
+        }
+        result
+    }
+
+    fn render_frame(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
+        settings.validate()?;
+        let basis = camera.basis(settings.width, settings.height)?;
+        let radius = settings.radius_for(self.diagonal);
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(GpuError::Limits(format!("AO radius {radius} must be finite and greater than 0")));
+        }
+        let ctx = &self.ctx;
+        let info = RendererInfo {
+            scene: self.scene_name.clone(),
+            triangles: self.triangles,
+            dropped_triangles: self.dropped_triangles,
+            bvh_build_ms: self.bvh_build_ms,
+            backend: "gpu",
+            adapter: Some(AdapterReport {
+                name: ctx.info.name.clone(),
+                driver: format!("{} {}", ctx.info.driver, ctx.info.driver_info).trim().to_string(),
+                backend: format!("{:?}", ctx.info.backend),
+            }),
+        };
+        let job = FrameJob {
+            settings,
+            camera,
+            radius,
+            scene: self.scene_info,
+            max_batch_rays: self.max_batch_rays,
+            info: &info,
+        };
+        let mut backend = GpuBackend::new(self, settings, basis, radius);
+        execute(&mut backend, &job)
+    }
+
+    /// Lights the scene declares.
+    pub(crate) fn scene_lights(&self) -> u32 {
+        self.scene_info.lights
+    }
+
+    /// Bytes of the scene's buffers (BVH, surface triangles, albedo), which
+    /// a frame's budget check adds to the frame's own.
+    pub(crate) fn resident_bytes(&self) -> u64 {
+        self.bvh.nodes().size() + self.bvh.triangles().size() + self.surface.size() + self.albedo.size()
+    }
+}
+
+/// `v`, or one default record when it is empty.
+fn at_least_one<T: Default>(mut v: Vec<T>) -> Vec<T> {
+    if v.is_empty() {
+        v.push(T::default());
+    }
+    v
+}
+
+/// Refuses a buffer larger than one storage binding.
+pub(crate) fn check_binding(ctx: &GpuContext, label: &str, bytes: u64) -> Result<(), GpuError> {
+    let limit = ctx.max_binding_bytes();
+    if bytes > limit {
+        return Err(GpuError::Limits(format!(
+            "frame too large for this device: the {label} buffer needs {bytes} bytes, more than one storage \
+             binding allows ({limit} bytes)"
+        )));
+    }
+    Ok(())
+}
