@@ -2,9 +2,8 @@
 //! export the built-in scenes.
 
 use anyhow::{bail, Context, Result};
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 use glam::Vec3;
-use rayorder_core::camera::Camera;
 use rayorder_core::light::{Light, LightKind};
 use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm, SortKey};
 use rayorder_gpu::{GpuContext, GpuError, GpuRenderer};
@@ -12,11 +11,12 @@ use rayorder_render::{output, Renderer};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod args;
 mod bench;
 mod charts;
 mod parse;
-mod studies;
 
+use args::{Backend, CameraArgs};
 use parse::parse_vec3;
 
 /// Ray-cast ambient occlusion with ray reordering (Costa, Pereira, Jorge).
@@ -57,30 +57,6 @@ enum Command {
     /// Compare two AO images (one-channel EXRs) pixel by pixel: how many
     /// differ, and whether each differs by exactly 1/N (a float tie, spec 5a).
     CompareAo(CompareArgs),
-}
-
-#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
-enum Backend {
-    /// The staged WGSL pipeline on wgpu (lavapipe where there is no GPU).
-    Gpu,
-    /// The CPU reference renderer.
-    Cpu,
-}
-
-#[derive(Args, Debug)]
-struct CameraArgs {
-    /// Camera position `x,y,z` (default: the scene's camera, or an automatic framing).
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-    eye: Option<Vec3>,
-    /// Point looked at, `x,y,z`.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-    target: Option<Vec3>,
-    /// Up vector, `x,y,z`.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-    up: Option<Vec3>,
-    /// Vertical field of view in degrees.
-    #[arg(long)]
-    vfov: Option<f32>,
 }
 
 #[derive(Args, Debug)]
@@ -265,13 +241,7 @@ fn main() -> ExitCode {
 fn render(args: RenderArgs) -> Result<()> {
     let mut scene = rayorder_scene::open(&args.scene).with_context(|| format!("loading scene {}", args.scene))?;
     scene.lights.extend(args.lights.iter().copied());
-    let base = scene.camera_or_framed();
-    let camera = Camera {
-        eye: args.camera.eye.unwrap_or(base.eye),
-        target: args.camera.target.unwrap_or(base.target),
-        up: args.camera.up.unwrap_or(base.up),
-        vfov_deg: args.camera.vfov.unwrap_or(base.vfov_deg),
-    };
+    let camera = args.camera.over(scene.camera_or_framed());
     let settings = FrameSettings {
         width: args.width,
         height: args.height,

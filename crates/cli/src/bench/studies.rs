@@ -3,69 +3,43 @@
 //! in time: key precision against reorder, trace and lockstep coherence,
 //! and samples per pixel against image error.
 
-use crate::bench::{median, Backends, Samples};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use indicatif::ProgressBar;
 use rayorder_core::camera::Camera;
 use rayorder_core::coherence::LockstepStats;
 use rayorder_core::report::FrameReport;
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
-use rayorder_render::{Frame, Renderer};
+use rayorder_render::Renderer;
 use serde::Serialize;
 
+use super::backends::{timed_frames, Backends};
+use super::stats::{median, Samples};
+
 /// Work-group sizes of Figure 3 (paper: 32 to 512 threads).
-pub const WORKGROUP_SIZES: [u32; 5] = [32, 64, 128, 256, 512];
+pub(super) const WORKGROUP_SIZES: [u32; 5] = [32, 64, 128, 256, 512];
 /// Samples per pixel of the error study.
-pub const SAMPLE_COUNTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];
+pub(super) const SAMPLE_COUNTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];
 /// Samples per pixel of the error study's reference image.
-pub const REFERENCE_SPP: u32 = 1024;
+pub(super) const REFERENCE_SPP: u32 = 1024;
 /// Subgroup widths the lockstep model always reports besides the
 /// adapter's own: NVIDIA's 32 (and AMD RDNA's), so that a run on lavapipe
 /// (8) also says what a GPU's wider subgroups would see.
-pub const MODEL_LANES: [u32; 2] = [8, 32];
-
-/// Renders one warm-up frame and `runs` timed frames; returns the first
-/// frame and the timed frames' reports.
-pub fn timed_frames(
-    renderer: &Backends<'_>,
-    camera: &Camera,
-    settings: &FrameSettings,
-    runs: u32,
-    bar: &ProgressBar,
-) -> Result<(Frame, Vec<FrameReport>)> {
-    let mut first = None;
-    let mut reports = Vec::new();
-    for run in 0..=runs {
-        let frame = renderer.render(camera, settings)?;
-        bar.inc(1);
-        if run > 0 {
-            reports.push(frame.report.clone());
-        }
-        if first.is_none() {
-            first = Some(frame);
-        }
-    }
-    Ok((first.context("no frame rendered")?, reports))
-}
-
-fn samples(reports: &[FrameReport], f: impl Fn(&FrameReport) -> f64) -> Samples {
-    Samples::new(reports.iter().map(f).collect())
-}
+pub(super) const MODEL_LANES: [u32; 2] = [8, 32];
 
 /// One point of Figure 3.
 #[derive(Clone, Debug, Serialize)]
-pub struct WorkgroupPoint {
+pub(super) struct WorkgroupPoint {
     /// Threads per work group of the `any_hit` pass.
-    pub workgroup_size: u32,
+    pub(super) workgroup_size: u32,
     /// AO traversal time.
-    pub trace_ms: Samples,
+    pub(super) trace_ms: Samples,
     /// AO rays per second at the median, millions.
-    pub mrays_per_s: f64,
+    pub(super) mrays_per_s: f64,
 }
 
 /// Figure 3: `static-1d` trace time per work-group size. `None` for a
 /// backend without work groups (the CPU renderer).
-pub fn workgroup_sweep(
+pub(super) fn workgroup_sweep(
     renderer: &mut Backends<'_>,
     camera: &Camera,
     base: &FrameSettings,
@@ -83,7 +57,7 @@ pub fn workgroup_sweep(
             gpu.set_any_hit_workgroup_size(size)?;
         }
         let (_, reports) = timed_frames(renderer, camera, &settings, runs, bar)?;
-        let trace_ms = samples(&reports, |r| r.trace_ms);
+        let trace_ms = Samples::of(&reports, |r| r.trace_ms);
         let rays = reports.first().map_or(0, |r| r.ao_rays);
         let mrays_per_s = if trace_ms.median > 0.0 { rays as f64 / (trace_ms.median * 1e3) } else { 0.0 };
         points.push(WorkgroupPoint { workgroup_size: size, trace_ms, mrays_per_s });
@@ -96,25 +70,25 @@ pub fn workgroup_sweep(
 
 /// One row of the key-precision study.
 #[derive(Clone, Debug, Serialize)]
-pub struct KeyRow {
+pub(super) struct KeyRow {
     /// `O+D` (origin and direction bits) of a 32-bit key, `64`, `192`, or
     /// `none` for the static orders (rows for comparison).
-    pub key: String,
+    pub(super) key: String,
     /// The order the row ran.
-    pub order: String,
+    pub(super) order: String,
     /// Key bits.
-    pub bits: u32,
+    pub(super) bits: u32,
     /// Reordering (keys + radix sort + gather).
-    pub reorder_ms: Samples,
+    pub(super) reorder_ms: Samples,
     /// AO traversal.
-    pub trace_ms: Samples,
+    pub(super) trace_ms: Samples,
     /// reorder + trace.
-    pub reorder_plus_trace_ms: f64,
+    pub(super) reorder_plus_trace_ms: f64,
     /// The whole frame.
-    pub total_ms: Samples,
+    pub(super) total_ms: Samples,
     /// Lockstep coherence of the traced order, one entry per subgroup
     /// width (see `rayorder_core::coherence`).
-    pub lockstep: Vec<LockstepStats>,
+    pub(super) lockstep: Vec<LockstepStats>,
 }
 
 /// The key-precision study rows of a scene: the static orders, every
@@ -122,7 +96,7 @@ pub struct KeyRow {
 /// radix. Times from `renderer`; lockstep statistics from the CPU twin
 /// traversal of the same ordered rays (`cpu`), for `lanes`.
 #[allow(clippy::too_many_arguments)]
-pub fn key_study(
+pub(super) fn key_study(
     renderer: &Backends<'_>,
     cpu: &Renderer<'_>,
     camera: &Camera,
@@ -156,8 +130,8 @@ pub fn key_study(
         }
         let (lockstep, _) = cpu.lockstep_stats(camera, &settings, lanes)?;
         bar.inc(1);
-        let reorder_ms = samples(&reports, |r| r.reorder_ms.total);
-        let trace_ms = samples(&reports, |r| r.trace_ms);
+        let reorder_ms = Samples::of(&reports, |r| r.reorder_ms.total);
+        let trace_ms = Samples::of(&reports, |r| r.trace_ms);
         rows.push(KeyRow {
             key: name,
             order: order.name().to_string(),
@@ -165,7 +139,7 @@ pub fn key_study(
             reorder_plus_trace_ms: median(&reports.iter().map(|r| r.reorder_ms.total + r.trace_ms).collect::<Vec<_>>()),
             reorder_ms,
             trace_ms,
-            total_ms: samples(&reports, |r| r.total_ms),
+            total_ms: Samples::of(&reports, |r| r.total_ms),
             lockstep,
         });
     }
@@ -174,48 +148,48 @@ pub fn key_study(
 
 /// Frames the key study renders per scene (for the progress bar): its
 /// configurations times the runs plus a warm-up, plus one CPU frame each.
-pub fn key_study_frames(runs: u32) -> u64 {
+pub(super) fn key_study_frames(runs: u32) -> u64 {
     (SortKey::STUDY.len() as u64 + 3) * (runs as u64 + 2)
 }
 
 /// One point of the samples study.
 #[derive(Clone, Debug, Serialize)]
-pub struct SamplesPoint {
+pub(super) struct SamplesPoint {
     /// Samples per pixel.
-    pub spp: u32,
+    pub(super) spp: u32,
     /// Root mean square difference to the reference AO image over all pixels.
-    pub rmse: f64,
+    pub(super) rmse: f64,
     /// The whole frame.
-    pub total_ms: Samples,
+    pub(super) total_ms: Samples,
     /// AO traversal.
-    pub trace_ms: Samples,
+    pub(super) trace_ms: Samples,
     /// AO rays cast.
-    pub ao_rays: u64,
+    pub(super) ao_rays: u64,
 }
 
 /// The samples-against-error study of one scene.
 #[derive(Clone, Debug, Serialize)]
-pub struct SamplesStudy {
+pub(super) struct SamplesStudy {
     /// Image width.
-    pub width: u32,
+    pub(super) width: u32,
     /// Image height.
-    pub height: u32,
+    pub(super) height: u32,
     /// The reference's samples per pixel.
-    pub reference_spp: u32,
+    pub(super) reference_spp: u32,
     /// The reference frame's time.
-    pub reference_total_ms: f64,
+    pub(super) reference_total_ms: f64,
     /// The order every frame used (the image does not depend on it).
-    pub order: String,
+    pub(super) order: String,
     /// Always true: the points are Cranley-Patterson rotated per pixel, so
     /// the error is noise rather than the structured aliasing of one shared
     /// Halton set.
-    pub scrambled: bool,
+    pub(super) scrambled: bool,
     /// One point per sample count.
-    pub points: Vec<SamplesPoint>,
+    pub(super) points: Vec<SamplesPoint>,
 }
 
 /// Root mean square difference of two images of the same size.
-pub fn rmse(a: &[f32], b: &[f32]) -> f64 {
+pub(super) fn rmse(a: &[f32], b: &[f32]) -> f64 {
     if a.is_empty() || a.len() != b.len() {
         return f64::NAN;
     }
@@ -225,7 +199,7 @@ pub fn rmse(a: &[f32], b: &[f32]) -> f64 {
 
 /// Samples per pixel against RMSE to a [`REFERENCE_SPP`] reference, all
 /// scrambled, `static-3d`, at `side x side` pixels.
-pub fn samples_study(
+pub(super) fn samples_study(
     renderer: &Backends<'_>,
     camera: &Camera,
     base: &FrameSettings,
@@ -244,8 +218,8 @@ pub fn samples_study(
         points.push(SamplesPoint {
             spp,
             rmse: rmse(&frame.ao, &reference.ao),
-            total_ms: samples(&reports, |r| r.total_ms),
-            trace_ms: samples(&reports, |r| r.trace_ms),
+            total_ms: Samples::of(&reports, |r| r.total_ms),
+            trace_ms: Samples::of(&reports, |r| r.trace_ms),
             ao_rays: frame.report.ao_rays,
         });
     }
@@ -261,45 +235,45 @@ pub fn samples_study(
 }
 
 /// Frames the samples study renders per scene (for the progress bar).
-pub fn samples_study_frames(runs: u32) -> u64 {
+pub(super) fn samples_study_frames(runs: u32) -> u64 {
     1 + SAMPLE_COUNTS.len() as u64 * (runs as u64 + 1)
 }
 
 /// The built-in scene of the effects study: two lights, textured materials.
-pub const EFFECTS_SCENE: &str = "builtin:lit-room";
+pub(super) const EFFECTS_SCENE: &str = "builtin:lit-room";
 
 /// One frame configuration of the effects study (issue 6: a frame costs
 /// only what its scene and settings call for).
 #[derive(Clone, Debug, Serialize)]
-pub struct EffectsRow {
+pub(super) struct EffectsRow {
     /// What the frame renders, e.g. `lit-room, N = 0`.
-    pub frame: String,
+    pub(super) frame: String,
     /// The scene.
-    pub scene: String,
+    pub(super) scene: String,
     /// AO samples per pixel.
-    pub spp: u32,
+    pub(super) spp: u32,
     /// The frame's order (its shadow rays follow it).
-    pub order: String,
+    pub(super) order: String,
     /// Whether texturing was on.
-    pub textures: bool,
+    pub(super) textures: bool,
     /// Passes that ran, and passes the plan skipped.
-    pub passes_run: usize,
+    pub(super) passes_run: usize,
     /// The skipped passes' names.
-    pub skipped: Vec<String>,
+    pub(super) skipped: Vec<String>,
     /// AO stage: `ao_ray_gen`, the AO reordering, `any_hit`, `ao_accumulate`.
-    pub ao_ms: Samples,
+    pub(super) ao_ms: Samples,
     /// Every `shadow_*` pass (generation, reordering, trace, scatter).
-    pub shadow_ms: Samples,
+    pub(super) shadow_ms: Samples,
     /// Of that, the shadow rays' reordering (`shadow_reorder_ms.total`).
-    pub shadow_reorder_ms: Samples,
+    pub(super) shadow_reorder_ms: Samples,
     /// `texture_fetch`.
-    pub texture_ms: Samples,
+    pub(super) texture_ms: Samples,
     /// The whole frame.
-    pub total_ms: Samples,
+    pub(super) total_ms: Samples,
     /// Shadow rays traced, and texels read, in the first frame.
-    pub shadow_rays_cast: u64,
+    pub(super) shadow_rays_cast: u64,
     /// Texels read.
-    pub texel_fetches: u64,
+    pub(super) texel_fetches: u64,
 }
 
 /// The AO stage's time in a report: its passes and the AO reordering.
@@ -316,7 +290,7 @@ fn ao_stage_ms(r: &FrameReport) -> f64 {
 /// built-in scene and the unlit `corner`: what each effect costs, and that
 /// what a frame does not call for costs nothing (no AO with `N = 0`, no
 /// shadow pass without lights, no texel without texturing).
-pub fn effects_study(
+pub(super) fn effects_study(
     lit: &Backends<'_>,
     unlit: &Backends<'_>,
     camera: &Camera,
@@ -354,11 +328,11 @@ pub fn effects_study(
             textures: settings.textures,
             passes_run: r.passes.len(),
             skipped: r.skipped_passes.iter().map(|p| p.name.clone()).collect(),
-            ao_ms: samples(&reports, ao_stage_ms),
-            shadow_ms: samples(&reports, shadow),
-            shadow_reorder_ms: samples(&reports, |r| r.shadow_reorder_ms.total),
-            texture_ms: samples(&reports, texture),
-            total_ms: samples(&reports, |r| r.total_ms),
+            ao_ms: Samples::of(&reports, ao_stage_ms),
+            shadow_ms: Samples::of(&reports, shadow),
+            shadow_reorder_ms: Samples::of(&reports, |r| r.shadow_reorder_ms.total),
+            texture_ms: Samples::of(&reports, texture),
+            total_ms: Samples::of(&reports, |r| r.total_ms),
             shadow_rays_cast: r.shadow_rays_cast,
             texel_fetches: r.texel_fetches,
         });
@@ -367,7 +341,7 @@ pub fn effects_study(
 }
 
 /// Frames the effects study renders (for the progress bar).
-pub fn effects_study_frames(runs: u32) -> u64 {
+pub(super) fn effects_study_frames(runs: u32) -> u64 {
     6 * (runs as u64 + 1)
 }
 

@@ -1,0 +1,519 @@
+//! The files and tables of `rayorder bench`: table1.md, accuracy.md,
+//! effects.md, summary.md, results.json, the CSVs, the charts (drawn by
+//! `crate::charts`), and the tables printed on stdout.
+
+use anyhow::Result;
+use rayorder_render::output;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::format::{csv_field, fmt_ms, timed_runs};
+use super::results::{cell, BenchResults, CellResult, SceneResult};
+use super::studies::{KeyRow, SamplesStudy};
+use super::table1::{csv, table1};
+use crate::charts::{self, Bars, Lines};
+
+/// Writes every result file of `bench` to `out` (the studies' files when
+/// `studies`), prints Table 1 (and the accuracy tables) on stdout, and
+/// says on stderr what it wrote.
+pub(super) fn write_results(bench: &BenchResults, out: &Path, studies: bool) -> Result<()> {
+    let table = table1(bench);
+    let accuracy = accuracy_md(bench) + &effects_md(bench);
+    output::write_bytes(&out.join("table1.md"), table.as_bytes())?;
+    output::write_bytes(&out.join("results.json"), &serde_json::to_vec_pretty(bench)?)?;
+    output::write_bytes(&out.join("results.csv"), csv(bench).as_bytes())?;
+    if studies {
+        output::write_bytes(&out.join("accuracy.md"), accuracy.as_bytes())?;
+        output::write_bytes(&out.join("keys.csv"), keys_csv(bench).as_bytes())?;
+        output::write_bytes(&out.join("samples.csv"), samples_csv(bench).as_bytes())?;
+        output::write_bytes(&out.join("workgroups.csv"), workgroups_csv(bench).as_bytes())?;
+        output::write_bytes(&out.join("effects.csv"), effects_csv(bench).as_bytes())?;
+        output::write_bytes(&out.join("effects.md"), effects_md(bench).as_bytes())?;
+    }
+    let written = write_charts(bench, out)?;
+    output::write_bytes(&out.join("summary.md"), summary_md(bench).as_bytes())?;
+    print!("{table}");
+    if studies {
+        print!("\n{accuracy}");
+    }
+    eprintln!(
+        "wrote table1.md, results.json, results.csv{}, the charts ({}) and the scene images to {}",
+        if studies {
+            ", accuracy.md, keys.csv, samples.csv, workgroups.csv, effects.md, effects.csv, summary.md"
+        } else {
+            ", summary.md"
+        },
+        written.join(", "),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The median of a pass over a cell's runs (0 when it did not run).
+fn cell_pass(c: &CellResult, name: &str) -> f64 {
+    c.pass_median_ms.get(name).copied().unwrap_or(0.0)
+}
+
+/// Writes every chart the results have data for; returns their file names.
+fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
+    let mut written = Vec::new();
+    let scenes = &bench.scenes;
+    let labels: Vec<String> = scenes.iter().map(|s| s.label.clone()).collect();
+    let st = &bench.settings;
+    let size = format!("{}x{}, {} spp", st.width, st.height, st.spp);
+
+    // Figure 6: render and reorder time per order and scene.
+    let orders =
+        [("static-1d", "none"), ("static-3d", "none"), ("hash32", "radix"), ("hash192", "radix"), ("csd32", "radix")];
+    let values = scenes
+        .iter()
+        .map(|sc| {
+            orders
+                .iter()
+                .map(|(o, so)| {
+                    cell(sc, o, so).map_or(vec![f64::NAN; 2], |c| vec![c.render_ms.median, c.reorder_ms.median])
+                })
+                .collect()
+        })
+        .collect();
+    let title = format!("Figure 6: render (solid) + reorder (light) per order, radix ({size})");
+    charts::bars(
+        &out.join("fig6_times.png"),
+        &Bars {
+            title: &title,
+            y_desc: "milliseconds",
+            groups: labels.clone(),
+            bars: orders.iter().map(|(o, _)| o.to_string()).collect(),
+            segments: vec!["render".into(), "reorder".into()],
+            values,
+            color_by_bar: true,
+        },
+    )?;
+    written.push("fig6_times.png".to_string());
+
+    // Figure 4: share of compress, sort and decompress in csd time.
+    let sorts = ["radix", "bitonic"];
+    let values = scenes
+        .iter()
+        .map(|sc| {
+            sorts
+                .iter()
+                .map(|so| {
+                    let Some(c) = cell(sc, "csd32", so) else { return vec![f64::NAN; 3] };
+                    let parts = [
+                        cell_pass(c, "csd_compress"),
+                        cell_pass(c, &format!("csd_sort_{so}")),
+                        cell_pass(c, "csd_decompress"),
+                    ];
+                    let total: f64 = parts.iter().sum();
+                    parts.iter().map(|p| if total > 0.0 { 100.0 * p / total } else { f64::NAN }).collect()
+                })
+                .collect()
+        })
+        .collect();
+    let title = format!("Figure 4: csd32 time shares, left bar radix, right bitonic ({size})");
+    charts::bars(
+        &out.join("fig4_csd_phases.png"),
+        &Bars {
+            title: &title,
+            y_desc: "percent of csd time",
+            groups: labels.clone(),
+            bars: sorts.iter().map(|s| s.to_string()).collect(),
+            segments: vec!["compress".into(), "sort".into(), "decompress".into()],
+            values,
+            color_by_bar: false,
+        },
+    )?;
+    written.push("fig4_csd_phases.png".to_string());
+
+    // Figure 3: trace time against work-group size.
+    let series: Vec<(String, Vec<(f64, f64)>)> = scenes
+        .iter()
+        .filter_map(|sc| {
+            let points = sc.workgroup_sweep.as_ref()?;
+            Some((sc.label.clone(), points.iter().map(|p| (p.workgroup_size as f64, p.trace_ms.median)).collect()))
+        })
+        .collect();
+    if !series.is_empty() {
+        let title = format!("Figure 3: static-1d trace time against work-group size ({size})");
+        charts::lines(
+            &out.join("fig3_workgroup.png"),
+            &Lines {
+                title: &title,
+                x_desc: "threads per work group",
+                y_desc: "trace ms",
+                log_x: true,
+                log_y: false,
+                series,
+            },
+        )?;
+        written.push("fig3_workgroup.png".to_string());
+    }
+
+    // Key precision: reorder + trace per key, and lockstep lane share.
+    if scenes.iter().any(|sc| !sc.keys.is_empty()) {
+        let names: Vec<String> = scenes
+            .iter()
+            .find(|sc| !sc.keys.is_empty())
+            .map(|sc| sc.keys.iter().map(key_label).collect())
+            .unwrap_or_default();
+        let values = scenes
+            .iter()
+            .map(|sc| sc.keys.iter().map(|k| vec![k.trace_ms.median, k.reorder_ms.median]).collect())
+            .collect();
+        let title = format!("Key precision: trace (solid) + reorder (light), radix ({size})");
+        charts::bars(
+            &out.join("keys_times.png"),
+            &Bars {
+                title: &title,
+                y_desc: "milliseconds",
+                groups: labels.clone(),
+                bars: names.clone(),
+                segments: vec!["trace".into(), "reorder".into()],
+                values,
+                color_by_bar: true,
+            },
+        )?;
+        written.push("keys_times.png".to_string());
+        let lanes = scenes.first().and_then(|sc| sc.lanes.first().copied()).unwrap_or(8);
+        let values = scenes
+            .iter()
+            .map(|sc| {
+                sc.keys
+                    .iter()
+                    .map(|k| vec![k.lockstep.first().map_or(f64::NAN, |l| 100.0 * l.active_lane_share)])
+                    .collect()
+            })
+            .collect();
+        let title = format!("Active lanes per lockstep step, {lanes}-wide subgroups ({size})");
+        charts::bars(
+            &out.join("keys_lanes.png"),
+            &Bars {
+                title: &title,
+                y_desc: "percent of lanes active",
+                groups: labels.clone(),
+                bars: names,
+                segments: vec!["active".into()],
+                values,
+                color_by_bar: true,
+            },
+        )?;
+        written.push("keys_lanes.png".to_string());
+    }
+
+    // Samples against error, and error against time.
+    let with_samples: Vec<(&SceneResult, &SamplesStudy)> =
+        scenes.iter().filter_map(|sc| sc.samples.as_ref().map(|s| (sc, s))).collect();
+    if let Some((_, first)) = with_samples.first() {
+        let by_spp = with_samples
+            .iter()
+            .map(|(sc, s)| (sc.label.clone(), s.points.iter().map(|p| (p.spp as f64, p.rmse)).collect()))
+            .collect();
+        let by_time = with_samples
+            .iter()
+            .map(|(sc, s)| (sc.label.clone(), s.points.iter().map(|p| (p.total_ms.median, p.rmse)).collect()))
+            .collect();
+        let left_title = format!("RMSE to {} spp ({}x{}, scrambled)", first.reference_spp, first.width, first.height);
+        charts::lines_pair(
+            &out.join("samples_error.png"),
+            &Lines {
+                title: &left_title,
+                x_desc: "samples per pixel",
+                y_desc: "RMSE of AO",
+                log_x: true,
+                log_y: true,
+                series: by_spp,
+            },
+            &Lines {
+                title: "RMSE against frame time",
+                x_desc: "frame ms",
+                y_desc: "RMSE of AO",
+                log_x: true,
+                log_y: true,
+                series: by_time,
+            },
+        )?;
+        written.push("samples_error.png".to_string());
+    }
+    Ok(written)
+}
+
+/// What the results show, in a few sentences computed from the medians
+/// (the README's Results section quotes them): the best render-only and
+/// reorder + render speedups against `static-1d`, and what the keys do to
+/// lockstep coherence.
+fn summary_md(bench: &BenchResults) -> String {
+    let mut s = String::new();
+    let mut best_render: Option<(f64, String, String)> = None;
+    let mut best_both: Option<(f64, String, String)> = None;
+    let mut worst_both: Option<(f64, String, String)> = None;
+    for sc in &bench.scenes {
+        let Some(base) = cell(sc, "static-1d", "none") else { continue };
+        for c in sc.cells.iter().filter(|c| c.order != "static-1d") {
+            let r = base.render_ms.median / c.render_ms.median;
+            let b = (base.render_ms.median + base.reorder_ms.median) / (c.render_ms.median + c.reorder_ms.median);
+            let what = if c.sort == "none" { c.order.clone() } else { format!("{} ({})", c.order, c.sort) };
+            if r.is_finite() && best_render.as_ref().is_none_or(|x| r > x.0) {
+                best_render = Some((r, what.clone(), sc.label.clone()));
+            }
+            if b.is_finite() && best_both.as_ref().is_none_or(|x| b > x.0) {
+                best_both = Some((b, what.clone(), sc.label.clone()));
+            }
+            if b.is_finite() && worst_both.as_ref().is_none_or(|x| b < x.0) {
+                worst_both = Some((b, what, sc.label.clone()));
+            }
+        }
+    }
+    if let (Some(r), Some(b), Some(w)) = (best_render, best_both, worst_both) {
+        let _ = write!(
+            s,
+            "Against `static-1d`, the best render-only speedup is {:.2}x ({} on {}); counting the reordering \
+             as a user pays it, the best is {:.2}x ({} on {}) and the worst {:.2}x ({} on {}), so on this adapter \
+             a reorder pays only where its sort costs less than the trace time it saves.",
+            r.0, r.1, r.2, b.0, b.1, b.2, w.0, w.1, w.2
+        );
+    }
+    let mut lanes_line = Vec::new();
+    let mut finer_gain = Vec::new();
+    for sc in &bench.scenes {
+        let share = |key: &str, order: &str| {
+            sc.keys
+                .iter()
+                .find(|k| k.key == key && k.order == order)
+                .and_then(|k| k.lockstep.first())
+                .map(|l| (100.0 * l.active_lane_share, l.lanes))
+        };
+        if let (Some(a), Some(b), Some(c)) =
+            (share("none", "static-1d"), share("24+8", "hash32"), share("192", "hash192"))
+        {
+            lanes_line.push(format!(
+                "{}: {:.0}% of {}-wide lanes active in static-1d order, {:.0}% with the 24+8 key, {:.0}% with the 192-bit key",
+                sc.label, a.0, a.1, b.0, c.0
+            ));
+            finer_gain.push(c.0 - b.0);
+        }
+    }
+    if !lanes_line.is_empty() {
+        let gain = finer_gain.iter().sum::<f64>() / finer_gain.len() as f64;
+        let verdict = if gain < 2.0 {
+            format!("the 192-bit key adds sort time for {gain:+.1} points of active lanes on average")
+        } else {
+            format!("the 192-bit key buys {gain:+.1} points of active lanes on average at its higher sort time")
+        };
+        let _ = write!(s, " Sorting by key raises lockstep coherence ({}); {verdict}.", lanes_line.join("; "));
+    }
+    s.push('\n');
+    s
+}
+
+/// A key row's name in charts and tables: the order for the static rows,
+/// the key otherwise.
+fn key_label(k: &KeyRow) -> String {
+    if k.key == "none" {
+        k.order.clone()
+    } else {
+        format!("key {}", k.key)
+    }
+}
+
+/// The accuracy tables as Markdown: key precision and samples, per scene.
+fn accuracy_md(bench: &BenchResults) -> String {
+    let mut s = String::new();
+    let st = &bench.settings;
+    for sc in &bench.scenes {
+        if !sc.keys.is_empty() {
+            let _ = writeln!(
+                s,
+                "**Key precision, {}** ({} x {}, {} spp{}, radix sort, {}; lockstep model: subgroups of {} lanes)\n",
+                sc.label,
+                st.width,
+                st.height,
+                st.spp,
+                if st.scramble { ", scrambled" } else { "" },
+                timed_runs(st.study_runs),
+                sc.lanes.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(" / ")
+            );
+            let lane_cols: String =
+                sc.lanes.iter().map(|l| format!(" active lanes ({l}) | steps/ray ({l}) |")).collect();
+            let _ = writeln!(s, "| key | order | reorder | trace | reorder + trace | frame | nodes/ray |{lane_cols}");
+            let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|{}", "---:|---:|".repeat(sc.lanes.len()));
+            for k in &sc.keys {
+                let lanes: String = k
+                    .lockstep
+                    .iter()
+                    .map(|l| format!(" {:.1}% | {:.1} |", 100.0 * l.active_lane_share, l.lockstep_nodes_per_ray))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {} | {:.1} |{lanes}",
+                    k.key,
+                    k.order,
+                    fmt_ms(k.reorder_ms.median),
+                    fmt_ms(k.trace_ms.median),
+                    fmt_ms(k.reorder_plus_trace_ms),
+                    fmt_ms(k.total_ms.median),
+                    k.lockstep.first().map_or(f64::NAN, |l| l.nodes_per_ray),
+                );
+            }
+            s.push('\n');
+        }
+        if let Some(sm) = &sc.samples {
+            let _ = writeln!(
+                s,
+                "**Samples against error, {}** ({} x {}, scrambled, {}; RMSE over all pixels to a {}-spp reference that took {}; {})\n",
+                sc.label,
+                sm.width,
+                sm.height,
+                sm.order,
+                sm.reference_spp,
+                fmt_ms(sm.reference_total_ms),
+                timed_runs(st.study_runs)
+            );
+            let _ = writeln!(s, "| spp | RMSE | frame | trace | AO rays |");
+            let _ = writeln!(s, "|---:|---:|---:|---:|---:|");
+            for p in &sm.points {
+                let _ = writeln!(
+                    s,
+                    "| {} | {:.5} | {} | {} | {} |",
+                    p.spp,
+                    p.rmse,
+                    fmt_ms(p.total_ms.median),
+                    fmt_ms(p.trace_ms.median),
+                    p.ao_rays
+                );
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// The effects study as a Markdown table (part of accuracy.md and stdout).
+fn effects_md(bench: &BenchResults) -> String {
+    let mut s = String::new();
+    if bench.effects.is_empty() {
+        return s;
+    }
+    let st = &bench.settings;
+    let _ = writeln!(
+        s,
+        "**Effects: a frame costs what its scene calls for** (built-in lit-room: 2 lights, textured; {} x {}, {} spp unless N = 0; {}; AO = ao_ray_gen + AO reorder + any_hit + ao_accumulate, shadows = every shadow_* pass)\n",
+        st.width,
+        st.height,
+        st.spp,
+        timed_runs(st.study_runs)
+    );
+    let _ = writeln!(s, "| frame | passes run | AO | shadows | of which shadow reorder | texture fetch | frame | shadow rays | texels | skipped |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+    // A phase that did not run shows as "none", not as a time.
+    let time = |ms: f64| if ms == 0.0 { "none".to_string() } else { fmt_ms(ms) };
+    for e in &bench.effects {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            e.frame,
+            e.passes_run,
+            time(e.ao_ms.median),
+            time(e.shadow_ms.median),
+            time(e.shadow_reorder_ms.median),
+            time(e.texture_ms.median),
+            fmt_ms(e.total_ms.median),
+            e.shadow_rays_cast,
+            e.texel_fetches,
+            e.skipped.join(", ")
+        );
+    }
+    s.push('\n');
+    s
+}
+
+fn effects_csv(bench: &BenchResults) -> String {
+    let mut s = String::from(
+        "frame,scene,spp,order,textures,passes_run,ao_ms,shadow_ms,shadow_reorder_ms,texture_ms,total_ms,shadow_rays_cast,texel_fetches,skipped\n",
+    );
+    for e in &bench.effects {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}",
+            csv_field(&e.frame),
+            e.scene,
+            e.spp,
+            e.order,
+            e.textures,
+            e.passes_run,
+            e.ao_ms.median,
+            e.shadow_ms.median,
+            e.shadow_reorder_ms.median,
+            e.texture_ms.median,
+            e.total_ms.median,
+            e.shadow_rays_cast,
+            e.texel_fetches,
+            csv_field(&e.skipped.join(" "))
+        );
+    }
+    s
+}
+
+fn keys_csv(bench: &BenchResults) -> String {
+    let mut s = String::from(
+        "scene,key,order,bits,reorder_ms,trace_ms,reorder_plus_trace_ms,total_ms,lanes,nodes_per_ray,active_lane_share,lockstep_nodes_per_ray\n",
+    );
+    for sc in &bench.scenes {
+        for k in &sc.keys {
+            for l in &k.lockstep {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{},{},{},{}",
+                    csv_field(&sc.scene),
+                    k.key,
+                    k.order,
+                    k.bits,
+                    k.reorder_ms.median,
+                    k.trace_ms.median,
+                    k.reorder_plus_trace_ms,
+                    k.total_ms.median,
+                    l.lanes,
+                    l.nodes_per_ray,
+                    l.active_lane_share,
+                    l.lockstep_nodes_per_ray
+                );
+            }
+        }
+    }
+    s
+}
+
+fn samples_csv(bench: &BenchResults) -> String {
+    let mut s = String::from("scene,width,height,spp,rmse,total_ms,trace_ms,ao_rays,reference_spp\n");
+    for sc in &bench.scenes {
+        if let Some(sm) = &sc.samples {
+            for p in &sm.points {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{}",
+                    csv_field(&sc.scene),
+                    sm.width,
+                    sm.height,
+                    p.spp,
+                    p.rmse,
+                    p.total_ms.median,
+                    p.trace_ms.median,
+                    p.ao_rays,
+                    sm.reference_spp
+                );
+            }
+        }
+    }
+    s
+}
+
+fn workgroups_csv(bench: &BenchResults) -> String {
+    let mut s = String::from("scene,workgroup_size,trace_ms,mrays_per_s\n");
+    for sc in &bench.scenes {
+        for p in sc.workgroup_sweep.iter().flatten() {
+            let _ =
+                writeln!(s, "{},{},{},{}", csv_field(&sc.scene), p.workgroup_size, p.trace_ms.median, p.mrays_per_s);
+        }
+    }
+    s
+}

@@ -1,0 +1,235 @@
+//! Table 1 of `rayorder bench`: every cell (order and sort) of a scene
+//! rendered one warm-up and `K` timed frames, summarized to medians, and
+//! the table itself as Markdown (with the speedups against `static-1d`)
+//! and CSV.
+
+use anyhow::{bail, Context, Result};
+use indicatif::ProgressBar;
+use rayorder_core::camera::Camera;
+use rayorder_core::report::FrameReport;
+use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_render::Frame;
+use std::fmt::Write as _;
+
+use super::backends::Backends;
+use super::format::{csv_field, fmt_ms};
+use super::results::{cell, BenchResults, CellResult, SceneResult};
+use super::stats::{pass_medians, render_ms, shade_ms, Samples};
+
+/// One benchmarked configuration: an order and, for the dynamic orders, a sort.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct CellKey {
+    order: Order,
+    /// `None` for the static orders, which sort nothing.
+    sort: Option<SortAlgorithm>,
+}
+
+impl CellKey {
+    pub(super) fn all() -> Vec<CellKey> {
+        let mut cells = Vec::new();
+        for order in Order::ALL {
+            if order.is_dynamic() {
+                for sort in [SortAlgorithm::Radix, SortAlgorithm::Bitonic] {
+                    cells.push(CellKey { order, sort: Some(sort) });
+                }
+            } else {
+                cells.push(CellKey { order, sort: None });
+            }
+        }
+        cells
+    }
+
+    pub(super) fn sort_name(self) -> &'static str {
+        self.sort.map_or("none", SortAlgorithm::name)
+    }
+}
+
+/// Renders every cell of a scene, one warm-up and `runs` timed frames
+/// each, and checks that all of them give the same AO image. Returns the
+/// cells' results and the scene's first frame (its images).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run_cells(
+    renderer: &Backends<'_>,
+    camera: &Camera,
+    base_settings: &FrameSettings,
+    cells: &[CellKey],
+    runs: u32,
+    spec: &str,
+    label: &str,
+    bar: &ProgressBar,
+) -> Result<(Vec<CellResult>, Frame)> {
+    let mut cell_results = Vec::new();
+    let mut first_frame: Option<Frame> = None;
+    let mut reference: Option<(String, String)> = None;
+    for cell in cells {
+        bar.set_message(format!("{label}: {} ({})", cell.order, cell.sort_name()));
+        let settings =
+            FrameSettings { order: cell.order, sort: cell.sort.unwrap_or(SortAlgorithm::Radix), ..*base_settings };
+        let mut reports = Vec::new();
+        for run in 0..=runs {
+            let frame = renderer
+                .render(camera, &settings)
+                .with_context(|| format!("rendering {spec} with order {} and sort {}", cell.order, cell.sort_name()))?;
+            bar.inc(1);
+            let checksum = frame.report.ao_checksum.clone();
+            let what = format!("{} ({}), run {run}", cell.order, cell.sort_name());
+            match &reference {
+                None => reference = Some((checksum, what)),
+                Some((want, first)) if *want != checksum => {
+                    bail!("{spec}: AO checksum {checksum} of {what} differs from {want} of {first}: every order must give the same AO image")
+                }
+                Some(_) => {}
+            }
+            if run > 0 {
+                reports.push(frame.report.clone());
+            }
+            if first_frame.is_none() {
+                first_frame = Some(frame);
+            }
+        }
+        cell_results.push(summarize(*cell, &reports));
+    }
+    Ok((cell_results, first_frame.context("no frame rendered")?))
+}
+
+/// The medians of a cell's timed runs.
+fn summarize(cell: CellKey, reports: &[FrameReport]) -> CellResult {
+    let collect = |f: &dyn Fn(&FrameReport) -> f64| Samples::of(reports, f);
+    let pass_median_ms = pass_medians(reports);
+    let trace = collect(&|r| r.trace_ms);
+    let first = &reports[0];
+    let mrays_per_s = if trace.median > 0.0 { first.ao_rays as f64 / (trace.median * 1e3) } else { 0.0 };
+    CellResult {
+        order: cell.order.name().to_string(),
+        sort: cell.sort_name().to_string(),
+        render_ms: collect(&render_ms),
+        shade_ms: collect(&shade_ms),
+        reorder_ms: collect(&|r| r.reorder_ms.total),
+        total_ms: collect(&|r| r.total_ms),
+        trace_ms: trace,
+        pass_median_ms,
+        ao_rays: first.ao_rays,
+        hit_pixels: first.hit_pixels,
+        mrays_per_s,
+        ao_checksum: first.ao_checksum.clone(),
+    }
+}
+
+fn fmt_speedup(base: f64, other: f64) -> String {
+    if other > 0.0 && base.is_finite() && other.is_finite() {
+        format!("{:.2}x", base / other)
+    } else {
+        "n/a".into()
+    }
+}
+
+/// The paper's Table 1 as Markdown: render times, reorder times, and
+/// speedups against `static-1d` (render only, as the paper reports, and
+/// reorder + render). Dynamic orders' render times are those of the radix
+/// cells (both sorts give the same permutation).
+pub(super) fn table1(bench: &BenchResults) -> String {
+    let scenes = &bench.scenes;
+    let mut s = String::new();
+    s.push_str("| |");
+    for sc in scenes {
+        let _ = write!(s, " {} ({:.2} KTriangles) |", sc.label, sc.triangles as f64 / 1e3);
+    }
+    s.push_str("\n|---|");
+    for _ in scenes {
+        s.push_str("---:|");
+    }
+    s.push('\n');
+    let mut row = |label: &str, value: &dyn Fn(&SceneResult) -> String| {
+        let _ = write!(s, "| {label} |");
+        for sc in scenes {
+            let _ = write!(s, " {} |", value(sc));
+        }
+        s.push('\n');
+    };
+    let get = |sc: &SceneResult, order: &str, sort: &str, f: fn(&CellResult) -> f64| {
+        cell(sc, order, sort).map_or(f64::NAN, f)
+    };
+    let render = |c: &CellResult| c.render_ms.median;
+    let reorder = |c: &CellResult| c.reorder_ms.median;
+    let both = |c: &CellResult| c.render_ms.median + c.reorder_ms.median;
+
+    row("**render time**", &|_| String::new());
+    let renders = [
+        ("static-1d", "none", "static 1D (static-1d)"),
+        ("static-3d", "none", "static 3D (static-3d)"),
+        ("hash32", "radix", "dynamic 32-bit (hash32)"),
+        ("hash192", "radix", "dynamic 192-bit (hash192)"),
+        ("csd32", "radix", "c.s.d. 32-bit (csd32)"),
+    ];
+    for (order, sort, label) in renders {
+        row(label, &|sc| fmt_ms(get(sc, order, sort, render)));
+    }
+    row("**reorder time**", &|_| String::new());
+    for (order, label) in [("hash192", "sort 192-bit"), ("hash32", "sort 32-bit"), ("csd32", "c.s.d. 32-bit")] {
+        for sort in ["bitonic", "radix"] {
+            row(&format!("{label}, {sort}"), &|sc| fmt_ms(get(sc, order, sort, reorder)));
+        }
+    }
+    row("**speedup vs static-1d, render only**", &|_| String::new());
+    for (order, sort, _) in &renders[1..] {
+        row(&format!("render: {order}"), &|sc| {
+            fmt_speedup(get(sc, "static-1d", "none", render), get(sc, order, sort, render))
+        });
+    }
+    row("**speedup vs static-1d, reorder + render**", &|_| String::new());
+    let mut combos = vec![("static-3d", "none")];
+    for order in ["hash32", "hash192", "csd32"] {
+        combos.push((order, "radix"));
+        combos.push((order, "bitonic"));
+    }
+    for (order, sort) in combos {
+        let label = if sort == "none" {
+            format!("reorder + render: {order}")
+        } else {
+            format!("reorder + render: {order} ({sort})")
+        };
+        row(&label, &|sc| fmt_speedup(get(sc, "static-1d", "none", both), get(sc, order, sort, both)));
+    }
+    let st = &bench.settings;
+    let _ = write!(
+        s,
+        "\nTable 1. Median of {} timed runs (after 1 warm-up run), {} x {} pixels, {} spp{}, backend {} on {}. \
+         Render time = trace (any_hit) + ao_accumulate + shade, without reordering; \
+         reorder time = keys + sort or c.s.d. + gather.\n",
+        st.runs,
+        st.width,
+        st.height,
+        st.spp,
+        if st.scramble { ", scrambled" } else { "" },
+        st.backend,
+        bench.adapter
+    );
+    s
+}
+
+pub(super) fn csv(bench: &BenchResults) -> String {
+    let mut s = String::from(
+        "scene,order,sort,render_ms,trace_ms,shade_ms,reorder_ms,total_ms,ao_rays,hit_pixels,mrays_per_s,ao_checksum\n",
+    );
+    for sc in &bench.scenes {
+        for c in &sc.cells {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{},{},{},{},{}",
+                csv_field(&sc.scene),
+                c.order,
+                c.sort,
+                c.render_ms.median,
+                c.trace_ms.median,
+                c.shade_ms.median,
+                c.reorder_ms.median,
+                c.total_ms.median,
+                c.ao_rays,
+                c.hit_pixels,
+                c.mrays_per_s,
+                c.ao_checksum
+            );
+        }
+    }
+    s
+}
