@@ -6,6 +6,7 @@
 //! per-binding limit have been checked against the same sizes.
 
 use crate::context::{GpuContext, GpuError};
+use crate::device_scene::{check_binding, DeviceScene};
 use crate::kernel::{read_buffer, storage, storage_init, PassTimer};
 use crate::passes::csd::SortedBlocks;
 use crate::passes::effects::{ShadeLitBuffers, TextureParams};
@@ -13,7 +14,6 @@ use crate::passes::frame::ShadeInputs;
 use crate::passes::keys::RayAabb;
 use crate::passes::rle::RleBuffers;
 use crate::passes::trace::Grid3d;
-use crate::renderer::{check_binding, GpuRenderer};
 use rayorder_core::camera::CameraBasis;
 use rayorder_core::keys::KeyParams;
 use rayorder_core::layout::AoParams;
@@ -51,7 +51,7 @@ enum Made {
 
 /// A frame on the device.
 pub(crate) struct GpuBackend<'r> {
-    r: &'r GpuRenderer,
+    r: &'r DeviceScene,
     ctx: &'r GpuContext,
     settings: FrameSettings,
     basis: CameraBasis,
@@ -71,8 +71,13 @@ pub(crate) struct GpuBackend<'r> {
 }
 
 impl<'r> GpuBackend<'r> {
-    pub(crate) fn new(r: &'r GpuRenderer, settings: &FrameSettings, basis: CameraBasis, radius: f32) -> Self {
-        let ctx = &r.ctx;
+    pub(crate) fn new(
+        ctx: &'r GpuContext,
+        r: &'r DeviceScene,
+        settings: &FrameSettings,
+        basis: CameraBasis,
+        radius: f32,
+    ) -> Self {
         GpuBackend {
             r,
             ctx,
@@ -105,7 +110,7 @@ impl<'r> GpuBackend<'r> {
     }
 
     fn shadow_params(&self, first: u32, count: u32) -> ShadowParams {
-        schedule::shadow_params(&self.settings, self.params.hit_count, self.r.scene_lights(), first, count)
+        schedule::shadow_params(&self.settings, self.params.hit_count, self.r.light_count, first, count)
     }
 
     fn sort_state(&mut self, set: RaySet) -> &mut SortState {

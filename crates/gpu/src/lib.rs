@@ -9,6 +9,7 @@
 
 mod backend;
 pub mod context;
+mod device_scene;
 pub mod kernel;
 pub mod passes;
 pub mod renderer;

@@ -3,7 +3,7 @@
 //!
 //! A frame is the schedule of `rayorder_core::schedule` run by its one
 //! engine (`rayorder_core::schedule::engine::execute`) on the GPU backend
-//! of [`crate::backend`]: every step a WGSL compute pass (or a few
+//! (`backend.rs`): every step a WGSL compute pass (or a few
 //! dispatches of one), batched as the schedule says. The CPU reference
 //! renderer (`rayorder-render`) runs the same schedule on the passes' CPU
 //! twins.
@@ -16,6 +16,7 @@
 
 use crate::backend::GpuBackend;
 use crate::context::{GpuContext, GpuError};
+use crate::device_scene::{check_binding, DeviceScene, Kernels};
 use crate::kernel::storage_init;
 use crate::passes::effects::{ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
 use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
@@ -40,48 +41,19 @@ const RAY_BYTES: u64 = std::mem::size_of::<AoRay>() as u64;
 
 /// A scene on the GPU, ready to render frames with every stage on the device.
 pub struct GpuRenderer {
-    pub(crate) ctx: GpuContext,
+    ctx: GpuContext,
     scene_name: String,
     triangles: u64,
     dropped_triangles: u64,
     diagonal: f32,
     bvh_build_ms: f64,
-    pub(crate) bvh: GpuBvh,
-    pub(crate) surface: wgpu::Buffer,
-    pub(crate) albedo: wgpu::Buffer,
-    pub(crate) materials: u32,
+    /// The scene's buffers and every compiled pass.
+    scene: DeviceScene,
     max_batch_rays: u32,
-    /// The scene's lights (one dummy record when it has none).
-    pub(crate) lights: wgpu::Buffer,
-    /// The scene's textures, materials and UVs (docs/spec-extensions.md E4).
-    pub(crate) textures: TextureBuffers,
-    /// Material and texture table sizes of `textures`.
-    pub(crate) texture_counts: (u32, u32),
     /// What the frame schedule needs to know of the scene.
     scene_info: SceneInfo,
-    pub(crate) k: Kernels,
     /// The scene's camera, for warm-up frames.
     warm_camera: Camera,
-}
-
-/// Every compiled pass of a frame.
-pub(crate) struct Kernels {
-    pub(crate) primary: PrimaryRays,
-    pub(crate) closest: ClosestHit,
-    pub(crate) compact: CompactHits,
-    pub(crate) scan: ExclusiveScan,
-    pub(crate) hit_points: HitPoints,
-    pub(crate) ray_gen: AoRayGen,
-    pub(crate) gather: GatherRays,
-    pub(crate) any_hit: AnyHit,
-    pub(crate) accumulate: AoAccumulate,
-    pub(crate) shade: Shade,
-    pub(crate) aabb: RayAabb,
-    pub(crate) keys: Keys,
-    pub(crate) reorder: GpuReorder,
-    pub(crate) shadow_rays: ShadowRays,
-    pub(crate) texture_fetch: TextureFetch,
-    pub(crate) shade_lit: ShadeLit,
 }
 
 impl GpuRenderer {
@@ -137,6 +109,18 @@ impl GpuRenderer {
             lut: storage_init(ctx, "sRGB decode table", &srgb_decode_table()),
             uvs: storage_init(ctx, "triangle UVs", &at_least_one(uvs)),
         };
+        let info = scene_info(scene);
+        let device_scene = DeviceScene {
+            bvh: GpuBvh::upload(ctx, &bvh)?,
+            surface: surface_buf,
+            albedo: storage_init(ctx, "albedo", &albedo),
+            materials,
+            lights: storage_init(ctx, "lights", &lights),
+            light_count: info.lights,
+            textures,
+            texture_counts,
+            k,
+        };
         let renderer = GpuRenderer {
             ctx: ctx.clone(),
             scene_name: scene.name.clone(),
@@ -144,16 +128,9 @@ impl GpuRenderer {
             dropped_triangles: scene.report.dropped_triangles as u64,
             diagonal: scene.bounds().diagonal(),
             bvh_build_ms: bvh.stats().build_ms,
-            bvh: GpuBvh::upload(ctx, &bvh)?,
-            surface: surface_buf,
-            albedo: storage_init(ctx, "albedo", &albedo),
-            materials,
+            scene: device_scene,
             max_batch_rays: (ctx.max_binding_bytes() / RAY_BYTES).min(u32::MAX as u64) as u32,
-            lights: storage_init(ctx, "lights", &lights),
-            textures,
-            texture_counts,
-            scene_info: scene_info(scene),
-            k,
+            scene_info: info,
             warm_camera: scene.camera_or_framed(),
         };
         // Uploads run outside a frame's error scopes: surface their errors.
@@ -178,17 +155,17 @@ impl GpuRenderer {
     /// the next frame's timing does not include its compilation. `static-3d`
     /// keeps its 8 x 16 x 1 layout.
     pub fn set_any_hit_workgroup_size(&mut self, size: u32) -> Result<(), GpuError> {
-        if size == self.k.any_hit.workgroup_size() {
+        if size == self.scene.k.any_hit.workgroup_size() {
             return Ok(());
         }
-        self.k.any_hit = AnyHit::with_workgroup_size(&self.ctx, size)?;
+        self.scene.k.any_hit = AnyHit::with_workgroup_size(&self.ctx, size)?;
         let probe = FrameSettings { width: 8, height: 8, spp: 1, ..Default::default() };
         self.render(&self.warm_camera, &probe).map(|_| ())
     }
 
     /// The `any_hit` work-group size of the 1-D orders.
     pub fn any_hit_workgroup_size(&self) -> u32 {
-        self.k.any_hit.workgroup_size()
+        self.scene.k.any_hit.workgroup_size()
     }
 
     /// The most AO rays per trace batch.
@@ -288,19 +265,8 @@ impl GpuRenderer {
             max_batch_rays: self.max_batch_rays,
             info: &info,
         };
-        let mut backend = GpuBackend::new(self, settings, basis, radius);
+        let mut backend = GpuBackend::new(&self.ctx, &self.scene, settings, basis, radius);
         execute(&mut backend, &job)
-    }
-
-    /// Lights the scene declares.
-    pub(crate) fn scene_lights(&self) -> u32 {
-        self.scene_info.lights
-    }
-
-    /// Bytes of the scene's buffers (BVH, surface triangles, albedo), which
-    /// a frame's budget check adds to the frame's own.
-    pub(crate) fn resident_bytes(&self) -> u64 {
-        self.bvh.nodes().size() + self.bvh.triangles().size() + self.surface.size() + self.albedo.size()
     }
 }
 
@@ -310,16 +276,4 @@ fn at_least_one<T: Default>(mut v: Vec<T>) -> Vec<T> {
         v.push(T::default());
     }
     v
-}
-
-/// Refuses a buffer larger than one storage binding.
-pub(crate) fn check_binding(ctx: &GpuContext, label: &str, bytes: u64) -> Result<(), GpuError> {
-    let limit = ctx.max_binding_bytes();
-    if bytes > limit {
-        return Err(GpuError::Limits(format!(
-            "frame too large for this device: the {label} buffer needs {bytes} bytes, more than one storage \
-             binding allows ({limit} bytes)"
-        )));
-    }
-    Ok(())
 }
