@@ -17,8 +17,9 @@
 //   h = hit_of_pixel[y * width + x] (MISS: background, no ray) and traces
 //   slot k_local * hit_count + h of the batch.
 // - `linear_counted`: `linear` that also writes the nodes fetched per ray
-//   (`rayorder_core::bvh::any_hit_counted`'s node_visits; 0 for a ray not
-//   traced), for comparing ray orders (paper section 4).
+//   (the node_visits of `rayorder_core::bvh::traverse` for a counted
+//   any-hit query; 0 for a ray not traced), for comparing ray orders (paper
+//   section 4).
 
 override WORKGROUP_SIZE: u32 = 128u;
 

@@ -17,7 +17,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 use rayorder::accel::{Builder, Bvh};
-use rayorder::core::bvh::{self, intersect_watertight, WatertightRay};
+use rayorder::core::bvh::{intersect_watertight, Query, WatertightRay};
 use rayorder::core::camera::Camera;
 use rayorder::core::settings::{FrameSettings, Intersector, Order};
 use rayorder::render::{Frame, Renderer};
@@ -37,9 +37,9 @@ fn crossings(tris: &[Tri], o: Vec3, d: Vec3) -> usize {
 fn leaks(bvh: &Bvh, rays: &[(Vec3, Vec3)], intersector: Intersector) -> (usize, usize) {
     rays.par_iter()
         .map(|&(o, d)| {
-            let closest = bvh::closest_hit_with(bvh.nodes(), bvh.triangles(), o, d, intersector);
-            let any = bvh::any_hit_with(bvh.nodes(), bvh.triangles(), o, d, f32::INFINITY, intersector);
-            (!closest.is_hit() as usize, !any as usize)
+            let closest = bvh.traverse(&Query::closest(o, d).with_intersector(intersector));
+            let any = bvh.traverse(&Query::any(o, d, f32::INFINITY).with_intersector(intersector));
+            (!closest.is_hit() as usize, !any.is_hit() as usize)
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
@@ -98,7 +98,7 @@ fn axis_aligned_rays_with_signed_zeros_hit_the_cube_walls() {
                     d[(axis + 2) % 3] = zb;
                     let d = Vec3::from_array(d);
                     for intersector in Intersector::ALL {
-                        let h = bvh::closest_hit_with(bvh.nodes(), bvh.triangles(), o, d, intersector);
+                        let h = bvh.traverse(&Query::closest(o, d).with_intersector(intersector)).hit;
                         let want = 1.0 - s * o[axis];
                         assert!(h.is_hit(), "{intersector} o {o:?} d {d:?}: miss");
                         // t within 2 ulps (the tests round inside T / det).
@@ -133,7 +133,7 @@ const BOX_PLACEMENTS: [(f32, f32); 2] = [(1e-4, 0.0), (100.0, 1e6)];
 /// The primary hit point of pixel `p` as spec section 3 computes it.
 fn hit_point(scene: &Scene, renderer: &Renderer, camera: &Camera, w: u32, h: u32, p: u32) -> Vec3 {
     let d = camera.basis(w, h).unwrap().primary_dir(p % w, p / w);
-    let hit = renderer.bvh().closest_hit(camera.eye, d);
+    let hit = renderer.bvh().traverse(&Query::closest(camera.eye, d)).hit;
     let [v0, v1, v2] = scene.triangles[hit.prim as usize].positions;
     (1.0 - hit.u - hit.v) * v0 + hit.u * v1 + hit.v * v2
 }

@@ -1,8 +1,9 @@
 // The flat BVH layout and the traversal shared by the trace passes
 // (`closest_hit.wgsl`, `any_hit.wgsl`).
 //
-// Keep in sync with `crates/core/src/bvh.rs`: the same two buffers in
-// binding order (nodes, then triangles), the same records (rows of 16
+// Keep in sync with `crates/core/src/bvh/` (layout.rs, intersect.rs,
+// traverse.rs): the same two buffers in binding order (nodes, then
+// triangles), the same records (rows of 16
 // bytes), and the same traversal steps as `rayorder_core::bvh::traverse`
 // (near child first, child 0 on a tie; the far child re-checked against
 // the shortened bound), so that a GPU result equals its CPU twin's bit for

@@ -7,6 +7,7 @@
 
 use glam::Vec3;
 use rayorder_accel::{Builder, Bvh};
+use rayorder_core::bvh::Query;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -71,12 +72,12 @@ fn main() {
             let start = Instant::now();
             let mut hits = 0usize;
             for (o, d) in &rays {
-                hits += b.any_hit(black_box(*o), black_box(*d), t_max) as usize;
+                hits += b.traverse(&Query::any(black_box(*o), black_box(*d), t_max)).is_hit() as usize;
             }
             let s = start.elapsed().as_secs_f64();
             let mut visits = (0u64, 0u64);
             for (o, d) in rays.iter().take(100_000) {
-                let c = b.any_hit_counted(*o, *d, t_max).1;
+                let c = b.traverse(&Query::any(*o, *d, t_max).counted()).counts;
                 visits.0 += c.node_visits as u64;
                 visits.1 += c.triangle_tests as u64;
             }
@@ -90,12 +91,12 @@ fn main() {
         let start = Instant::now();
         let mut hits = 0usize;
         for (o, d) in &rays {
-            hits += b.closest_hit(black_box(*o), black_box(*d)).is_hit() as usize;
+            hits += b.traverse(&Query::closest(black_box(*o), black_box(*d))).is_hit() as usize;
         }
         let s = start.elapsed().as_secs_f64();
         let mut visits = (0u64, 0u64);
         for (o, d) in rays.iter().take(100_000) {
-            let c = b.closest_hit_counted(*o, *d).1;
+            let c = b.traverse(&Query::closest(*o, *d).counted()).counts;
             visits.0 += c.node_visits as u64;
             visits.1 += c.triangle_tests as u64;
         }

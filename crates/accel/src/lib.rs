@@ -27,15 +27,14 @@ use obvhs::bvh2::Bvh2;
 use obvhs::ploc::{PlocSearchDistance, SortPrecision};
 use obvhs::BvhBuildParams;
 use rayorder_core::bvh::{
-    self as core_bvh, BvhLayoutError, BvhNode, BvhSlot, BvhTriangle, TraversalCounts, STACK_SIZE,
+    self as core_bvh, BvhLayoutError, BvhNode, BvhSlot, BvhTriangle, Query, TraceResult, STACK_SIZE,
 };
-use rayorder_core::layout::PrimaryHit;
 use rayorder_scene::Scene;
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
 /// The most triangles a BVH may hold: obvhs's tree has `2n - 1` nodes
-/// indexed by `u32`, and `u32::MAX` is [`PrimaryHit::MISS`].
+/// indexed by `u32`, and `u32::MAX` is [`rayorder_core::layout::PrimaryHit::MISS`].
 pub const MAX_TRIANGLES: usize = (1 << 31) - 1;
 
 /// Most triangles per leaf (the SAH collapse decides below this).
@@ -207,26 +206,11 @@ impl Bvh {
         &self.stats
     }
 
-    /// Closest hit over `t in (0, inf)`, both faces (spec section 2); see
-    /// [`rayorder_core::bvh::closest_hit`].
-    pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> PrimaryHit {
-        core_bvh::closest_hit(&self.nodes, &self.triangles, origin, dir)
-    }
-
-    /// [`Bvh::closest_hit`] with the work it did.
-    pub fn closest_hit_counted(&self, origin: Vec3, dir: Vec3) -> (PrimaryHit, TraversalCounts) {
-        core_bvh::closest_hit_counted(&self.nodes, &self.triangles, origin, dir)
-    }
-
-    /// Whether any triangle, either face, is hit for `t in (0, t_max]`
-    /// (spec section 4); see [`rayorder_core::bvh::any_hit`].
-    pub fn any_hit(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
-        core_bvh::any_hit(&self.nodes, &self.triangles, origin, dir, t_max)
-    }
-
-    /// [`Bvh::any_hit`] with the work it did.
-    pub fn any_hit_counted(&self, origin: Vec3, dir: Vec3, t_max: f32) -> (bool, TraversalCounts) {
-        core_bvh::any_hit_counted(&self.nodes, &self.triangles, origin, dir, t_max)
+    /// Traces `query` (closest hit over `t in (0, inf)`, spec section 2, or
+    /// any hit in `(0, t_max]`, spec section 4, counted or not, with either
+    /// intersector) through this BVH; see [`rayorder_core::bvh::traverse`].
+    pub fn traverse(&self, query: &Query) -> TraceResult {
+        core_bvh::traverse(&self.nodes, &self.triangles, query)
     }
 }
 

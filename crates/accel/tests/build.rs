@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use rayorder_accel::{AccelError, Builder, Bvh, MAX_LEAF_SIZE};
-use rayorder_core::bvh::{validate, BvhSlot, STACK_SIZE};
+use rayorder_core::bvh::{validate, BvhSlot, Query, STACK_SIZE};
 use rayorder_scene::{Scene, Triangle};
 
 /// Every invariant a built BVH promises, for `positions` in scene order.
@@ -80,7 +80,7 @@ fn single_triangle_is_a_root_leaf() {
         assert_eq!(root.slot(1), BvhSlot::EMPTY);
         let stats = bvh.stats();
         assert_eq!((stats.leaves, stats.max_depth, stats.triangles), (1, 1, 1));
-        let hit = bvh.closest_hit(Vec3::new(0.2, 0.2, 5.0), Vec3::new(0.0, -0.0, -1.0));
+        let hit = bvh.traverse(&Query::closest(Vec3::new(0.2, 0.2, 5.0), Vec3::new(0.0, -0.0, -1.0))).hit;
         assert_eq!(hit.prim, 0);
     }
 }

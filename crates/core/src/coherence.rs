@@ -4,9 +4,9 @@
 //!
 //! A GPU runs a subgroup of `lanes` consecutive rays of the traced order in
 //! lockstep: the group takes as many traversal steps as its slowest lane
-//! (one step = one node fetch of the BVH2 loop of
-//! [`crate::bvh::any_hit_counted`], the same loop the WGSL `any_hit` pass
-//! runs), and a lane whose ray has finished idles. So for a group with
+//! (one step = one node fetch of the BVH2 loop of [`crate::bvh::traverse`]
+//! for a counted any-hit [`crate::bvh::Query`], the same loop the WGSL
+//! `any_hit` pass runs), and a lane whose ray has finished idles. So for a group with
 //! per-ray steps `s_i`, the share of active lanes is `sum s_i / (lanes *
 //! max s_i)`. This model is exact for that loop when the subgroup is the
 //! unit of scheduling (lavapipe: 8 lanes; NVIDIA: 32), and it is measured
@@ -14,7 +14,7 @@
 //! Slots with `t_max = 0` (samples below the surface) take 0 steps but
 //! still occupy a lane, as they do on the GPU.
 
-use crate::bvh::{any_hit_counted, BvhNode, BvhTriangle};
+use crate::bvh::{traverse, BvhNode, BvhTriangle, Query};
 use crate::layout::AoRay;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -56,7 +56,7 @@ pub fn lockstep_stats(
             if !r.is_cast() {
                 return (0, 0);
             }
-            let (_, c) = any_hit_counted(nodes, triangles, r.origin(), r.dir(), r.t_max);
+            let c = traverse(nodes, triangles, &Query::any(r.origin(), r.dir(), r.t_max).counted()).counts;
             (c.node_visits, c.triangle_tests)
         })
         .collect();

@@ -9,6 +9,7 @@
 
 use glam::Vec3;
 use rayorder_accel::Bvh;
+use rayorder_core::bvh::Query;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
@@ -311,7 +312,7 @@ fn any_hit_large_batch() {
 }
 
 /// `linear_counted` writes the same flags as `linear`, and the node visits
-/// of `rayorder_core::bvh::any_hit_counted`.
+/// of `rayorder_core::bvh::traverse` (a counted any-hit `Query`).
 #[test]
 fn any_hit_counted_matches_any_hit_counted() {
     let Some(ctx) = test_context() else { return };
@@ -346,7 +347,13 @@ fn any_hit_counted_matches_any_hit_counted() {
         assert_eq!(occ, linear, "{name}: linear_counted and linear flags differ");
         let cpu: Vec<u32> = rays
             .iter()
-            .map(|r| if r.t_max > 0.0 { s.bvh.any_hit_counted(r.origin(), r.dir(), r.t_max).1.node_visits } else { 0 })
+            .map(|r| {
+                if r.t_max > 0.0 {
+                    s.bvh.traverse(&Query::any(r.origin(), r.dir(), r.t_max).counted()).counts.node_visits
+                } else {
+                    0
+                }
+            })
             .collect();
         let diff = count_diff(&vis, &cpu);
         println!(

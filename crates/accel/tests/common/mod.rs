@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 use rayorder_accel::Bvh;
-use rayorder_core::bvh::{intersect_watertight, ray_box, SlabRay, WatertightRay};
+use rayorder_core::bvh::{intersect_watertight, ray_box, Query, SlabRay, WatertightRay};
 
 /// The default intersector of the traversals (watertight), as brute force uses it.
 pub fn intersect_triangle(a: Vec3, b: Vec3, c: Vec3, origin: Vec3, dir: Vec3) -> Option<(f32, f32, f32)> {
@@ -325,8 +325,9 @@ pub fn check(label: &str, bvh: &Bvh, tris: &[Tri], count: usize, seed: u64) -> C
         let hits = brute_hits(tris, origin, dir);
         let want = closest_of(&hits, false);
         let want_in_box = closest_of(&hits, true);
-        let got = bvh.closest_hit(origin, dir);
-        let (got_counted, counts) = bvh.closest_hit_counted(origin, dir);
+        let got = bvh.traverse(&Query::closest(origin, dir)).hit;
+        let counted = bvh.traverse(&Query::closest(origin, dir).counted());
+        let (got_counted, counts) = (counted.hit, counted.counts);
         assert_eq!(got, got_counted, "{label} ray {r}: counted variant differs");
         assert!(counts.node_visits >= 1, "{label} ray {r}");
         let ctx = || {
@@ -366,8 +367,8 @@ pub fn check(label: &str, bvh: &Bvh, tris: &[Tri], count: usize, seed: u64) -> C
             seen.any_queries += 1;
             let want_any = hits.iter().any(|h| h.t <= t_max);
             let want_any_in_box = hits.iter().any(|h| h.t <= t_max && h.enters_box);
-            let got_any = bvh.any_hit(origin, dir, t_max);
-            assert_eq!(bvh.any_hit_counted(origin, dir, t_max).0, got_any);
+            let got_any = bvh.traverse(&Query::any(origin, dir, t_max)).is_hit();
+            assert_eq!(bvh.traverse(&Query::any(origin, dir, t_max).counted()).is_hit(), got_any);
             seen.any_hits += got_any as usize;
             if want_any != want_any_in_box {
                 seen.rounding_cases += 1;

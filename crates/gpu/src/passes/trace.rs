@@ -299,8 +299,9 @@ impl AnyHit {
 
     /// [`AnyHit::record_linear`] that also writes `node_visits[i]`, the
     /// nodes fetched for `rays[i]` (0 for a ray not traced), exactly as
-    /// [`rayorder_core::bvh::any_hit_counted`] counts them (paper section
-    /// 4: the traversal work a ray order saves). Timer label `"any_hit"`.
+    /// [`rayorder_core::bvh::traverse`] counts them for a counted any-hit
+    /// [`rayorder_core::bvh::Query`] (paper section 4: the traversal work a
+    /// ray order saves). Timer label `"any_hit"`.
     #[allow(clippy::too_many_arguments)]
     pub fn record_linear_counted(
         &self,
