@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/range.wgsl
 // AO accumulation (spec section 4), one traced batch per dispatch. CPU
 // twin: `rayorder_core::passes::ao_accumulate` (which clears `visible`
 // first; on the GPU the pipeline clears it once per frame and every batch
@@ -8,14 +8,6 @@
 // Integer counts, so the result does not depend on the order in which the
 // rays were traced. Also counts the cast rays (t_max > 0) of the batch into
 // counters[0] (one atomic per work group), for the report's `ao_rays`.
-
-// Keep in sync with `crates/gpu/src/passes/frame.rs` (RangeUniform).
-struct Range {
-    first: u32,
-    count: u32,
-    pad0: u32,
-    pad1: u32,
-}
 
 @group(0) @binding(0) var<uniform> range: Range;
 @group(0) @binding(1) var<storage, read> rays: array<AoRay>;

@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/range.wgsl
 // AO ray generation (spec section 4), one batch of rays per dispatch.
 // CPU twins: `rayorder_core::passes::ao_ray_gen_slots` (entry `slot_major`;
 // with first = 0 and every slot, `passes::ao_ray_gen`) and
@@ -13,14 +13,6 @@
 // The Halton points come from a table computed on the host, so CPU and GPU
 // use the same bits. A sample below the geometric surface keeps its slot
 // with t_max = 0.
-
-// Keep in sync with `crates/gpu/src/passes/frame.rs` (RangeUniform).
-struct Range {
-    first: u32,
-    count: u32,
-    pad0: u32,
-    pad1: u32,
-}
 
 @group(0) @binding(0) var<uniform> params: AoParams;
 @group(0) @binding(1) var<uniform> range: Range;

@@ -15,7 +15,8 @@ const LT: u32 = 2048u;
 const BWG: u32 = 256u;
 const KMAX: u32 = 0xffffffffu;
 
-// Keep in sync with `crates/gpu/src/passes/bitonic.rs` (BitonicParams).
+// Mirrors `crates/gpu/src/passes/bitonic.rs` (BitonicParams); size and
+// offsets checked by `crates/gpu/tests/bindings_reflection.rs`.
 struct BitonicParams {
     // Real elements (fill: the first padded index).
     n: u32,

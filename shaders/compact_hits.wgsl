@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/range.wgsl
 // Compaction of the hit pixels (spec section 6: background pixels spawn no
 // AO rays). CPU twin: `rayorder_core::passes::compact_hits`.
 //
@@ -11,14 +11,6 @@
 //
 // Binding 2 is the flags buffer for `flags` and the offsets buffer for
 // `scatter` (one variable, so that each entry's bindings run from 0).
-
-// Keep in sync with `crates/gpu/src/passes/frame.rs` (RangeUniform).
-struct Range {
-    first: u32,
-    count: u32,
-    pad0: u32,
-    pad1: u32,
-}
 
 @group(0) @binding(0) var<uniform> range: Range;
 @group(0) @binding(1) var<storage, read> hits: array<PrimaryHit>;

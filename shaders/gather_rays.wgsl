@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/range.wgsl
 // Gather of the AO rays into a sorted order (spec section 7), one trace
 // batch per dispatch. CPU twin: `rayorder_core::passes::gather_rays`, equal
 // to `rayorder_core::order::gather` of the `ao_ray_gen` output.
@@ -11,14 +11,6 @@
 // records are 537 MB, past the 128 MiB storage binding of lavapipe (and
 // of many GPUs), while its hit points (48 B per hit pixel) and its
 // permutation (4 B per slot) fit.
-
-// Keep in sync with `crates/gpu/src/passes/frame.rs` (RangeUniform).
-struct Range {
-    first: u32,
-    count: u32,
-    pad0: u32,
-    pad1: u32,
-}
 
 @group(0) @binding(0) var<uniform> params: AoParams;
 @group(0) @binding(1) var<uniform> range: Range;

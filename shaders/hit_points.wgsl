@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/range.wgsl
 // The hit-point frame of every hit pixel (spec section 3). CPU twin:
 // `rayorder_core::passes::hit_points` (`rayorder_core::frame::hit_point`
 // per point).
@@ -9,14 +9,6 @@
 //   triangle has them (a blend of zero or non-finite length falls back to
 //   ng), else ng; flipped when dot(ns, ng) < 0;
 // - cos_view = max(0, dot(ns, -dir)).
-
-// Keep in sync with `crates/gpu/src/passes/frame.rs` (RangeUniform).
-struct Range {
-    first: u32,
-    count: u32,
-    pad0: u32,
-    pad1: u32,
-}
 
 const F32_MAX: f32 = 3.40282347e38;
 

@@ -5,8 +5,9 @@
 // One ray per pixel through its centre, rays[p] for p = y * width + x,
 // t_max = inf (written as the bit pattern 0x7f800000) and hit = p.
 
-// Keep in sync with `crates/gpu/src/passes/primary.rs` (CameraUniform).
-struct Camera {
+// Mirrors `crates/gpu/src/passes/primary.rs` (CameraUniform); size and
+// offsets checked by `crates/gpu/tests/bindings_reflection.rs`.
+struct CameraUniform {
     eye: vec3<f32>,
     width: u32,
     forward: vec3<f32>,
@@ -17,7 +18,7 @@ struct Camera {
     aspect: f32,
 }
 
-@group(0) @binding(0) var<uniform> camera: Camera;
+@group(0) @binding(0) var<uniform> camera: CameraUniform;
 @group(0) @binding(1) var<storage, read_write> rays: array<AoRay>;
 
 @compute @workgroup_size(256)

@@ -18,7 +18,8 @@
 override RUN: u32 = 4096u; // a multiple of 4, < 65536: lanecnt and ranks hold 16-bit counts
 const WG: u32 = 8u;
 
-// Keep in sync with `crates/gpu/src/passes/radix.rs` (RadixParams).
+// Mirrors `crates/gpu/src/passes/radix.rs` (RadixParams); size and offsets
+// checked by `crates/gpu/tests/bindings_reflection.rs`.
 struct RadixParams {
     n: u32,
     shift: u32,
@@ -30,8 +31,12 @@ struct RadixParams {
 
 @group(0) @binding(0) var<uniform> params: RadixParams;
 @group(0) @binding(1) var<storage, read_write> keys_in: array<u32>;
-// upsweep: hist; downsweep: values in; gather: indices.
-@group(0) @binding(2) var<storage, read_write> buf2: array<u32>;
+// Binding 2 is the upsweep's per-tile digit histograms and the
+// downsweep's input values: two names, one per entry point (each entry's
+// bindings are declared in `crates/gpu/src/passes/radix.rs`).
+@group(0) @binding(2) var<storage, read_write> hist: array<u32>;
+@group(0) @binding(2) var<storage, read_write> values_in: array<u32>;
+// The exclusive scan of the histograms.
 @group(0) @binding(3) var<storage, read_write> offsets: array<u32>;
 @group(0) @binding(4) var<storage, read_write> keys_out: array<u32>;
 @group(0) @binding(5) var<storage, read_write> values_out: array<u32>;
@@ -116,7 +121,7 @@ fn upsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: v
         let c5 = cnt[d * WG + 5u];
         let c6 = cnt[d * WG + 6u];
         let c7 = cnt[d * WG + 7u];
-        buf2[d * params.tiles + tile] = c0 + c1 + c2 + c3 + c4 + c5 + c6 + c7;
+        hist[d * params.tiles + tile] = c0 + c1 + c2 + c3 + c4 + c5 + c6 + c7;
         if (params.recount != 0u) {
             continue;
         }
@@ -191,19 +196,23 @@ fn downsweep(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg:
     }
     if (b < end) {
         let r = ranks[b >> 2u];
-        place(keys_in[b], buf2[b], r.x & 0xffffu, shift, l);
+        place(keys_in[b], values_in[b], r.x & 0xffffu, shift, l);
         if (b + 1u < end) {
-            place(keys_in[b + 1u], buf2[b + 1u], r.x >> 16u, shift, l);
+            place(keys_in[b + 1u], values_in[b + 1u], r.x >> 16u, shift, l);
         }
         if (b + 2u < end) {
-            place(keys_in[b + 2u], buf2[b + 2u], r.y & 0xffffu, shift, l);
+            place(keys_in[b + 2u], values_in[b + 2u], r.y & 0xffffu, shift, l);
         }
     }
 }
 
-// Bindings 0..3: params (n), source, indices, destination:
-// dst[i] = src[idx[i]] (the 192-bit sort's word gather; also the final
-// gather of the values).
+// gather_dst[i] = gather_src[gather_idx[i]] (the 192-bit sort's word
+// gather; also the final gather of the values), at bindings 1..3 beside
+// the sweeps' own.
+@group(0) @binding(1) var<storage, read_write> gather_src: array<u32>;
+@group(0) @binding(2) var<storage, read_write> gather_idx: array<u32>;
+@group(0) @binding(3) var<storage, read_write> gather_dst: array<u32>;
+
 @compute @workgroup_size(256)
 fn gather(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
           @builtin(local_invocation_index) li: u32) {
@@ -211,10 +220,12 @@ fn gather(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: ve
     if (i >= params.n) {
         return;
     }
-    offsets[i] = keys_in[buf2[i]];
+    gather_dst[i] = gather_src[gather_idx[i]];
 }
 
-// Bindings 0..1: params (n), dst: dst[i] = i.
+// iota_dst[i] = i.
+@group(0) @binding(1) var<storage, read_write> iota_dst: array<u32>;
+
 @compute @workgroup_size(256)
 fn iota(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) li: u32) {
@@ -222,5 +233,5 @@ fn iota(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     if (i >= params.n) {
         return;
     }
-    keys_in[i] = i;
+    iota_dst[i] = i;
 }

@@ -27,7 +27,8 @@ const ITEMS: u32 = 32u;
 const TILE: u32 = 4096u;
 const SCAN_MARKER: u32 = 0xffffffffu;
 
-// Keep in sync with `crates/gpu/src/passes/scan.rs` (ScanParams).
+// Mirrors `crates/gpu/src/passes/scan.rs` (ScanParams); size and offsets
+// checked by `crates/gpu/tests/bindings_reflection.rs`.
 struct ScanParams {
     // Elements at this level.
     count: u32,

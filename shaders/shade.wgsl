@@ -12,8 +12,9 @@
 // even, so it is bit-identical to the CPU's IEEE f32 division (WGSL allows
 // 2.5 ulp for `/`).
 
-// Keep in sync with `crates/gpu/src/passes/frame.rs` (ShadeUniform).
-struct Shade {
+// Mirrors `crates/gpu/src/passes/frame.rs` (ShadeUniform); size and
+// offsets checked by `crates/gpu/tests/bindings_reflection.rs`.
+struct ShadeUniform {
     background: vec3<f32>,
     pixels: u32,
     materials: u32,
@@ -23,7 +24,7 @@ struct Shade {
 }
 
 @group(0) @binding(0) var<uniform> params: AoParams;
-@group(0) @binding(1) var<uniform> shade_params: Shade;
+@group(0) @binding(1) var<uniform> shade_params: ShadeUniform;
 @group(0) @binding(2) var<storage, read> albedo: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> points: array<HitPoint>;
 @group(0) @binding(4) var<storage, read> visible: array<u32>;

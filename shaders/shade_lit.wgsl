@@ -12,8 +12,9 @@
 //   V_l = 1 - shadow_occluded[slot(h, l)], with wi_l and e_l from
 //   `light_at` at the shadow rays' origin (the same bits as shadow_rays).
 
-// Keep in sync with `crates/core/src/light.rs` (ShadeLitParams).
-struct ShadeLit {
+// Mirrors `crates/core/src/light.rs` (ShadeLitParams); size and offsets
+// checked by `crates/gpu/tests/bindings_reflection.rs`.
+struct ShadeLitParams {
     background: vec3<f32>,
     pixels: u32,
     materials: u32,
@@ -25,7 +26,7 @@ struct ShadeLit {
 const INV_PI: f32 = 0.318309886183790671538;
 
 @group(0) @binding(0) var<uniform> params: AoParams;
-@group(0) @binding(1) var<uniform> shade: ShadeLit;
+@group(0) @binding(1) var<uniform> shade: ShadeLitParams;
 @group(0) @binding(2) var<uniform> shadow: ShadowParams;
 @group(0) @binding(3) var<storage, read> albedo: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> hit_albedo: array<vec4<f32>>;

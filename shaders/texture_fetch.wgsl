@@ -11,7 +11,9 @@
 // (r | g << 8 | b << 16 | a << 24). 4 texels per sample are added to
 // counters[0] (one atomic per group), for the report's texel_fetches.
 
-// Keep in sync with `crates/gpu/src/passes/texture.rs` (TextureParams).
+// Mirrors `crates/gpu/src/passes/effects.rs` (TextureParams); this struct
+// and the three below have their sizes and offsets checked by
+// `crates/gpu/tests/bindings_reflection.rs`.
 struct TextureParams {
     count: u32,
     materials: u32,
@@ -19,7 +21,7 @@ struct TextureParams {
     pad0: u32,
 }
 
-// Keep in sync with `crates/core/src/texture.rs` (TexMaterial, TextureInfo, TriangleUv).
+// Mirror `crates/core/src/texture.rs` (TexMaterial, TextureInfo, TriangleUv).
 struct TexMaterial {
     base_color: vec3<f32>,
     texture: u32,

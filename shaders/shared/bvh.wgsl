@@ -1,9 +1,10 @@
 // The flat BVH layout and the traversal shared by the trace passes
 // (`closest_hit.wgsl`, `any_hit.wgsl`).
 //
-// Keep in sync with `crates/core/src/bvh.rs`: the same two buffers in
-// binding order (nodes, then triangles), the same records (rows of 16
-// bytes), and the same traversal steps as `rayorder_core::bvh::traverse`
+// Mirrors `crates/core/src/bvh.rs`: the same two buffers (nodes at
+// binding 0, triangles at 1, declared in `crates/gpu/src/passes/trace.rs`),
+// the same records (rows of 16 bytes; sizes and offsets checked by
+// `crates/gpu/tests/bindings_reflection.rs`), and the same traversal steps as `rayorder_core::bvh::traverse`
 // (near child first, child 0 on a tie; the far child re-checked against
 // the shortened bound), so that a GPU result equals its CPU twin's bit for
 // bit wherever the driver contracts no multiply-add differently (spec 5a).
@@ -15,7 +16,7 @@
 // rows (4 vec4 loads per node, 3 per triangle): lavapipe issues loads lane
 // by lane, so fewer and wider loads are faster than one per struct field.
 
-// A BVH2 node holding both children's boxes (64 bytes). Keep in sync with
+// A BVH2 node holding both children's boxes (64 bytes), mirroring
 // `rayorder_core::bvh::BvhNode`. Slot i is (lo_i, child_i, hi_i, count_i):
 // a leaf (count > 0, child = first triangle), an inner node (count == 0,
 // child = node index) or empty (count == 0, child == BVH_INVALID, inverted
@@ -32,7 +33,7 @@ struct BvhNode {
 }
 
 // A triangle in leaf order (48 bytes): the scene's vertices bit for bit
-// and the original (scene) index. Keep in sync with
+// and the original (scene) index, mirroring
 // `rayorder_core::bvh::BvhTriangle`.
 struct BvhTriangle {
     v0: vec3<f32>,
@@ -505,8 +506,9 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, in
     return best;
 }
 
-// The uniform of the trace passes. Keep in sync with
-// `crates/gpu/src/passes/trace.rs` (TraceParams). `count`: rays of a 1-D
+// The uniform of the trace passes, mirroring
+// `crates/gpu/src/passes/trace.rs` (TraceParams; size and offsets checked
+// by `crates/gpu/tests/bindings_reflection.rs`). `count`: rays of a 1-D
 // dispatch; `intersector` the triangle test (BVH_WATERTIGHT or
 // BVH_MOLLER_TRUMBORE); the rest describe the static-3d grid of
 // `any_hit.wgsl:grid_3d`.

@@ -1,7 +1,8 @@
-// Ray key parameters (spec section 7). Keep in sync with
-// `crates/core/src/keys.rs` (KeyParams) and `crates/gpu/src/passes/keys.rs`
-// (KeyEdges, filled on the host from core::keys' f32 constants so that both
-// sides use the same bits).
+// Ray key parameters (spec section 7), mirroring `crates/core/src/keys.rs`
+// (KeyParams) and `crates/gpu/src/passes/keys.rs` (KeyEdges, filled on the
+// host from core::keys' f32 constants so that both sides use the same
+// bits; KeyBatch); sizes and offsets checked by
+// `crates/gpu/tests/bindings_reflection.rs`.
 
 // The ray AABB's minimum and the host-computed reciprocal of its extent (0
 // for an axis of zero or non-finite extent).

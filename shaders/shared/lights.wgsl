@@ -1,6 +1,8 @@
 // Punctual lights and shadow rays (docs/spec-extensions.md, E1-E3).
-// Keep in sync with `crates/core/src/light.rs` (GpuLight, ShadowParams,
-// light_at, shadow_ray): same fields, same order, 16-byte rows. Needs
+// The records mirror `crates/core/src/light.rs` (GpuLight, ShadowParams:
+// same fields, same order, 16-byte rows; sizes and offsets checked by
+// `crates/gpu/tests/bindings_reflection.rs`); light_at and shadow_ray
+// follow its functions of the same names step for step. Needs
 // shared/rays.wgsl and shared/sampling.wgsl (offset_ray_origin) first.
 
 // One light (64 bytes). kind: 0 directional, 1 point, 2 spot. The spot

@@ -1,6 +1,7 @@
-// Ray and hit records. Keep in sync with `crates/core/src/layout.rs`
-// (AoRay, PrimaryHit, HitPoint, SurfaceTriangle, AoParams): same fields,
-// same order, 16-byte rows.
+// Ray and hit records, mirroring `crates/core/src/layout.rs` (AoRay,
+// PrimaryHit, HitPoint, SurfaceTriangle, AoParams): same fields, same
+// order, 16-byte rows; sizes and offsets checked by
+// `crates/gpu/tests/bindings_reflection.rs`.
 
 // One AO ray (32 bytes). t_max == 0: a sample below the surface, which
 // casts no ray and counts as occluded (spec section 4).

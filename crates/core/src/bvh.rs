@@ -3,10 +3,11 @@
 //! paper's), and the closest-hit and any-hit traversals (the CPU twins of
 //! the trace passes).
 //!
-//! Keep in sync with `shaders/shared/bvh.wgsl`: the WGSL passes read the
-//! same two buffers, in binding order `nodes` then `triangles`, with the same
-//! record layout (rows of 16 bytes, read as vec4) and follow the same
-//! traversal steps, so that a test can hold one against the other.
+//! Mirrored by `shaders/shared/bvh.wgsl`: the WGSL passes read the same two
+//! buffers, `bvh_nodes` then `bvh_tris`, with the same record layout (rows
+//! of 16 bytes, read as vec4; sizes and offsets checked by
+//! `crates/gpu/tests/bindings_reflection.rs`), and follow the same traversal
+//! steps (keep those in sync), so that a test can hold one against the other.
 //!
 //! # Layout
 //! - [`BvhNode`]: a binary node that stores the boxes of *both* children
@@ -64,7 +65,8 @@ pub const FAR_PAD: f32 = 1.0 + 2.0 * f32::EPSILON;
 
 /// A BVH2 node holding both children's boxes (64 bytes, four vec4 rows).
 ///
-/// Keep in sync with `shaders/shared/bvh.wgsl`. Slot `i` is
+/// Mirrored in `shaders/shared/bvh.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`). Slot `i` is
 /// `(lo_i, child_i, hi_i, count_i)`; see the module docs for what a slot
 /// may be.
 #[repr(C)]
@@ -188,8 +190,9 @@ impl BvhNode {
     }
 }
 
-/// A triangle in BVH leaf order (48 bytes, three vec4 rows). Keep in sync
-/// with `shaders/shared/bvh.wgsl`.
+/// A triangle in BVH leaf order (48 bytes, three vec4 rows), mirrored in
+/// `shaders/shared/bvh.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 ///
 /// The vertices are the scene's, bit for bit, so that the hit point
 /// `P = (1 - u - v) v0 + u v1 + v v2` of spec section 3 can be computed

@@ -75,7 +75,8 @@ const CHUNK: usize = 1 << 14;
 /// The uniform of the key passes (spec section 7): the ray AABB's minimum
 /// and the reciprocal of its extent, computed once on the host.
 ///
-/// Keep in sync with `shaders/shared/keys.wgsl`.
+/// Mirrored in `shaders/shared/keys.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct KeyParams {

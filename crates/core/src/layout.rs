@@ -1,13 +1,15 @@
 //! Records shared between the GPU passes and their CPU twins.
 //!
-//! Keep in sync with `shaders/shared/*.wgsl`: every struct here is
-//! `#[repr(C)]`, `Pod`, made of 16-byte rows so that a shader reads it with
-//! vec4 loads, and its size is asserted below.
+//! Mirrored by the structs of the same names in `shaders/shared/rays.wgsl`
+//! (sizes and field offsets checked against naga by
+//! `crates/gpu/tests/bindings_reflection.rs`): every struct here is `#[repr(C)]`,
+//! `Pod`, made of 16-byte rows so that a shader reads it with vec4 loads,
+//! and its size is asserted below.
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-/// One AO ray (spec section 4). Keep in sync with `shaders/shared/rays.wgsl`.
+/// One AO ray (spec section 4), mirrored in `shaders/shared/rays.wgsl`.
 ///
 /// A sample whose direction lies below the geometric surface casts no ray
 /// and counts as occluded (spec section 4); its record keeps the slot with
@@ -42,7 +44,7 @@ impl AoRay {
     }
 }
 
-/// The closest hit of a primary ray. Keep in sync with `shaders/shared/rays.wgsl`.
+/// The closest hit of a primary ray, mirrored in `shaders/shared/rays.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct PrimaryHit {
@@ -69,7 +71,7 @@ impl PrimaryHit {
 }
 
 /// The shading frame of a hit pixel (spec section 3), the input of AO ray
-/// generation and shading. Keep in sync with `shaders/shared/rays.wgsl`.
+/// generation and shading, mirrored in `shaders/shared/rays.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct HitPoint {
@@ -91,7 +93,7 @@ const _: () = assert!(std::mem::size_of::<HitPoint>() == 48);
 /// A scene triangle as the hit-point pass reads it, in scene order
 /// (indexed by `PrimaryHit::prim`): corner positions exactly as loaded
 /// (spec section 3 computes `P` from them), raw corner normals, material.
-/// Keep in sync with `shaders/shared/rays.wgsl`.
+/// Mirrored in `shaders/shared/rays.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct SurfaceTriangle {
@@ -122,8 +124,8 @@ pub struct SurfaceTriangle {
 }
 const _: () = assert!(std::mem::size_of::<SurfaceTriangle>() == 96);
 
-/// Per-frame constants of the AO ray generation and shading passes.
-/// Keep in sync with `shaders/shared/rays.wgsl`.
+/// Per-frame constants of the AO ray generation and shading passes,
+/// mirrored in `shaders/shared/rays.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct AoParams {

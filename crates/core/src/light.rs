@@ -153,7 +153,8 @@ pub enum LightError {
     },
 }
 
-/// One light as the passes read it. Keep in sync with `shaders/shared/lights.wgsl`.
+/// One light as the passes read it, mirrored in `shaders/shared/lights.wgsl`
+/// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuLight {
@@ -185,8 +186,9 @@ impl GpuLight {
     pub const SPOT: u32 = 2;
 }
 
-/// The constants of the `shadow_rays` and `shade_lit` passes. Keep in sync
-/// with `shaders/shared/lights.wgsl`.
+/// The constants of the `shadow_rays` and `shade_lit` passes, mirrored in
+/// `shaders/shared/lights.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct ShadowParams {
@@ -227,8 +229,9 @@ impl ShadowParams {
     }
 }
 
-/// The constants of `shade_lit` besides [`ShadowParams`]. Keep in sync
-/// with `shaders/shade_lit.wgsl`.
+/// The constants of `shade_lit` besides [`ShadowParams`], mirrored in
+/// `shaders/shade_lit.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct ShadeLitParams {

@@ -14,7 +14,8 @@ use bytemuck::{Pod, Zeroable};
 /// `texture` of a material without a texture.
 pub const NO_TEXTURE: u32 = u32::MAX;
 
-/// A material as `texture_fetch` reads it. Keep in sync with `shaders/texture_fetch.wgsl`.
+/// A material as `texture_fetch` reads it, mirrored in `shaders/texture_fetch.wgsl`
+/// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct TexMaterial {
@@ -25,7 +26,8 @@ pub struct TexMaterial {
 }
 const _: () = assert!(std::mem::size_of::<TexMaterial>() == 16);
 
-/// Where a texture lies in the atlas. Keep in sync with `shaders/texture_fetch.wgsl`.
+/// Where a texture lies in the atlas, mirrored in `shaders/texture_fetch.wgsl`
+/// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct TextureInfo {
@@ -40,8 +42,9 @@ pub struct TextureInfo {
 }
 const _: () = assert!(std::mem::size_of::<TextureInfo>() == 16);
 
-/// The corner UVs of a scene triangle, in scene order. Keep in sync with
-/// `shaders/texture_fetch.wgsl`.
+/// The corner UVs of a scene triangle, in scene order, mirrored in
+/// `shaders/texture_fetch.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct TriangleUv {

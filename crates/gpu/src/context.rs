@@ -65,6 +65,10 @@ pub enum GpuError {
     /// A frame needs more than the device allows.
     #[error("{0}")]
     Limits(String),
+    /// A bind group named a binding its kernel does not declare, or left
+    /// a declared one out (`crate::bindings`).
+    #[error("binding error: {0}")]
+    Binding(String),
     /// The frame settings are outside the stated limits.
     #[error(transparent)]
     Settings(#[from] rayorder_core::settings::SettingsError),
@@ -273,6 +277,15 @@ impl GpuContext {
             }
             Some(message) => Err(GpuError::Device { during: during.into(), message }),
             None => Ok(()),
+        }
+    }
+
+    /// Records `message` as an error no scope caught, for the next
+    /// [`GpuContext::check_errors`] to return (the first one is kept): how a
+    /// record method that returns nothing reports a failure.
+    pub(crate) fn defer_error(&self, message: String) {
+        if let Ok(mut u) = self.uncaptured.lock() {
+            u.get_or_insert(message);
         }
     }
 

@@ -1,37 +1,62 @@
 //! Compute pipelines, buffers, dispatch and timing: the small toolkit
 //! every pass is written with.
 
+use crate::bindings::{BindingKind, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::shader;
 use bytemuck::Pod;
 
-/// A compute pipeline built from one entry point of a pass's WGSL file.
-/// Its bind group layout is derived from the shader (binding `i` of group
-/// 0 is the `i`-th buffer handed to [`Kernel::bind`]).
+/// A compute pipeline built from one entry point of a pass's WGSL file,
+/// with the entry point's declared bindings ([`KernelDecl`]). Its bind
+/// group layout is derived from the shader; [`Kernel::bind`] fills it by
+/// binding name, checked against the declaration.
 pub struct Kernel {
     /// `file:entry`, for timings and errors.
     pub name: String,
+    decl: &'static KernelDecl,
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
 }
 
+/// What one binding of [`Kernel::bind`] gets.
+#[derive(Clone, Copy, Debug)]
+pub enum Arg<'a> {
+    /// A whole buffer (storage, or a uniform buffer made beforehand).
+    Buffer(&'a wgpu::Buffer),
+    /// The bytes of a uniform, uploaded to a new uniform buffer by
+    /// [`Kernel::bind`] (only for [`BindingKind::Uniform`] bindings).
+    Uniform(&'a [u8]),
+}
+
+impl<'a> Arg<'a> {
+    /// The bytes of `value`, for a uniform binding.
+    pub fn uniform<T: Pod>(value: &'a T) -> Self {
+        Arg::Uniform(bytemuck::bytes_of(value))
+    }
+}
+
+impl<'a> From<&'a wgpu::Buffer> for Arg<'a> {
+    fn from(buffer: &'a wgpu::Buffer) -> Self {
+        Arg::Buffer(buffer)
+    }
+}
+
 impl Kernel {
-    /// Compiles entry point `entry` of `shaders/{path}` (with its shared
-    /// files). The WGSL is validated by naga first, so an error names the
-    /// original file and line; wgpu's own validation errors are captured
-    /// rather than left to panic.
-    pub fn new(ctx: &GpuContext, path: &str, entry: &str) -> Result<Self, GpuError> {
-        Self::with_constants(ctx, path, entry, &[])
+    /// Compiles the entry point `decl` declares (of `shaders/{decl.file}`,
+    /// with its shared files). The WGSL is validated by naga first, so an
+    /// error names the original file and line; wgpu's own validation errors
+    /// are captured rather than left to panic.
+    pub fn new(ctx: &GpuContext, decl: &'static KernelDecl) -> Result<Self, GpuError> {
+        Self::with_constants(ctx, decl, &[])
     }
 
     /// As [`Kernel::new`], overriding pipeline-overridable constants.
     pub fn with_constants(
         ctx: &GpuContext,
-        path: &str,
-        entry: &str,
+        decl: &'static KernelDecl,
         constants: &[(&str, f64)],
     ) -> Result<Self, GpuError> {
-        Self::build(ctx, path, entry, constants, wgpu::ShaderRuntimeChecks::checked())
+        Self::build(ctx, decl, constants, wgpu::ShaderRuntimeChecks::checked())
     }
 
     /// As [`Kernel::with_constants`], from a shader module built without
@@ -44,20 +69,19 @@ impl Kernel {
     /// undefined behaviour on the device.
     pub unsafe fn with_constants_unchecked(
         ctx: &GpuContext,
-        path: &str,
-        entry: &str,
+        decl: &'static KernelDecl,
         constants: &[(&str, f64)],
     ) -> Result<Self, GpuError> {
-        Self::build(ctx, path, entry, constants, wgpu::ShaderRuntimeChecks::unchecked())
+        Self::build(ctx, decl, constants, wgpu::ShaderRuntimeChecks::unchecked())
     }
 
     fn build(
         ctx: &GpuContext,
-        path: &str,
-        entry: &str,
+        decl: &'static KernelDecl,
         constants: &[(&str, f64)],
         checks: wgpu::ShaderRuntimeChecks,
     ) -> Result<Self, GpuError> {
+        let (path, entry) = (decl.file, decl.entry);
         let composed = shader::compose(path)?;
         shader::validate(&composed)?;
         let name = format!("{}:{entry}", path.trim_end_matches(".wgsl"));
@@ -83,27 +107,87 @@ impl Kernel {
             return Err(GpuError::Shader(format!("{name}: {err}")));
         }
         let layout = pipeline.get_bind_group_layout(0);
-        Ok(Kernel { name, pipeline, layout })
+        Ok(Kernel { name, decl, pipeline, layout })
     }
 
-    /// A bind group with each `(binding, buffer)` pair (whole buffers), for
-    /// entry points that use only some bindings of their file.
-    pub fn bind_at(&self, ctx: &GpuContext, buffers: &[(u32, &wgpu::Buffer)]) -> wgpu::BindGroup {
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
+    /// The entry point's declared bindings.
+    pub fn decl(&self) -> &'static KernelDecl {
+        self.decl
+    }
+
+    /// A bind group with each `(name, arg)` at the binding of that name
+    /// (whole buffers; [`Arg::Uniform`] bytes are uploaded to a new uniform
+    /// buffer, which the bind group keeps alive). Every declared binding
+    /// must be given exactly once: an unknown, repeated or missing name, or
+    /// uniform bytes for a storage binding, is a [`GpuError::Binding`].
+    pub fn bind(&self, ctx: &GpuContext, args: &[(&str, Arg<'_>)]) -> Result<wgpu::BindGroup, GpuError> {
+        let decl = self.decl;
+        let fail = |what: String| GpuError::Binding(format!("{}: {what} (declared: {})", self.name, decl.names()));
+        let mut given = vec![false; decl.bindings.len()];
+        for (name, arg) in args {
+            let i = decl
+                .bindings
+                .iter()
+                .position(|b| b.name == *name)
+                .ok_or_else(|| fail(format!("no binding named `{name}`")))?;
+            if std::mem::replace(&mut given[i], true) {
+                return Err(fail(format!("`{name}` given twice")));
+            }
+            if matches!(arg, Arg::Uniform(_)) && decl.bindings[i].kind != BindingKind::Uniform {
+                return Err(fail(format!("uniform bytes for the storage binding `{name}`")));
+            }
+        }
+        let missing: Vec<&str> = decl.bindings.iter().zip(&given).filter(|(_, g)| !**g).map(|(b, _)| b.name).collect();
+        if !missing.is_empty() {
+            return Err(fail(format!("no buffer for {}", missing.join(", "))));
+        }
+        // Uniform bytes first, so that the entries can borrow the buffers.
+        let uploaded: Vec<Option<wgpu::Buffer>> = args
             .iter()
-            .map(|&(i, b)| wgpu::BindGroupEntry { binding: i, resource: b.as_entire_binding() })
+            .map(|(name, arg)| match arg {
+                Arg::Uniform(bytes) => {
+                    Some(init_buffer(ctx, &format!("{} {name}", self.name), bytes, 4, wgpu::BufferUsages::UNIFORM))
+                }
+                Arg::Buffer(_) => None,
+            })
             .collect();
-        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let entries: Vec<wgpu::BindGroupEntry> = args
+            .iter()
+            .zip(&uploaded)
+            .filter_map(|((name, arg), up)| {
+                let buffer = match (arg, up) {
+                    (Arg::Buffer(b), _) => *b,
+                    (Arg::Uniform(_), up) => up.as_ref()?,
+                };
+                let binding = decl.binding(name)?.number;
+                Some(wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() })
+            })
+            .collect();
+        Ok(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(&self.name),
             layout: &self.layout,
             entries: &entries,
-        })
+        }))
     }
 
-    /// A bind group with `buffers[i]` (whole) at binding `i`.
-    pub fn bind(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
-        let indexed: Vec<(u32, &wgpu::Buffer)> = buffers.iter().enumerate().map(|(i, b)| (i as u32, *b)).collect();
-        self.bind_at(ctx, &indexed)
+    /// The one helper of a 1-D pass: uploads the uniforms and binds `args`
+    /// by name ([`Kernel::bind`]), then records one timer entry `label` of
+    /// `items` items dispatching `ceil(items / per_group)` work groups
+    /// (`per_group`: the items one work group handles).
+    pub fn record(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        label: &str,
+        items: u64,
+        per_group: u32,
+        args: &[(&str, Arg<'_>)],
+    ) -> Result<(), GpuError> {
+        let groups = u32::try_from(items.div_ceil(per_group.max(1) as u64))
+            .map_err(|_| GpuError::Limits(format!("{}: {items} items need more than 2^32 work groups", self.name)))?;
+        let bind = self.bind(ctx, args)?;
+        timer.pass(label, items, |pass| self.dispatch(pass, &bind, groups));
+        Ok(())
     }
 
     /// Records a dispatch of `groups` work groups (linearised over a 2-D
@@ -142,6 +226,15 @@ pub fn dispatch_size(groups: u32) -> (u32, u32) {
     } else {
         let y = groups.div_ceil(MAX_GROUPS_PER_DIM);
         (groups.div_ceil(y), y)
+    }
+}
+
+/// Hands an error of a record method that returns nothing (its signature
+/// is fixed) to the context, where the next [`GpuContext::check_errors`]
+/// (every readback runs one) returns it.
+pub(crate) fn defer(ctx: &GpuContext, result: Result<(), GpuError>) {
+    if let Err(e) = result {
+        ctx.defer_error(e.to_string());
     }
 }
 

@@ -7,6 +7,7 @@
 
 #![warn(missing_docs)]
 
+pub mod bindings;
 pub mod context;
 pub mod kernel;
 pub mod passes;

@@ -14,8 +14,9 @@
 //! The pairs are sorted in scratch buffers of `m` elements (kept between
 //! calls) and copied back; one timer entry per sort.
 
+use crate::bindings::{read_write, uniform as uniform_binding, Binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
-use crate::kernel::{storage, uniform, Kernel, PassTimer};
+use crate::kernel::{storage, uniform, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 use std::sync::Mutex;
 
@@ -24,7 +25,37 @@ pub const LOCAL_TILE: u32 = 2048;
 /// Threads per work group.
 const BWG: u32 = 256;
 
-/// The uniform. Keep in sync with `shaders/bitonic_sort.wgsl` (`BitonicParams`).
+/// The bindings of the 32-bit entries.
+const PAIRS32: &[Binding] = &[uniform_binding(0, "params"), read_write(1, "keys"), read_write(2, "values")];
+
+/// The bindings of the 192-bit entries (`keys` holds word 0).
+const PAIRS192: &[Binding] = &[
+    uniform_binding(0, "params"),
+    read_write(1, "keys"),
+    read_write(2, "values"),
+    read_write(3, "word1"),
+    read_write(4, "word2"),
+    read_write(5, "word3"),
+    read_write(6, "word4"),
+    read_write(7, "word5"),
+];
+
+/// `bitonic_sort.wgsl:fill32`.
+pub const FILL32: KernelDecl = KernelDecl { file: "bitonic_sort.wgsl", entry: "fill32", bindings: PAIRS32 };
+/// `bitonic_sort.wgsl:step32`.
+pub const STEP32: KernelDecl = KernelDecl { file: "bitonic_sort.wgsl", entry: "step32", bindings: PAIRS32 };
+/// `bitonic_sort.wgsl:local32`.
+pub const LOCAL32: KernelDecl = KernelDecl { file: "bitonic_sort.wgsl", entry: "local32", bindings: PAIRS32 };
+/// `bitonic_sort.wgsl:fill192`.
+pub const FILL192: KernelDecl = KernelDecl { file: "bitonic_sort.wgsl", entry: "fill192", bindings: PAIRS192 };
+/// `bitonic_sort.wgsl:step192`.
+pub const STEP192: KernelDecl = KernelDecl { file: "bitonic_sort.wgsl", entry: "step192", bindings: PAIRS192 };
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&FILL32, &STEP32, &LOCAL32, &FILL192, &STEP192];
+
+/// The uniform, mirrored by `BitonicParams` in `shaders/bitonic_sort.wgsl`
+/// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct BitonicParams {
@@ -57,13 +88,13 @@ fn padded(n: u32) -> Result<u32, GpuError> {
 impl BitonicSort {
     /// Compiles the sort.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        let k = |e: &str| Kernel::new(ctx, "bitonic_sort.wgsl", e);
+        let k = |decl: &'static KernelDecl| Kernel::new(ctx, decl);
         Ok(BitonicSort {
-            fill32: k("fill32")?,
-            step32: k("step32")?,
-            local32: k("local32")?,
-            fill192: k("fill192")?,
-            step192: k("step192")?,
+            fill32: k(&FILL32)?,
+            step32: k(&STEP32)?,
+            local32: k(&LOCAL32)?,
+            fill192: k(&FILL192)?,
+            step192: k(&STEP192)?,
             scratch: Mutex::new(Vec::new()),
         })
     }
@@ -135,20 +166,22 @@ impl BitonicSort {
                 "step" => &self.step32,
                 _ => &self.local32,
             };
-            steps.push((k, k.bind(ctx, &[&u, &s[0], &s[1]]), groups));
+            let bind = k.bind(ctx, &[("params", (&u).into()), ("keys", (&s[0]).into()), ("values", (&s[1]).into())])?;
+            steps.push((k, bind, groups));
             keep.push(u);
+            Ok::<(), GpuError>(())
         };
-        push("fill", BitonicParams { n, m, k: 0, j: 0 }, (m - n).div_ceil(BWG), &mut steps);
+        push("fill", BitonicParams { n, m, k: 0, j: 0 }, (m - n).div_ceil(BWG), &mut steps)?;
         let tiles = m / LOCAL_TILE;
-        push("local", BitonicParams { n, m, k: 2, j: LOCAL_TILE }, tiles, &mut steps);
+        push("local", BitonicParams { n, m, k: 2, j: LOCAL_TILE }, tiles, &mut steps)?;
         let mut k = 2 * LOCAL_TILE;
         while k <= m {
             let mut j = k / 2;
             while j >= LOCAL_TILE {
-                push("step", BitonicParams { n, m, k, j }, (m / 2).div_ceil(BWG), &mut steps);
+                push("step", BitonicParams { n, m, k, j }, (m / 2).div_ceil(BWG), &mut steps)?;
                 j /= 2;
             }
-            push("local", BitonicParams { n, m, k, j: k }, tiles, &mut steps);
+            push("local", BitonicParams { n, m, k, j: k }, tiles, &mut steps)?;
             k *= 2;
         }
         timer.pass(label, n as u64, |pass| {
@@ -193,7 +226,7 @@ impl BitonicSort {
             return Ok(());
         }
         let s = self.scratch(ctx, m, 7);
-        // Scratch order = binding order: word0, values, word1 .. word5.
+        // Scratch order: word0 (`keys`), values, word1 .. word5.
         let originals = [key_words[0], values, key_words[1], key_words[2], key_words[3], key_words[4], key_words[5]];
         let bytes = n as u64 * 4;
         for (src, dst) in originals.iter().zip(&s) {
@@ -201,16 +234,21 @@ impl BitonicSort {
         }
         let mut steps: Vec<(&Kernel, wgpu::BindGroup, u32)> = Vec::new();
         let mut keep = Vec::new();
-        let bind = |k: &Kernel, u: &wgpu::Buffer| k.bind(ctx, &[u, &s[0], &s[1], &s[2], &s[3], &s[4], &s[5], &s[6]]);
+        let names = ["keys", "values", "word1", "word2", "word3", "word4", "word5"];
+        let bind = |k: &Kernel, u: &wgpu::Buffer| {
+            let mut args: Vec<(&str, Arg<'_>)> = vec![("params", u.into())];
+            args.extend(names.iter().zip(&s).map(|(&name, b)| (name, b.into())));
+            k.bind(ctx, &args)
+        };
         let u = uniform(ctx, "bitonic params", &BitonicParams { n, m, k: 0, j: 0 });
-        steps.push((&self.fill192, bind(&self.fill192, &u), (m - n).div_ceil(BWG)));
+        steps.push((&self.fill192, bind(&self.fill192, &u)?, (m - n).div_ceil(BWG)));
         keep.push(u);
         let mut k = 2;
         while k <= m {
             let mut j = k / 2;
             while j >= 1 {
                 let u = uniform(ctx, "bitonic params", &BitonicParams { n, m, k, j });
-                steps.push((&self.step192, bind(&self.step192, &u), (m / 2).div_ceil(BWG)));
+                steps.push((&self.step192, bind(&self.step192, &u)?, (m / 2).div_ceil(BWG)));
                 keep.push(u);
                 j /= 2;
             }

@@ -21,6 +21,7 @@
 //!    exclusive scan -> offsets, `H` filled with MARKER, `H[offsets[i]] =
 //!    start[order[i]]`, inclusive segmented scan of `H` -> the permutation.
 
+use crate::bindings::{read, read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage, uniform, Kernel, PassTimer};
 use crate::passes::bitonic::BitonicSort;
@@ -38,6 +39,43 @@ pub struct SortedBlocks {
     pub order: wgpu::Buffer,
 }
 
+/// `csd.wgsl:gather_sizes`.
+pub const GATHER_SIZES: KernelDecl = KernelDecl {
+    file: "csd.wgsl",
+    entry: "gather_sizes",
+    bindings: &[
+        uniform_binding(0, "params"),
+        read(1, "count"),
+        read(2, "order"),
+        read(3, "sizes"),
+        read_write(4, "sorted_sizes"),
+    ],
+};
+
+/// `csd.wgsl:fill_marker`.
+pub const FILL_MARKER: KernelDecl = KernelDecl {
+    file: "csd.wgsl",
+    entry: "fill_marker",
+    bindings: &[uniform_binding(0, "params"), read_write(7, "h")],
+};
+
+/// `csd.wgsl:scatter_starts`.
+pub const SCATTER_STARTS: KernelDecl = KernelDecl {
+    file: "csd.wgsl",
+    entry: "scatter_starts",
+    bindings: &[
+        uniform_binding(0, "params"),
+        read(1, "count"),
+        read(2, "order"),
+        read(5, "starts"),
+        read(6, "offsets"),
+        read_write(7, "h"),
+    ],
+};
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&GATHER_SIZES, &FILL_MARKER, &SCATTER_STARTS];
+
 /// The compiled CSD passes.
 pub struct Csd {
     rle: Rle,
@@ -51,12 +89,11 @@ pub struct Csd {
 impl Csd {
     /// Compiles the passes.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        let k = |e: &str| Kernel::new(ctx, "csd.wgsl", e);
         Ok(Csd {
             rle: Rle::new(ctx)?,
-            gather_sizes: k("gather_sizes")?,
-            fill_marker: k("fill_marker")?,
-            scatter_starts: k("scatter_starts")?,
+            gather_sizes: Kernel::new(ctx, &GATHER_SIZES)?,
+            fill_marker: Kernel::new(ctx, &FILL_MARKER)?,
+            scatter_starts: Kernel::new(ctx, &SCATTER_STARTS)?,
             scan: ExclusiveScan::new(ctx)?,
             segmented: SegmentedScan::new(ctx)?,
         })
@@ -96,7 +133,15 @@ impl Csd {
         }
         timer.encoder().copy_buffer_to_buffer(&blocks.keys, 0, &keys, 0, n as u64 * 4);
         let u = uniform(ctx, "csd params", &RleParams { n, _pad: [0; 3] });
-        let pad = self.rle.pad_blocks.bind(ctx, &[&u, &blocks.count, &keys, &order]);
+        let pad = self.rle.pad_blocks.bind(
+            ctx,
+            &[
+                ("params", (&u).into()),
+                ("count", (&blocks.count).into()),
+                ("block_keys", (&keys).into()),
+                ("block_values", (&order).into()),
+            ],
+        )?;
         timer.pass(&format!("{label}_pad"), n as u64, |pass| {
             self.rle.pad_blocks.dispatch(pass, &pad, n.div_ceil(WORKGROUP))
         });
@@ -126,11 +171,31 @@ impl Csd {
         let total = storage(ctx, "csd total", 4);
         let u = uniform(ctx, "csd params", &RleParams { n, _pad: [0; 3] });
         let groups = n.div_ceil(WORKGROUP);
-        let gather = self.gather_sizes.bind(ctx, &[&u, &blocks.count, &blocks.sizes, &sorted.order, &o]);
-        let scan = self.scan.plan(ctx, &o, &o, n, Some(&total));
-        let fill = self.fill_marker.bind(ctx, &[&u, &h]);
-        let scatter = self.scatter_starts.bind(ctx, &[&u, &blocks.count, &blocks.starts, &sorted.order, &o, &h]);
-        let seg = self.segmented.plan(ctx, &h, &perm, n);
+        let gather = self.gather_sizes.bind(
+            ctx,
+            &[
+                ("params", (&u).into()),
+                ("count", (&blocks.count).into()),
+                ("order", (&sorted.order).into()),
+                ("sizes", (&blocks.sizes).into()),
+                ("sorted_sizes", (&o).into()),
+            ],
+        )?;
+        // The sizes in sorted order become their offsets, in place.
+        let scan = self.scan.plan(ctx, &o, &o, n, Some(&total))?;
+        let fill = self.fill_marker.bind(ctx, &[("params", (&u).into()), ("h", (&h).into())])?;
+        let scatter = self.scatter_starts.bind(
+            ctx,
+            &[
+                ("params", (&u).into()),
+                ("count", (&blocks.count).into()),
+                ("order", (&sorted.order).into()),
+                ("starts", (&blocks.starts).into()),
+                ("offsets", (&o).into()),
+                ("h", (&h).into()),
+            ],
+        )?;
+        let seg = self.segmented.plan(ctx, &h, &perm, n)?;
         timer.pass("csd_decompress", n as u64, |pass| {
             self.gather_sizes.dispatch(pass, &gather, groups);
             scan.dispatch(pass);

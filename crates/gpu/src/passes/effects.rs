@@ -4,17 +4,83 @@
 //! twins of the same names in [`rayorder_core::passes`], inputs in binding
 //! order.
 
+use crate::bindings::{read, read_write, uniform, KernelDecl};
 use crate::context::GpuContext;
 use crate::context::GpuError;
-use crate::kernel::{uniform, Kernel, PassTimer};
+use crate::kernel::{defer, Arg, Kernel, PassTimer};
 use crate::passes::frame::WORKGROUP;
 use bytemuck::{Pod, Zeroable};
 use rayorder_core::layout::AoParams;
 use rayorder_core::light::{ShadeLitParams, ShadowParams};
 
-fn groups(items: u64) -> u32 {
-    items.div_ceil(WORKGROUP as u64) as u32
-}
+/// `shadow_rays.wgsl:main`.
+pub const SHADOW_RAYS: KernelDecl = KernelDecl {
+    file: "shadow_rays.wgsl",
+    entry: "main",
+    bindings: &[
+        uniform(0, "params"),
+        read(1, "lights"),
+        read(2, "points"),
+        read_write(3, "rays"),
+        read_write(4, "counters"),
+    ],
+};
+
+/// `shadow_rays.wgsl:gather`.
+pub const SHADOW_GATHER: KernelDecl = KernelDecl {
+    file: "shadow_rays.wgsl",
+    entry: "gather",
+    bindings: &[uniform(0, "params"), read(1, "lights"), read(2, "points"), read_write(3, "rays"), read(5, "perm")],
+};
+
+/// `shadow_rays.wgsl:scatter`.
+pub const SHADOW_SCATTER: KernelDecl = KernelDecl {
+    file: "shadow_rays.wgsl",
+    entry: "scatter",
+    bindings: &[uniform(0, "params"), read_write(3, "rays"), read(6, "flags"), read_write(7, "occluded")],
+};
+
+/// `texture_fetch.wgsl:main`.
+pub const TEXTURE_FETCH: KernelDecl = KernelDecl {
+    file: "texture_fetch.wgsl",
+    entry: "main",
+    bindings: &[
+        uniform(0, "params"),
+        read(1, "materials"),
+        read(2, "textures"),
+        read(3, "texels"),
+        read(4, "lut"),
+        read(5, "uvs"),
+        read(6, "primary_hits"),
+        read(7, "hit_pixels"),
+        read(8, "points"),
+        read_write(9, "albedo"),
+        read_write(10, "counters"),
+    ],
+};
+
+/// `shade_lit.wgsl:main`.
+pub const SHADE_LIT: KernelDecl = KernelDecl {
+    file: "shade_lit.wgsl",
+    entry: "main",
+    bindings: &[
+        uniform(0, "params"),
+        uniform(1, "shade"),
+        uniform(2, "shadow"),
+        read(3, "albedo"),
+        read(4, "hit_albedo"),
+        read(5, "lights"),
+        read(6, "points"),
+        read(7, "visible"),
+        read(8, "shadow_occluded"),
+        read(9, "hit_of_pixel"),
+        read_write(10, "ao_image"),
+        read_write(11, "rgb"),
+    ],
+};
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&SHADOW_RAYS, &SHADOW_GATHER, &SHADOW_SCATTER, &TEXTURE_FETCH, &SHADE_LIT];
 
 /// `shadow_rays.wgsl`: the shadow rays of one batch of slots. CPU twin:
 /// [`rayorder_core::passes::shadow_rays`].
@@ -30,9 +96,9 @@ impl ShadowRays {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         Ok(ShadowRays {
-            kernel: Kernel::new(ctx, "shadow_rays.wgsl", "main")?,
-            gather: Kernel::new(ctx, "shadow_rays.wgsl", "gather")?,
-            scatter: Kernel::new(ctx, "shadow_rays.wgsl", "scatter")?,
+            kernel: Kernel::new(ctx, &SHADOW_RAYS)?,
+            gather: Kernel::new(ctx, &SHADOW_GATHER)?,
+            scatter: Kernel::new(ctx, &SHADOW_SCATTER)?,
         })
     }
 
@@ -50,10 +116,14 @@ impl ShadowRays {
         perm: &wgpu::Buffer,
         rays: &wgpu::Buffer,
     ) {
-        let p = uniform(ctx, "shadow params", params);
-        let bind = self.gather.bind_at(ctx, &[(0, &p), (1, lights), (2, points), (3, rays), (5, perm)]);
-        let items = params.count as u64;
-        timer.pass("shadow_gather", items, |pass| self.gather.dispatch(pass, &bind, groups(items)));
+        let args = [
+            ("params", Arg::uniform(params)),
+            ("lights", lights.into()),
+            ("points", points.into()),
+            ("rays", rays.into()),
+            ("perm", perm.into()),
+        ];
+        defer(ctx, self.gather.record(ctx, timer, "shadow_gather", params.count as u64, WORKGROUP, &args));
     }
 
     /// Records `occluded[rays[i].hit] = flags[i]`, `i < count` (entry
@@ -69,10 +139,13 @@ impl ShadowRays {
         occluded: &wgpu::Buffer,
     ) {
         let params = ShadowParams { count, ..ShadowParams::default() };
-        let p = uniform(ctx, "shadow params", &params);
-        let bind = self.scatter.bind_at(ctx, &[(0, &p), (3, rays), (6, flags), (7, occluded)]);
-        let items = count as u64;
-        timer.pass("shadow_scatter", items, |pass| self.scatter.dispatch(pass, &bind, groups(items)));
+        let args = [
+            ("params", Arg::uniform(&params)),
+            ("rays", rays.into()),
+            ("flags", flags.into()),
+            ("occluded", occluded.into()),
+        ];
+        defer(ctx, self.scatter.record(ctx, timer, "shadow_scatter", count as u64, WORKGROUP, &args));
     }
 
     /// Records `rays[i]` = the shadow ray of slot `params.first + i`,
@@ -89,15 +162,20 @@ impl ShadowRays {
         rays: &wgpu::Buffer,
         counters: &wgpu::Buffer,
     ) {
-        let p = uniform(ctx, "shadow params", params);
-        let bind = self.kernel.bind(ctx, &[&p, lights, points, rays, counters]);
-        let items = params.count as u64;
-        timer.pass("shadow_rays", items, |pass| self.kernel.dispatch(pass, &bind, groups(items)));
+        let args = [
+            ("params", Arg::uniform(params)),
+            ("lights", lights.into()),
+            ("points", points.into()),
+            ("rays", rays.into()),
+            ("counters", counters.into()),
+        ];
+        defer(ctx, self.kernel.record(ctx, timer, "shadow_rays", params.count as u64, WORKGROUP, &args));
     }
 }
 
-/// The constants of `texture_fetch`. Keep in sync with `TextureParams` in
-/// `shaders/texture_fetch.wgsl`.
+/// The constants of `texture_fetch`, mirrored by `TextureParams` in
+/// `shaders/texture_fetch.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct TextureParams {
@@ -135,7 +213,7 @@ pub struct TextureFetch {
 impl TextureFetch {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(TextureFetch { kernel: Kernel::new(ctx, "texture_fetch.wgsl", "main")? })
+        Ok(TextureFetch { kernel: Kernel::new(ctx, &TEXTURE_FETCH)? })
     }
 
     /// Records `albedo[h]` for `h < params.count`, adding the texels read to `counters[0]`.
@@ -152,25 +230,20 @@ impl TextureFetch {
         albedo: &wgpu::Buffer,
         counters: &wgpu::Buffer,
     ) {
-        let p = uniform(ctx, "texture params", params);
-        let bind = self.kernel.bind(
-            ctx,
-            &[
-                &p,
-                &tex.materials,
-                &tex.textures,
-                &tex.texels,
-                &tex.lut,
-                &tex.uvs,
-                primary_hits,
-                hit_pixels,
-                points,
-                albedo,
-                counters,
-            ],
-        );
-        let items = params.count as u64;
-        timer.pass("texture_fetch", items, |pass| self.kernel.dispatch(pass, &bind, groups(items)));
+        let args = [
+            ("params", Arg::uniform(params)),
+            ("materials", (&tex.materials).into()),
+            ("textures", (&tex.textures).into()),
+            ("texels", (&tex.texels).into()),
+            ("lut", (&tex.lut).into()),
+            ("uvs", (&tex.uvs).into()),
+            ("primary_hits", primary_hits.into()),
+            ("hit_pixels", hit_pixels.into()),
+            ("points", points.into()),
+            ("albedo", albedo.into()),
+            ("counters", counters.into()),
+        ];
+        defer(ctx, self.kernel.record(ctx, timer, "texture_fetch", params.count as u64, WORKGROUP, &args));
     }
 }
 
@@ -180,7 +253,8 @@ pub struct ShadeLit {
     kernel: Kernel,
 }
 
-/// The buffers `shade_lit` reads besides the constants, in binding order.
+/// The buffers `shade_lit` reads besides the constants (named as its
+/// bindings, [`SHADE_LIT`]).
 pub struct ShadeLitBuffers<'a> {
     /// `[f32; 4]` per material.
     pub albedo: &'a wgpu::Buffer,
@@ -205,7 +279,7 @@ pub struct ShadeLitBuffers<'a> {
 impl ShadeLit {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(ShadeLit { kernel: Kernel::new(ctx, "shade_lit.wgsl", "main")? })
+        Ok(ShadeLit { kernel: Kernel::new(ctx, &SHADE_LIT)? })
     }
 
     /// Records the pass over `shade.pixels` pixels.
@@ -218,27 +292,20 @@ impl ShadeLit {
         shadow: &ShadowParams,
         b: &ShadeLitBuffers<'_>,
     ) {
-        let p = uniform(ctx, "ao params", params);
-        let s = uniform(ctx, "shade_lit params", shade);
-        let sh = uniform(ctx, "shadow params", shadow);
-        let bind = self.kernel.bind(
-            ctx,
-            &[
-                &p,
-                &s,
-                &sh,
-                b.albedo,
-                b.hit_albedo,
-                b.lights,
-                b.points,
-                b.visible,
-                b.shadow_occluded,
-                b.hit_of_pixel,
-                b.ao,
-                b.rgb,
-            ],
-        );
-        let pixels = shade.pixels as u64;
-        timer.pass("shade_lit", pixels, |pass| self.kernel.dispatch(pass, &bind, groups(pixels)));
+        let args = [
+            ("params", Arg::uniform(params)),
+            ("shade", Arg::uniform(shade)),
+            ("shadow", Arg::uniform(shadow)),
+            ("albedo", b.albedo.into()),
+            ("hit_albedo", b.hit_albedo.into()),
+            ("lights", b.lights.into()),
+            ("points", b.points.into()),
+            ("visible", b.visible.into()),
+            ("shadow_occluded", b.shadow_occluded.into()),
+            ("hit_of_pixel", b.hit_of_pixel.into()),
+            ("ao_image", b.ao.into()),
+            ("rgb", b.rgb.into()),
+        ];
+        defer(ctx, self.kernel.record(ctx, timer, "shade_lit", shade.pixels as u64, WORKGROUP, &args));
     }
 }

@@ -16,16 +16,18 @@
 //! of reading a whole-frame ray buffer (a 1024 x 1024 x 16 frame's ray
 //! records are 537 MB, past lavapipe's 128 MiB binding).
 
+use crate::bindings::{read, read_write, uniform, KernelDecl};
 use crate::context::{GpuContext, GpuError};
-use crate::kernel::{uniform, Kernel, PassTimer};
+use crate::kernel::{defer, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 use rayorder_core::layout::AoParams;
 
 /// Work-group size of every pass in this module.
 pub const WORKGROUP: u32 = 256;
 
-/// The item range of a pass. Keep in sync with `Range` in the WGSL files of
-/// this module.
+/// The item range of a pass, mirrored by `Range` in
+/// `shaders/shared/range.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct RangeUniform {
@@ -47,7 +49,8 @@ impl RangeUniform {
     }
 }
 
-/// The shading constants. Keep in sync with `Shade` in `shaders/shade.wgsl`.
+/// The shading constants, mirrored by `ShadeUniform` in `shaders/shade.wgsl`
+/// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct ShadeUniform {
@@ -62,9 +65,106 @@ pub struct ShadeUniform {
 }
 const _: () = assert!(std::mem::size_of::<ShadeUniform>() == 32);
 
-fn groups(items: u64) -> u32 {
-    items.div_ceil(WORKGROUP as u64) as u32
-}
+/// `compact_hits.wgsl:flags`.
+pub const COMPACT_FLAGS: KernelDecl = KernelDecl {
+    file: "compact_hits.wgsl",
+    entry: "flags",
+    bindings: &[uniform(0, "range"), read(1, "hits"), read_write(2, "words")],
+};
+
+/// `compact_hits.wgsl:scatter` (`words` holds the offsets).
+pub const COMPACT_SCATTER: KernelDecl = KernelDecl {
+    file: "compact_hits.wgsl",
+    entry: "scatter",
+    bindings: &[
+        uniform(0, "range"),
+        read(1, "hits"),
+        read_write(2, "words"),
+        read_write(3, "hit_pixels"),
+        read_write(4, "hit_of_pixel"),
+    ],
+};
+
+/// `hit_points.wgsl:main`.
+pub const HIT_POINTS: KernelDecl = KernelDecl {
+    file: "hit_points.wgsl",
+    entry: "main",
+    bindings: &[
+        uniform(0, "range"),
+        read(1, "surface"),
+        read(2, "primary_hits"),
+        read(3, "primary_rays"),
+        read(4, "hit_pixels"),
+        read_write(5, "points"),
+    ],
+};
+
+/// The bindings of both `ao_ray_gen.wgsl` entries.
+const AO_RAY_GEN_BINDINGS: &[crate::bindings::Binding] =
+    &[uniform(0, "params"), uniform(1, "range"), read(2, "halton"), read(3, "points"), read_write(4, "rays")];
+
+/// `ao_ray_gen.wgsl:slot_major`.
+pub const AO_RAY_GEN_SLOTS: KernelDecl =
+    KernelDecl { file: "ao_ray_gen.wgsl", entry: "slot_major", bindings: AO_RAY_GEN_BINDINGS };
+
+/// `ao_ray_gen.wgsl:k_major`.
+pub const AO_RAY_GEN_K_MAJOR: KernelDecl =
+    KernelDecl { file: "ao_ray_gen.wgsl", entry: "k_major", bindings: AO_RAY_GEN_BINDINGS };
+
+/// `gather_rays.wgsl:main`.
+pub const GATHER_RAYS: KernelDecl = KernelDecl {
+    file: "gather_rays.wgsl",
+    entry: "main",
+    bindings: &[
+        uniform(0, "params"),
+        uniform(1, "range"),
+        read(2, "halton"),
+        read(3, "points"),
+        read(4, "perm"),
+        read_write(5, "rays"),
+    ],
+};
+
+/// `ao_accumulate.wgsl:main`.
+pub const AO_ACCUMULATE: KernelDecl = KernelDecl {
+    file: "ao_accumulate.wgsl",
+    entry: "main",
+    bindings: &[
+        uniform(0, "range"),
+        read(1, "rays"),
+        read(2, "occluded"),
+        read_write(3, "visible"),
+        read_write(4, "counters"),
+    ],
+};
+
+/// `shade.wgsl:main`.
+pub const SHADE: KernelDecl = KernelDecl {
+    file: "shade.wgsl",
+    entry: "main",
+    bindings: &[
+        uniform(0, "params"),
+        uniform(1, "shade_params"),
+        read(2, "albedo"),
+        read(3, "points"),
+        read(4, "visible"),
+        read(5, "hit_of_pixel"),
+        read_write(6, "ao_image"),
+        read_write(7, "rgb"),
+    ],
+};
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[
+    &COMPACT_FLAGS,
+    &COMPACT_SCATTER,
+    &HIT_POINTS,
+    &AO_RAY_GEN_SLOTS,
+    &AO_RAY_GEN_K_MAJOR,
+    &GATHER_RAYS,
+    &AO_ACCUMULATE,
+    &SHADE,
+];
 
 /// `compact_hits.wgsl`: head flags, then (after an exclusive scan of the
 /// flags, `passes::scan::ExclusiveScan`) the scatter into the list of hit
@@ -78,10 +178,7 @@ pub struct CompactHits {
 impl CompactHits {
     /// Compiles both entries.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(CompactHits {
-            flags: Kernel::new(ctx, "compact_hits.wgsl", "flags")?,
-            scatter: Kernel::new(ctx, "compact_hits.wgsl", "scatter")?,
-        })
+        Ok(CompactHits { flags: Kernel::new(ctx, &COMPACT_FLAGS)?, scatter: Kernel::new(ctx, &COMPACT_SCATTER)? })
     }
 
     /// Records `flags[p] = hits[p] is a hit` for `p < pixels`.
@@ -93,9 +190,9 @@ impl CompactHits {
         flags: &wgpu::Buffer,
         pixels: u32,
     ) {
-        let range = uniform(ctx, "compact_hits range", &RangeUniform::new(0, pixels));
-        let bind = self.flags.bind(ctx, &[&range, hits, flags]);
-        timer.pass("compact_hits_flags", pixels as u64, |pass| self.flags.dispatch(pass, &bind, groups(pixels as u64)));
+        let range = RangeUniform::new(0, pixels);
+        let args = [("range", Arg::uniform(&range)), ("hits", hits.into()), ("words", flags.into())];
+        defer(ctx, self.flags.record(ctx, timer, "compact_hits_flags", pixels as u64, WORKGROUP, &args));
     }
 
     /// Records the scatter: `offsets` is the exclusive scan of the flags.
@@ -110,11 +207,15 @@ impl CompactHits {
         hit_of_pixel: &wgpu::Buffer,
         pixels: u32,
     ) {
-        let range = uniform(ctx, "compact_hits range", &RangeUniform::new(0, pixels));
-        let bind = self.scatter.bind(ctx, &[&range, hits, offsets, hit_pixels, hit_of_pixel]);
-        timer.pass("compact_hits_scatter", pixels as u64, |pass| {
-            self.scatter.dispatch(pass, &bind, groups(pixels as u64))
-        });
+        let range = RangeUniform::new(0, pixels);
+        let args = [
+            ("range", Arg::uniform(&range)),
+            ("hits", hits.into()),
+            ("words", offsets.into()),
+            ("hit_pixels", hit_pixels.into()),
+            ("hit_of_pixel", hit_of_pixel.into()),
+        ];
+        defer(ctx, self.scatter.record(ctx, timer, "compact_hits_scatter", pixels as u64, WORKGROUP, &args));
     }
 }
 
@@ -127,7 +228,7 @@ pub struct HitPoints {
 impl HitPoints {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(HitPoints { kernel: Kernel::new(ctx, "hit_points.wgsl", "main")? })
+        Ok(HitPoints { kernel: Kernel::new(ctx, &HIT_POINTS)? })
     }
 
     /// Records `points[i]` for `i < hit_count` (`SurfaceTriangle`s in scene
@@ -144,9 +245,16 @@ impl HitPoints {
         points: &wgpu::Buffer,
         hit_count: u32,
     ) {
-        let range = uniform(ctx, "hit_points range", &RangeUniform::new(0, hit_count));
-        let bind = self.kernel.bind(ctx, &[&range, surface, primary_hits, primary_rays, hit_pixels, points]);
-        timer.pass("hit_points", hit_count as u64, |pass| self.kernel.dispatch(pass, &bind, groups(hit_count as u64)));
+        let range = RangeUniform::new(0, hit_count);
+        let args = [
+            ("range", Arg::uniform(&range)),
+            ("surface", surface.into()),
+            ("primary_hits", primary_hits.into()),
+            ("primary_rays", primary_rays.into()),
+            ("hit_pixels", hit_pixels.into()),
+            ("points", points.into()),
+        ];
+        defer(ctx, self.kernel.record(ctx, timer, "hit_points", hit_count as u64, WORKGROUP, &args));
     }
 }
 
@@ -162,8 +270,8 @@ impl AoRayGen {
     /// Compiles both entries.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         Ok(AoRayGen {
-            slot_major: Kernel::new(ctx, "ao_ray_gen.wgsl", "slot_major")?,
-            k_major: Kernel::new(ctx, "ao_ray_gen.wgsl", "k_major")?,
+            slot_major: Kernel::new(ctx, &AO_RAY_GEN_SLOTS)?,
+            k_major: Kernel::new(ctx, &AO_RAY_GEN_K_MAJOR)?,
         })
     }
 
@@ -182,10 +290,9 @@ impl AoRayGen {
         first: u32,
         count: u32,
     ) {
-        let p = uniform(ctx, "ao params", params);
-        let range = uniform(ctx, "ao_ray_gen range", &RangeUniform::new(first, count));
-        let bind = self.slot_major.bind(ctx, &[&p, &range, halton, points, rays]);
-        timer.pass("ao_ray_gen", count as u64, |pass| self.slot_major.dispatch(pass, &bind, groups(count as u64)));
+        let range = RangeUniform::new(first, count);
+        let args = ray_gen_args(params, &range, halton, points, rays);
+        defer(ctx, self.slot_major.record(ctx, timer, "ao_ray_gen", count as u64, WORKGROUP, &args));
     }
 
     /// Records the rays of samples `k0..k0 + k_count` of every hit point,
@@ -202,12 +309,28 @@ impl AoRayGen {
         k0: u32,
         k_count: u32,
     ) {
-        let p = uniform(ctx, "ao params", params);
-        let range = uniform(ctx, "ao_ray_gen range", &RangeUniform::new(k0, k_count));
-        let bind = self.k_major.bind(ctx, &[&p, &range, halton, points, rays]);
+        let range = RangeUniform::new(k0, k_count);
+        let args = ray_gen_args(params, &range, halton, points, rays);
         let items = k_count as u64 * params.hit_count as u64;
-        timer.pass("ao_ray_gen", items, |pass| self.k_major.dispatch(pass, &bind, groups(items)));
+        defer(ctx, self.k_major.record(ctx, timer, "ao_ray_gen", items, WORKGROUP, &args));
     }
+}
+
+/// The bindings of both `ao_ray_gen` entries by name.
+fn ray_gen_args<'a>(
+    params: &'a AoParams,
+    range: &'a RangeUniform,
+    halton: &'a wgpu::Buffer,
+    points: &'a wgpu::Buffer,
+    rays: &'a wgpu::Buffer,
+) -> [(&'static str, Arg<'a>); 5] {
+    [
+        ("params", Arg::uniform(params)),
+        ("range", Arg::uniform(range)),
+        ("halton", halton.into()),
+        ("points", points.into()),
+        ("rays", rays.into()),
+    ]
 }
 
 /// `gather_rays.wgsl`: one trace batch of a sorted order, regenerated from
@@ -220,7 +343,7 @@ pub struct GatherRays {
 impl GatherRays {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(GatherRays { kernel: Kernel::new(ctx, "gather_rays.wgsl", "main")? })
+        Ok(GatherRays { kernel: Kernel::new(ctx, &GATHER_RAYS)? })
     }
 
     /// Records `rays[i]` = the ray of slot `perm[first + i]`, `i < count`.
@@ -237,10 +360,16 @@ impl GatherRays {
         first: u32,
         count: u32,
     ) {
-        let p = uniform(ctx, "ao params", params);
-        let range = uniform(ctx, "gather_rays range", &RangeUniform::new(first, count));
-        let bind = self.kernel.bind(ctx, &[&p, &range, halton, points, perm, rays]);
-        timer.pass("gather_rays", count as u64, |pass| self.kernel.dispatch(pass, &bind, groups(count as u64)));
+        let range = RangeUniform::new(first, count);
+        let args = [
+            ("params", Arg::uniform(params)),
+            ("range", Arg::uniform(&range)),
+            ("halton", halton.into()),
+            ("points", points.into()),
+            ("perm", perm.into()),
+            ("rays", rays.into()),
+        ];
+        defer(ctx, self.kernel.record(ctx, timer, "gather_rays", count as u64, WORKGROUP, &args));
     }
 }
 
@@ -256,7 +385,7 @@ pub struct AoAccumulate {
 impl AoAccumulate {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(AoAccumulate { kernel: Kernel::new(ctx, "ao_accumulate.wgsl", "main")? })
+        Ok(AoAccumulate { kernel: Kernel::new(ctx, &AO_ACCUMULATE)? })
     }
 
     /// Records the clearing of the counts and counters to 0.
@@ -278,9 +407,15 @@ impl AoAccumulate {
         counters: &wgpu::Buffer,
         count: u32,
     ) {
-        let range = uniform(ctx, "ao_accumulate range", &RangeUniform::new(0, count));
-        let bind = self.kernel.bind(ctx, &[&range, rays, occluded, visible, counters]);
-        timer.pass("ao_accumulate", count as u64, |pass| self.kernel.dispatch(pass, &bind, groups(count as u64)));
+        let range = RangeUniform::new(0, count);
+        let args = [
+            ("range", Arg::uniform(&range)),
+            ("rays", rays.into()),
+            ("occluded", occluded.into()),
+            ("visible", visible.into()),
+            ("counters", counters.into()),
+        ];
+        defer(ctx, self.kernel.record(ctx, timer, "ao_accumulate", count as u64, WORKGROUP, &args));
     }
 }
 
@@ -307,7 +442,7 @@ pub struct ShadeInputs {
 impl Shade {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(Shade { kernel: Kernel::new(ctx, "shade.wgsl", "main")? })
+        Ok(Shade { kernel: Kernel::new(ctx, &SHADE)? })
     }
 
     /// Records the pass. `albedo` holds `[f32; 4]` per material (RGB, then
@@ -325,19 +460,22 @@ impl Shade {
         ao: &wgpu::Buffer,
         rgb: &wgpu::Buffer,
     ) {
-        let p = uniform(ctx, "ao params", &inputs.params);
-        let s = uniform(
-            ctx,
-            "shade params",
-            &ShadeUniform {
-                background: inputs.background,
-                pixels: inputs.pixels,
-                materials: inputs.materials,
-                _pad: [0; 3],
-            },
-        );
-        let bind = self.kernel.bind(ctx, &[&p, &s, albedo, points, visible, hit_of_pixel, ao, rgb]);
-        let pixels = inputs.pixels as u64;
-        timer.pass("shade", pixels, |pass| self.kernel.dispatch(pass, &bind, groups(pixels)));
+        let s = ShadeUniform {
+            background: inputs.background,
+            pixels: inputs.pixels,
+            materials: inputs.materials,
+            _pad: [0; 3],
+        };
+        let args = [
+            ("params", Arg::uniform(&inputs.params)),
+            ("shade_params", Arg::uniform(&s)),
+            ("albedo", albedo.into()),
+            ("points", points.into()),
+            ("visible", visible.into()),
+            ("hit_of_pixel", hit_of_pixel.into()),
+            ("ao_image", ao.into()),
+            ("rgb", rgb.into()),
+        ];
+        defer(ctx, self.kernel.record(ctx, timer, "shade", inputs.pixels as u64, WORKGROUP, &args));
     }
 }

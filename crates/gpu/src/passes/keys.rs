@@ -21,8 +21,9 @@
 //!    keys are 400 MB, over the 128 MiB binding limit; each word is 67 MB),
 //!    and the slot ids `values[offset + i] = offset + i`.
 
+use crate::bindings::{read, read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
-use crate::kernel::{read_buffer, storage_init, uniform, Kernel, PassTimer};
+use crate::kernel::{read_buffer, storage_init, uniform, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use rayorder_core::keys::{DirBins, KeyParams, KeySplit, COS_THETA_EDGES, PHI_EDGE_COS, PHI_EDGE_SIN};
@@ -32,9 +33,10 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 /// The edge constants of the direction bins, from `rayorder_core::keys` (so
-/// both sides compare with the same f32 bits). Keep in sync with
-/// `shaders/shared/keys.wgsl` (`KeyEdges`): edge `i` (1..=15) at index `i - 1`,
-/// entry 15 unused.
+/// both sides compare with the same f32 bits), mirrored by `KeyEdges` in
+/// `shaders/shared/keys.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`): edge `i` (1..=15) at
+/// index `i - 1`, entry 15 unused.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct KeyEdges {
@@ -59,7 +61,8 @@ impl KeyEdges {
     }
 }
 
-/// The batch uniform. Keep in sync with `shaders/shared/keys.wgsl` (`KeyBatch`).
+/// The batch uniform, mirrored by `KeyBatch` in `shaders/shared/keys.wgsl`
+/// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct KeyBatch {
@@ -70,6 +73,65 @@ pub struct KeyBatch {
     /// Padding.
     pub _pad: [u32; 2],
 }
+
+/// `ray_aabb.wgsl:reduce`.
+pub const RAY_AABB: KernelDecl = KernelDecl {
+    file: "ray_aabb.wgsl",
+    entry: "reduce",
+    bindings: &[uniform_binding(0, "batch"), read_write(1, "rays"), read_write(2, "aabb")],
+};
+
+/// The bindings every `keys.wgsl` entry starts with.
+macro_rules! key_bindings {
+    ($($extra:expr),*) => {
+        &[
+            uniform_binding(0, "params"),
+            uniform_binding(1, "edges"),
+            uniform_binding(2, "batch"),
+            read_write(3, "rays"),
+            read_write(4, "keys"),
+            read_write(5, "values"),
+            $($extra),*
+        ]
+    };
+}
+
+/// `keys.wgsl:hash32`.
+pub const KEYS_HASH32: KernelDecl = KernelDecl { file: "keys.wgsl", entry: "hash32", bindings: key_bindings!() };
+
+/// `keys.wgsl:hash_split32`.
+pub const KEYS_SPLIT32: KernelDecl =
+    KernelDecl { file: "keys.wgsl", entry: "hash_split32", bindings: key_bindings!(read(11, "dir_edges")) };
+
+/// `keys.wgsl:hash192` (`keys` holds word 0).
+pub const KEYS_HASH192: KernelDecl = KernelDecl {
+    file: "keys.wgsl",
+    entry: "hash192",
+    bindings: key_bindings!(
+        read_write(6, "word1"),
+        read_write(7, "word2"),
+        read_write(8, "word3"),
+        read_write(9, "word4"),
+        read_write(10, "word5")
+    ),
+};
+
+/// `keys.wgsl:hash64` (`keys` holds word 0).
+pub const KEYS_HASH64: KernelDecl = KernelDecl {
+    file: "keys.wgsl",
+    entry: "hash64",
+    bindings: key_bindings!(
+        read_write(6, "word1"),
+        read_write(7, "word2"),
+        read_write(8, "word3"),
+        read_write(9, "word4"),
+        read_write(10, "word5"),
+        read(11, "dir_edges")
+    ),
+};
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&RAY_AABB, &KEYS_HASH32, &KEYS_SPLIT32, &KEYS_HASH192, &KEYS_HASH64];
 
 /// Rays per work group of `ray_aabb.wgsl` (256 threads x 16 rays).
 pub const AABB_TILE: u32 = 256 * 16;
@@ -129,7 +191,7 @@ pub struct RayAabb {
 impl RayAabb {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(RayAabb { reduce: Kernel::new(ctx, "ray_aabb.wgsl", "reduce")?, identity: Self::new_buffer(ctx) })
+        Ok(RayAabb { reduce: Kernel::new(ctx, &RAY_AABB)?, identity: Self::new_buffer(ctx) })
     }
 
     /// A 6 x `u32` accumulator holding the empty box (the identities).
@@ -160,10 +222,9 @@ impl RayAabb {
         if count == 0 {
             return Ok(());
         }
-        let u = uniform(ctx, "aabb batch", &KeyBatch { count, offset: 0, _pad: [0; 2] });
-        let bind = self.reduce.bind(ctx, &[&u, rays, aabb]);
-        timer.pass("ray_aabb", count as u64, |pass| self.reduce.dispatch(pass, &bind, count.div_ceil(AABB_TILE)));
-        Ok(())
+        let batch = KeyBatch { count, offset: 0, _pad: [0; 2] };
+        let args = [("batch", Arg::uniform(&batch)), ("rays", rays.into()), ("aabb", aabb.into())];
+        self.reduce.record(ctx, timer, "ray_aabb", count as u64, AABB_TILE, &args)
     }
 
     /// Decodes the 6 accumulator words into `(min, max)` (the empty box is
@@ -225,9 +286,9 @@ impl Keys {
     /// Compiles the passes and uploads the edge constants.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
         Ok(Keys {
-            hash32: Kernel::new(ctx, "keys.wgsl", "hash32")?,
-            hash192: Kernel::new(ctx, "keys.wgsl", "hash192")?,
-            hash64: Kernel::new(ctx, "keys.wgsl", "hash64")?,
+            hash32: Kernel::new(ctx, &KEYS_HASH32)?,
+            hash192: Kernel::new(ctx, &KEYS_HASH192)?,
+            hash64: Kernel::new(ctx, &KEYS_HASH64)?,
             edges: uniform(ctx, "key edges", &KeyEdges::spec()),
             edges256: dir_edge_buffer(ctx, &DirBins::new(256).map_err(|_| bad_key(SortKey::Key64))?),
             splits: Mutex::new(HashMap::new()),
@@ -248,7 +309,7 @@ impl Keys {
         }
         let bins = DirBins::new(1 << dir_bits).map_err(|_| bad_key(key))?;
         let c = [("ORIGIN_BITS", origin_bits as f64), ("DIR_BITS", dir_bits as f64)];
-        let kernel = Kernel::with_constants(ctx, "keys.wgsl", "hash_split32", &c)?;
+        let kernel = Kernel::with_constants(ctx, &KEYS_SPLIT32, &c)?;
         let k = Arc::new((kernel, dir_edge_buffer(ctx, &bins)));
         map.insert((origin_bits, dir_bits), k.clone());
         Ok(k)
@@ -286,12 +347,10 @@ impl Keys {
             return Ok(());
         }
         let (kernel, dir_edges) = &*k;
-        let p = uniform(ctx, "key params", params);
-        let b = uniform(ctx, "key batch", &KeyBatch { count, offset, _pad: [0; 2] });
-        let bind = kernel
-            .bind_at(ctx, &[(0, &p), (1, &self.edges), (2, &b), (3, rays), (4, keys), (5, values), (11, dir_edges)]);
-        timer.pass("keys_hash32", count as u64, |pass| kernel.dispatch(pass, &bind, count.div_ceil(KEYS_WORKGROUP)));
-        Ok(())
+        let batch = KeyBatch { count, offset, _pad: [0; 2] };
+        let mut args = self.key_args(params, &batch, rays, keys, values);
+        args.push(("dir_edges", dir_edges.into()));
+        kernel.record(ctx, timer, "keys_hash32", count as u64, KEYS_WORKGROUP, &args)
     }
 
     /// Records the 64-bit keys of `rays[0..count]` as words 0 (low) and 1
@@ -319,16 +378,11 @@ impl Keys {
         if count == 0 {
             return Ok(());
         }
-        let p = uniform(ctx, "key params", params);
-        let b = uniform(ctx, "key batch", &KeyBatch { count, offset, _pad: [0; 2] });
-        let mut entries: Vec<(u32, &wgpu::Buffer)> = vec![(0, &p), (1, &self.edges), (2, &b), (3, rays), (4, words[0])];
-        entries.extend([(5, values), (6, words[1]), (7, words[2]), (8, words[3]), (9, words[4]), (10, words[5])]);
-        entries.push((11, &self.edges256));
-        let bind = self.hash64.bind_at(ctx, &entries);
-        timer.pass("keys_hash64", count as u64, |pass| {
-            self.hash64.dispatch(pass, &bind, count.div_ceil(KEYS_WORKGROUP))
-        });
-        Ok(())
+        let batch = KeyBatch { count, offset, _pad: [0; 2] };
+        let mut args = self.key_args(params, &batch, rays, words[0], values);
+        args.extend(upper_words(&words));
+        args.push(("dir_edges", (&self.edges256).into()));
+        self.hash64.record(ctx, timer, "keys_hash64", count as u64, KEYS_WORKGROUP, &args)
     }
 
     /// Records the 32-bit keys of `rays[0..count]`: `keys[offset + i]` and
@@ -352,13 +406,9 @@ impl Keys {
         if count == 0 {
             return Ok(());
         }
-        let p = uniform(ctx, "key params", params);
-        let b = uniform(ctx, "key batch", &KeyBatch { count, offset, _pad: [0; 2] });
-        let bind = self.hash32.bind(ctx, &[&p, &self.edges, &b, rays, keys, values]);
-        timer.pass("keys_hash32", count as u64, |pass| {
-            self.hash32.dispatch(pass, &bind, count.div_ceil(KEYS_WORKGROUP))
-        });
-        Ok(())
+        let batch = KeyBatch { count, offset, _pad: [0; 2] };
+        let args = self.key_args(params, &batch, rays, keys, values);
+        self.hash32.record(ctx, timer, "keys_hash32", count as u64, KEYS_WORKGROUP, &args)
     }
 
     /// Records the 192-bit keys of `rays[0..count]` into the six word
@@ -385,15 +435,39 @@ impl Keys {
         if count == 0 {
             return Ok(());
         }
-        let p = uniform(ctx, "key params", params);
-        let b = uniform(ctx, "key batch", &KeyBatch { count, offset, _pad: [0; 2] });
-        let bind = self.hash192.bind(
-            ctx,
-            &[&p, &self.edges, &b, rays, words[0], values, words[1], words[2], words[3], words[4], words[5]],
-        );
-        timer.pass("keys_hash192", count as u64, |pass| {
-            self.hash192.dispatch(pass, &bind, count.div_ceil(KEYS_WORKGROUP))
-        });
-        Ok(())
+        let batch = KeyBatch { count, offset, _pad: [0; 2] };
+        let mut args = self.key_args(params, &batch, rays, words[0], values);
+        args.extend(upper_words(&words));
+        self.hash192.record(ctx, timer, "keys_hash192", count as u64, KEYS_WORKGROUP, &args)
     }
+
+    /// The bindings every key entry starts with, by name.
+    fn key_args<'a>(
+        &'a self,
+        params: &'a KeyParams,
+        batch: &'a KeyBatch,
+        rays: &'a wgpu::Buffer,
+        keys: &'a wgpu::Buffer,
+        values: &'a wgpu::Buffer,
+    ) -> Vec<(&'static str, Arg<'a>)> {
+        vec![
+            ("params", Arg::uniform(params)),
+            ("edges", (&self.edges).into()),
+            ("batch", Arg::uniform(batch)),
+            ("rays", rays.into()),
+            ("keys", keys.into()),
+            ("values", values.into()),
+        ]
+    }
+}
+
+/// Words 1..=5 of a 192-bit key by binding name (word 0 is `keys`).
+fn upper_words<'a>(words: &[&'a wgpu::Buffer; 6]) -> [(&'static str, Arg<'a>); 5] {
+    [
+        ("word1", words[1].into()),
+        ("word2", words[2].into()),
+        ("word3", words[3].into()),
+        ("word4", words[4].into()),
+        ("word5", words[5].into()),
+    ]
 }

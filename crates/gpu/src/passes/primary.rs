@@ -1,12 +1,14 @@
 //! `primary_rays`: one ray per pixel (spec section 2). CPU twin:
 //! [`rayorder_core::passes::primary_rays`].
 
+use crate::bindings::{read_write, uniform, KernelDecl};
 use crate::context::{GpuContext, GpuError};
-use crate::kernel::{uniform, Kernel, PassTimer};
+use crate::kernel::{defer, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 use rayorder_core::camera::CameraBasis;
 
-/// The camera uniform. Keep in sync with `shaders/primary_rays.wgsl` (`Camera`).
+/// The camera uniform, mirrored by `CameraUniform` in `shaders/primary_rays.wgsl`
+/// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct CameraUniform {
@@ -44,6 +46,13 @@ impl From<&CameraBasis> for CameraUniform {
     }
 }
 
+/// `primary_rays.wgsl:main`.
+pub const PRIMARY_RAYS: KernelDecl =
+    KernelDecl { file: "primary_rays.wgsl", entry: "main", bindings: &[uniform(0, "camera"), read_write(1, "rays")] };
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&PRIMARY_RAYS];
+
 /// The compiled `primary_rays` pass.
 pub struct PrimaryRays {
     kernel: Kernel,
@@ -55,16 +64,14 @@ impl PrimaryRays {
 
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(PrimaryRays { kernel: Kernel::new(ctx, "primary_rays.wgsl", "main")? })
+        Ok(PrimaryRays { kernel: Kernel::new(ctx, &PRIMARY_RAYS)? })
     }
 
     /// Records the pass: writes `width * height` [`rayorder_core::layout::AoRay`]s into `rays`.
     pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, camera: &CameraBasis, rays: &wgpu::Buffer) {
-        let cam = uniform(ctx, "camera", &CameraUniform::from(camera));
-        let bind = self.kernel.bind(ctx, &[&cam, rays]);
-        let pixels = camera.width * camera.height;
-        timer.pass("primary_rays", pixels as u64, |pass| {
-            self.kernel.dispatch(pass, &bind, pixels.div_ceil(Self::WORKGROUP))
-        });
+        let cam = CameraUniform::from(camera);
+        let pixels = camera.width as u64 * camera.height as u64;
+        let args = [("camera", Arg::uniform(&cam)), ("rays", rays.into())];
+        defer(ctx, self.kernel.record(ctx, timer, "primary_rays", pixels, Self::WORKGROUP, &args));
     }
 }

@@ -95,8 +95,9 @@
 //!   would not show in `sort_speed`), 4-lane work groups with start
 //!   positions in workgroup memory, a subgroup path.
 
+use crate::bindings::{read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
-use crate::kernel::{storage, uniform, Kernel, PassTimer};
+use crate::kernel::{storage, uniform, Arg, Kernel, PassTimer};
 use crate::passes::scan::ExclusiveScan;
 use bytemuck::{Pod, Zeroable};
 use std::sync::Mutex;
@@ -112,7 +113,63 @@ pub const MAX_RUN: u32 = 65_532;
 /// always 0).
 pub const SPEC192_WORDS: [usize; 5] = [0, 1, 2, 3, 4];
 
-/// The per-pass uniform. Keep in sync with `shaders/radix_sort.wgsl` (`RadixParams`).
+/// `radix_sort.wgsl:upsweep`.
+pub const UPSWEEP: KernelDecl = KernelDecl {
+    file: "radix_sort.wgsl",
+    entry: "upsweep",
+    bindings: &[
+        uniform_binding(0, "params"),
+        read_write(1, "keys_in"),
+        read_write(2, "hist"),
+        read_write(6, "keys_in4"),
+        read_write(8, "lanecnt"),
+        read_write(9, "ranks"),
+    ],
+};
+
+/// `radix_sort.wgsl:downsweep`.
+pub const DOWNSWEEP: KernelDecl = KernelDecl {
+    file: "radix_sort.wgsl",
+    entry: "downsweep",
+    bindings: &[
+        uniform_binding(0, "params"),
+        read_write(1, "keys_in"),
+        read_write(2, "values_in"),
+        read_write(3, "offsets"),
+        read_write(4, "keys_out"),
+        read_write(5, "values_out"),
+        read_write(6, "keys_in4"),
+        read_write(7, "values_in4"),
+        read_write(8, "lanecnt"),
+        read_write(9, "ranks"),
+    ],
+};
+
+/// `radix_sort.wgsl:gather`.
+pub const GATHER: KernelDecl = KernelDecl {
+    file: "radix_sort.wgsl",
+    entry: "gather",
+    bindings: &[
+        uniform_binding(0, "params"),
+        read_write(1, "gather_src"),
+        read_write(2, "gather_idx"),
+        read_write(3, "gather_dst"),
+    ],
+};
+
+/// `radix_sort.wgsl:iota`.
+pub const IOTA: KernelDecl = KernelDecl {
+    file: "radix_sort.wgsl",
+    entry: "iota",
+    bindings: &[uniform_binding(0, "params"), read_write(1, "iota_dst")],
+};
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&UPSWEEP, &DOWNSWEEP, &GATHER, &IOTA];
+
+/// The per-pass uniform, mirrored by `RadixParams` in
+/// `shaders/radix_sort.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct RadixParams {
@@ -179,7 +236,7 @@ impl RadixSort {
     pub fn with_options(ctx: &GpuContext, run: u32, bounds_checks: bool) -> Result<Self, GpuError> {
         let run = run.clamp(4, MAX_RUN).next_multiple_of(4);
         let c = [("RUN", run as f64)];
-        let k = |e: &str| Kernel::with_constants(ctx, "radix_sort.wgsl", e, &c);
+        let k = |decl: &'static KernelDecl| Kernel::with_constants(ctx, decl, &c);
         // The sweeps without runtime bounds checks are sound because every
         // index they form is in range by construction: the host checks that
         // the buffers hold `n` elements, `cnt` indices are
@@ -188,19 +245,19 @@ impl RadixSort {
         // `< ceil(n / 4)` (its buffer is sized so), the vec4 views are read
         // only for whole vec4s below `n`, and scatter positions are exclusive
         // offsets of histograms of the very keys being scattered, hence `< n`.
-        let sweep = |e: &str| {
+        let sweep = |decl: &'static KernelDecl| {
             if bounds_checks {
-                k(e)
+                k(decl)
             } else {
                 // SAFETY: the in-bounds argument above.
-                unsafe { Kernel::with_constants_unchecked(ctx, "radix_sort.wgsl", e, &c) }
+                unsafe { Kernel::with_constants_unchecked(ctx, decl, &c) }
             }
         };
         Ok(RadixSort {
-            upsweep: sweep("upsweep")?,
-            downsweep: sweep("downsweep")?,
-            gather: k("gather")?,
-            iota: k("iota")?,
+            upsweep: sweep(&UPSWEEP)?,
+            downsweep: sweep(&DOWNSWEEP)?,
+            gather: k(&GATHER)?,
+            iota: k(&IOTA)?,
             scan: ExclusiveScan::new(ctx)?,
             run,
             scratch: Mutex::new(None),
@@ -262,7 +319,7 @@ impl RadixSort {
         tv: &wgpu::Buffer,
         ranks: &wgpu::Buffer,
         n: u32,
-    ) {
+    ) -> Result<(), GpuError> {
         let tiles = n.div_ceil(self.tile());
         let hist = storage(ctx, "radix histograms", tiles as u64 * 256 * 4);
         let lanecnt_bytes = tiles as u64 * 256 * 16;
@@ -278,26 +335,36 @@ impl RadixSort {
             let ik4 = if ik.size() >= 16 { ik } else { &dummy };
             let iv4 = if iv.size() >= 16 { iv } else { &dummy };
             let u = uniform(ctx, "radix params", &RadixParams { n, shift: 8 * pass, tiles, recount: recount as u32 });
-            let up = self.upsweep.bind_at(ctx, &[(0, &u), (1, ik), (2, &hist), (6, ik4), (8, &lanecnt), (9, ranks)]);
-            steps.push((&self.upsweep, up, tiles));
-            let (scan_steps, scan_bufs) = self.scan.plan(ctx, &hist, &hist, tiles * 256, Some(&total)).into_parts();
-            steps.extend(scan_steps);
-            keep.extend(scan_bufs);
-            let down = self.downsweep.bind_at(
+            let up = self.upsweep.bind(
                 ctx,
                 &[
-                    (0, &u),
-                    (1, ik),
-                    (2, iv),
-                    (3, &hist),
-                    (4, ok),
-                    (5, ov),
-                    (6, ik4),
-                    (7, iv4),
-                    (8, &lanecnt),
-                    (9, ranks),
+                    ("params", (&u).into()),
+                    ("keys_in", ik.into()),
+                    ("hist", (&hist).into()),
+                    ("keys_in4", ik4.into()),
+                    ("lanecnt", (&lanecnt).into()),
+                    ("ranks", ranks.into()),
                 ],
-            );
+            )?;
+            steps.push((&self.upsweep, up, tiles));
+            let (scan_steps, scan_bufs) = self.scan.plan(ctx, &hist, &hist, tiles * 256, Some(&total))?.into_parts();
+            steps.extend(scan_steps);
+            keep.extend(scan_bufs);
+            let down = self.downsweep.bind(
+                ctx,
+                &[
+                    ("params", (&u).into()),
+                    ("keys_in", ik.into()),
+                    ("values_in", iv.into()),
+                    ("offsets", (&hist).into()),
+                    ("keys_out", ok.into()),
+                    ("values_out", ov.into()),
+                    ("keys_in4", ik4.into()),
+                    ("values_in4", iv4.into()),
+                    ("lanecnt", (&lanecnt).into()),
+                    ("ranks", ranks.into()),
+                ],
+            )?;
             steps.push((&self.downsweep, down, tiles));
             keep.push(u);
         }
@@ -305,6 +372,7 @@ impl RadixSort {
         keep.push(lanecnt);
         keep.push(dummy);
         keep.push(total);
+        Ok(())
     }
 
     /// Sorts the first `n` pairs of `(keys, values)` in place, stably by
@@ -339,7 +407,7 @@ impl RadixSort {
         let s = self.scratch(ctx, n);
         let mut steps = Vec::new();
         let mut keep = Vec::new();
-        self.passes32(ctx, &mut steps, &mut keep, keys, values, &s.keys, &s.values, &s.ranks, n);
+        self.passes32(ctx, &mut steps, &mut keep, keys, values, &s.keys, &s.values, &s.ranks, n)?;
         timer.pass(label, n as u64, |pass| dispatch_steps(pass, &steps));
         Ok(())
     }
@@ -389,13 +457,23 @@ impl RadixSort {
         let mut keep = Vec::new();
         let groups = n.div_ceil(256);
         let u = uniform(ctx, "radix params", &RadixParams { n, shift: 0, tiles: 0, recount: 0 });
-        steps.push((&self.iota, self.iota.bind(ctx, &[&u, &s.idx]), groups));
+        let iota = self.iota.bind(ctx, &[("params", (&u).into()), ("iota_dst", (&s.idx).into())])?;
+        steps.push((&self.iota, iota, groups));
+        let gather = |src: &wgpu::Buffer, dst: &wgpu::Buffer| {
+            let args: [(&str, Arg<'_>); 4] = [
+                ("params", (&u).into()),
+                ("gather_src", src.into()),
+                ("gather_idx", (&s.idx).into()),
+                ("gather_dst", dst.into()),
+            ];
+            self.gather.bind(ctx, &args)
+        };
         for &w in words {
-            steps.push((&self.gather, self.gather.bind(ctx, &[&u, key_words[w], &s.idx, &s.cur]), groups));
-            self.passes32(ctx, &mut steps, &mut keep, &s.cur, &s.idx, &s.keys, &s.values, &s.ranks, n);
+            steps.push((&self.gather, gather(key_words[w], &s.cur)?, groups));
+            self.passes32(ctx, &mut steps, &mut keep, &s.cur, &s.idx, &s.keys, &s.values, &s.ranks, n)?;
         }
         // values = values[idx], through the scratch keys.
-        steps.push((&self.gather, self.gather.bind(ctx, &[&u, values, &s.idx, &s.keys]), groups));
+        steps.push((&self.gather, gather(values, &s.keys)?, groups));
         keep.push(u);
         timer.pass(label, n as u64, |pass| dispatch_steps(pass, &steps));
         timer.encoder().copy_buffer_to_buffer(&s.keys, 0, values, 0, n as u64 * 4);

@@ -9,6 +9,7 @@
 //! never read back by these passes: the later passes dispatch over `n` and
 //! read it there. [`RleBuffers::read_blocks`] reads everything back (tests).
 
+use crate::bindings::{read, read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{read_buffer, storage, uniform, Kernel, PassTimer};
 use crate::passes::scan::ExclusiveScan;
@@ -18,7 +19,52 @@ use rayorder_core::rle::RleBlocks;
 /// Work-group size of `rle.wgsl` (one item per thread).
 pub const WORKGROUP: u32 = 256;
 
-/// The uniform. Keep in sync with `shaders/rle.wgsl` (`RleParams`).
+/// `rle.wgsl:head_flags`.
+pub const HEAD_FLAGS: KernelDecl = KernelDecl {
+    file: "rle.wgsl",
+    entry: "head_flags",
+    bindings: &[uniform_binding(0, "params"), read(1, "keys"), read_write(2, "flags")],
+};
+
+/// `rle.wgsl:emit_heads`.
+pub const EMIT_HEADS: KernelDecl = KernelDecl {
+    file: "rle.wgsl",
+    entry: "emit_heads",
+    bindings: &[
+        uniform_binding(0, "params"),
+        read(1, "keys"),
+        read_write(2, "flags"),
+        read(3, "block_ids"),
+        read_write(4, "starts"),
+        read_write(5, "block_keys"),
+    ],
+};
+
+/// `rle.wgsl:block_sizes`.
+pub const BLOCK_SIZES: KernelDecl = KernelDecl {
+    file: "rle.wgsl",
+    entry: "block_sizes",
+    bindings: &[uniform_binding(0, "params"), read_write(4, "starts"), read(6, "count"), read_write(7, "sizes")],
+};
+
+/// `rle.wgsl:pad_blocks` (for csd's block sort).
+pub const PAD_BLOCKS: KernelDecl = KernelDecl {
+    file: "rle.wgsl",
+    entry: "pad_blocks",
+    bindings: &[
+        uniform_binding(0, "params"),
+        read_write(5, "block_keys"),
+        read(6, "count"),
+        read_write(8, "block_values"),
+    ],
+};
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&HEAD_FLAGS, &EMIT_HEADS, &BLOCK_SIZES, &PAD_BLOCKS];
+
+/// The uniform of `rle.wgsl` and `csd.wgsl`, mirrored by `RleParams` in
+/// `shaders/shared/rle.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct RleParams {
@@ -85,12 +131,11 @@ pub struct Rle {
 impl Rle {
     /// Compiles the passes.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        let k = |e: &str| Kernel::new(ctx, "rle.wgsl", e);
         Ok(Rle {
-            head_flags: k("head_flags")?,
-            emit_heads: k("emit_heads")?,
-            block_sizes: k("block_sizes")?,
-            pad_blocks: k("pad_blocks")?,
+            head_flags: Kernel::new(ctx, &HEAD_FLAGS)?,
+            emit_heads: Kernel::new(ctx, &EMIT_HEADS)?,
+            block_sizes: Kernel::new(ctx, &BLOCK_SIZES)?,
+            pad_blocks: Kernel::new(ctx, &PAD_BLOCKS)?,
             scan: ExclusiveScan::new(ctx)?,
         })
     }
@@ -128,10 +173,30 @@ impl Rle {
         }
         let u = uniform(ctx, "rle params", &RleParams { n, _pad: [0; 3] });
         let groups = n.div_ceil(WORKGROUP);
-        let flags = self.head_flags.bind(ctx, &[&u, keys, &out.flags]);
-        let scan = self.scan.plan(ctx, &out.flags, &out.block_ids, n, Some(&out.count));
-        let emit = self.emit_heads.bind(ctx, &[&u, keys, &out.flags, &out.block_ids, &out.starts, &out.keys]);
-        let sizes = self.block_sizes.bind(ctx, &[&u, &out.starts, &out.count, &out.sizes]);
+        let flags = self
+            .head_flags
+            .bind(ctx, &[("params", (&u).into()), ("keys", keys.into()), ("flags", (&out.flags).into())])?;
+        let scan = self.scan.plan(ctx, &out.flags, &out.block_ids, n, Some(&out.count))?;
+        let emit = self.emit_heads.bind(
+            ctx,
+            &[
+                ("params", (&u).into()),
+                ("keys", keys.into()),
+                ("flags", (&out.flags).into()),
+                ("block_ids", (&out.block_ids).into()),
+                ("starts", (&out.starts).into()),
+                ("block_keys", (&out.keys).into()),
+            ],
+        )?;
+        let sizes = self.block_sizes.bind(
+            ctx,
+            &[
+                ("params", (&u).into()),
+                ("starts", (&out.starts).into()),
+                ("count", (&out.count).into()),
+                ("sizes", (&out.sizes).into()),
+            ],
+        )?;
         timer.pass(label, n as u64, |pass| {
             self.head_flags.dispatch(pass, &flags, groups);
             scan.dispatch(pass);

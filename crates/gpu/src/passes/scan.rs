@@ -13,14 +13,39 @@
 //! Each `record` is one compute pass (one timer entry) of `2 * levels - 1`
 //! dispatches; the small level buffers are allocated per call.
 
+use crate::bindings::{read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
-use crate::kernel::{storage, uniform, Kernel, PassTimer};
+use crate::kernel::{defer, storage, uniform, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 
 /// Elements per work group of `scan.wgsl` (`WG * ITEMS`).
 pub const TILE: u32 = 4096;
 
-/// The per-level uniform. Keep in sync with `shaders/scan.wgsl` (`ScanParams`).
+/// `scan.wgsl:reduce` (`dst`: one total per tile).
+pub const REDUCE: KernelDecl = KernelDecl {
+    file: "scan.wgsl",
+    entry: "reduce",
+    bindings: &[uniform_binding(0, "params"), read_write(1, "src"), read_write(2, "dst")],
+};
+
+/// `scan.wgsl:scan_tiles`.
+pub const SCAN_TILES: KernelDecl = KernelDecl {
+    file: "scan.wgsl",
+    entry: "scan_tiles",
+    bindings: &[
+        uniform_binding(0, "params"),
+        read_write(1, "src"),
+        read_write(2, "dst"),
+        read_write(3, "carry"),
+        read_write(4, "total"),
+    ],
+};
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&REDUCE, &SCAN_TILES];
+
+/// The per-level uniform, mirrored by `ScanParams` in `shaders/scan.wgsl`
+/// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct ScanParams {
@@ -88,11 +113,11 @@ impl Flavour {
         output: &wgpu::Buffer,
         count: u32,
         total: Option<&wgpu::Buffer>,
-    ) -> ScanPlan<'a> {
+    ) -> Result<ScanPlan<'a>, GpuError> {
         let mut steps = Vec::new();
         let mut buffers = Vec::new();
         if count == 0 {
-            return ScanPlan { steps, _buffers: buffers };
+            return Ok(ScanPlan { steps, _buffers: buffers });
         }
         let levels = levels_of(count);
         let dummy = storage(ctx, "scan dummy", 16);
@@ -110,7 +135,8 @@ impl Flavour {
             let u = uniform(ctx, "scan params", &p);
             let kernel = if k == 0 { &self.reduce0 } else { &self.reduce };
             let next = sums[k + 1].as_ref().unwrap_or(&dummy);
-            steps.push((kernel, kernel.bind(ctx, &[&u, src(k), next]), levels[k + 1]));
+            let bind = kernel.bind(ctx, &[("params", (&u).into()), ("src", src(k).into()), ("dst", next.into())])?;
+            steps.push((kernel, bind, levels[k + 1]));
             buffers.push(u);
         }
         for k in (0..=top).rev() {
@@ -125,12 +151,19 @@ impl Flavour {
             let kernel = if k == 0 { &self.scan0 } else { &self.scan };
             let carry = if k < top { sums[k + 1].as_ref().unwrap_or(&dummy) } else { &dummy };
             let tot = if k == top { total.unwrap_or(&dummy) } else { &dummy };
-            steps.push((kernel, kernel.bind(ctx, &[&u, src(k), dst(k), carry, tot]), tiles));
+            let args: [(&str, Arg<'_>); 5] = [
+                ("params", (&u).into()),
+                ("src", src(k).into()),
+                ("dst", dst(k).into()),
+                ("carry", carry.into()),
+                ("total", tot.into()),
+            ];
+            steps.push((kernel, kernel.bind(ctx, &args)?, tiles));
             buffers.push(u);
         }
         buffers.extend(sums.into_iter().flatten());
         buffers.push(dummy);
-        ScanPlan { steps, _buffers: buffers }
+        Ok(ScanPlan { steps, _buffers: buffers })
     }
 }
 
@@ -144,13 +177,13 @@ pub struct ExclusiveScan {
 impl ExclusiveScan {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        let k = |e: &str| Kernel::with_constants(ctx, "scan.wgsl", e, &[("OP", 0.0), ("SEGMENTED", 0.0)]);
+        let k = |decl: &'static KernelDecl| Kernel::with_constants(ctx, decl, &[("OP", 0.0), ("SEGMENTED", 0.0)]);
         Ok(ExclusiveScan {
             flavour: Flavour {
-                reduce0: k("reduce")?,
-                scan0: k("scan_tiles")?,
-                reduce: k("reduce")?,
-                scan: k("scan_tiles")?,
+                reduce0: k(&REDUCE)?,
+                scan0: k(&SCAN_TILES)?,
+                reduce: k(&REDUCE)?,
+                scan: k(&SCAN_TILES)?,
             },
         })
     }
@@ -191,13 +224,15 @@ impl ExclusiveScan {
             timer.encoder().clear_buffer(total, 0, Some(4));
             return;
         }
-        let plan = self.plan(ctx, input, output, count, Some(total));
-        timer.pass(label, count as u64, |pass| plan.dispatch(pass));
+        match self.plan(ctx, input, output, count, Some(total)) {
+            Ok(plan) => timer.pass(label, count as u64, |pass| plan.dispatch(pass)),
+            Err(e) => defer(ctx, Err(e)),
+        }
     }
 
     /// The dispatches of [`ExclusiveScan::record`] for replay inside the
     /// caller's compute pass (count 0 gives an empty plan that writes
-    /// nothing, not even the total).
+    /// nothing, not even the total). Fails only on a binding error.
     pub fn plan<'a>(
         &'a self,
         ctx: &GpuContext,
@@ -205,7 +240,7 @@ impl ExclusiveScan {
         output: &wgpu::Buffer,
         count: u32,
         total: Option<&wgpu::Buffer>,
-    ) -> ScanPlan<'a> {
+    ) -> Result<ScanPlan<'a>, GpuError> {
         self.flavour.plan(ctx, input, output, count, total)
     }
 }
@@ -222,13 +257,14 @@ pub struct SegmentedScan {
 impl SegmentedScan {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        let k = |e: &str, seg: f64| Kernel::with_constants(ctx, "scan.wgsl", e, &[("OP", 1.0), ("SEGMENTED", seg)]);
+        let k =
+            |decl: &'static KernelDecl, seg: f64| Kernel::with_constants(ctx, decl, &[("OP", 1.0), ("SEGMENTED", seg)]);
         Ok(SegmentedScan {
             flavour: Flavour {
-                reduce0: k("reduce", 1.0)?,
-                scan0: k("scan_tiles", 1.0)?,
-                reduce: k("reduce", 0.0)?,
-                scan: k("scan_tiles", 0.0)?,
+                reduce0: k(&REDUCE, 1.0)?,
+                scan0: k(&SCAN_TILES, 1.0)?,
+                reduce: k(&REDUCE, 0.0)?,
+                scan: k(&SCAN_TILES, 0.0)?,
             },
         })
     }
@@ -261,18 +297,21 @@ impl SegmentedScan {
         if count == 0 {
             return;
         }
-        let plan = self.plan(ctx, input, output, count);
-        timer.pass(label, count as u64, |pass| plan.dispatch(pass));
+        match self.plan(ctx, input, output, count) {
+            Ok(plan) => timer.pass(label, count as u64, |pass| plan.dispatch(pass)),
+            Err(e) => defer(ctx, Err(e)),
+        }
     }
 
-    /// The dispatches of [`SegmentedScan::record`] for the caller's pass.
+    /// The dispatches of [`SegmentedScan::record`] for the caller's pass
+    /// (fails only on a binding error).
     pub fn plan<'a>(
         &'a self,
         ctx: &GpuContext,
         input: &wgpu::Buffer,
         output: &wgpu::Buffer,
         count: u32,
-    ) -> ScanPlan<'a> {
+    ) -> Result<ScanPlan<'a>, GpuError> {
         self.flavour.plan(ctx, input, output, count, None)
     }
 }

@@ -7,8 +7,9 @@
 //! so results agree bit for bit except where the driver contracts a
 //! multiply-add differently (spec section 5a).
 //!
-//! Bindings of both passes: 0 nodes, 1 triangles, 2 [`TraceParams`],
-//! 3 rays, 4 output, and for `any_hit`'s `grid_3d` 5 `hit_of_pixel`.
+//! Bindings: [`KERNELS`] (the BVH's `bvh_nodes` and `bvh_tris` at 0 and 1,
+//! declared by `shaders/shared/bvh.wgsl`, then `params`, `rays` and the
+//! outputs).
 //!
 //! # Performance on lavapipe (Mesa 22.3, measured with `examples/trace_speed.rs`)
 //! llvmpipe runs 8 lanes per SIMD group and turns each storage load whose
@@ -20,15 +21,17 @@
 //! so no `unsafe` here); traversal stacks of 24, 32 and 64 entries (no
 //! difference); fetching the BVH from `rgba32uint` textures (slower).
 
+use crate::bindings::{read, read_write, uniform, KernelDecl};
 use crate::context::{GpuContext, GpuError};
-use crate::kernel::{storage_init, uniform, Kernel, PassTimer, MAX_GROUPS_PER_DIM};
+use crate::kernel::{storage_init, Arg, Kernel, PassTimer, MAX_GROUPS_PER_DIM};
 use bytemuck::{Pod, Zeroable};
 use rayorder_core::bvh::{BvhNode, BvhTriangle, STACK_SIZE};
 use rayorder_core::layout::{AoRay, PrimaryHit};
 use rayorder_core::settings::Intersector;
 
-/// The uniform of the trace passes. Keep in sync with
-/// `shaders/shared/bvh.wgsl` (`TraceParams`).
+/// The uniform of the trace passes, mirrored by `TraceParams` in
+/// `shaders/shared/bvh.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct TraceParams {
@@ -55,6 +58,39 @@ pub struct TraceParams {
     pub _pad1: u32,
 }
 const _: () = assert!(std::mem::size_of::<TraceParams>() == 32);
+
+/// The bindings every trace entry point starts with (`shared/bvh.wgsl`'s
+/// BVH buffers, the uniform and the rays).
+macro_rules! trace_bindings {
+    ($($extra:expr),*) => {
+        &[read(0, "bvh_nodes"), read(1, "bvh_tris"), uniform(2, "params"), read(3, "rays"), $($extra),*]
+    };
+}
+
+/// `closest_hit.wgsl:main`.
+pub const CLOSEST_HIT: KernelDecl =
+    KernelDecl { file: "closest_hit.wgsl", entry: "main", bindings: trace_bindings!(read_write(4, "hits")) };
+
+/// `any_hit.wgsl:linear`.
+pub const ANY_HIT_LINEAR: KernelDecl =
+    KernelDecl { file: "any_hit.wgsl", entry: "linear", bindings: trace_bindings!(read_write(4, "occluded")) };
+
+/// `any_hit.wgsl:linear_counted`.
+pub const ANY_HIT_LINEAR_COUNTED: KernelDecl = KernelDecl {
+    file: "any_hit.wgsl",
+    entry: "linear_counted",
+    bindings: trace_bindings!(read_write(4, "occluded"), read_write(5, "node_visits")),
+};
+
+/// `any_hit.wgsl:grid_3d`.
+pub const ANY_HIT_GRID_3D: KernelDecl = KernelDecl {
+    file: "any_hit.wgsl",
+    entry: "grid_3d",
+    bindings: trace_bindings!(read_write(4, "occluded"), read(5, "hit_of_pixel")),
+};
+
+/// The kernels of this module.
+pub const KERNELS: &[&KernelDecl] = &[&CLOSEST_HIT, &ANY_HIT_LINEAR, &ANY_HIT_LINEAR_COUNTED, &ANY_HIT_GRID_3D];
 
 /// A BVH on the device: the node and triangle buffers of the trace passes
 /// (bindings 0 and 1), uploaded from a [`rayorder_accel::Bvh`], whose
@@ -167,7 +203,7 @@ impl ClosestHit {
 
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(ClosestHit { kernel: Kernel::new(ctx, "closest_hit.wgsl", "main")? })
+        Ok(ClosestHit { kernel: Kernel::new(ctx, &CLOSEST_HIT)? })
     }
 
     /// Records the pass (timer label `"closest_hit"`): for `i < count`,
@@ -192,13 +228,13 @@ impl ClosestHit {
     ) -> Result<(), GpuError> {
         check_len("closest_hit: hits", hits, count as u64, std::mem::size_of::<PrimaryHit>())?;
         let pass = ("closest_hit", &self.kernel, Self::WORKGROUP);
-        record_1d(ctx, timer, pass, nodes, tris, rays, &[hits], count, intersector)
+        record_1d(ctx, timer, pass, nodes, tris, rays, &[("hits", hits)], count, intersector)
     }
 }
 
 /// Records a 1-D trace dispatch of `count` rays (`closest_hit` and
-/// `any_hit`'s `linear` entries): bindings `nodes, tris, params, rays`, then
-/// `outputs`. Checks the ray buffer (the caller checks its outputs);
+/// `any_hit`'s `linear` entries): the BVH, `params` and `rays`, then the
+/// named `outputs`. Checks the ray buffer (the caller checks its outputs);
 /// `count = 0` records an empty timer entry (an empty ray buffer may be
 /// too small to bind).
 #[allow(clippy::too_many_arguments)]
@@ -209,7 +245,7 @@ fn record_1d(
     nodes: &wgpu::Buffer,
     tris: &wgpu::Buffer,
     rays: &wgpu::Buffer,
-    outputs: &[&wgpu::Buffer],
+    outputs: &[(&str, &wgpu::Buffer)],
     count: u32,
     intersector: Intersector,
 ) -> Result<(), GpuError> {
@@ -218,16 +254,15 @@ fn record_1d(
         timer.pass(label, 0, |_| {});
         return Ok(());
     }
-    let params = uniform(
-        ctx,
-        &format!("{label} params"),
-        &TraceParams { count, intersector: intersector.shader_id(), ..Default::default() },
-    );
-    let mut bound = vec![nodes, tris, &params, rays];
-    bound.extend_from_slice(outputs);
-    let bind = kernel.bind(ctx, &bound);
-    timer.pass(label, count as u64, |pass| kernel.dispatch(pass, &bind, count.div_ceil(workgroup)));
-    Ok(())
+    let params = TraceParams { count, intersector: intersector.shader_id(), ..Default::default() };
+    let mut args = vec![
+        ("bvh_nodes", nodes.into()),
+        ("bvh_tris", tris.into()),
+        ("params", Arg::uniform(&params)),
+        ("rays", rays.into()),
+    ];
+    args.extend(outputs.iter().map(|&(name, b)| (name, Arg::from(b))));
+    kernel.record(ctx, timer, label, count as u64, workgroup, &args)
 }
 
 /// The compiled `any_hit` pass (`shaders/any_hit.wgsl`): AO visibility,
@@ -263,9 +298,9 @@ impl AnyHit {
         }
         let constants = [("WORKGROUP_SIZE", size as f64)];
         Ok(AnyHit {
-            linear: Kernel::with_constants(ctx, "any_hit.wgsl", "linear", &constants)?,
-            grid: Kernel::new(ctx, "any_hit.wgsl", "grid_3d")?,
-            counted: Kernel::with_constants(ctx, "any_hit.wgsl", "linear_counted", &constants)?,
+            linear: Kernel::with_constants(ctx, &ANY_HIT_LINEAR, &constants)?,
+            grid: Kernel::new(ctx, &ANY_HIT_GRID_3D)?,
+            counted: Kernel::with_constants(ctx, &ANY_HIT_LINEAR_COUNTED, &constants)?,
             workgroup: size,
         })
     }
@@ -294,7 +329,7 @@ impl AnyHit {
     ) -> Result<(), GpuError> {
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
         let pass = ("any_hit", &self.linear, self.workgroup);
-        record_1d(ctx, timer, pass, nodes, tris, rays, &[occluded], count, intersector)
+        record_1d(ctx, timer, pass, nodes, tris, rays, &[("occluded", occluded)], count, intersector)
     }
 
     /// [`AnyHit::record_linear`] that also writes `node_visits[i]`, the
@@ -317,7 +352,8 @@ impl AnyHit {
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
         check_len("any_hit: node_visits", node_visits, count as u64, 4)?;
         let pass = ("any_hit", &self.counted, self.workgroup);
-        record_1d(ctx, timer, pass, nodes, tris, rays, &[occluded, node_visits], count, intersector)
+        let outputs = [("occluded", occluded), ("node_visits", node_visits)];
+        record_1d(ctx, timer, pass, nodes, tris, rays, &outputs, count, intersector)
     }
 
     /// Records `grid_3d` (timer label `"any_hit"`), the paper's
@@ -358,21 +394,27 @@ impl AnyHit {
             timer.pass("any_hit", 0, |_| {});
             return Ok(());
         }
-        let params = uniform(
+        let params = TraceParams {
+            count: 0,
+            width,
+            height,
+            hit_count,
+            k0,
+            k_count,
+            intersector: intersector.shader_id(),
+            ..Default::default()
+        };
+        let bind = self.grid.bind(
             ctx,
-            "any_hit params",
-            &TraceParams {
-                count: 0,
-                width,
-                height,
-                hit_count,
-                k0,
-                k_count,
-                intersector: intersector.shader_id(),
-                ..Default::default()
-            },
-        );
-        let bind = self.grid.bind(ctx, &[nodes, tris, &params, rays, occluded, hit_of_pixel]);
+            &[
+                ("bvh_nodes", nodes.into()),
+                ("bvh_tris", tris.into()),
+                ("params", Arg::uniform(&params)),
+                ("rays", rays.into()),
+                ("occluded", occluded.into()),
+                ("hit_of_pixel", hit_of_pixel.into()),
+            ],
+        )?;
         timer.pass("any_hit", slots, |pass| self.grid.dispatch_3d(pass, &bind, groups));
         Ok(())
     }
