@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 mod backend;
+pub mod bindings;
 pub mod context;
 mod device_scene;
 pub mod kernel;

@@ -19,7 +19,8 @@ pub const INVALID: u32 = u32::MAX;
 
 /// A BVH2 node holding both children's boxes (64 bytes, four vec4 rows).
 ///
-/// Keep in sync with `shaders/shared/bvh.wgsl`. Slot `i` is
+/// Mirrored in `shaders/shared/bvh.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`). Slot `i` is
 /// `(lo_i, child_i, hi_i, count_i)`; see the module docs for what a slot
 /// may be.
 #[repr(C)]
@@ -143,8 +144,9 @@ impl BvhNode {
     }
 }
 
-/// A triangle in BVH leaf order (48 bytes, three vec4 rows). Keep in sync
-/// with `shaders/shared/bvh.wgsl`.
+/// A triangle in BVH leaf order (48 bytes, three vec4 rows), mirrored in
+/// `shaders/shared/bvh.wgsl` (size and offsets checked by
+/// `crates/gpu/tests/bindings_reflection.rs`).
 ///
 /// The vertices are the scene's, bit for bit, so that the hit point
 /// `P = (1 - u - v) v0 + u v1 + v v2` of spec section 3 can be computed

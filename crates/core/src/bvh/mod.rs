@@ -3,10 +3,11 @@
 //! paper's), the one traversal [`traverse`] answering closest-hit and any-hit
 //! [`Query`]s (the CPU twin of the trace passes), and [`validate`].
 //!
-//! Keep in sync with `shaders/shared/bvh.wgsl`: the WGSL passes read the
-//! same two buffers, in binding order `nodes` then `triangles`, with the same
-//! record layout (rows of 16 bytes, read as vec4) and follow the same
-//! traversal steps, so that a test can hold one against the other.
+//! Mirrored by `shaders/shared/bvh.wgsl`: the WGSL passes read the same two
+//! buffers, `bvh_nodes` then `bvh_tris`, with the same record layout (rows
+//! of 16 bytes, read as vec4; sizes and offsets checked by
+//! `crates/gpu/tests/bindings_reflection.rs`), and follow the same traversal
+//! steps (keep those in sync), so that a test can hold one against the other.
 //!
 //! # Layout
 //! - [`BvhNode`]: a binary node that stores the boxes of *both* children
