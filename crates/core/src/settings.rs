@@ -132,12 +132,12 @@ impl FromStr for SortAlgorithm {
 pub enum Intersector {
     /// Woop, Benthin and Wald, "Watertight Ray/Triangle Intersection"
     /// (JCGT 2(1), 2013), with exact edge-function signs and a consistent
-    /// tie rule for rays exactly on an edge ([`crate::bvh::intersect_watertight`]).
+    /// tie rule for rays exactly on an edge (`bvh::intersect_watertight`).
     #[default]
     #[serde(rename = "watertight")]
     Watertight,
     /// Möller and Trumbore, "Fast, Minimum Storage Ray/Triangle
-    /// Intersection" (1997), the paper's test ([`crate::bvh::intersect_triangle`]).
+    /// Intersection" (1997), the paper's test (`bvh::intersect_triangle`).
     #[serde(rename = "mt")]
     MollerTrumbore,
 }

@@ -135,19 +135,6 @@ impl BitonicSort {
         values: &wgpu::Buffer,
         n: u32,
     ) -> Result<(), GpuError> {
-        self.sort_pairs32_labeled(ctx, timer, "bitonic_sort32", keys, values, n)
-    }
-
-    /// [`BitonicSort::sort_pairs32`] under the timer label `label`.
-    pub fn sort_pairs32_labeled(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        label: &str,
-        keys: &wgpu::Buffer,
-        values: &wgpu::Buffer,
-        n: u32,
-    ) -> Result<(), GpuError> {
         let m = padded(n)?;
         Self::check(ctx, m, n, &[keys, values])?;
         if n < 2 {
@@ -184,7 +171,7 @@ impl BitonicSort {
             push("local", BitonicParams { n, m, k, j: k }, tiles, &mut steps)?;
             k *= 2;
         }
-        timer.pass(label, n as u64, |pass| {
+        timer.pass("bitonic_sort32", n as u64, |pass| {
             for (k, b, g) in &steps {
                 k.dispatch(pass, b, *g);
             }
@@ -201,19 +188,6 @@ impl BitonicSort {
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        key_words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
-        n: u32,
-    ) -> Result<(), GpuError> {
-        self.sort_pairs192_labeled(ctx, timer, "bitonic_sort192", key_words, values, n)
-    }
-
-    /// [`BitonicSort::sort_pairs192`] under the timer label `label`.
-    pub fn sort_pairs192_labeled(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        label: &str,
         key_words: [&wgpu::Buffer; 6],
         values: &wgpu::Buffer,
         n: u32,
@@ -254,7 +228,7 @@ impl BitonicSort {
             }
             k *= 2;
         }
-        timer.pass(label, n as u64, |pass| {
+        timer.pass("bitonic_sort192", n as u64, |pass| {
             for (k, b, g) in &steps {
                 k.dispatch(pass, b, *g);
             }

@@ -108,7 +108,7 @@ impl Csd {
         n: u32,
     ) -> Result<RleBuffers, GpuError> {
         let out = RleBuffers::new(ctx, n);
-        self.rle.record_labeled(ctx, timer, "csd_compress", keys, n, &out)?;
+        self.rle.record(ctx, timer, keys, n, &out)?;
         Ok(out)
     }
 
@@ -146,8 +146,8 @@ impl Csd {
             self.rle.pad_blocks.dispatch(pass, &pad, n.div_ceil(WORKGROUP))
         });
         match sort {
-            SortAlgorithm::Radix => radix.sort_pairs32_labeled(ctx, timer, &label, &keys, &order, n)?,
-            SortAlgorithm::Bitonic => bitonic.sort_pairs32_labeled(ctx, timer, &label, &keys, &order, n)?,
+            SortAlgorithm::Radix => radix.sort_pairs32(ctx, timer, &keys, &order, n)?,
+            SortAlgorithm::Bitonic => bitonic.sort_pairs32(ctx, timer, &keys, &order, n)?,
         }
         Ok(SortedBlocks { keys, order })
     }

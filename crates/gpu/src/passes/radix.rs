@@ -387,19 +387,6 @@ impl RadixSort {
         values: &wgpu::Buffer,
         n: u32,
     ) -> Result<(), GpuError> {
-        self.sort_pairs32_labeled(ctx, timer, "radix_sort32", keys, values, n)
-    }
-
-    /// [`RadixSort::sort_pairs32`] under the timer label `label`.
-    pub fn sort_pairs32_labeled(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        label: &str,
-        keys: &wgpu::Buffer,
-        values: &wgpu::Buffer,
-        n: u32,
-    ) -> Result<(), GpuError> {
         Self::check(ctx, n, &[keys, values])?;
         if n < 2 {
             return Ok(());
@@ -408,7 +395,7 @@ impl RadixSort {
         let mut steps = Vec::new();
         let mut keep = Vec::new();
         self.passes32(ctx, &mut steps, &mut keep, keys, values, &s.keys, &s.values, &s.ranks, n)?;
-        timer.pass(label, n as u64, |pass| dispatch_steps(pass, &steps));
+        timer.pass("radix_sort32", n as u64, |pass| dispatch_steps(pass, &steps));
         Ok(())
     }
 
@@ -419,25 +406,11 @@ impl RadixSort {
     /// place (the permutation of
     /// [`radix_sort_pairs192`](rayorder_core::sort::radix_sort_pairs192));
     /// the word buffers are not modified. One timer entry, `"radix_sort192"`.
+    #[allow(clippy::too_many_arguments)]
     pub fn sort_pairs192(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        key_words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
-        n: u32,
-        words: &[usize],
-    ) -> Result<(), GpuError> {
-        self.sort_pairs192_labeled(ctx, timer, "radix_sort192", key_words, values, n, words)
-    }
-
-    /// [`RadixSort::sort_pairs192`] under the timer label `label`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn sort_pairs192_labeled(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        label: &str,
         key_words: [&wgpu::Buffer; 6],
         values: &wgpu::Buffer,
         n: u32,
@@ -475,7 +448,7 @@ impl RadixSort {
         // values = values[idx], through the scratch keys.
         steps.push((&self.gather, gather(values, &s.keys)?, groups));
         keep.push(u);
-        timer.pass(label, n as u64, |pass| dispatch_steps(pass, &steps));
+        timer.pass("radix_sort192", n as u64, |pass| dispatch_steps(pass, &steps));
         timer.encoder().copy_buffer_to_buffer(&s.keys, 0, values, 0, n as u64 * 4);
         Ok(())
     }

@@ -151,19 +151,6 @@ impl Rle {
         n: u32,
         out: &RleBuffers,
     ) -> Result<(), GpuError> {
-        self.record_labeled(ctx, timer, "rle", keys, n, out)
-    }
-
-    /// [`Rle::record`] under the timer label `label`.
-    pub fn record_labeled(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        label: &str,
-        keys: &wgpu::Buffer,
-        n: u32,
-        out: &RleBuffers,
-    ) -> Result<(), GpuError> {
         if out.n < n || keys.size() < n as u64 * 4 {
             return Err(GpuError::Limits(format!("rle of {n} keys: buffers for {} entries", out.n)));
         }
@@ -197,7 +184,7 @@ impl Rle {
                 ("sizes", (&out.sizes).into()),
             ],
         )?;
-        timer.pass(label, n as u64, |pass| {
+        timer.pass("rle", n as u64, |pass| {
             self.head_flags.dispatch(pass, &flags, groups);
             scan.dispatch(pass);
             self.emit_heads.dispatch(pass, &emit, groups);

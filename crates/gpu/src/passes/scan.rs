@@ -196,25 +196,11 @@ impl ExclusiveScan {
     /// `input` and `output` may be the same buffer (in place): every thread
     /// reads each of its elements before writing it, and no other thread
     /// touches them. `total` must be a different buffer.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        input: &wgpu::Buffer,
-        output: &wgpu::Buffer,
-        count: u32,
-        total: &wgpu::Buffer,
-    ) {
-        self.record_labeled(ctx, timer, "scan", input, output, count, total)
-    }
-
-    /// [`ExclusiveScan::record`] under the timer label `label`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn record_labeled(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        label: &str,
         input: &wgpu::Buffer,
         output: &wgpu::Buffer,
         count: u32,
@@ -225,7 +211,7 @@ impl ExclusiveScan {
             return;
         }
         match self.plan(ctx, input, output, count, Some(total)) {
-            Ok(plan) => timer.pass(label, count as u64, |pass| plan.dispatch(pass)),
+            Ok(plan) => timer.pass("scan", count as u64, |pass| plan.dispatch(pass)),
             Err(e) => defer(ctx, Err(e)),
         }
     }
@@ -281,24 +267,11 @@ impl SegmentedScan {
         output: &wgpu::Buffer,
         count: u32,
     ) {
-        self.record_labeled(ctx, timer, "segmented_scan", input, output, count)
-    }
-
-    /// [`SegmentedScan::record`] under the timer label `label`.
-    pub fn record_labeled(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        label: &str,
-        input: &wgpu::Buffer,
-        output: &wgpu::Buffer,
-        count: u32,
-    ) {
         if count == 0 {
             return;
         }
         match self.plan(ctx, input, output, count) {
-            Ok(plan) => timer.pass(label, count as u64, |pass| plan.dispatch(pass)),
+            Ok(plan) => timer.pass("segmented_scan", count as u64, |pass| plan.dispatch(pass)),
             Err(e) => defer(ctx, Err(e)),
         }
     }
