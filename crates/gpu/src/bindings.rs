@@ -73,25 +73,3 @@ impl KernelDecl {
         self.bindings.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
     }
 }
-
-/// Every kernel declaration of every pass module (the reflection test
-/// requires each WGSL entry point to appear here exactly once).
-pub fn all() -> Vec<&'static KernelDecl> {
-    use crate::passes::*;
-    [
-        bitonic::KERNELS,
-        csd::KERNELS,
-        effects::KERNELS,
-        frame::KERNELS,
-        keys::KERNELS,
-        primary::KERNELS,
-        radix::KERNELS,
-        rle::KERNELS,
-        scan::KERNELS,
-        trace::KERNELS,
-    ]
-    .into_iter()
-    .flatten()
-    .copied()
-    .collect()
-}

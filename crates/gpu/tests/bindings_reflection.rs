@@ -2,7 +2,7 @@
 //! (no device needed):
 //!
 //! 1. every entry point of every pass file under `shaders/` has exactly
-//!    one declaration in [`bindings::all`], and the declaration lists
+//!    one declaration in [`passes::all_kernels`], and the declaration lists
 //!    exactly the group-0 bindings the entry point uses (naga's
 //!    per-entry-point global usage), with the same numbers, names and
 //!    kinds (uniform, storage read-only, storage read-write);
@@ -14,7 +14,7 @@
 //! This is the guard that the "mirrors ..." comments of the structs point to.
 
 use naga::{AddressSpace, StorageAccess, TypeInner};
-use rayorder_gpu::bindings::{self, Binding, BindingKind};
+use rayorder_gpu::bindings::{Binding, BindingKind};
 use rayorder_gpu::shader;
 use std::collections::{BTreeMap, BTreeSet};
 use std::mem::{offset_of, size_of};
@@ -87,7 +87,7 @@ fn suggestion(used: &BTreeMap<u32, (String, BindingKind)>) -> String {
 
 #[test]
 fn every_entry_point_has_a_declaration_matching_its_bindings() {
-    let decls = bindings::all();
+    let decls = rayorder_gpu::passes::all_kernels();
     let mut errors = Vec::new();
     let mut declared = BTreeSet::new();
     for d in &decls {
