@@ -173,6 +173,39 @@ fn lit_textured_render_reports_its_plan_and_counts() {
     }
 }
 
+/// `--plan` prints exactly the passes the frame then executes, in order
+/// (issue 10): on both backends, for a lit, textured scene in a dynamic
+/// order and for the default frame.
+#[test]
+fn plan_prints_exactly_the_passes_the_render_executes() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [&[&str]; 2] = [
+        &["--scene", "builtin:lit-room", "--textures", "--order", "csd32", "--sort", "bitonic"],
+        &["--scene", "builtin:corner", "--order", "static-3d"],
+    ];
+    let backends: &[&str] = if has_gpu() { &["cpu", "gpu"] } else { &["cpu"] };
+    for case in cases {
+        for &backend in backends {
+            let common = ["--width", "24", "--height", "16", "--spp", "2", "--backend", backend];
+            let plan = rayorder().arg("render").args(case).args(common).arg("--plan").output().unwrap();
+            assert!(plan.status.success(), "{}", String::from_utf8_lossy(&plan.stderr));
+            let text = String::from_utf8_lossy(&plan.stdout).to_string();
+            let printed: Vec<String> = text
+                .lines()
+                .filter(|l| l.starts_with("run "))
+                .map(|l| l.split_whitespace().nth(1).unwrap().to_string())
+                .collect();
+            let report = dir.path().join(format!("{backend}.json"));
+            let out = rayorder().arg("render").args(case).args(common).arg("--report").arg(&report).output().unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+            let executed: Vec<String> =
+                json["passes"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap().to_string()).collect();
+            assert_eq!(printed, executed, "{case:?} {backend}: --plan printed\n{text}");
+        }
+    }
+}
+
 #[test]
 fn malformed_lights_are_refused() {
     for bad in [
