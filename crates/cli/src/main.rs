@@ -241,6 +241,11 @@ fn main() -> ExitCode {
 fn render(args: RenderArgs) -> Result<()> {
     let mut scene = rayorder_scene::open(&args.scene).with_context(|| format!("loading scene {}", args.scene))?;
     scene.lights.extend(args.lights.iter().copied());
+    // What the loader skipped or changed (e.g. glTF line primitives); the
+    // report lists the same under `warnings`.
+    for w in &scene.report.warnings {
+        eprintln!("warning: {}: {w}", args.scene);
+    }
     let camera = args.camera.over(scene.camera_or_framed());
     let settings = FrameSettings {
         width: args.width,

@@ -224,7 +224,7 @@ fn malformed_lights_are_refused() {
     }
 }
 
-/// Whether a GPU adapter exists (the GPU cases skip without one, outside CI).
+/// Whether a GPU adapter exists (the GPU cases skip without one only with `RAYORDER_SKIP_GPU=1`).
 fn has_gpu() -> bool {
     rayorder_gpu::context::test_context().is_some()
 }

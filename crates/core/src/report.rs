@@ -157,6 +157,10 @@ pub struct FrameReport {
     /// Texels read by `texture_fetch` (4 per bilinear sample).
     #[serde(default)]
     pub texel_fetches: u64,
+    /// What the scene loader skipped or changed, for the user (e.g. glTF
+    /// point and line primitives, which have no surface).
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// The frame's pass plan: every pass, whether it ran and why
     /// (extension E5). Its skipped entries are `skipped_passes`.
     #[serde(default)]

@@ -339,18 +339,26 @@ fn host_memory_available() -> Option<u64> {
     Some(kb.saturating_mul(1024))
 }
 
-/// For tests: the GPU context, or `None` to skip when no adapter exists
-/// and the `CI` environment variable is unset. Under CI a missing adapter
-/// is a failure (GPU tests must run there, on lavapipe), so this panics.
+/// For tests: the GPU context. Without an adapter a GPU test fails with
+/// the set-up hint (a user running the README's test command on a machine
+/// where the Vulkan driver did not install must not see GPU tests pass),
+/// unless `RAYORDER_SKIP_GPU=1` is set, when this returns `None` and the
+/// test skips, saying so on stderr. Under `CI` skipping is refused: GPU
+/// tests must run there, on lavapipe.
 #[doc(hidden)]
 pub fn test_context() -> Option<GpuContext> {
     static CONTEXT: std::sync::OnceLock<Result<GpuContext, String>> = std::sync::OnceLock::new();
+    let skip = std::env::var("RAYORDER_SKIP_GPU").is_ok_and(|v| v == "1");
     match CONTEXT.get_or_init(|| GpuContext::new().map_err(|e| e.to_string())) {
         Ok(ctx) => Some(ctx.clone()),
         Err(e) if std::env::var_os("CI").is_some() => panic!("CI is set and no GPU adapter is available: {e}"),
-        Err(e) => {
-            eprintln!("skipping GPU test: {e}");
+        Err(e) if skip => {
+            eprintln!("skipping GPU test (RAYORDER_SKIP_GPU=1): {e}");
             None
         }
+        Err(e) => panic!(
+            "no GPU adapter for the GPU tests: {e}. Run scripts/setup (it installs Mesa's lavapipe), or set \
+             RAYORDER_SKIP_GPU=1 to skip the GPU tests"
+        ),
     }
 }

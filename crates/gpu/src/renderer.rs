@@ -43,6 +43,8 @@ const RAY_BYTES: u64 = std::mem::size_of::<AoRay>() as u64;
 pub struct GpuRenderer {
     ctx: GpuContext,
     scene_name: String,
+    /// The scene loader's warnings, for the report.
+    warnings: Vec<String>,
     triangles: u64,
     dropped_triangles: u64,
     diagonal: f32,
@@ -124,6 +126,7 @@ impl GpuRenderer {
         let renderer = GpuRenderer {
             ctx: ctx.clone(),
             scene_name: scene.name.clone(),
+            warnings: scene.report.warnings.clone(),
             triangles: scene.triangles.len() as u64,
             dropped_triangles: scene.report.dropped_triangles as u64,
             diagonal: scene.bounds().diagonal(),
@@ -256,6 +259,7 @@ impl GpuRenderer {
                 driver: format!("{} {}", ctx.info.driver, ctx.info.driver_info).trim().to_string(),
                 backend: format!("{:?}", ctx.info.backend),
             }),
+            warnings: self.warnings.clone(),
         };
         let job = FrameJob {
             settings,

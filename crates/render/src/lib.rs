@@ -168,6 +168,7 @@ impl<'a> Renderer<'a> {
             bvh_build_ms: self.bvh.stats().build_ms,
             backend: "cpu",
             adapter: None,
+            warnings: self.scene.report.warnings.clone(),
         };
         let job = FrameJob {
             settings,

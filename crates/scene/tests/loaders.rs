@@ -674,3 +674,82 @@ fn real_scenes_load() {
         }
     }
 }
+
+/// A ground triangle (TRIANGLES), a strip wall (TRIANGLE_STRIP, 6
+/// vertices), a fan roof (TRIANGLE_FAN, 5 vertices), the same fan indexed,
+/// and a LINES primitive: strips and fans expand with the glTF 2.0 winding
+/// (section 3.7.2.1), so every triangle here faces +z as its first does;
+/// the lines are skipped with a warning naming the mode.
+#[test]
+fn gltf_strips_and_fans_expand_to_triangles_and_lines_are_skipped_with_a_warning() {
+    let tri = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let strip =
+        [[0.0f32, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 1.0], [0.0, 2.0, 1.0], [1.0, 2.0, 1.0]];
+    let fan = [[0.0f32, 0.0, 2.0], [1.0, 0.0, 2.0], [1.0, 1.0, 2.0], [0.0, 1.0, 2.0], [-1.0, 1.0, 2.0]];
+    let lines = [[0.0f32, 0.0, 3.0], [1.0, 0.0, 3.0]];
+    let mut bin = Vec::new();
+    for p in tri.iter().chain(&strip).chain(&fan).chain(&lines) {
+        for c in p {
+            bin.extend(c.to_le_bytes());
+        }
+    }
+    for i in [0u16, 1, 2, 3, 4, 0] {
+        bin.extend(i.to_le_bytes());
+    }
+    let accessor = |offset: usize, count: usize| {
+        format!(
+            r#"{{"bufferView": 0, "byteOffset": {offset}, "componentType": 5126, "count": {count}, "type": "VEC3", "min": [-1,0,0], "max": [1,2,3]}}"#
+        )
+    };
+    let gltf = format!(
+        r#"{{
+  "asset": {{"version": "2.0"}},
+  "scene": 0,
+  "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0}}],
+  "meshes": [{{"primitives": [
+    {{"attributes": {{"POSITION": 0}}, "mode": 4}},
+    {{"attributes": {{"POSITION": 1}}, "mode": 5}},
+    {{"attributes": {{"POSITION": 2}}, "mode": 6}},
+    {{"attributes": {{"POSITION": 2}}, "indices": 4, "mode": 6}},
+    {{"attributes": {{"POSITION": 3}}, "mode": 1}}
+  ]}}],
+  "buffers": [{buffer}],
+  "bufferViews": [
+    {{"buffer": 0, "byteOffset": 0, "byteLength": 192}},
+    {{"buffer": 0, "byteOffset": 192, "byteLength": 10}}
+  ],
+  "accessors": [{a0}, {a1}, {a2}, {a3},
+    {{"bufferView": 1, "componentType": 5123, "count": 5, "type": "SCALAR"}}]
+}}"#,
+        buffer = data_uri(&bin),
+        a0 = accessor(0, 3),
+        a1 = accessor(36, 6),
+        a2 = accessor(108, 5),
+        a3 = accessor(168, 2),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "modes.gltf", gltf);
+    let scene = load_scene(&path).unwrap();
+    // 1 + 4 (strip of 6) + 3 (fan of 5) + 3 (the indexed fan).
+    assert_eq!(scene.triangles.len(), 11, "{:?}", scene.report.warnings);
+    for t in &scene.triangles {
+        let [a, b, c] = t.positions;
+        let n = (b - a).cross(c - a);
+        assert!(n.z > 0.0 && n.x == 0.0 && n.y == 0.0, "winding of {:?}: {n:?}", t.positions);
+    }
+    // The strip's triangles, in order: (v0 v1 v2), (v1 v3 v2), (v2 v3 v4), (v3 v5 v4).
+    let s = |i: usize| Vec3::from_array(strip[i]);
+    let expect = [[s(0), s(1), s(2)], [s(1), s(3), s(2)], [s(2), s(3), s(4)], [s(3), s(5), s(4)]];
+    for (t, e) in scene.triangles[1..5].iter().zip(expect) {
+        assert_eq!(t.positions, e);
+    }
+    // The fan's: (v1 v2 v0), (v2 v3 v0), (v3 v4 v0); the indexed one the same.
+    let f = |i: usize| Vec3::from_array(fan[i]);
+    let expect = [[f(1), f(2), f(0)], [f(2), f(3), f(0)], [f(3), f(4), f(0)]];
+    for (t, e) in scene.triangles[5..8].iter().chain(&scene.triangles[8..11]).zip(expect.iter().chain(&expect)) {
+        assert_eq!(t.positions, *e);
+    }
+    let warnings = scene.report.warnings.join("\n");
+    assert!(warnings.contains("1 x primitives of mode Lines skipped"), "{warnings}");
+}

@@ -89,6 +89,8 @@ pub struct RendererInfo {
     pub backend: &'static str,
     /// The GPU adapter (`gpu` only).
     pub adapter: Option<AdapterReport>,
+    /// The scene loader's warnings.
+    pub warnings: Vec<String>,
 }
 
 /// One frame to run: settings, camera, scene facts, batch size.
@@ -271,6 +273,7 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         shadow_order: shadow_order(settings, shadows_run),
         textures: settings.textures,
         texel_fetches,
+        warnings: info.warnings.clone(),
         plan: schedule.planned(),
     };
     Ok(Frame { width, height, ao, rgb, report })

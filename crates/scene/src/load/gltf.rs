@@ -9,8 +9,9 @@
 //!   the inverse transpose of the 3x3 part (not renormalised: the renderer
 //!   normalises the blend, spec section 3). No winding flip: the spec has no
 //!   culling (section 2).
-//! - Every primitive of mode TRIANGLES is loaded, indexed or not (spec
-//!   section 1); other modes are skipped with a warning.
+//! - Every primitive of mode TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN is
+//!   loaded (strips and fans expanded with the glTF winding), indexed or not
+//!   (spec section 1); points and lines are skipped with a warning.
 //! - URIs: `data:` URIs are decoded; any other scheme, an absolute path, or
 //!   a relative path whose normalised form leaves the scene's folder is
 //!   refused ([`SceneError::UriOutsideScene`]). All buffer and image URIs
@@ -651,9 +652,14 @@ impl Loader<'_, '_> {
     }
 
     fn primitive(&mut self, mesh: &gl::Mesh<'_>, primitive: &gl::Primitive<'_>, world: Mat4) -> Result<(), SceneError> {
-        // Spec section 1: all primitives of mode TRIANGLES.
-        if primitive.mode() != Mode::Triangles {
-            let note = format!("primitives of mode {:?} skipped (only TRIANGLES is loaded)", primitive.mode());
+        // Spec section 1: every triangle primitive (TRIANGLES, and strips
+        // and fans expanded to triangles); points and lines have no surface.
+        if !matches!(primitive.mode(), Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            let note = format!(
+                "primitives of mode {:?} skipped (points and lines have no surface; triangles, strips and fans are \
+                 loaded)",
+                primitive.mode()
+            );
             *self.notes.entry(note).or_default() += 1;
             return Ok(());
         }
@@ -757,11 +763,17 @@ impl Loader<'_, '_> {
             }
         };
 
-        let triangles = match primitive.indices() {
+        // The primitive's vertex sequence: its indices, or 0..n; its
+        // triangle count is checked before anything is read.
+        let mode = primitive.mode();
+        let triangle_count = |entries: usize| match mode {
+            Mode::Triangles => entries / 3,
+            _ => entries.saturating_sub(2),
+        } as u64;
+        let sequence: Vec<u32> = match primitive.indices() {
             Some(acc) => {
                 let l = loc(&acc, "indices");
-                let count = acc.count();
-                check_triangle_count(self.file, &l, (count / 3) as u64)?;
+                check_triangle_count(self.file, &l, triangle_count(acc.count()))?;
                 expect_type(self.file, &acc, &l, Dimensions::Scalar, &[DataType::U8, DataType::U16, DataType::U32])?;
                 let indices = self.read_indices(&acc, &l)?;
                 if let Some(&bad) = indices.iter().find(|&&i| i as usize >= n) {
@@ -772,25 +784,22 @@ impl Loader<'_, '_> {
                         len: n as u64,
                     });
                 }
-                if count % 3 != 0 {
-                    *self
-                        .notes
-                        .entry("index lists whose length is not a multiple of 3 (extra indices ignored)".into())
-                        .or_default() += 1;
-                }
-                indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
+                indices
             }
             None => {
-                check_triangle_count(self.file, &where_, (n / 3) as u64)?;
-                if n % 3 != 0 {
-                    *self
-                        .notes
-                        .entry("vertex lists whose length is not a multiple of 3 (extra vertices ignored)".into())
-                        .or_default() += 1;
-                }
-                (0..(n / 3) as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect()
+                check_triangle_count(self.file, &where_, triangle_count(n))?;
+                (0..n as u32).collect()
             }
         };
+        let list = if primitive.indices().is_some() { "index lists" } else { "vertex lists" };
+        let triangles = triangles_of(mode, &sequence);
+        if mode == Mode::Triangles && sequence.len() % 3 != 0 {
+            let note = format!("{list} whose length is not a multiple of 3 (extra entries ignored)");
+            *self.notes.entry(note).or_default() += 1;
+        }
+        if mode != Mode::Triangles && !sequence.is_empty() && sequence.len() < 3 {
+            *self.notes.entry(format!("strips or fans of fewer than 3 {list} entries (no triangle)")).or_default() += 1;
+        }
         Ok(Some(PrimData { positions, normals, uvs, triangles }))
     }
 
@@ -1003,6 +1012,24 @@ fn validation_error(file: &Path, json: &[u8], errors: &[(gl::json::Path, gl::jso
         V::Missing => SceneError::Parse { file: file.to_path_buf(), location, message: format!("missing{more}") },
         V::Invalid => SceneError::Parse { file: file.to_path_buf(), location, message: format!("invalid value{more}") },
         V::Oversize => SceneError::Parse { file: file.to_path_buf(), location, message: format!("oversize{more}") },
+    }
+}
+
+/// The triangles of a primitive of `mode` over its vertex `sequence`
+/// (glTF 2.0, section 3.7.2.1 "Topology Types"): TRIANGLES takes each
+/// triple (a trailing partial triple is ignored); TRIANGLE_STRIP makes
+/// triangle `i` of `{v_i, v_{i+(1+i%2)}, v_{i+(2-i%2)}}`, so every triangle
+/// keeps the strip's winding; TRIANGLE_FAN makes triangle `i` of
+/// `{v_{i+1}, v_{i+2}, v_0}`. Other modes have no triangles.
+pub(crate) fn triangles_of(mode: Mode, sequence: &[u32]) -> Vec<[u32; 3]> {
+    let v = sequence;
+    match mode {
+        Mode::Triangles => v.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        Mode::TriangleStrip => {
+            (0..v.len().saturating_sub(2)).map(|i| [v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]]).collect()
+        }
+        Mode::TriangleFan => (0..v.len().saturating_sub(2)).map(|i| [v[i + 1], v[i + 2], v[0]]).collect(),
+        _ => Vec::new(),
     }
 }
 
