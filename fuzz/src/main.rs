@@ -22,6 +22,8 @@
 
 #[path = "../../crates/cli/src/parse.rs"]
 mod parse;
+#[cfg(test)]
+mod replay;
 
 use glam::Vec3;
 use rayorder_core::camera::Camera;
