@@ -327,11 +327,12 @@ fn gltf_seeds() -> Vec<Vec<u8>> {
 }
 
 fn cli_seeds() -> Vec<Vec<u8>> {
-    // One case per line: eye, target, up, vfov, width, height, spp.
+    // One case per line: eye, target, up, vfov, width, height, spp, and a
+    // `--light` value.
     vec![
-        b"3.4,2.8,3.4\n0.8,0.6,0.8\n0,1,0\n45\n1024\n1024\n16".to_vec(),
-        b"0,0,5\n0,0,0\n0,1,0\n60\n1\n1\n0".to_vec(),
-        b"-1e3, 2 ,3\n1,2,3\n0,0,1\n179.9\n16384\n7\n4096".to_vec(),
+        b"3.4,2.8,3.4\n0.8,0.6,0.8\n0,1,0\n45\n1024\n1024\n16\ndirectional:0.3,-1,0.2:2".to_vec(),
+        b"0,0,5\n0,0,0\n0,1,0\n60\n1\n1\n0\npoint:-5,-5,0:40:1,0.9,0.8:12".to_vec(),
+        b"-1e3, 2 ,3\n1,2,3\n0,0,1\n179.9\n16384\n7\n4096\nspot:0,4,0:0,-1,0:30:1,1,1:10,40".to_vec(),
     ]
 }
 
@@ -681,8 +682,16 @@ fn run_cli(data: &[u8]) -> String {
     let width = line(4).trim().parse::<u32>();
     let height = line(5).trim().parse::<u32>();
     let spp = line(6).trim().parse::<u32>();
+    // A light value, as `--light` parses it (absent: no light given).
+    let light = match line(7) {
+        "" => "none".to_string(),
+        spec => match parse::parse_light(spec) {
+            Ok(l) => format!("light {:?}", std::mem::discriminant(&l.kind)),
+            Err(_) => "light err".to_string(),
+        },
+    };
     let mut shape = format!(
-        "{} {} {} {} {} {} {}",
+        "{light} {} {} {} {} {} {} {}",
         eye.is_ok(),
         target.is_ok(),
         up.is_ok(),
