@@ -117,6 +117,11 @@ struct RenderArgs {
     /// Sample base-colour textures (glTF baseColorTexture, MTL map_Kd); off by default (spec section 5).
     #[arg(long)]
     textures: bool,
+    /// Read OBJ material libraries and textures that resolve (symlinks
+    /// followed) outside the scene file's folder; by default they are not
+    /// read, with a warning, and the default material is used.
+    #[arg(long)]
+    allow_outside_paths: bool,
     /// Print the frame's pass plan (what runs and what is skipped, and why) and exit without rendering.
     #[arg(long)]
     plan: bool,
@@ -159,7 +164,9 @@ fn main() -> ExitCode {
 }
 
 fn render(args: RenderArgs) -> Result<()> {
-    let mut scene = rayorder_scene::open(&args.scene).with_context(|| format!("loading scene {}", args.scene))?;
+    let options = rayorder_scene::LoadOptions { allow_outside_paths: args.allow_outside_paths };
+    let mut scene =
+        rayorder_scene::open_with(&args.scene, &options).with_context(|| format!("loading scene {}", args.scene))?;
     scene.lights.extend(args.lights.iter().copied());
     // What the loader skipped or changed (e.g. glTF line primitives); the
     // report lists the same under `warnings`.

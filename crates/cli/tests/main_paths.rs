@@ -221,3 +221,28 @@ fn exit_statuses_say_who_refused_the_run() {
     // 0: success.
     assert_eq!(run(&["scenes"]).status.code(), Some(0));
 }
+
+/// An OBJ whose material library lies outside its folder renders with the
+/// default material, a warning on stderr and in the report; with
+/// `--allow-outside-paths` the library is read.
+#[test]
+fn outside_material_libraries_warn_unless_allowed() {
+    let root = tempfile::tempdir().unwrap();
+    let (scene_dir, outside) = (root.path().join("scene"), root.path().join("outside"));
+    std::fs::create_dir_all(&scene_dir).unwrap();
+    std::fs::create_dir_all(&outside).unwrap();
+    std::fs::write(outside.join("lib.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let obj = scene_dir.join("quad.obj");
+    std::fs::write(&obj, "mtllib ../outside/lib.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n").unwrap();
+    let json = root.path().join("r.json");
+    let base = ["render", "--scene", path(&obj), "--width", "8", "--height", "8", "--spp", "1", "--backend", "cpu"];
+    let out = rayorder().args(base).arg("--report").arg(&json).output().unwrap();
+    ok(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("warning:") && stderr.contains("outside the scene's folder"), "{stderr}");
+    let warnings = report(&json)["warnings"].as_array().unwrap().clone();
+    assert!(warnings.iter().any(|w| w.as_str().unwrap().contains("lib.mtl")), "{warnings:?}");
+    let out = rayorder().args(base).args(["--allow-outside-paths", "--report"]).arg(&json).output().unwrap();
+    ok(&out);
+    assert!(report(&json)["warnings"].as_array().unwrap().is_empty());
+}

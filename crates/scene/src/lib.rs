@@ -21,7 +21,7 @@ pub mod export;
 pub mod load;
 pub mod records;
 
-pub use load::{load_scene, SceneError};
+pub use load::{load_scene, load_scene_with, LoadOptions, SceneError};
 pub use rayorder_core::light::{Light, LightKind};
 
 /// The most triangles a scene may have (after fanning polygons). Checked
@@ -255,9 +255,14 @@ pub fn frame_bounds(bounds: Bounds) -> Camera {
 
 /// Loads `builtin:NAME` or a file path.
 pub fn open(spec: &str) -> Result<Scene, SceneError> {
+    open_with(spec, &LoadOptions::default())
+}
+
+/// [`open`] with the given [`LoadOptions`] (for files).
+pub fn open_with(spec: &str, options: &LoadOptions) -> Result<Scene, SceneError> {
     if let Some(name) = spec.strip_prefix("builtin:") {
         builtin::build(name)
     } else {
-        load_scene(Path::new(spec))
+        load_scene_with(Path::new(spec), options)
     }
 }

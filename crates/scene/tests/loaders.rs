@@ -4,7 +4,7 @@
 //! The real scenes of `../shared/scenes` are checked by an ignored test.
 
 use glam::{Vec2, Vec3};
-use rayorder_scene::{load_scene, LightKind, SceneError};
+use rayorder_scene::{load_scene, LightKind, LoadOptions, SceneError};
 use std::path::{Path, PathBuf};
 
 fn write(dir: &Path, name: &str, data: impl AsRef<[u8]>) -> PathBuf {
@@ -752,4 +752,100 @@ fn gltf_strips_and_fans_expand_to_triangles_and_lines_are_skipped_with_a_warning
     }
     let warnings = scene.report.warnings.join("\n");
     assert!(warnings.contains("1 x primitives of mode Lines skipped"), "{warnings}");
+}
+
+/// `folder/name` with `data`.
+fn put(dir: &Path, name: &str, data: impl AsRef<[u8]>) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, data).unwrap();
+    p
+}
+
+fn png(dir: &Path, name: &str) -> PathBuf {
+    let p = dir.join(name);
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([255, 0, 0, 255])).save(&p).unwrap();
+    p
+}
+
+const QUAD_OBJ_BODY: &str = "usemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n";
+
+/// OBJ material libraries and textures are confined to the scene's folder,
+/// symlinks followed: one named by `../`, by an absolute path or through a
+/// symlink inside the folder is not read (the default material, a warning
+/// naming the path); `allow_outside_paths` reads them.
+#[test]
+fn obj_material_libraries_and_textures_outside_the_folder_are_not_read() {
+    let root = tempfile::tempdir().unwrap();
+    let (scene_dir, outside) = (root.path().join("scene"), root.path().join("outside"));
+    std::fs::create_dir_all(&scene_dir).unwrap();
+    std::fs::create_dir_all(&outside).unwrap();
+    let outside_mtl = put(&outside, "lib.mtl", "newmtl red\nKd 1 0 0\n");
+    std::os::unix::fs::symlink(&outside_mtl, scene_dir.join("link.mtl")).unwrap();
+    let refs = ["../outside/lib.mtl".to_string(), outside_mtl.display().to_string(), "link.mtl".to_string()];
+    for (i, mtllib) in refs.iter().enumerate() {
+        let obj = put(&scene_dir, &format!("m{i}.obj"), format!("mtllib {mtllib}\n{QUAD_OBJ_BODY}"));
+        let scene = load_scene(&obj).unwrap();
+        assert_eq!(scene.materials.len(), 1, "{mtllib}: only the default material");
+        assert_eq!(scene.materials[0].base_color, [0.8; 3], "{mtllib}");
+        let w = scene.report.warnings.join("\n");
+        assert!(w.contains("material library") && w.contains("outside the scene's folder"), "{mtllib}: {w}");
+        let allowed = LoadOptions { allow_outside_paths: true };
+        let scene = rayorder_scene::load_scene_with(&obj, &allowed).unwrap();
+        assert_eq!(scene.materials[0].base_color, [1.0, 0.0, 0.0], "{mtllib}: read when allowed");
+    }
+    // Textures: the MTL is inside, its map_Kd leads out.
+    let outside_png = png(&outside, "tex.png");
+    std::os::unix::fs::symlink(&outside_png, scene_dir.join("tex-link.png")).unwrap();
+    let maps = ["../outside/tex.png".to_string(), outside_png.display().to_string(), "tex-link.png".to_string()];
+    for (i, map) in maps.iter().enumerate() {
+        put(&scene_dir, &format!("t{i}.mtl"), format!("newmtl red\nKd 1 1 1\nmap_Kd {map}\n"));
+        let obj = put(&scene_dir, &format!("t{i}.obj"), format!("mtllib t{i}.mtl\n{QUAD_OBJ_BODY}"));
+        let scene = load_scene(&obj).unwrap();
+        assert_eq!(scene.materials[0].base_color_texture, None, "{map}");
+        assert!(scene.textures.is_empty(), "{map}");
+        let w = scene.report.warnings.join("\n");
+        assert!(w.contains("texture") && w.contains("outside the scene's folder"), "{map}: {w}");
+        let allowed = LoadOptions { allow_outside_paths: true };
+        let scene = rayorder_scene::load_scene_with(&obj, &allowed).unwrap();
+        assert_eq!(scene.materials[0].base_color_texture, Some(0), "{map}: read when allowed");
+    }
+    // Inside the folder, a texture and a library load as before, no warning.
+    png(&scene_dir, "in.png");
+    put(&scene_dir, "in.mtl", "newmtl red\nKd 1 1 1\nmap_Kd in.png\n");
+    let obj = put(&scene_dir, "in.obj", format!("mtllib in.mtl\n{QUAD_OBJ_BODY}"));
+    let scene = load_scene(&obj).unwrap();
+    assert_eq!(scene.materials[0].base_color_texture, Some(0));
+    assert!(scene.report.warnings.is_empty(), "{:?}", scene.report.warnings);
+}
+
+/// glTF buffer and image URIs are resolved, symlinks followed: one leaving
+/// the folder by `../`, by an absolute path or through a symlink inside it
+/// refuses the scene.
+#[test]
+fn gltf_uris_that_resolve_outside_the_folder_refuse_the_scene() {
+    let root = tempfile::tempdir().unwrap();
+    let (scene_dir, outside) = (root.path().join("scene"), root.path().join("outside"));
+    std::fs::create_dir_all(&scene_dir).unwrap();
+    std::fs::create_dir_all(&outside).unwrap();
+    let bin = triangle_buffer([0, 1, 2]);
+    let outside_bin = put(&outside, "tri.bin", &bin);
+    std::os::unix::fs::symlink(&outside_bin, scene_dir.join("link.bin")).unwrap();
+    let buffer = |uri: &str| format!(r#"{{"byteLength": {}, "uri": "{uri}"}}"#, bin.len());
+    let absolute = outside_bin.display().to_string();
+    for uri in ["../outside/tri.bin", absolute.as_str(), "link.bin"] {
+        let path = put(&scene_dir, "tri.gltf", triangle_gltf(&buffer(uri), r#"[{"mesh": 0}]"#, ""));
+        let err = load_scene(&path).unwrap_err();
+        assert!(matches!(err, SceneError::UriOutsideScene { .. }), "{uri}: {err}");
+    }
+    // The same buffer inside the folder loads.
+    put(&scene_dir, "in.bin", &bin);
+    let path = put(&scene_dir, "tri.gltf", triangle_gltf(&buffer("in.bin"), r#"[{"mesh": 0}]"#, ""));
+    assert_eq!(load_scene(&path).unwrap().triangles.len(), 1);
+    // An image through a symlink that leads out refuses the scene too.
+    let outside_png = png(&outside, "tex.png");
+    std::os::unix::fs::symlink(&outside_png, scene_dir.join("tex-link.png")).unwrap();
+    let images = r#", "images": [{"uri": "tex-link.png"}]"#;
+    let path = put(&scene_dir, "img.gltf", triangle_gltf(&buffer("in.bin"), r#"[{"mesh": 0}]"#, images));
+    let err = load_scene(&path).unwrap_err();
+    assert!(matches!(err, SceneError::UriOutsideScene { .. }), "{err}");
 }

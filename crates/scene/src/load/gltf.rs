@@ -303,6 +303,10 @@ fn check_uri<'u>(file: &Path, dir: &Path, uri: &'u str) -> Result<Resolved<'u>, 
     }
     let mut path = dir.to_path_buf();
     path.extend(parts);
+    // Lexically inside; a symlink inside the folder may still lead out.
+    if !super::resolves_inside(dir, &path) {
+        return Err(refuse());
+    }
     Ok(Resolved::File(path))
 }
 

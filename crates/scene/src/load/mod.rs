@@ -28,7 +28,7 @@ mod obj;
 mod ply;
 
 pub use self::gltf::load_gltf;
-pub use self::obj::load_obj;
+pub use self::obj::{load_obj, load_obj_with};
 pub use self::ply::load_ply;
 
 /// Why a scene could not be loaded. Every variant names the file; variants
@@ -144,12 +144,41 @@ pub enum SceneError {
 /// An unknown extension is [`SceneError::UnknownFormat`] (checked before the
 /// file is touched); a missing file is [`SceneError::Io`].
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    load_scene_with(path, &LoadOptions::default())
+}
+
+/// How the loaders treat the files a scene names (OBJ `mtllib` and
+/// `map_Kd`, glTF buffer and image URIs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Read an OBJ's material libraries and textures even where they
+    /// resolve (symlinks followed) outside the scene file's folder. Off by
+    /// default: such a file is not read, the render goes on with the
+    /// default material, and a warning names the path. glTF URIs outside
+    /// the folder always refuse the scene ([`SceneError::UriOutsideScene`]).
+    pub allow_outside_paths: bool,
+}
+
+/// [`load_scene`] with the given [`LoadOptions`].
+pub fn load_scene_with(path: &Path, options: &LoadOptions) -> Result<Scene, SceneError> {
     let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     match extension.as_str() {
-        "obj" => load_obj(path),
+        "obj" => self::obj::load_obj_with(path, options),
         "ply" => load_ply(path),
         "gltf" | "glb" => load_gltf(path),
         _ => Err(SceneError::UnknownFormat { file: path.to_path_buf(), extension }),
+    }
+}
+
+/// Whether `target`, with every symlink resolved, lies inside the folder
+/// `dir` (also resolved). A target that does not exist counts as inside:
+/// reading it fails, and that failure is reported as what it is.
+pub(crate) fn resolves_inside(dir: &Path, target: &Path) -> bool {
+    let Ok(target) = std::fs::canonicalize(target) else { return true };
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    match std::fs::canonicalize(dir) {
+        Ok(dir) => target.starts_with(dir),
+        Err(_) => false,
     }
 }
 

@@ -10,7 +10,10 @@
 //! warning. Absolute indices are checked after the whole file is read, so a
 //! face may name a vertex defined later.
 
-use super::{check_triangle_count, check_vertex_count, decode_texture, finish, flip_v, no_panic, read_limited, Loaded};
+use super::{
+    check_triangle_count, check_vertex_count, decode_texture, finish, flip_v, no_panic, read_limited, resolves_inside,
+    LoadOptions, Loaded,
+};
 use crate::{Material, Scene, SceneError, Texture, Triangle};
 use glam::{Vec2, Vec3};
 use std::collections::HashMap;
@@ -48,6 +51,10 @@ struct Parser {
     short_faces: usize,
     points_and_lines: usize,
     warnings: Vec<String>,
+    /// The OBJ file's folder: material libraries and textures must resolve
+    /// inside it unless `allow_outside_paths`.
+    scene_dir: PathBuf,
+    allow_outside_paths: bool,
 }
 
 /// Loads an OBJ file and the MTL files it names (spec section 1).
@@ -57,9 +64,21 @@ struct Parser {
 /// file's folder) that is missing or cannot be decoded. A material's base
 /// colour is its `Kd` when declared, else 0.8 grey.
 pub fn load_obj(path: &Path) -> Result<Scene, SceneError> {
+    load_obj_with(path, &LoadOptions::default())
+}
+
+/// [`load_obj`] with the given [`LoadOptions`]: a material library or
+/// texture that resolves (symlinks followed) outside the OBJ file's folder
+/// is not read unless `allow_outside_paths`; a warning names it.
+pub fn load_obj_with(path: &Path, options: &LoadOptions) -> Result<Scene, SceneError> {
     let bytes = read_limited(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut p = Parser { current_material: NONE, ..Default::default() };
+    let mut p = Parser {
+        current_material: NONE,
+        scene_dir: dir.clone(),
+        allow_outside_paths: options.allow_outside_paths,
+        ..Default::default()
+    };
     for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line_no = i + 1;
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
@@ -247,6 +266,9 @@ impl Parser {
         };
         for name in names {
             let mtl_path = dir.join(name.replace('\\', "/"));
+            if !self.confined(&mtl_path, "material library") {
+                continue;
+            }
             match load_mtl(&mtl_path)? {
                 Ok((materials, by_name)) => {
                     let offset = self.mtl_materials.len();
@@ -262,6 +284,11 @@ impl Parser {
             }
         }
         Ok(())
+    }
+
+    /// Whether `path` may be read (see [`may_read`]).
+    fn confined(&mut self, path: &Path, what: &str) -> bool {
+        may_read(&self.scene_dir, self.allow_outside_paths, path, what, &mut self.warnings)
     }
 
     fn build(mut self, file: &Path) -> Result<Scene, SceneError> {
@@ -347,7 +374,12 @@ impl Parser {
                 base_color_texture = match texture_by_path.get(&tex_path) {
                     Some(&t) => t,
                     None => {
-                        let t = load_texture(&tex_path, &location, &mut textures, &mut self.warnings)?;
+                        let allow = self.allow_outside_paths;
+                        let readable = may_read(&self.scene_dir, allow, &tex_path, "texture", &mut self.warnings);
+                        let t = match readable {
+                            true => load_texture(&tex_path, &location, &mut textures, &mut self.warnings)?,
+                            false => None,
+                        };
                         texture_by_path.insert(tex_path, t);
                         t
                     }
@@ -386,6 +418,21 @@ fn lookup<T: Copy>(file: &Path, line: usize, kind: &str, items: &[T], index: u32
         index: u64::from(index),
         len: items.len() as u64,
     })
+}
+
+/// Whether `path` may be read: it resolves (symlinks followed) inside the
+/// scene's folder `dir`, or `allow` (`--allow-outside-paths`) is set; else a
+/// warning names it and the caller goes on without it.
+fn may_read(dir: &Path, allow: bool, path: &Path, what: &str, warnings: &mut Vec<String>) -> bool {
+    if allow || resolves_inside(dir, path) {
+        return true;
+    }
+    warnings.push(format!(
+        "{what} {} is outside the scene's folder {}: not read (--allow-outside-paths reads it)",
+        path.display(),
+        dir.display()
+    ));
+    false
 }
 
 /// The file a `map_Kd` value names, relative to the MTL file's folder.
