@@ -37,12 +37,13 @@ use rayorder::core::sort::{
 };
 use rayorder::gpu::kernel::{storage, storage_init, PassTimer};
 use rayorder::gpu::passes::bitonic::BitonicSort;
-use rayorder::gpu::passes::keys::{Keys, RayAabb};
+use rayorder::gpu::passes::keys::{KeySlots, Keys, Keys192, Keys32, RayAabb, RayAabbBuffers};
 use rayorder::gpu::passes::radix::{RadixSort, SPEC192_WORDS};
 use rayorder::gpu::passes::reorder::GpuReorder;
 use rayorder::gpu::passes::rle::{Rle, RleBuffers};
-use rayorder::gpu::passes::scan::ExclusiveScan;
-use rayorder::gpu::passes::trace::{AnyHit, ClosestHit, GpuBvh};
+use rayorder::gpu::passes::scan::{ExclusiveScan, ScanBuffers};
+use rayorder::gpu::passes::trace::{AnyHit, AnyHitLinear, ClosestHit, ClosestHitBuffers, GpuBvh};
+use rayorder::gpu::passes::{SortPairs192, SortPairs32};
 use rayorder::gpu::{GpuContext, GpuError};
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
@@ -333,7 +334,7 @@ fn bench_keys(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: &
                         gpu_time(ctx, |t| {
                             pass.record_reset(t, acc);
                             for (rays, count) in batches.iter() {
-                                pass.record(ctx, t, rays, *count, acc)?;
+                                pass.record(ctx, t, RayAabbBuffers { rays, aabb: acc }, *count)?;
                             }
                             Ok(())
                         })
@@ -370,9 +371,12 @@ fn bench_keys(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: &
                                 for (rays, count, offset) in batch_offsets(batches) {
                                     if wide {
                                         let w = [&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]];
-                                        pass.record_hash192(ctx, t, &params, rays, count, offset, w, values)?;
+                                        let (b, slots) =
+                                            (Keys192 { rays, words: w, values }, KeySlots { count, offset });
+                                        pass.record_hash192(ctx, t, &params, b, slots)?;
                                     } else {
-                                        pass.record_hash32(ctx, t, &params, rays, count, offset, &words[0], values)?;
+                                        let b = Keys32 { rays, keys: &words[0], values };
+                                        pass.record_hash32(ctx, t, &params, b, KeySlots { count, offset })?;
                                     }
                                 }
                                 Ok(())
@@ -420,7 +424,7 @@ fn bench_scan(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>) {
                 b.iter_custom(|iters| {
                     sum_iters(iters, || {
                         gpu_time(ctx, |t| {
-                            pass.record(ctx, t, inp, out, n as u32, total);
+                            pass.record(ctx, t, ScanBuffers { input: inp, output: out, total }, n as u32);
                             Ok(())
                         })
                     })
@@ -475,7 +479,8 @@ fn bench_rle_csd(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data
                 b.iter_custom(|iters| {
                     sum_iters(iters, || {
                         gpu_time(ctx, |t| {
-                            reorder.order_csd32(ctx, t, keys, values, n as u32, SortAlgorithm::Radix).map(drop)
+                            let b = SortPairs32 { keys, values };
+                            reorder.order_csd32(ctx, t, b, n as u32, SortAlgorithm::Radix).map(drop)
                         })
                     })
                 })
@@ -558,12 +563,14 @@ fn bench_sorts(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
                     b.iter_custom(|iters| {
                         sum_iters(iters, || {
                             restore(ctx, &pairs, bytes);
+                            let pairs32 = || SortPairs32 { keys: &work[0], values: &work[1] };
                             gpu_time(ctx, |t| match sort {
-                                Sort::Radix32 => radix.sort_pairs32(ctx, t, &work[0], &work[1], n as u32),
-                                Sort::Bitonic32 => bitonic.sort_pairs32(ctx, t, &work[0], &work[1], n as u32),
+                                Sort::Radix32 => radix.sort_pairs32(ctx, t, pairs32(), n as u32),
+                                Sort::Bitonic32 => bitonic.sort_pairs32(ctx, t, pairs32(), n as u32),
                                 Sort::Radix192 => {
                                     let w = [&work[0], &work[1], &work[2], &work[3], &work[4], &work[5]];
-                                    radix.sort_pairs192(ctx, t, w, &work[6], n as u32, &SPEC192_WORDS)
+                                    let b = SortPairs192 { words: w, values: &work[6] };
+                                    radix.sort_pairs192(ctx, t, b, n as u32, &SPEC192_WORDS)
                                 }
                             })
                         })
@@ -644,16 +651,9 @@ fn bench_trace(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
                     sum_iters(iters, || {
                         gpu_time(ctx, |t| {
                             for (rays, count) in batches {
-                                pass.record(
-                                    ctx,
-                                    t,
-                                    bvh.nodes(),
-                                    bvh.triangles(),
-                                    rays,
-                                    *count,
-                                    hits,
-                                    Intersector::default(),
-                                )?;
+                                let b =
+                                    ClosestHitBuffers { bvh_nodes: bvh.nodes(), bvh_tris: bvh.triangles(), rays, hits };
+                                pass.record(ctx, t, b, *count, Intersector::default())?;
                             }
                             Ok(())
                         })
@@ -688,7 +688,9 @@ fn bench_trace(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
                         gpu_time(ctx, |t| {
                             for (rays, count) in batches {
                                 let wt = Intersector::default();
-                                pass.record_linear(ctx, t, bvh.nodes(), bvh.triangles(), rays, *count, occluded, wt)?;
+                                let b =
+                                    AnyHitLinear { bvh_nodes: bvh.nodes(), bvh_tris: bvh.triangles(), rays, occluded };
+                                pass.record_linear(ctx, t, b, *count, wt)?;
                             }
                             Ok(())
                         })

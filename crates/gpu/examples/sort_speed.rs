@@ -11,6 +11,7 @@ use rayorder_core::sort::{par_radix_sort_pairs32, radix_sort_pairs32};
 use rayorder_gpu::kernel::{read_buffer, storage_init, PassTimer};
 use rayorder_gpu::passes::bitonic::BitonicSort;
 use rayorder_gpu::passes::radix::RadixSort;
+use rayorder_gpu::passes::SortPairs32;
 use rayorder_gpu::GpuContext;
 use std::time::Instant;
 
@@ -54,9 +55,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut timer = PassTimer::new(&ctx);
         let t = Instant::now();
         match which {
-            "radix" => radix.sort_pairs32(&ctx, &mut timer, &kb, &vb, n as u32)?,
-            "radix-nobc" => radix_unchecked.sort_pairs32(&ctx, &mut timer, &kb, &vb, n as u32)?,
-            _ => bitonic.sort_pairs32(&ctx, &mut timer, &kb, &vb, n as u32)?,
+            "radix" => radix.sort_pairs32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32)?,
+            "radix-nobc" => {
+                radix_unchecked.sort_pairs32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32)?
+            }
+            _ => bitonic.sort_pairs32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32)?,
         }
         let times = timer.finish()?;
         let wall = t.elapsed().as_secs_f64() * 1e3;

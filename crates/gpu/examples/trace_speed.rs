@@ -25,7 +25,7 @@ use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
 use rayorder_core::settings::{Intersector, Order, SortAlgorithm};
 use rayorder_gpu::kernel::{storage, storage_init, PassTimer};
-use rayorder_gpu::passes::trace::{AnyHit, ClosestHit, GpuBvh};
+use rayorder_gpu::passes::trace::{AnyHit, AnyHitLinear, ClosestHit, ClosestHitBuffers, GpuBvh};
 use rayorder_gpu::{GpuContext, GpuError};
 use std::time::Instant;
 
@@ -67,7 +67,13 @@ fn time_any_hit(ctx: &GpuContext, pass: &AnyHit, bvh: &GpuBvh, b: &Batches) -> R
         for (rays, count) in &b.rays {
             let mut timer = PassTimer::new(ctx);
             let wt = Intersector::default();
-            pass.record_linear(ctx, &mut timer, bvh.nodes(), bvh.triangles(), rays, *count, &b.occluded, wt)?;
+            pass.record_linear(
+                ctx,
+                &mut timer,
+                AnyHitLinear { bvh_nodes: bvh.nodes(), bvh_tris: bvh.triangles(), rays, occluded: &b.occluded },
+                *count,
+                wt,
+            )?;
             total += timer.finish()?.iter().map(|p| p.1).sum::<f64>();
         }
         // Repetition 0 is the warm-up (JIT compilation of the pipeline).
@@ -142,11 +148,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             closest.record(
                 &ctx,
                 &mut timer,
-                gpu_bvh.nodes(),
-                gpu_bvh.triangles(),
-                &prim_buf,
+                ClosestHitBuffers {
+                    bvh_nodes: gpu_bvh.nodes(),
+                    bvh_tris: gpu_bvh.triangles(),
+                    rays: &prim_buf,
+                    hits: &hits_buf,
+                },
                 pixels as u32,
-                &hits_buf,
                 Intersector::default(),
             )?;
             let ms = timer.finish()?[0].1;

@@ -9,11 +9,19 @@ use crate::context::{GpuContext, GpuError};
 use crate::device_scene::{check_binding, DeviceScene};
 use crate::kernel::{read_buffer, storage, storage_init, PassTimer};
 use crate::passes::csd::SortedBlocks;
-use crate::passes::effects::{ShadeLitBuffers, TextureParams};
-use crate::passes::frame::ShadeInputs;
-use crate::passes::keys::RayAabb;
+use crate::passes::effects::{
+    ShadeLitBuffers, ShadowGather, ShadowRaysBuffers, ShadowScatter, TextureFetchBuffers, TextureParams,
+};
+use crate::passes::frame::{
+    AoAccumulateBuffers, AoRayGenBuffers, CompactHitsFlags, CompactHitsScatter, GatherRaysBuffers, HitPointsBuffers,
+    ShadeBuffers, ShadeInputs,
+};
+use crate::passes::keys::{KeySlots, Keys192, Keys32, RayAabb, RayAabbBuffers};
+use crate::passes::primary::PrimaryRaysBuffers;
 use crate::passes::rle::RleBuffers;
-use crate::passes::trace::Grid3d;
+use crate::passes::scan::ScanBuffers;
+use crate::passes::trace::{AnyHitGrid3d, AnyHitLinear, ClosestHitBuffers, Grid3d};
+use crate::passes::{SortPairs192, SortPairs32};
 use rayorder_core::camera::CameraBasis;
 use rayorder_core::keys::KeyParams;
 use rayorder_core::layout::AoParams;
@@ -152,7 +160,7 @@ impl<'r> GpuBackend<'r> {
         let ctx = self.ctx;
         let r = self.r;
         let k = &r.k;
-        let (nodes, tris) = (r.bvh.nodes(), r.bvh.triangles());
+        let (bvh_nodes, bvh_tris) = (r.bvh.nodes(), r.bvh.triangles());
         let intersector = self.settings.intersector;
         let pixels = schedule.sizes.items(B::AoImage) as u32;
         let hits = self.params.hit_count;
@@ -161,49 +169,48 @@ impl<'r> GpuBackend<'r> {
         let t = &mut timer;
         let result = (|| -> Result<Made, GpuError> {
             match step.pass {
-                Pass::PrimaryRays => k.primary.record(ctx, t, &self.basis, self.buf(B::PrimaryRays)?),
+                Pass::PrimaryRays => {
+                    k.primary.record(ctx, t, &self.basis, PrimaryRaysBuffers { rays: self.buf(B::PrimaryRays)? })
+                }
                 Pass::ClosestHit => {
-                    let (rays, out) = (self.buf(B::PrimaryRays)?, self.buf(B::PrimaryHits)?);
-                    k.closest.record(ctx, t, nodes, tris, rays, pixels, out, intersector)?
+                    let (rays, hits) = (self.buf(B::PrimaryRays)?, self.buf(B::PrimaryHits)?);
+                    let b = ClosestHitBuffers { bvh_nodes, bvh_tris, rays, hits };
+                    k.closest.record(ctx, t, b, pixels, intersector)?
                 }
                 Pass::CompactHits => {
-                    let (hits_buf, offsets) = (self.buf(B::PrimaryHits)?, self.buf(B::HitOffsets)?);
-                    k.compact.record_flags(ctx, t, hits_buf, offsets, pixels);
-                    k.scan.record(ctx, t, offsets, offsets, pixels, &self.hit_total);
-                    let (list, map) = (self.buf(B::HitPixels)?, self.buf(B::HitOfPixel)?);
-                    k.compact.record_scatter(ctx, t, hits_buf, offsets, list, map, pixels);
+                    let (hits, offsets) = (self.buf(B::PrimaryHits)?, self.buf(B::HitOffsets)?);
+                    k.compact.record_flags(ctx, t, CompactHitsFlags { hits, flags: offsets }, pixels);
+                    let scan = ScanBuffers { input: offsets, output: offsets, total: &self.hit_total };
+                    k.scan.record(ctx, t, scan, pixels);
+                    let (hit_pixels, hit_of_pixel) = (self.buf(B::HitPixels)?, self.buf(B::HitOfPixel)?);
+                    let b = CompactHitsScatter { hits, offsets, hit_pixels, hit_of_pixel };
+                    k.compact.record_scatter(ctx, t, b, pixels);
                 }
                 Pass::HitPoints => {
-                    let (hits_buf, rays) = (self.buf(B::PrimaryHits)?, self.buf(B::PrimaryRays)?);
-                    let (list, points) = (self.buf(B::HitPixels)?, self.buf(B::HitPoints)?);
-                    k.hit_points.record(ctx, t, &r.surface, hits_buf, rays, list, points, hits);
+                    let (primary_hits, primary_rays) = (self.buf(B::PrimaryHits)?, self.buf(B::PrimaryRays)?);
+                    let (hit_pixels, points) = (self.buf(B::HitPixels)?, self.buf(B::HitPoints)?);
+                    let b = HitPointsBuffers { surface: &r.surface, primary_hits, primary_rays, hit_pixels, points };
+                    k.hit_points.record(ctx, t, b, hits);
                 }
                 Pass::TextureFetch => {
                     t.encoder().clear_buffer(&self.texel_counter, 0, None);
                     let (materials, textures) = r.texture_counts;
                     let tp = TextureParams { count: hits, materials, textures, _pad: 0 };
-                    let (hits_buf, list) = (self.buf(B::PrimaryHits)?, self.buf(B::HitPixels)?);
+                    let (primary_hits, hit_pixels) = (self.buf(B::PrimaryHits)?, self.buf(B::HitPixels)?);
                     let (points, albedo) = (self.buf(B::HitPoints)?, self.buf(B::HitAlbedo)?);
-                    k.texture_fetch.record(
-                        ctx,
-                        t,
-                        &tp,
-                        &r.textures,
-                        hits_buf,
-                        list,
-                        points,
-                        albedo,
-                        &self.texel_counter,
-                    );
+                    let (tex, counters) = (&r.textures, &self.texel_counter);
+                    let b = TextureFetchBuffers { tex, primary_hits, hit_pixels, points, albedo, counters };
+                    k.texture_fetch.record(ctx, t, &tp, b);
                 }
                 Pass::AoRayGen => {
                     let halton =
                         self.halton.as_ref().ok_or_else(|| GpuError::Limits("internal: no Halton table".into()))?;
                     let (points, rays) = (self.buf(B::HitPoints)?, self.buf(B::RayBatch(RaySet::Ao))?);
+                    let b = AoRayGenBuffers { halton, points, rays };
                     if self.settings.order == Order::Static3d {
-                        k.ray_gen.record_k_major(ctx, t, &params, halton, points, rays, first, count);
+                        k.ray_gen.record_k_major(ctx, t, &params, b, first, count);
                     } else {
-                        k.ray_gen.record_slots(ctx, t, &params, halton, points, rays, first, count);
+                        k.ray_gen.record_slots(ctx, t, &params, b, first, count);
                     }
                 }
                 Pass::ShadowRays => {
@@ -212,7 +219,8 @@ impl<'r> GpuBackend<'r> {
                     }
                     let sp = self.shadow_params(first, count);
                     let (points, rays) = (self.buf(B::HitPoints)?, self.buf(B::RayBatch(RaySet::Shadow))?);
-                    k.shadow_rays.record(ctx, t, &sp, &r.lights, points, rays, &self.shadow_counter);
+                    let b = ShadowRaysBuffers { lights: &r.lights, points, rays, counters: &self.shadow_counter };
+                    k.shadow_rays.record(ctx, t, &sp, b);
                 }
                 Pass::RayAabb(set) => {
                     let rays = self.buf(B::RayBatch(set))?;
@@ -222,7 +230,7 @@ impl<'r> GpuBackend<'r> {
                     };
                     let aabb =
                         state.aabb.as_ref().ok_or_else(|| GpuError::Limits("internal: no AABB buffer".into()))?;
-                    k.aabb.record(ctx, t, rays, count, aabb)?;
+                    k.aabb.record(ctx, t, RayAabbBuffers { rays, aabb }, count)?;
                 }
                 Pass::Keys(set, kind) => {
                     let state = match set {
@@ -231,29 +239,37 @@ impl<'r> GpuBackend<'r> {
                     };
                     let kp = state.params.ok_or_else(|| GpuError::Limits("internal: keys before the AABB".into()))?;
                     let (rays, values) = (self.buf(B::RayBatch(set))?, self.buf(B::SortValues(set))?);
+                    let slots = KeySlots { count, offset: first };
                     match kind {
                         Some(KeyKind::Hash192) | Some(KeyKind::Hash64) => {
                             let w = self.words(set)?;
                             if kind == Some(KeyKind::Hash64) {
-                                k.keys.record_hash64(ctx, t, &kp, rays, count, first, w, values)?;
+                                k.keys.record_hash64(ctx, t, &kp, Keys192 { rays, words: w, values }, slots)?;
                             } else {
-                                k.keys.record_hash192(ctx, t, &kp, rays, count, first, w, values)?;
+                                k.keys.record_hash192(ctx, t, &kp, Keys192 { rays, words: w, values }, slots)?;
                             }
                         }
                         _ => {
                             let keys = self.buf(B::SortKeyWord(set, 0))?;
-                            k.keys.record_split32(ctx, t, &kp, self.settings.key, rays, count, first, keys, values)?;
+                            let b = Keys32 { rays, keys, values };
+                            k.keys.record_split32(ctx, t, &kp, self.settings.key, b, slots)?;
                         }
                     }
                 }
                 Pass::Sort(set, Some(alg)) => {
                     let values = self.buf(B::SortValues(set))?;
                     let perm = match schedule.key {
-                        KeyKind::Hash192 => k.reorder.order_hash192(ctx, t, self.words(set)?, values, count, alg)?,
-                        KeyKind::Hash64 => k.reorder.order_hash64(ctx, t, self.words(set)?, values, count, alg)?,
+                        KeyKind::Hash192 => {
+                            let b = SortPairs192 { words: self.words(set)?, values };
+                            k.reorder.order_hash192(ctx, t, b, count, alg)?
+                        }
+                        KeyKind::Hash64 => {
+                            let b = SortPairs192 { words: self.words(set)?, values };
+                            k.reorder.order_hash64(ctx, t, b, count, alg)?
+                        }
                         KeyKind::Hash32 => {
                             let keys = self.buf(B::SortKeyWord(set, 0))?;
-                            k.reorder.order_hash32(ctx, t, keys, values, count, alg)?
+                            k.reorder.order_hash32(ctx, t, SortPairs32 { keys, values }, count, alg)?
                         }
                     };
                     return Ok(Made::Perm(set, perm));
@@ -299,16 +315,18 @@ impl<'r> GpuBackend<'r> {
                                 .halton
                                 .as_ref()
                                 .ok_or_else(|| GpuError::Limits("internal: no Halton table".into()))?;
-                            k.gather.record(ctx, t, &params, halton, points, perm, rays, first, count);
+                            let b = GatherRaysBuffers { halton, points, perm, rays };
+                            k.gather.record(ctx, t, &params, b, first, count);
                         }
                         RaySet::Shadow => {
                             let sp = self.shadow_params(first, count);
-                            k.shadow_rays.record_gather(ctx, t, &sp, &r.lights, points, perm, rays);
+                            let b = ShadowGather { lights: &r.lights, points, rays, perm };
+                            k.shadow_rays.record_gather(ctx, t, &sp, b);
                         }
                     }
                 }
                 Pass::AnyHit(RaySet::Ao) => {
-                    let (rays, flags) = (self.buf(B::RayBatch(RaySet::Ao))?, self.buf(B::FlagBatch(RaySet::Ao))?);
+                    let (rays, occluded) = (self.buf(B::RayBatch(RaySet::Ao))?, self.buf(B::FlagBatch(RaySet::Ao))?);
                     if self.settings.order == Order::Static3d {
                         let grid = Grid3d {
                             width: self.settings.width,
@@ -317,10 +335,12 @@ impl<'r> GpuBackend<'r> {
                             k0: first,
                             k_count: count,
                         };
-                        let map = self.buf(B::HitOfPixel)?;
-                        k.any_hit.record_grid_3d(ctx, t, nodes, tris, map, rays, flags, grid, intersector)?;
+                        let hit_of_pixel = self.buf(B::HitOfPixel)?;
+                        let b = AnyHitGrid3d { bvh_nodes, bvh_tris, rays, occluded, hit_of_pixel };
+                        k.any_hit.record_grid_3d(ctx, t, b, grid, intersector)?;
                     } else {
-                        k.any_hit.record_linear(ctx, t, nodes, tris, rays, count, flags, intersector)?;
+                        let b = AnyHitLinear { bvh_nodes, bvh_tris, rays, occluded };
+                        k.any_hit.record_linear(ctx, t, b, count, intersector)?;
                     }
                 }
                 Pass::AnyHit(RaySet::Shadow) => {
@@ -331,7 +351,8 @@ impl<'r> GpuBackend<'r> {
                     // A static layout's flags land at their slots: directly
                     // when one batch holds every slot, else copied there.
                     let flags = if direct { occluded } else { self.buf(B::FlagBatch(RaySet::Shadow))? };
-                    k.any_hit.record_linear(ctx, t, nodes, tris, rays, count, flags, intersector)?;
+                    let b = AnyHitLinear { bvh_nodes, bvh_tris, rays, occluded: flags };
+                    k.any_hit.record_linear(ctx, t, b, count, intersector)?;
                     if !direct && !self.settings.order.is_dynamic() {
                         t.encoder().copy_buffer_to_buffer(flags, 0, occluded, first as u64 * 4, count as u64 * 4);
                     }
@@ -341,20 +362,29 @@ impl<'r> GpuBackend<'r> {
                         Order::Static3d => hits * count,
                         _ => count,
                     };
-                    let (rays, flags) = (self.buf(B::RayBatch(RaySet::Ao))?, self.buf(B::FlagBatch(RaySet::Ao))?);
-                    k.accumulate.record(ctx, t, rays, flags, self.buf(B::Visible)?, &self.counters, rays_in_batch);
+                    let (rays, occluded) = (self.buf(B::RayBatch(RaySet::Ao))?, self.buf(B::FlagBatch(RaySet::Ao))?);
+                    let b = AoAccumulateBuffers {
+                        rays,
+                        occluded,
+                        visible: self.buf(B::Visible)?,
+                        counters: &self.counters,
+                    };
+                    k.accumulate.record(ctx, t, b, rays_in_batch);
                 }
                 Pass::ShadowScatter => {
                     let rays = self.buf(B::RayBatch(RaySet::Shadow))?;
                     let flags = self.buf(B::FlagBatch(RaySet::Shadow))?;
-                    k.shadow_rays.record_scatter(ctx, t, count, rays, flags, self.buf(B::ShadowOccluded)?);
+                    let b = ShadowScatter { rays, flags, occluded: self.buf(B::ShadowOccluded)? };
+                    k.shadow_rays.record_scatter(ctx, t, b, count);
                 }
                 Pass::Shade => {
                     let inputs =
                         ShadeInputs { params, background: self.settings.background, materials: r.materials, pixels };
                     let (points, visible) = (self.buf(B::HitPoints)?, self.buf(B::Visible)?);
-                    let (map, ao, rgb) = (self.buf(B::HitOfPixel)?, self.buf(B::AoImage)?, self.buf(B::RgbImage)?);
-                    k.shade.record(ctx, t, &inputs, &r.albedo, points, visible, map, ao, rgb);
+                    let (hit_of_pixel, ao_image) = (self.buf(B::HitOfPixel)?, self.buf(B::AoImage)?);
+                    let (albedo, rgb) = (&r.albedo, self.buf(B::RgbImage)?);
+                    let b = ShadeBuffers { albedo, points, visible, hit_of_pixel, ao_image, rgb };
+                    k.shade.record(ctx, t, &inputs, b);
                 }
                 Pass::ShadeLit => {
                     let shade = ShadeLitParams {

@@ -8,7 +8,7 @@ use rayorder_core::layout::AoRay;
 use rayorder_core::settings::FrameSettings;
 use rayorder_gpu::context::test_context;
 use rayorder_gpu::kernel::{read_buffer, storage, storage_init, uniform, PassTimer};
-use rayorder_gpu::passes::primary::PrimaryRays;
+use rayorder_gpu::passes::primary::{PrimaryRays, PrimaryRaysBuffers};
 use rayorder_gpu::{GpuContext, GpuError, GpuRenderer};
 
 /// A fresh device, or `None` where `test_context` skips.
@@ -46,7 +46,7 @@ fn passes_and_readbacks_on_a_lost_device_return_errors() {
     let basis = scene.camera_or_framed().basis(8, 8).unwrap();
     if let Ok(primary) = PrimaryRays::new(&ctx) {
         let mut timer = PassTimer::new(&ctx);
-        primary.record(&ctx, &mut timer, &basis, &rays);
+        primary.record(&ctx, &mut timer, &basis, PrimaryRaysBuffers { rays: &rays });
         let _ = timer.finish();
     }
     let err = read_buffer::<u32>(&ctx, &data, 3).expect_err("a readback on a lost device");

@@ -18,7 +18,7 @@ use rayorder_core::light::{GpuLight, Light, ShadowParams};
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
 use rayorder_gpu::context::test_context;
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
-use rayorder_gpu::passes::effects::ShadowRays;
+use rayorder_gpu::passes::effects::{ShadowGather, ShadowRays, ShadowRaysBuffers, ShadowScatter, TextureFetchBuffers};
 use rayorder_gpu::GpuRenderer;
 use rayorder_render::{Frame, Renderer};
 
@@ -238,7 +238,12 @@ fn shadow_rays_match_the_cpu_twin() {
         let counter = storage(&ctx, "counter", 16);
         let mut timer = PassTimer::new(&ctx);
         timer.encoder().clear_buffer(&counter, 0, None);
-        pass.record(&ctx, &mut timer, &params, &lb, &pb, &rays, &counter);
+        pass.record(
+            &ctx,
+            &mut timer,
+            &params,
+            ShadowRaysBuffers { lights: &lb, points: &pb, rays: &rays, counters: &counter },
+        );
         timer.finish().unwrap();
         let gpu: Vec<AoRay> = read_buffer(&ctx, &rays, count as usize).unwrap();
         let mut cpu = vec![AoRay::default(); count as usize];
@@ -283,7 +288,12 @@ fn shadow_gather_and_scatter_match_the_cpu_twins() {
         let rays = storage(&ctx, "rays", count.max(1) as u64 * 32);
         fill_noise(&ctx, &rays, count + 3);
         let mut timer = PassTimer::new(&ctx);
-        pass.record_gather(&ctx, &mut timer, &params, &lb, &pb, &permb, &rays);
+        pass.record_gather(
+            &ctx,
+            &mut timer,
+            &params,
+            ShadowGather { lights: &lb, points: &pb, rays: &rays, perm: &permb },
+        );
         timer.finish().unwrap();
         let gpu: Vec<AoRay> = read_buffer(&ctx, &rays, count as usize).unwrap();
         let mut cpu = vec![AoRay::default(); count as usize];
@@ -299,7 +309,12 @@ fn shadow_gather_and_scatter_match_the_cpu_twins() {
         let mut expected: Vec<u32> = read_buffer(&ctx, &occluded, slots as usize).unwrap();
         rayorder_core::passes::shadow_scatter(&cpu, &flags, &mut expected);
         let mut timer = PassTimer::new(&ctx);
-        pass.record_scatter(&ctx, &mut timer, count, &raysb, &flagsb, &occluded);
+        pass.record_scatter(
+            &ctx,
+            &mut timer,
+            ShadowScatter { rays: &raysb, flags: &flagsb, occluded: &occluded },
+            count,
+        );
         timer.finish().unwrap();
         let got: Vec<u32> = read_buffer(&ctx, &occluded, slots as usize).unwrap();
         assert_eq!(got, expected, "scatter of {count}");
@@ -376,7 +391,19 @@ fn texture_fetch_matches_the_cpu_twin() {
         );
         let mut timer = PassTimer::new(&ctx);
         timer.encoder().clear_buffer(&counter, 0, None);
-        pass.record(&ctx, &mut timer, &params, &buffers, &hb, &hp, &pb, &albedo, &counter);
+        pass.record(
+            &ctx,
+            &mut timer,
+            &params,
+            TextureFetchBuffers {
+                tex: &buffers,
+                primary_hits: &hb,
+                hit_pixels: &hp,
+                points: &pb,
+                albedo: &albedo,
+                counters: &counter,
+            },
+        );
         timer.finish().unwrap();
         let gpu: Vec<[f32; 4]> = read_buffer(&ctx, &albedo, count).unwrap();
         let mut cpu = vec![[0f32; 4]; count];

@@ -11,8 +11,11 @@ use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
 use rayorder_gpu::context::{test_context, GpuContext};
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
-use rayorder_gpu::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade, ShadeInputs};
-use rayorder_gpu::passes::scan::ExclusiveScan;
+use rayorder_gpu::passes::frame::{
+    AoAccumulate, AoAccumulateBuffers, AoRayGen, AoRayGenBuffers, CompactHits, CompactHitsFlags, CompactHitsScatter,
+    GatherRays, GatherRaysBuffers, HitPoints, HitPointsBuffers, Shade, ShadeBuffers, ShadeInputs,
+};
+use rayorder_gpu::passes::scan::{ExclusiveScan, ScanBuffers};
 
 /// Item counts around the work group (256), and a large one.
 const SIZES: &[usize] = &[0, 1, 255, 256, 257, (1 << 20) + 3];
@@ -107,9 +110,19 @@ fn compact_hits_matches_the_cpu_twin() {
         let hit_pixels = noisy::<u32>(&ctx, "hit_pixels", n, 3);
         let hit_of_pixel = noisy::<u32>(&ctx, "hit_of_pixel", n, 4);
         let mut timer = PassTimer::new(&ctx);
-        pass.record_flags(&ctx, &mut timer, &hits_buf, &flags, n as u32);
-        scan.record(&ctx, &mut timer, &flags, &flags, n as u32, &total);
-        pass.record_scatter(&ctx, &mut timer, &hits_buf, &flags, &hit_pixels, &hit_of_pixel, n as u32);
+        pass.record_flags(&ctx, &mut timer, CompactHitsFlags { hits: &hits_buf, flags: &flags }, n as u32);
+        scan.record(&ctx, &mut timer, ScanBuffers { input: &flags, output: &flags, total: &total }, n as u32);
+        pass.record_scatter(
+            &ctx,
+            &mut timer,
+            CompactHitsScatter {
+                hits: &hits_buf,
+                offsets: &flags,
+                hit_pixels: &hit_pixels,
+                hit_of_pixel: &hit_of_pixel,
+            },
+            n as u32,
+        );
         timer.finish().unwrap();
 
         let mut cpu_map = vec![0u32; n];
@@ -174,11 +187,13 @@ fn hit_points_match_the_cpu_twin() {
         pass.record(
             &ctx,
             &mut timer,
-            &surface_buf,
-            &init(&ctx, "hits", &hits),
-            &init(&ctx, "rays", &rays),
-            &init(&ctx, "hit_pixels", &hit_pixels),
-            &points,
+            HitPointsBuffers {
+                surface: &surface_buf,
+                primary_hits: &init(&ctx, "hits", &hits),
+                primary_rays: &init(&ctx, "rays", &rays),
+                hit_pixels: &init(&ctx, "hit_pixels", &hit_pixels),
+                points: &points,
+            },
             count as u32,
         );
         timer.finish().unwrap();
@@ -279,9 +294,7 @@ fn ao_ray_gen_slot_major_matches_the_cpu_twin() {
                         &ctx,
                         &mut timer,
                         &params,
-                        &halton_buf,
-                        &points_buf,
-                        &rays,
+                        AoRayGenBuffers { halton: &halton_buf, points: &points_buf, rays: &rays },
                         first as u32,
                         count as u32,
                     );
@@ -314,7 +327,14 @@ fn ao_ray_gen_k_major_matches_the_cpu_twin() {
             let n = hits * k_count as usize;
             let rays = noisy::<AoRay>(&ctx, "rays", n, 7);
             let mut timer = PassTimer::new(&ctx);
-            pass.record_k_major(&ctx, &mut timer, &params, &halton_buf, &points_buf, &rays, k0, k_count);
+            pass.record_k_major(
+                &ctx,
+                &mut timer,
+                &params,
+                AoRayGenBuffers { halton: &halton_buf, points: &points_buf, rays: &rays },
+                k0,
+                k_count,
+            );
             timer.finish().unwrap();
             let gpu: Vec<AoRay> = read_buffer(&ctx, &rays, n).unwrap();
             let mut cpu = vec![AoRay::default(); n];
@@ -371,10 +391,7 @@ fn gather_rays_matches_the_cpu_twin_and_the_gather_of_ao_ray_gen() {
                 &ctx,
                 &mut timer,
                 &params,
-                &halton_buf,
-                &points_buf,
-                &perm_buf,
-                &rays,
+                GatherRaysBuffers { halton: &halton_buf, points: &points_buf, perm: &perm_buf, rays: &rays },
                 first as u32,
                 count as u32,
             );
@@ -414,14 +431,24 @@ fn ao_accumulate_matches_the_cpu_twin() {
             let mut timer = PassTimer::new(&ctx);
             pass.clear(&mut timer, &visible, &counters);
             if split == n {
-                pass.record(&ctx, &mut timer, &rays_buf, &occ_buf, &visible, &counters, n as u32);
+                pass.record(
+                    &ctx,
+                    &mut timer,
+                    AoAccumulateBuffers { rays: &rays_buf, occluded: &occ_buf, visible: &visible, counters: &counters },
+                    n as u32,
+                );
             } else {
                 let (r0, r1) = rays.split_at(split);
                 let (o0, o1) = occluded.split_at(split);
                 for (r, o) in [(r0, o0), (r1, o1)] {
                     let rb = init(&ctx, "rays", r);
                     let ob = init(&ctx, "occluded", o);
-                    pass.record(&ctx, &mut timer, &rb, &ob, &visible, &counters, r.len() as u32);
+                    pass.record(
+                        &ctx,
+                        &mut timer,
+                        AoAccumulateBuffers { rays: &rb, occluded: &ob, visible: &visible, counters: &counters },
+                        r.len() as u32,
+                    );
                 }
             }
             timer.finish().unwrap();
@@ -465,12 +492,14 @@ fn shade_matches_the_cpu_twin_bit_for_bit() {
                 &ctx,
                 &mut timer,
                 &inputs,
-                &albedo_buf,
-                &init(&ctx, "points", &points),
-                &init(&ctx, "visible", &visible),
-                &init(&ctx, "hit_of_pixel", &hit_of_pixel),
-                &ao,
-                &rgb,
+                ShadeBuffers {
+                    albedo: &albedo_buf,
+                    points: &init(&ctx, "points", &points),
+                    visible: &init(&ctx, "visible", &visible),
+                    hit_of_pixel: &init(&ctx, "hit_of_pixel", &hit_of_pixel),
+                    ao_image: &ao,
+                    rgb: &rgb,
+                },
             );
             timer.finish().unwrap();
             let gpu_ao: Vec<f32> = read_buffer(&ctx, &ao, pixels).unwrap();

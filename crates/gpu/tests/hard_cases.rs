@@ -21,7 +21,7 @@ use rayorder_core::passes;
 use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm};
 use rayorder_gpu::context::{test_context, GpuContext};
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
-use rayorder_gpu::passes::trace::{AnyHit, ClosestHit, GpuBvh};
+use rayorder_gpu::passes::trace::{AnyHit, AnyHitLinear, ClosestHit, ClosestHitBuffers, GpuBvh};
 use rayorder_gpu::GpuRenderer;
 use rayorder_render::{Frame, Renderer};
 use rayorder_scene::{Scene, Triangle};
@@ -43,8 +43,23 @@ fn gpu_trace(ctx: &GpuContext, bvh: &GpuBvh, rays: &[AoRay], intersector: Inters
     fill_noise(ctx, &hits, 3);
     fill_noise(ctx, &occluded, 4);
     let mut timer = PassTimer::new(ctx);
-    closest.record(ctx, &mut timer, bvh.nodes(), bvh.triangles(), &ray_buf, n, &hits, intersector).unwrap();
-    any.record_linear(ctx, &mut timer, bvh.nodes(), bvh.triangles(), &ray_buf, n, &occluded, intersector).unwrap();
+    closest
+        .record(
+            ctx,
+            &mut timer,
+            ClosestHitBuffers { bvh_nodes: bvh.nodes(), bvh_tris: bvh.triangles(), rays: &ray_buf, hits: &hits },
+            n,
+            intersector,
+        )
+        .unwrap();
+    any.record_linear(
+        ctx,
+        &mut timer,
+        AnyHitLinear { bvh_nodes: bvh.nodes(), bvh_tris: bvh.triangles(), rays: &ray_buf, occluded: &occluded },
+        n,
+        intersector,
+    )
+    .unwrap();
     timer.finish().unwrap();
     (read_buffer(ctx, &hits, rays.len()).unwrap(), read_buffer(ctx, &occluded, rays.len()).unwrap())
 }

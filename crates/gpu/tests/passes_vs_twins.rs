@@ -7,7 +7,7 @@ use rayorder_core::camera::Camera;
 use rayorder_core::layout::AoRay;
 use rayorder_gpu::context::test_context;
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, PassTimer};
-use rayorder_gpu::passes::primary::PrimaryRays;
+use rayorder_gpu::passes::primary::{PrimaryRays, PrimaryRaysBuffers};
 
 /// Image sizes around the work group (256), up to a ray buffer of exactly
 /// one 128 MiB storage binding (2048 x 2048 x 32 bytes).
@@ -25,7 +25,7 @@ fn primary_rays_match_the_cpu_twin() {
         let rays = storage(&ctx, "rays", (n * std::mem::size_of::<AoRay>()) as u64);
         fill_noise(&ctx, &rays, w ^ h);
         let mut timer = PassTimer::new(&ctx);
-        pass.record(&ctx, &mut timer, &basis, &rays);
+        pass.record(&ctx, &mut timer, &basis, PrimaryRaysBuffers { rays: &rays });
         timer.finish().unwrap();
         let gpu: Vec<AoRay> = read_buffer(&ctx, &rays, n).unwrap();
         let mut cpu = vec![AoRay::default(); n];

@@ -14,11 +14,12 @@ use rayorder_core::sort::{radix_sort_pairs192, radix_sort_pairs32};
 use rayorder_gpu::context::test_context;
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
 use rayorder_gpu::passes::bitonic::{BitonicSort, LOCAL_TILE};
-use rayorder_gpu::passes::keys::{Keys, RayAabb, AABB_TILE, KEYS_WORKGROUP};
+use rayorder_gpu::passes::keys::{KeySlots, Keys, Keys192, Keys32, RayAabb, RayAabbBuffers, AABB_TILE, KEYS_WORKGROUP};
 use rayorder_gpu::passes::radix::{RadixSort, SPEC192_WORDS};
 use rayorder_gpu::passes::reorder::GpuReorder;
 use rayorder_gpu::passes::rle::{Rle, RleBuffers};
-use rayorder_gpu::passes::scan::{ExclusiveScan, SegmentedScan, TILE};
+use rayorder_gpu::passes::scan::{ExclusiveScan, ScanBuffers, SegmentedScan, SegmentedScanBuffers, TILE};
+use rayorder_gpu::passes::{SortPairs192, SortPairs32};
 
 /// A small xorshift generator (seeded, reproducible).
 struct Rng(u64);
@@ -57,7 +58,7 @@ fn exclusive_scan_matches_the_cpu_twin() {
         fill_noise(&ctx, &out, n);
         fill_noise(&ctx, &total, n + 1);
         let mut timer = PassTimer::new(&ctx);
-        scan.record(&ctx, &mut timer, &inp, &out, n, &total);
+        scan.record(&ctx, &mut timer, ScanBuffers { input: &inp, output: &out, total: &total }, n);
         timer.finish().unwrap();
         let mut cpu = vec![0u32; n as usize];
         let cpu_total = exclusive_scan(&input, &mut cpu);
@@ -66,7 +67,7 @@ fn exclusive_scan_matches_the_cpu_twin() {
         assert_eq!(read_buffer::<u32>(&ctx, &total, 1).unwrap()[0], cpu_total, "total of {n}");
         // In place.
         let mut timer = PassTimer::new(&ctx);
-        scan.record(&ctx, &mut timer, &inp, &inp, n, &total);
+        scan.record(&ctx, &mut timer, ScanBuffers { input: &inp, output: &inp, total: &total }, n);
         timer.finish().unwrap();
         let gpu: Vec<u32> = read_buffer(&ctx, &inp, n as usize).unwrap();
         assert!(gpu == cpu, "in-place exclusive scan of {n} differs");
@@ -88,7 +89,7 @@ fn segmented_scan_matches_the_cpu_twin() {
         let out = storage(&ctx, "output", n as u64 * 4);
         fill_noise(&ctx, &out, n);
         let mut timer = PassTimer::new(&ctx);
-        scan.record(&ctx, &mut timer, &inp, &out, n);
+        scan.record(&ctx, &mut timer, SegmentedScanBuffers { input: &inp, output: &out }, n);
         timer.finish().unwrap();
         let mut cpu = vec![0u32; n as usize];
         inclusive_segmented_scan(&input, &mut cpu);
@@ -155,8 +156,8 @@ fn ray_aabb_matches_the_cpu_twin() {
         let mut timer = PassTimer::new(&ctx);
         fill_noise(&ctx, &aabb, n as u32);
         pass.record_reset(&mut timer, &aabb);
-        pass.record(&ctx, &mut timer, &a, half as u32, &aabb).unwrap();
-        pass.record(&ctx, &mut timer, &b, (n - half) as u32, &aabb).unwrap();
+        pass.record(&ctx, &mut timer, RayAabbBuffers { rays: &a, aabb: &aabb }, half as u32).unwrap();
+        pass.record(&ctx, &mut timer, RayAabbBuffers { rays: &b, aabb: &aabb }, (n - half) as u32).unwrap();
         timer.finish().unwrap();
         let (gmin, gmax) = RayAabb::read(&ctx, &aabb).unwrap();
         let (cmin, cmax) = ray_aabb(&rays);
@@ -193,9 +194,23 @@ fn keys_match_the_cpu_twin() {
         let bufs: Vec<wgpu::Buffer> = batches.iter().map(|&(s, e)| upload_rays(&ctx, &rays[s..e])).collect();
         for (&(s, e), buf) in batches.iter().zip(&bufs) {
             let (count, offset) = ((e - s) as u32, s as u32);
-            pass.record_hash32(&ctx, &mut timer, &params, buf, count, offset, &keys, &values).unwrap();
+            pass.record_hash32(
+                &ctx,
+                &mut timer,
+                &params,
+                Keys32 { rays: buf, keys: &keys, values: &values },
+                KeySlots { count, offset },
+            )
+            .unwrap();
             let w = [&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]];
-            pass.record_hash192(&ctx, &mut timer, &params, buf, count, offset, w, &values192).unwrap();
+            pass.record_hash192(
+                &ctx,
+                &mut timer,
+                &params,
+                Keys192 { rays: buf, words: w, values: &values192 },
+                KeySlots { count, offset },
+            )
+            .unwrap();
         }
         timer.finish().unwrap();
         let slots: Vec<u32> = (0..n as u32).collect();
@@ -255,8 +270,21 @@ fn split_and_64_bit_keys_match_the_cpu_twins() {
                 let sub = upload_rays(&ctx, &rays[s..e]);
                 let (count, offset) = ((e - s) as u32, s as u32);
                 match key {
-                    SortKey::Key64 => pass.record_hash64(&ctx, &mut timer, &params, &sub, count, offset, w, &values),
-                    _ => pass.record_split32(&ctx, &mut timer, &params, key, &sub, count, offset, &keys, &values),
+                    SortKey::Key64 => pass.record_hash64(
+                        &ctx,
+                        &mut timer,
+                        &params,
+                        Keys192 { rays: &sub, words: w, values: &values },
+                        KeySlots { count, offset },
+                    ),
+                    _ => pass.record_split32(
+                        &ctx,
+                        &mut timer,
+                        &params,
+                        key,
+                        Keys32 { rays: &sub, keys: &keys, values: &values },
+                        KeySlots { count, offset },
+                    ),
                 }
                 .unwrap();
             }
@@ -337,7 +365,9 @@ fn radix_sort32_matches_the_cpu_twin() {
                 continue;
             }
             let keys = test_keys(n, (case * 3 + kind) as u64, kind);
-            let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| radix.sort_pairs32(&ctx, timer, k, v, n as u32).unwrap());
+            let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| {
+                radix.sort_pairs32(&ctx, timer, SortPairs32 { keys: k, values: v }, n as u32).unwrap()
+            });
             let cpu = cpu_radix32(&keys);
             assert!(gpu.1 == cpu.1, "radix permutation of {n} (kind {kind}) differs");
             assert!(gpu.0 == cpu.0, "radix keys of {n} (kind {kind}) differ");
@@ -352,7 +382,9 @@ fn radix_sort32_past_65535_work_groups() {
     let radix = RadixSort::with_run(&ctx, 1).unwrap();
     let n = radix.tile() as usize * 65_536 + 1;
     let keys = test_keys(n, 99, 0);
-    let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| radix.sort_pairs32(&ctx, timer, k, v, n as u32).unwrap());
+    let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| {
+        radix.sort_pairs32(&ctx, timer, SortPairs32 { keys: k, values: v }, n as u32).unwrap()
+    });
     assert!(gpu.1 == cpu_radix32(&keys).1, "radix permutation of {n} differs");
 }
 
@@ -388,7 +420,15 @@ fn radix_sort192_matches_the_cpu_twin() {
         let values: Vec<u32> = (0..n as u32).map(|i| i ^ 0x5555).collect();
         let vb = storage_init(&ctx, "values", &values);
         let mut timer = PassTimer::new(&ctx);
-        radix.sort_pairs192(&ctx, &mut timer, words6(&words), &vb, n as u32, &SPEC192_WORDS).unwrap();
+        radix
+            .sort_pairs192(
+                &ctx,
+                &mut timer,
+                SortPairs192 { words: words6(&words), values: &vb },
+                n as u32,
+                &SPEC192_WORDS,
+            )
+            .unwrap();
         timer.finish().unwrap();
         let gpu: Vec<u32> = read_buffer(&ctx, &vb, n).unwrap();
         let mut ck = keys.clone();
@@ -406,7 +446,9 @@ fn bitonic_sort32_equals_the_radix_sort() {
     for (case, &n) in [0, 1, 2, t - 1, t, t + 1, 100_003].iter().enumerate() {
         for kind in 0..3 {
             let keys = test_keys(n, (case * 3 + kind + 500) as u64, kind);
-            let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| bitonic.sort_pairs32(&ctx, timer, k, v, n as u32).unwrap());
+            let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| {
+                bitonic.sort_pairs32(&ctx, timer, SortPairs32 { keys: k, values: v }, n as u32).unwrap()
+            });
             let cpu = cpu_radix32(&keys);
             assert!(gpu.1 == cpu.1, "bitonic permutation of {n} (kind {kind}) differs from the radix sort's");
             assert!(gpu.0 == cpu.0, "bitonic keys of {n} (kind {kind}) differ");
@@ -424,7 +466,7 @@ fn bitonic_sort192_equals_the_radix_sort() {
         let values: Vec<u32> = (0..n as u32).collect();
         let vb = storage_init(&ctx, "values", &values);
         let mut timer = PassTimer::new(&ctx);
-        bitonic.sort_pairs192(&ctx, &mut timer, words6(&words), &vb, n as u32).unwrap();
+        bitonic.sort_pairs192(&ctx, &mut timer, SortPairs192 { words: words6(&words), values: &vb }, n as u32).unwrap();
         timer.finish().unwrap();
         let gpu: Vec<u32> = read_buffer(&ctx, &vb, n).unwrap();
         let mut ck = keys.clone();
@@ -496,7 +538,9 @@ fn csd_permutation_matches_the_cpu_twin() {
                 let kb = storage_init(&ctx, "keys", &keys);
                 let vb = storage_init(&ctx, "values", &(0..n as u32).collect::<Vec<_>>());
                 let mut timer = PassTimer::new(&ctx);
-                let perm = reorder.order_csd32(&ctx, &mut timer, &kb, &vb, n as u32, sort).unwrap();
+                let perm = reorder
+                    .order_csd32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32, sort)
+                    .unwrap();
                 let labels: Vec<String> = timer.finish().unwrap().into_iter().map(|(l, _, _)| l).collect();
                 if n > 1 {
                     for l in ["csd_compress", &format!("csd_sort_{}", sort.name()), "csd_decompress"] {
@@ -527,14 +571,17 @@ fn orders_match_the_cpu_twins() {
             let kb = storage_init(&ctx, "keys", &k32);
             let vb = storage_init(&ctx, "values", &slots);
             let mut timer = PassTimer::new(&ctx);
-            let perm = reorder.order_hash32(&ctx, &mut timer, &kb, &vb, n as u32, sort).unwrap();
+            let perm =
+                reorder.order_hash32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32, sort).unwrap();
             timer.finish().unwrap();
             assert!(read_buffer::<u32>(&ctx, &perm, n).unwrap() == hash32_order(&k32, sort), "hash32 {n} {sort}");
 
             let words = upload_words(&ctx, &k192);
             let vb = storage_init(&ctx, "values", &slots);
             let mut timer = PassTimer::new(&ctx);
-            let perm = reorder.order_hash192(&ctx, &mut timer, words6(&words), &vb, n as u32, sort).unwrap();
+            let perm = reorder
+                .order_hash192(&ctx, &mut timer, SortPairs192 { words: words6(&words), values: &vb }, n as u32, sort)
+                .unwrap();
             timer.finish().unwrap();
             assert!(read_buffer::<u32>(&ctx, &perm, n).unwrap() == hash192_order(&k192, sort), "hash192 {n} {sort}");
         }

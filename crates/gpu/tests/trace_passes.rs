@@ -16,7 +16,9 @@ use rayorder_core::sampling::halton_table;
 use rayorder_core::settings::Intersector;
 use rayorder_gpu::context::{test_context, GpuContext};
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
-use rayorder_gpu::passes::trace::{AnyHit, ClosestHit, GpuBvh, Grid3d};
+use rayorder_gpu::passes::trace::{
+    AnyHit, AnyHitGrid3d, AnyHitLinear, AnyHitLinearCounted, ClosestHit, ClosestHitBuffers, GpuBvh, Grid3d,
+};
 use rayorder_scene::Scene;
 
 /// Ray batch sizes around the work group (128), and a large batch.
@@ -149,7 +151,14 @@ fn gpu_closest(ctx: &GpuContext, pass: &ClosestHit, s: &Setup, rays: &[AoRay], s
     fill_noise(ctx, &hits, seed);
     let mut timer = PassTimer::new(ctx);
     let (nodes, tris) = (s.gpu_bvh.nodes(), s.gpu_bvh.triangles());
-    pass.record(ctx, &mut timer, nodes, tris, &ray_buf, rays.len() as u32, &hits, Intersector::default()).unwrap();
+    pass.record(
+        ctx,
+        &mut timer,
+        ClosestHitBuffers { bvh_nodes: nodes, bvh_tris: tris, rays: &ray_buf, hits: &hits },
+        rays.len() as u32,
+        Intersector::default(),
+    )
+    .unwrap();
     let times = timer.finish().unwrap();
     assert_eq!(times[0].0, "closest_hit");
     read_buffer(ctx, &hits, rays.len()).unwrap()
@@ -163,11 +172,13 @@ fn gpu_any_linear(ctx: &GpuContext, pass: &AnyHit, s: &Setup, rays: &[AoRay], se
     pass.record_linear(
         ctx,
         &mut timer,
-        s.gpu_bvh.nodes(),
-        s.gpu_bvh.triangles(),
-        &ray_buf,
+        AnyHitLinear {
+            bvh_nodes: s.gpu_bvh.nodes(),
+            bvh_tris: s.gpu_bvh.triangles(),
+            rays: &ray_buf,
+            occluded: &occluded,
+        },
         rays.len() as u32,
-        &occluded,
         Intersector::default(),
     )
     .unwrap();
@@ -332,12 +343,14 @@ fn any_hit_counted_matches_any_hit_counted() {
         pass.record_linear_counted(
             &ctx,
             &mut timer,
-            s.gpu_bvh.nodes(),
-            s.gpu_bvh.triangles(),
-            &ray_buf,
+            AnyHitLinearCounted {
+                bvh_nodes: s.gpu_bvh.nodes(),
+                bvh_tris: s.gpu_bvh.triangles(),
+                rays: &ray_buf,
+                occluded: &occluded,
+                node_visits: &visits,
+            },
             n as u32,
-            &occluded,
-            &visits,
             Intersector::default(),
         )
         .unwrap();
@@ -396,11 +409,13 @@ fn grid_3d_matches_linear() {
             pass.record_grid_3d(
                 &ctx,
                 &mut timer,
-                s.gpu_bvh.nodes(),
-                s.gpu_bvh.triangles(),
-                &map,
-                &ray_buf,
-                &occluded,
+                AnyHitGrid3d {
+                    bvh_nodes: s.gpu_bvh.nodes(),
+                    bvh_tris: s.gpu_bvh.triangles(),
+                    rays: &ray_buf,
+                    occluded: &occluded,
+                    hit_of_pixel: &map,
+                },
                 Grid3d {
                     width: frame.width,
                     height: frame.height,
@@ -452,9 +467,25 @@ fn undersized_buffers_are_rejected() {
     let mut timer = PassTimer::new(&ctx);
     let closest = ClosestHit::new(&ctx).unwrap();
     let (nodes, tris, wt) = (s.gpu_bvh.nodes(), s.gpu_bvh.triangles(), Intersector::default());
-    assert!(closest.record(&ctx, &mut timer, nodes, tris, &rays, 11, &out, wt).is_err());
+    assert!(closest
+        .record(
+            &ctx,
+            &mut timer,
+            ClosestHitBuffers { bvh_nodes: nodes, bvh_tris: tris, rays: &rays, hits: &out },
+            11,
+            wt
+        )
+        .is_err());
     let any = AnyHit::new(&ctx).unwrap();
-    assert!(any.record_linear(&ctx, &mut timer, nodes, tris, &rays, 41, &out, wt).is_err());
+    assert!(any
+        .record_linear(
+            &ctx,
+            &mut timer,
+            AnyHitLinear { bvh_nodes: nodes, bvh_tris: tris, rays: &rays, occluded: &out },
+            41,
+            wt
+        )
+        .is_err());
     timer.finish().unwrap();
     assert_eq!(s.gpu_bvh.node_count(), s.bvh.nodes().len());
     assert_eq!(s.gpu_bvh.triangle_count(), s.bvh.triangles().len());

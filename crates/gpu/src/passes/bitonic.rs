@@ -17,6 +17,7 @@
 use crate::bindings::{read_write, uniform as uniform_binding, Binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage, uniform, Arg, Kernel, PassTimer};
+use crate::passes::{SortPairs192, SortPairs32};
 use bytemuck::{Pod, Zeroable};
 use std::sync::Mutex;
 
@@ -131,10 +132,10 @@ impl BitonicSort {
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        keys: &wgpu::Buffer,
-        values: &wgpu::Buffer,
+        b: SortPairs32<'_>,
         n: u32,
     ) -> Result<(), GpuError> {
+        let SortPairs32 { keys, values } = b;
         let m = padded(n)?;
         Self::check(ctx, m, n, &[keys, values])?;
         if n < 2 {
@@ -188,10 +189,10 @@ impl BitonicSort {
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        key_words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
+        b: SortPairs192<'_>,
         n: u32,
     ) -> Result<(), GpuError> {
+        let SortPairs192 { words: key_words, values } = b;
         let m = padded(n)?;
         let mut all = key_words.to_vec();
         all.push(values);

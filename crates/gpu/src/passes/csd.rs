@@ -28,6 +28,7 @@ use crate::passes::bitonic::BitonicSort;
 use crate::passes::radix::RadixSort;
 use crate::passes::rle::{Rle, RleBuffers, RleParams, WORKGROUP};
 use crate::passes::scan::{ExclusiveScan, SegmentedScan};
+use crate::passes::SortPairs32;
 use rayorder_core::settings::SortAlgorithm;
 
 /// The block arrays after the sort: `keys[i]`, `order[i]` = key and index of
@@ -146,8 +147,10 @@ impl Csd {
             self.rle.pad_blocks.dispatch(pass, &pad, n.div_ceil(WORKGROUP))
         });
         match sort {
-            SortAlgorithm::Radix => radix.sort_pairs32(ctx, timer, &keys, &order, n)?,
-            SortAlgorithm::Bitonic => bitonic.sort_pairs32(ctx, timer, &keys, &order, n)?,
+            SortAlgorithm::Radix => radix.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?,
+            SortAlgorithm::Bitonic => {
+                bitonic.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?
+            }
         }
         Ok(SortedBlocks { keys, order })
     }

@@ -92,6 +92,40 @@ pub struct ShadowRays {
     scatter: Kernel,
 }
 
+/// The buffers of `shadow_rays` (entry `gather`), by binding name.
+pub struct ShadowGather<'a> {
+    /// `lights`: the `GpuLight`s.
+    pub lights: &'a wgpu::Buffer,
+    /// `points`: the `HitPoint`s.
+    pub points: &'a wgpu::Buffer,
+    /// `rays`: the batch's shadow `AoRay`s, written.
+    pub rays: &'a wgpu::Buffer,
+    /// `perm`: the sorted slot order.
+    pub perm: &'a wgpu::Buffer,
+}
+
+/// The buffers of `shadow_rays` (entry `scatter`), by binding name.
+pub struct ShadowScatter<'a> {
+    /// `rays`: the batch's traced shadow `AoRay`s.
+    pub rays: &'a wgpu::Buffer,
+    /// `flags`: their `u32` occluded flags.
+    pub flags: &'a wgpu::Buffer,
+    /// `occluded`: the occluded flag of every shadow-ray slot, written.
+    pub occluded: &'a wgpu::Buffer,
+}
+
+/// The buffers of `shadow_rays` (entry `main`), by binding name.
+pub struct ShadowRaysBuffers<'a> {
+    /// `lights`: the `GpuLight`s.
+    pub lights: &'a wgpu::Buffer,
+    /// `points`: the `HitPoint`s.
+    pub points: &'a wgpu::Buffer,
+    /// `rays`: the batch's shadow `AoRay`s, written.
+    pub rays: &'a wgpu::Buffer,
+    /// `counters`: `counters[0]` counts the rays cast.
+    pub counters: &'a wgpu::Buffer,
+}
+
 impl ShadowRays {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -105,17 +139,14 @@ impl ShadowRays {
     /// Records `rays[i]` = the shadow ray of slot `perm[params.first + i]`,
     /// `i < params.count` (entry `gather`; timer label `shadow_gather`).
     /// CPU twin: [`rayorder_core::passes::shadow_gather`].
-    #[allow(clippy::too_many_arguments)]
     pub fn record_gather(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &ShadowParams,
-        lights: &wgpu::Buffer,
-        points: &wgpu::Buffer,
-        perm: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
+        b: ShadowGather<'_>,
     ) {
+        let ShadowGather { lights, points, rays, perm } = b;
         let args = [
             ("params", Arg::uniform(params)),
             ("lights", lights.into()),
@@ -129,15 +160,8 @@ impl ShadowRays {
     /// Records `occluded[rays[i].hit] = flags[i]`, `i < count` (entry
     /// `scatter`; timer label `shadow_scatter`). CPU twin:
     /// [`rayorder_core::passes::shadow_scatter`].
-    pub fn record_scatter(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        count: u32,
-        rays: &wgpu::Buffer,
-        flags: &wgpu::Buffer,
-        occluded: &wgpu::Buffer,
-    ) {
+    pub fn record_scatter(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, b: ShadowScatter<'_>, count: u32) {
+        let ShadowScatter { rays, flags, occluded } = b;
         let params = ShadowParams { count, ..ShadowParams::default() };
         let args = [
             ("params", Arg::uniform(&params)),
@@ -151,17 +175,8 @@ impl ShadowRays {
     /// Records `rays[i]` = the shadow ray of slot `params.first + i`,
     /// `i < params.count` (`GpuLight`s, `HitPoint`s), adding the rays cast
     /// to `counters[0]`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn record(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        params: &ShadowParams,
-        lights: &wgpu::Buffer,
-        points: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
-        counters: &wgpu::Buffer,
-    ) {
+    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, params: &ShadowParams, b: ShadowRaysBuffers<'_>) {
+        let ShadowRaysBuffers { lights, points, rays, counters } = b;
         let args = [
             ("params", Arg::uniform(params)),
             ("lights", lights.into()),
@@ -210,6 +225,22 @@ pub struct TextureFetch {
     kernel: Kernel,
 }
 
+/// The buffers of `texture_fetch`, by binding name.
+pub struct TextureFetchBuffers<'a> {
+    /// `materials`, `textures`, `texels`, `lut`, `uvs`: the scene's textures.
+    pub tex: &'a TextureBuffers,
+    /// `primary_hits`: the `PrimaryHit` of every pixel.
+    pub primary_hits: &'a wgpu::Buffer,
+    /// `hit_pixels`: the hit pixel list.
+    pub hit_pixels: &'a wgpu::Buffer,
+    /// `points`: the `HitPoint`s.
+    pub points: &'a wgpu::Buffer,
+    /// `albedo`: `[f32; 4]` per hit pixel, written.
+    pub albedo: &'a wgpu::Buffer,
+    /// `counters`: `counters[0]` counts the texels read.
+    pub counters: &'a wgpu::Buffer,
+}
+
 impl TextureFetch {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -217,19 +248,14 @@ impl TextureFetch {
     }
 
     /// Records `albedo[h]` for `h < params.count`, adding the texels read to `counters[0]`.
-    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &TextureParams,
-        tex: &TextureBuffers,
-        primary_hits: &wgpu::Buffer,
-        hit_pixels: &wgpu::Buffer,
-        points: &wgpu::Buffer,
-        albedo: &wgpu::Buffer,
-        counters: &wgpu::Buffer,
+        b: TextureFetchBuffers<'_>,
     ) {
+        let TextureFetchBuffers { tex, primary_hits, hit_pixels, points, albedo, counters } = b;
         let args = [
             ("params", Arg::uniform(params)),
             ("materials", (&tex.materials).into()),

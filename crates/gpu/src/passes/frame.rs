@@ -175,6 +175,26 @@ pub struct CompactHits {
     scatter: Kernel,
 }
 
+/// The buffers of `compact_hits` (entry `flags`), by binding name.
+pub struct CompactHitsFlags<'a> {
+    /// `hits`: the [`rayorder_core::layout::PrimaryHit`] of every pixel.
+    pub hits: &'a wgpu::Buffer,
+    /// `words`: one `u32` flag per pixel (1 = hit).
+    pub flags: &'a wgpu::Buffer,
+}
+
+/// The buffers of `compact_hits` (entry `scatter`), by binding name.
+pub struct CompactHitsScatter<'a> {
+    /// `hits`: the [`rayorder_core::layout::PrimaryHit`] of every pixel.
+    pub hits: &'a wgpu::Buffer,
+    /// `words`: the exclusive scan of the flags.
+    pub offsets: &'a wgpu::Buffer,
+    /// `hit_pixels`: the hit pixels in pixel order.
+    pub hit_pixels: &'a wgpu::Buffer,
+    /// `hit_of_pixel`: the hit index of every pixel (`u32::MAX`: background).
+    pub hit_of_pixel: &'a wgpu::Buffer,
+}
+
 impl CompactHits {
     /// Compiles both entries.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -182,31 +202,16 @@ impl CompactHits {
     }
 
     /// Records `flags[p] = hits[p] is a hit` for `p < pixels`.
-    pub fn record_flags(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        hits: &wgpu::Buffer,
-        flags: &wgpu::Buffer,
-        pixels: u32,
-    ) {
+    pub fn record_flags(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, b: CompactHitsFlags<'_>, pixels: u32) {
+        let CompactHitsFlags { hits, flags } = b;
         let range = RangeUniform::new(0, pixels);
         let args = [("range", Arg::uniform(&range)), ("hits", hits.into()), ("words", flags.into())];
         defer(ctx, self.flags.record(ctx, timer, "compact_hits_flags", pixels as u64, WORKGROUP, &args));
     }
 
     /// Records the scatter: `offsets` is the exclusive scan of the flags.
-    #[allow(clippy::too_many_arguments)]
-    pub fn record_scatter(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        hits: &wgpu::Buffer,
-        offsets: &wgpu::Buffer,
-        hit_pixels: &wgpu::Buffer,
-        hit_of_pixel: &wgpu::Buffer,
-        pixels: u32,
-    ) {
+    pub fn record_scatter(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, b: CompactHitsScatter<'_>, pixels: u32) {
+        let CompactHitsScatter { hits, offsets, hit_pixels, hit_of_pixel } = b;
         let range = RangeUniform::new(0, pixels);
         let args = [
             ("range", Arg::uniform(&range)),
@@ -225,6 +230,20 @@ pub struct HitPoints {
     kernel: Kernel,
 }
 
+/// The buffers of `hit_points`, by binding name.
+pub struct HitPointsBuffers<'a> {
+    /// `surface`: the `SurfaceTriangle`s in scene order.
+    pub surface: &'a wgpu::Buffer,
+    /// `primary_hits`: the `PrimaryHit` of every pixel.
+    pub primary_hits: &'a wgpu::Buffer,
+    /// `primary_rays`: the primary `AoRay` of every pixel.
+    pub primary_rays: &'a wgpu::Buffer,
+    /// `hit_pixels`: the hit pixel list.
+    pub hit_pixels: &'a wgpu::Buffer,
+    /// `points`: the `HitPoint`s written.
+    pub points: &'a wgpu::Buffer,
+}
+
 impl HitPoints {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -233,18 +252,8 @@ impl HitPoints {
 
     /// Records `points[i]` for `i < hit_count` (`SurfaceTriangle`s in scene
     /// order, `PrimaryHit`s and primary `AoRay`s per pixel, the hit pixel list).
-    #[allow(clippy::too_many_arguments)]
-    pub fn record(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        surface: &wgpu::Buffer,
-        primary_hits: &wgpu::Buffer,
-        primary_rays: &wgpu::Buffer,
-        hit_pixels: &wgpu::Buffer,
-        points: &wgpu::Buffer,
-        hit_count: u32,
-    ) {
+    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, b: HitPointsBuffers<'_>, hit_count: u32) {
+        let HitPointsBuffers { surface, primary_hits, primary_rays, hit_pixels, points } = b;
         let range = RangeUniform::new(0, hit_count);
         let args = [
             ("range", Arg::uniform(&range)),
@@ -266,6 +275,17 @@ pub struct AoRayGen {
     k_major: Kernel,
 }
 
+/// The buffers of both `ao_ray_gen` entries (`slots`, `k_major`), by
+/// binding name.
+pub struct AoRayGenBuffers<'a> {
+    /// `halton`: `N` `[f32; 2]` points.
+    pub halton: &'a wgpu::Buffer,
+    /// `points`: the `HitPoint`s.
+    pub points: &'a wgpu::Buffer,
+    /// `rays`: the `AoRay`s written.
+    pub rays: &'a wgpu::Buffer,
+}
+
 impl AoRayGen {
     /// Compiles both entries.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -278,39 +298,33 @@ impl AoRayGen {
     /// Records `rays[i]` = the ray of slot `first + i` (`h * N + k`),
     /// `i < count`. `halton` holds `N` `[f32; 2]` points
     /// (`rayorder_core::sampling::halton_table`), `points` the `HitPoint`s.
-    #[allow(clippy::too_many_arguments)]
     pub fn record_slots(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &AoParams,
-        halton: &wgpu::Buffer,
-        points: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
+        b: AoRayGenBuffers<'_>,
         first: u32,
         count: u32,
     ) {
         let range = RangeUniform::new(first, count);
-        let args = ray_gen_args(params, &range, halton, points, rays);
+        let args = ray_gen_args(params, &range, b);
         defer(ctx, self.slot_major.record(ctx, timer, "ao_ray_gen", count as u64, WORKGROUP, &args));
     }
 
     /// Records the rays of samples `k0..k0 + k_count` of every hit point,
     /// `rays[k_local * hit_count + h]` (`params.hit_count` hits).
-    #[allow(clippy::too_many_arguments)]
     pub fn record_k_major(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &AoParams,
-        halton: &wgpu::Buffer,
-        points: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
+        b: AoRayGenBuffers<'_>,
         k0: u32,
         k_count: u32,
     ) {
         let range = RangeUniform::new(k0, k_count);
-        let args = ray_gen_args(params, &range, halton, points, rays);
+        let args = ray_gen_args(params, &range, b);
         let items = k_count as u64 * params.hit_count as u64;
         defer(ctx, self.k_major.record(ctx, timer, "ao_ray_gen", items, WORKGROUP, &args));
     }
@@ -320,10 +334,9 @@ impl AoRayGen {
 fn ray_gen_args<'a>(
     params: &'a AoParams,
     range: &'a RangeUniform,
-    halton: &'a wgpu::Buffer,
-    points: &'a wgpu::Buffer,
-    rays: &'a wgpu::Buffer,
+    b: AoRayGenBuffers<'a>,
 ) -> [(&'static str, Arg<'a>); 5] {
+    let AoRayGenBuffers { halton, points, rays } = b;
     [
         ("params", Arg::uniform(params)),
         ("range", Arg::uniform(range)),
@@ -340,6 +353,18 @@ pub struct GatherRays {
     kernel: Kernel,
 }
 
+/// The buffers of `gather_rays`, by binding name.
+pub struct GatherRaysBuffers<'a> {
+    /// `halton`: `N` `[f32; 2]` points.
+    pub halton: &'a wgpu::Buffer,
+    /// `points`: the `HitPoint`s.
+    pub points: &'a wgpu::Buffer,
+    /// `perm`: the sorted slot order.
+    pub perm: &'a wgpu::Buffer,
+    /// `rays`: the batch's `AoRay`s written.
+    pub rays: &'a wgpu::Buffer,
+}
+
 impl GatherRays {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -347,19 +372,16 @@ impl GatherRays {
     }
 
     /// Records `rays[i]` = the ray of slot `perm[first + i]`, `i < count`.
-    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &AoParams,
-        halton: &wgpu::Buffer,
-        points: &wgpu::Buffer,
-        perm: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
+        b: GatherRaysBuffers<'_>,
         first: u32,
         count: u32,
     ) {
+        let GatherRaysBuffers { halton, points, perm, rays } = b;
         let range = RangeUniform::new(first, count);
         let args = [
             ("params", Arg::uniform(params)),
@@ -382,6 +404,18 @@ pub struct AoAccumulate {
     kernel: Kernel,
 }
 
+/// The buffers of `ao_accumulate`, by binding name.
+pub struct AoAccumulateBuffers<'a> {
+    /// `rays`: the batch's traced `AoRay`s.
+    pub rays: &'a wgpu::Buffer,
+    /// `occluded`: their `u32` flags (1 = occluded).
+    pub occluded: &'a wgpu::Buffer,
+    /// `visible`: the unoccluded count of every hit point.
+    pub visible: &'a wgpu::Buffer,
+    /// `counters`: `counters[0]` counts the cast rays.
+    pub counters: &'a wgpu::Buffer,
+}
+
 impl AoAccumulate {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -396,17 +430,8 @@ impl AoAccumulate {
     }
 
     /// Records the accumulation of `count` traced rays and their flags.
-    #[allow(clippy::too_many_arguments)]
-    pub fn record(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        rays: &wgpu::Buffer,
-        occluded: &wgpu::Buffer,
-        visible: &wgpu::Buffer,
-        counters: &wgpu::Buffer,
-        count: u32,
-    ) {
+    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, b: AoAccumulateBuffers<'_>, count: u32) {
+        let AoAccumulateBuffers { rays, occluded, visible, counters } = b;
         let range = RangeUniform::new(0, count);
         let args = [
             ("range", Arg::uniform(&range)),
@@ -439,6 +464,22 @@ pub struct ShadeInputs {
     pub pixels: u32,
 }
 
+/// The buffers of `shade`, by binding name.
+pub struct ShadeBuffers<'a> {
+    /// `albedo`: `[f32; 4]` per material (RGB, then padding).
+    pub albedo: &'a wgpu::Buffer,
+    /// `points`: the `HitPoint`s.
+    pub points: &'a wgpu::Buffer,
+    /// `visible`: the unoccluded count of every hit point.
+    pub visible: &'a wgpu::Buffer,
+    /// `hit_of_pixel`: the hit index of every pixel (`u32::MAX`: background).
+    pub hit_of_pixel: &'a wgpu::Buffer,
+    /// `ao_image`: one f32 per pixel, written.
+    pub ao_image: &'a wgpu::Buffer,
+    /// `rgb`: three f32 per pixel, written.
+    pub rgb: &'a wgpu::Buffer,
+}
+
 impl Shade {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -447,19 +488,8 @@ impl Shade {
 
     /// Records the pass. `albedo` holds `[f32; 4]` per material (RGB, then
     /// padding); `ao` one f32 and `rgb` three f32 per pixel.
-    #[allow(clippy::too_many_arguments)]
-    pub fn record(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        inputs: &ShadeInputs,
-        albedo: &wgpu::Buffer,
-        points: &wgpu::Buffer,
-        visible: &wgpu::Buffer,
-        hit_of_pixel: &wgpu::Buffer,
-        ao: &wgpu::Buffer,
-        rgb: &wgpu::Buffer,
-    ) {
+    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, inputs: &ShadeInputs, b: ShadeBuffers<'_>) {
+        let ShadeBuffers { albedo, points, visible, hit_of_pixel, ao_image, rgb } = b;
         let s = ShadeUniform {
             background: inputs.background,
             pixels: inputs.pixels,
@@ -473,7 +503,7 @@ impl Shade {
             ("points", points.into()),
             ("visible", visible.into()),
             ("hit_of_pixel", hit_of_pixel.into()),
-            ("ao_image", ao.into()),
+            ("ao_image", ao_image.into()),
             ("rgb", rgb.into()),
         ];
         defer(ctx, self.kernel.record(ctx, timer, "shade", inputs.pixels as u64, WORKGROUP, &args));

@@ -214,10 +214,10 @@ impl RayAabb {
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        rays: &wgpu::Buffer,
+        b: RayAabbBuffers<'_>,
         count: u32,
-        aabb: &wgpu::Buffer,
     ) -> Result<(), GpuError> {
+        let RayAabbBuffers { rays, aabb } = b;
         check_rays(ctx, rays, count)?;
         if count == 0 {
             return Ok(());
@@ -248,6 +248,47 @@ impl RayAabb {
         let (min, max) = Self::read(ctx, aabb)?;
         Ok(KeyParams::from_aabb(min, max))
     }
+}
+
+/// The buffers of `ray_aabb`, by binding name.
+pub struct RayAabbBuffers<'a> {
+    /// `rays`: the batch's `AoRay`s.
+    pub rays: &'a wgpu::Buffer,
+    /// `aabb`: the 6 x `u32` accumulator ([`RayAabb::new_buffer`]).
+    pub aabb: &'a wgpu::Buffer,
+}
+
+/// The slots a key pass writes: keys and values `offset..offset + count`
+/// for `rays[0..count]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct KeySlots {
+    /// Rays in the batch.
+    pub count: u32,
+    /// The batch's first slot in the key and value buffers.
+    pub offset: u32,
+}
+
+/// The buffers of the 32-bit key entries (`hash32`, `hash_split32`), by
+/// binding name.
+pub struct Keys32<'a> {
+    /// `rays`: the batch's `AoRay`s.
+    pub rays: &'a wgpu::Buffer,
+    /// `keys`: one `u32` key per slot, written.
+    pub keys: &'a wgpu::Buffer,
+    /// `values`: one `u32` slot index per slot, written.
+    pub values: &'a wgpu::Buffer,
+}
+
+/// The buffers of the 192-bit key entries (`hash192`, `hash64`), by
+/// binding name.
+pub struct Keys192<'a> {
+    /// `rays`: the batch's `AoRay`s.
+    pub rays: &'a wgpu::Buffer,
+    /// `keys`, `word1` .. `word5`: the six key words (word 0 least
+    /// significant), one `u32` per slot each, written.
+    pub words: [&'a wgpu::Buffer; 6],
+    /// `values`: one `u32` slot index per slot, written.
+    pub values: &'a wgpu::Buffer,
 }
 
 /// The key passes (`keys.wgsl`).
@@ -319,25 +360,22 @@ impl Keys {
     /// runs [`Keys::record_hash32`]) for `rays[0..count]`: `keys[offset +
     /// i]`, `values[offset + i] = offset + i`. Timer label `keys_hash32`.
     /// CPU twin: [`rayorder_core::keys::keys_split32`].
-    #[allow(clippy::too_many_arguments)]
     pub fn record_split32(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &KeyParams,
         key: SortKey,
-        rays: &wgpu::Buffer,
-        count: u32,
-        offset: u32,
-        keys: &wgpu::Buffer,
-        values: &wgpu::Buffer,
+        b: Keys32<'_>,
+        slots: KeySlots,
     ) -> Result<(), GpuError> {
         let SortKey::Split32 { origin_bits, dir_bits } = key else {
             return Err(bad_key(key));
         };
         if key == SortKey::SPEC {
-            return self.record_hash32(ctx, timer, params, rays, count, offset, keys, values);
+            return self.record_hash32(ctx, timer, params, b, slots);
         }
+        let (Keys32 { rays, keys, values }, KeySlots { count, offset }) = (b, slots);
         check_rays(ctx, rays, count)?;
         let end = offset as u64 + count as u64;
         check_slots(keys, end, "keys")?;
@@ -357,18 +395,15 @@ impl Keys {
     /// (high) of the 192-bit layout, words 2..5 zeroed, and `values[offset
     /// + i] = offset + i`. Timer label `keys_hash64`. CPU twin:
     /// [`rayorder_core::keys::keys_hash64`].
-    #[allow(clippy::too_many_arguments)]
     pub fn record_hash64(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &KeyParams,
-        rays: &wgpu::Buffer,
-        count: u32,
-        offset: u32,
-        words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
+        b: Keys192<'_>,
+        slots: KeySlots,
     ) -> Result<(), GpuError> {
+        let (Keys192 { rays, words, values }, KeySlots { count, offset }) = (b, slots);
         check_rays(ctx, rays, count)?;
         let end = offset as u64 + count as u64;
         for w in words {
@@ -387,18 +422,15 @@ impl Keys {
 
     /// Records the 32-bit keys of `rays[0..count]`: `keys[offset + i]` and
     /// `values[offset + i] = offset + i`. Timer label `keys_hash32`.
-    #[allow(clippy::too_many_arguments)]
     pub fn record_hash32(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &KeyParams,
-        rays: &wgpu::Buffer,
-        count: u32,
-        offset: u32,
-        keys: &wgpu::Buffer,
-        values: &wgpu::Buffer,
+        b: Keys32<'_>,
+        slots: KeySlots,
     ) -> Result<(), GpuError> {
+        let (Keys32 { rays, keys, values }, KeySlots { count, offset }) = (b, slots);
         check_rays(ctx, rays, count)?;
         let end = offset as u64 + count as u64;
         check_slots(keys, end, "keys")?;
@@ -414,18 +446,15 @@ impl Keys {
     /// Records the 192-bit keys of `rays[0..count]` into the six word
     /// buffers (`words[w][offset + i]`, word 0 least significant) and
     /// `values[offset + i] = offset + i`. Timer label `keys_hash192`.
-    #[allow(clippy::too_many_arguments)]
     pub fn record_hash192(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
         params: &KeyParams,
-        rays: &wgpu::Buffer,
-        count: u32,
-        offset: u32,
-        words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
+        b: Keys192<'_>,
+        slots: KeySlots,
     ) -> Result<(), GpuError> {
+        let (Keys192 { rays, words, values }, KeySlots { count, offset }) = (b, slots);
         check_rays(ctx, rays, count)?;
         let end = offset as u64 + count as u64;
         for w in words {

@@ -14,6 +14,25 @@ pub mod trace;
 
 use crate::bindings::KernelDecl;
 
+/// The buffers of a 32-bit pair sort ([`radix::RadixSort::sort_pairs32`],
+/// [`bitonic::BitonicSort::sort_pairs32`]), by binding name: sorted in place.
+pub struct SortPairs32<'a> {
+    /// `keys`: one `u32` key per pair.
+    pub keys: &'a wgpu::Buffer,
+    /// `values`: one `u32` value per pair.
+    pub values: &'a wgpu::Buffer,
+}
+
+/// The buffers of a 192-bit pair sort ([`radix::RadixSort::sort_pairs192`],
+/// [`bitonic::BitonicSort::sort_pairs192`]), by binding name.
+pub struct SortPairs192<'a> {
+    /// `keys`, `word1` .. `word5`: the six key words, word 0 least
+    /// significant, one `u32` per pair each.
+    pub words: [&'a wgpu::Buffer; 6],
+    /// `values`: one `u32` value per pair, sorted in place.
+    pub values: &'a wgpu::Buffer,
+}
+
 /// Every kernel declaration of every pass module (the reflection test
 /// requires each WGSL entry point to appear here exactly once).
 pub fn all_kernels() -> Vec<&'static KernelDecl> {

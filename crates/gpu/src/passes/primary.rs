@@ -58,6 +58,12 @@ pub struct PrimaryRays {
     kernel: Kernel,
 }
 
+/// The buffers of `primary_rays`, by binding name.
+pub struct PrimaryRaysBuffers<'a> {
+    /// `rays`: one `AoRay` per pixel, written.
+    pub rays: &'a wgpu::Buffer,
+}
+
 impl PrimaryRays {
     /// Work-group size of `primary_rays.wgsl`.
     pub const WORKGROUP: u32 = 256;
@@ -68,7 +74,8 @@ impl PrimaryRays {
     }
 
     /// Records the pass: writes `width * height` [`rayorder_core::layout::AoRay`]s into `rays`.
-    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, camera: &CameraBasis, rays: &wgpu::Buffer) {
+    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, camera: &CameraBasis, b: PrimaryRaysBuffers<'_>) {
+        let PrimaryRaysBuffers { rays } = b;
         let cam = CameraUniform::from(camera);
         let pixels = camera.width as u64 * camera.height as u64;
         let args = [("camera", Arg::uniform(&cam)), ("rays", rays.into())];

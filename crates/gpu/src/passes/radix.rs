@@ -99,6 +99,7 @@ use crate::bindings::{read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage, uniform, Arg, Kernel, PassTimer};
 use crate::passes::scan::ExclusiveScan;
+use crate::passes::{SortPairs192, SortPairs32};
 use bytemuck::{Pod, Zeroable};
 use std::sync::Mutex;
 
@@ -305,21 +306,19 @@ impl RadixSort {
         Ok(())
     }
 
-    /// The 4 byte passes over `(keys, values)` with `(tk, tv)` as scratch
-    /// (the result ends in `(keys, values)`).
-    #[allow(clippy::too_many_arguments)]
+    /// The 4 byte passes over `(keys, values)` with the scratch's `(keys,
+    /// values)` as the other pair and its `ranks` (the result ends in
+    /// `(keys, values)`).
     fn passes32<'a>(
         &'a self,
         ctx: &GpuContext,
-        steps: &mut Vec<Step<'a>>,
-        keep: &mut Vec<wgpu::Buffer>,
-        keys: &wgpu::Buffer,
-        values: &wgpu::Buffer,
-        tk: &wgpu::Buffer,
-        tv: &wgpu::Buffer,
-        ranks: &wgpu::Buffer,
+        (steps, keep): (&mut Vec<Step<'a>>, &mut Vec<wgpu::Buffer>),
+        pairs: SortPairs32<'_>,
+        s: &Scratch,
         n: u32,
     ) -> Result<(), GpuError> {
+        let SortPairs32 { keys, values } = pairs;
+        let (tk, tv, ranks) = (&s.keys, &s.values, &s.ranks);
         let tiles = n.div_ceil(self.tile());
         let hist = storage(ctx, "radix histograms", tiles as u64 * 256 * 4);
         let lanecnt_bytes = tiles as u64 * 256 * 16;
@@ -383,10 +382,10 @@ impl RadixSort {
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        keys: &wgpu::Buffer,
-        values: &wgpu::Buffer,
+        b: SortPairs32<'_>,
         n: u32,
     ) -> Result<(), GpuError> {
+        let SortPairs32 { keys, values } = b;
         Self::check(ctx, n, &[keys, values])?;
         if n < 2 {
             return Ok(());
@@ -394,7 +393,7 @@ impl RadixSort {
         let s = self.scratch(ctx, n);
         let mut steps = Vec::new();
         let mut keep = Vec::new();
-        self.passes32(ctx, &mut steps, &mut keep, keys, values, &s.keys, &s.values, &s.ranks, n)?;
+        self.passes32(ctx, (&mut steps, &mut keep), SortPairs32 { keys, values }, &s, n)?;
         timer.pass("radix_sort32", n as u64, |pass| dispatch_steps(pass, &steps));
         Ok(())
     }
@@ -406,16 +405,15 @@ impl RadixSort {
     /// place (the permutation of
     /// [`radix_sort_pairs192`](rayorder_core::sort::radix_sort_pairs192));
     /// the word buffers are not modified. One timer entry, `"radix_sort192"`.
-    #[allow(clippy::too_many_arguments)]
     pub fn sort_pairs192(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        key_words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
+        b: SortPairs192<'_>,
         n: u32,
         words: &[usize],
     ) -> Result<(), GpuError> {
+        let SortPairs192 { words: key_words, values } = b;
         let mut all = key_words.to_vec();
         all.push(values);
         Self::check(ctx, n, &all)?;
@@ -443,7 +441,7 @@ impl RadixSort {
         };
         for &w in words {
             steps.push((&self.gather, gather(key_words[w], &s.cur)?, groups));
-            self.passes32(ctx, &mut steps, &mut keep, &s.cur, &s.idx, &s.keys, &s.values, &s.ranks, n)?;
+            self.passes32(ctx, (&mut steps, &mut keep), SortPairs32 { keys: &s.cur, values: &s.idx }, &s, n)?;
         }
         // values = values[idx], through the scratch keys.
         steps.push((&self.gather, gather(values, &s.keys)?, groups));

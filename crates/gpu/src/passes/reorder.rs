@@ -20,6 +20,7 @@ use crate::kernel::PassTimer;
 use crate::passes::bitonic::BitonicSort;
 use crate::passes::csd::Csd;
 use crate::passes::radix::{RadixSort, SPEC192_WORDS};
+use crate::passes::{SortPairs192, SortPairs32};
 use rayorder_core::settings::SortAlgorithm;
 
 /// The compiled reordering passes.
@@ -45,14 +46,14 @@ impl GpuReorder {
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        keys: &wgpu::Buffer,
-        values: &wgpu::Buffer,
+        b: SortPairs32<'_>,
         n: u32,
         sort: SortAlgorithm,
     ) -> Result<wgpu::Buffer, GpuError> {
+        let values = b.values;
         match sort {
-            SortAlgorithm::Radix => self.radix.sort_pairs32(ctx, timer, keys, values, n)?,
-            SortAlgorithm::Bitonic => self.bitonic.sort_pairs32(ctx, timer, keys, values, n)?,
+            SortAlgorithm::Radix => self.radix.sort_pairs32(ctx, timer, b, n)?,
+            SortAlgorithm::Bitonic => self.bitonic.sort_pairs32(ctx, timer, b, n)?,
         }
         Ok(values.clone())
     }
@@ -65,12 +66,11 @@ impl GpuReorder {
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
+        b: SortPairs192<'_>,
         n: u32,
         sort: SortAlgorithm,
     ) -> Result<wgpu::Buffer, GpuError> {
-        self.order_words(ctx, timer, words, values, n, sort, &SPEC192_WORDS)
+        self.order_words(ctx, timer, b, n, sort, &SPEC192_WORDS)
     }
 
     /// `hash32` with the 64-bit key: words 0 and 1 of the 192-bit layout
@@ -81,30 +81,28 @@ impl GpuReorder {
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
+        b: SortPairs192<'_>,
         n: u32,
         sort: SortAlgorithm,
     ) -> Result<wgpu::Buffer, GpuError> {
-        self.order_words(ctx, timer, words, values, n, sort, &[0, 1])
+        self.order_words(ctx, timer, b, n, sort, &[0, 1])
     }
 
     /// The multi-word orders: the radix sort passes over `radix_words`
     /// (the words that can be non-zero), the bitonic sort compares all six.
-    #[allow(clippy::too_many_arguments)]
     fn order_words(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        words: [&wgpu::Buffer; 6],
-        values: &wgpu::Buffer,
+        b: SortPairs192<'_>,
         n: u32,
         sort: SortAlgorithm,
         radix_words: &[usize],
     ) -> Result<wgpu::Buffer, GpuError> {
+        let values = b.values;
         match sort {
-            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, words, values, n, radix_words)?,
-            SortAlgorithm::Bitonic => self.bitonic.sort_pairs192(ctx, timer, words, values, n)?,
+            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, b, n, radix_words)?,
+            SortAlgorithm::Bitonic => self.bitonic.sort_pairs192(ctx, timer, b, n)?,
         }
         Ok(values.clone())
     }
@@ -112,17 +110,16 @@ impl GpuReorder {
     /// `csd32`: the 32-bit keys through compress-sort-decompress; returns a
     /// new permutation buffer (`values` is not used: the permutation comes
     /// from the block starts; it is taken for symmetry with the other
-    /// orders). `keys` is not modified.
+    /// orders). `b.keys` is not modified.
     pub fn order_csd32(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        keys: &wgpu::Buffer,
-        _values: &wgpu::Buffer,
+        b: SortPairs32<'_>,
         n: u32,
         sort: SortAlgorithm,
     ) -> Result<wgpu::Buffer, GpuError> {
-        let blocks = self.csd.compress(ctx, timer, keys, n)?;
+        let blocks = self.csd.compress(ctx, timer, b.keys, n)?;
         let sorted = self.csd.sort(ctx, timer, &blocks, sort, &self.radix, &self.bitonic)?;
         self.csd.decompress(ctx, timer, &blocks, &sorted)
     }

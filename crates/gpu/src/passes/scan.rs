@@ -174,6 +174,17 @@ pub struct ExclusiveScan {
     flavour: Flavour,
 }
 
+/// The buffers of [`ExclusiveScan::record`], by binding name.
+pub struct ScanBuffers<'a> {
+    /// `input`: the `u32`s to scan.
+    pub input: &'a wgpu::Buffer,
+    /// `output`: the scan, written (may be `input`: in place).
+    pub output: &'a wgpu::Buffer,
+    /// `total`: the grand total in its first 4 bytes, written (a buffer
+    /// other than `input` and `output`).
+    pub total: &'a wgpu::Buffer,
+}
+
 impl ExclusiveScan {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -196,16 +207,8 @@ impl ExclusiveScan {
     /// `input` and `output` may be the same buffer (in place): every thread
     /// reads each of its elements before writing it, and no other thread
     /// touches them. `total` must be a different buffer.
-    #[allow(clippy::too_many_arguments)]
-    pub fn record(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        input: &wgpu::Buffer,
-        output: &wgpu::Buffer,
-        count: u32,
-        total: &wgpu::Buffer,
-    ) {
+    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, b: ScanBuffers<'_>, count: u32) {
+        let ScanBuffers { input, output, total } = b;
         if count == 0 {
             timer.encoder().clear_buffer(total, 0, Some(4));
             return;
@@ -240,6 +243,14 @@ pub struct SegmentedScan {
     flavour: Flavour,
 }
 
+/// The buffers of [`SegmentedScan::record`], by binding name.
+pub struct SegmentedScanBuffers<'a> {
+    /// `input`: the `u32`s to scan.
+    pub input: &'a wgpu::Buffer,
+    /// `output`: the scan, written (a buffer other than `input`).
+    pub output: &'a wgpu::Buffer,
+}
+
 impl SegmentedScan {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
@@ -259,14 +270,8 @@ impl SegmentedScan {
     /// into `output`. `input` and `output` must be different buffers (a run
     /// reads the start value of its segment, which may lie in another
     /// thread's run). One timer entry, `"segmented_scan"`.
-    pub fn record(
-        &self,
-        ctx: &GpuContext,
-        timer: &mut PassTimer<'_>,
-        input: &wgpu::Buffer,
-        output: &wgpu::Buffer,
-        count: u32,
-    ) {
+    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, b: SegmentedScanBuffers<'_>, count: u32) {
+        let SegmentedScanBuffers { input, output } = b;
         if count == 0 {
             return;
         }

@@ -192,6 +192,18 @@ pub struct Grid3d {
     pub k_count: u32,
 }
 
+/// The buffers of `closest_hit`, by binding name.
+pub struct ClosestHitBuffers<'a> {
+    /// `bvh_nodes`: a [`GpuBvh`]'s nodes.
+    pub bvh_nodes: &'a wgpu::Buffer,
+    /// `bvh_tris`: a [`GpuBvh`]'s triangles.
+    pub bvh_tris: &'a wgpu::Buffer,
+    /// `rays`: the [`AoRay`]s to trace.
+    pub rays: &'a wgpu::Buffer,
+    /// `hits`: the [`PrimaryHit`]s written.
+    pub hits: &'a wgpu::Buffer,
+}
+
 /// The compiled `closest_hit` pass (`shaders/closest_hit.wgsl`).
 pub struct ClosestHit {
     kernel: Kernel,
@@ -214,37 +226,31 @@ impl ClosestHit {
     /// [`rayorder_core::passes::closest_hit_with`]). `nodes` and `tris` are
     /// a [`GpuBvh`]'s buffers. Fails when `rays` or `hits` is smaller than
     /// `count` records.
-    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        nodes: &wgpu::Buffer,
-        tris: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
+        b: ClosestHitBuffers<'_>,
         count: u32,
-        hits: &wgpu::Buffer,
         intersector: Intersector,
     ) -> Result<(), GpuError> {
+        let ClosestHitBuffers { bvh_nodes, bvh_tris, rays, hits } = b;
         check_len("closest_hit: hits", hits, count as u64, std::mem::size_of::<PrimaryHit>())?;
         let pass = ("closest_hit", &self.kernel, Self::WORKGROUP);
-        record_1d(ctx, timer, pass, nodes, tris, rays, &[("hits", hits)], count, intersector)
+        record_1d(ctx, timer, pass, [bvh_nodes, bvh_tris, rays], &[("hits", hits)], count, intersector)
     }
 }
 
 /// Records a 1-D trace dispatch of `count` rays (`closest_hit` and
-/// `any_hit`'s `linear` entries): the BVH, `params` and `rays`, then the
-/// named `outputs`. Checks the ray buffer (the caller checks its outputs);
+/// `any_hit`'s `linear` entries): the BVH (`[bvh_nodes, bvh_tris, rays]`
+/// in `inputs`), `params` and `rays`, then the named `outputs`. Checks the ray buffer (the caller checks its outputs);
 /// `count = 0` records an empty timer entry (an empty ray buffer may be
 /// too small to bind).
-#[allow(clippy::too_many_arguments)]
 fn record_1d(
     ctx: &GpuContext,
     timer: &mut PassTimer<'_>,
     (label, kernel, workgroup): (&str, &Kernel, u32),
-    nodes: &wgpu::Buffer,
-    tris: &wgpu::Buffer,
-    rays: &wgpu::Buffer,
+    [nodes, tris, rays]: [&wgpu::Buffer; 3],
     outputs: &[(&str, &wgpu::Buffer)],
     count: u32,
     intersector: Intersector,
@@ -274,6 +280,46 @@ pub struct AnyHit {
     grid: Kernel,
     counted: Kernel,
     workgroup: u32,
+}
+
+/// The buffers of `any_hit` (entry `linear`), by binding name.
+pub struct AnyHitLinear<'a> {
+    /// `bvh_nodes`: a [`GpuBvh`]'s nodes.
+    pub bvh_nodes: &'a wgpu::Buffer,
+    /// `bvh_tris`: a [`GpuBvh`]'s triangles.
+    pub bvh_tris: &'a wgpu::Buffer,
+    /// `rays`: the [`AoRay`]s to trace.
+    pub rays: &'a wgpu::Buffer,
+    /// `occluded`: one `u32` per ray written (1 = occluded).
+    pub occluded: &'a wgpu::Buffer,
+}
+
+/// The buffers of `any_hit` (entry `linear_counted`), by binding name.
+pub struct AnyHitLinearCounted<'a> {
+    /// `bvh_nodes`: a [`GpuBvh`]'s nodes.
+    pub bvh_nodes: &'a wgpu::Buffer,
+    /// `bvh_tris`: a [`GpuBvh`]'s triangles.
+    pub bvh_tris: &'a wgpu::Buffer,
+    /// `rays`: the [`AoRay`]s to trace.
+    pub rays: &'a wgpu::Buffer,
+    /// `occluded`: one `u32` per ray written (1 = occluded).
+    pub occluded: &'a wgpu::Buffer,
+    /// `node_visits`: one `u32` per ray written (nodes fetched).
+    pub node_visits: &'a wgpu::Buffer,
+}
+
+/// The buffers of `any_hit` (entry `grid_3d`), by binding name.
+pub struct AnyHitGrid3d<'a> {
+    /// `bvh_nodes`: a [`GpuBvh`]'s nodes.
+    pub bvh_nodes: &'a wgpu::Buffer,
+    /// `bvh_tris`: a [`GpuBvh`]'s triangles.
+    pub bvh_tris: &'a wgpu::Buffer,
+    /// `rays`: the batch's [`AoRay`]s, slot `k_local * hit_count + h`.
+    pub rays: &'a wgpu::Buffer,
+    /// `occluded`: one `u32` per slot written (1 = occluded).
+    pub occluded: &'a wgpu::Buffer,
+    /// `hit_of_pixel`: the hit index of every pixel (`u32::MAX`: background).
+    pub hit_of_pixel: &'a wgpu::Buffer,
 }
 
 impl AnyHit {
@@ -315,21 +361,18 @@ impl AnyHit {
     /// occluded) for `rays[i]`, `i < count`, with `intersector` (twin:
     /// [`rayorder_core::passes::any_hit_with`]). Fails when `rays` or
     /// `occluded` is smaller than `count` records.
-    #[allow(clippy::too_many_arguments)]
     pub fn record_linear(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        nodes: &wgpu::Buffer,
-        tris: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
+        b: AnyHitLinear<'_>,
         count: u32,
-        occluded: &wgpu::Buffer,
         intersector: Intersector,
     ) -> Result<(), GpuError> {
+        let AnyHitLinear { bvh_nodes, bvh_tris, rays, occluded } = b;
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
         let pass = ("any_hit", &self.linear, self.workgroup);
-        record_1d(ctx, timer, pass, nodes, tris, rays, &[("occluded", occluded)], count, intersector)
+        record_1d(ctx, timer, pass, [bvh_nodes, bvh_tris, rays], &[("occluded", occluded)], count, intersector)
     }
 
     /// [`AnyHit::record_linear`] that also writes `node_visits[i]`, the
@@ -337,24 +380,20 @@ impl AnyHit {
     /// [`rayorder_core::bvh::traverse`] counts them for a counted any-hit
     /// [`rayorder_core::bvh::Query`] (paper section 4: the traversal work a
     /// ray order saves). Timer label `"any_hit"`.
-    #[allow(clippy::too_many_arguments)]
     pub fn record_linear_counted(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        nodes: &wgpu::Buffer,
-        tris: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
+        b: AnyHitLinearCounted<'_>,
         count: u32,
-        occluded: &wgpu::Buffer,
-        node_visits: &wgpu::Buffer,
         intersector: Intersector,
     ) -> Result<(), GpuError> {
+        let AnyHitLinearCounted { bvh_nodes, bvh_tris, rays, occluded, node_visits } = b;
         check_len("any_hit: occluded", occluded, count as u64, 4)?;
         check_len("any_hit: node_visits", node_visits, count as u64, 4)?;
         let pass = ("any_hit", &self.counted, self.workgroup);
         let outputs = [("occluded", occluded), ("node_visits", node_visits)];
-        record_1d(ctx, timer, pass, nodes, tris, rays, &outputs, count, intersector)
+        record_1d(ctx, timer, pass, [bvh_nodes, bvh_tris, rays], &outputs, count, intersector)
     }
 
     /// Records `grid_3d` (timer label `"any_hit"`), the paper's
@@ -366,19 +405,15 @@ impl AnyHit {
     /// `occluded[k_local * hit_count + h]` for `rays[k_local * hit_count + h]`.
     /// Slots of background pixels are not written. Fails when a buffer is
     /// too small or the grid exceeds 65,535 work groups in a dimension.
-    #[allow(clippy::too_many_arguments)]
     pub fn record_grid_3d(
         &self,
         ctx: &GpuContext,
         timer: &mut PassTimer<'_>,
-        nodes: &wgpu::Buffer,
-        tris: &wgpu::Buffer,
-        hit_of_pixel: &wgpu::Buffer,
-        rays: &wgpu::Buffer,
-        occluded: &wgpu::Buffer,
+        b: AnyHitGrid3d<'_>,
         grid: Grid3d,
         intersector: Intersector,
     ) -> Result<(), GpuError> {
+        let AnyHitGrid3d { bvh_nodes: nodes, bvh_tris: tris, rays, occluded, hit_of_pixel } = b;
         let Grid3d { width, height, hit_count, k0, k_count } = grid;
         let slots = hit_count as u64 * k_count as u64;
         check_len("any_hit: hit_of_pixel", hit_of_pixel, width as u64 * height as u64, 4)?;
