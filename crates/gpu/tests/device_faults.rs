@@ -1,8 +1,8 @@
 //! Device faults (issue 5): a lost device ends a frame with an error, not a
 //! panic or a hang, and a frame larger than the device's memory is refused
 //! before its buffers are made. Each test makes its own device (the lost
-//! one must not be the shared `test_context`); they skip without an
-//! adapter outside CI, like every GPU test.
+//! one must not be the shared `test_context`); without an adapter they
+//! fail unless `RAYORDER_SKIP_GPU=1`, like every GPU test.
 
 use rayorder_core::layout::AoRay;
 use rayorder_core::settings::FrameSettings;

@@ -3,8 +3,8 @@
 //! fetches, the pass plan, against the CPU reference renderer on the lit,
 //! textured built-in `lit-room` and the unlit `corner`; and the
 //! `shadow_rays` and `texture_fetch` passes against their CPU twins with
-//! noise-filled outputs. Run on lavapipe in CI; skipped without an adapter
-//! outside CI.
+//! noise-filled outputs. Run on lavapipe in CI; without an adapter they
+//! fail unless `RAYORDER_SKIP_GPU=1`.
 //!
 //! Tolerances (spec section 5a): AO as in `frames.rs` (at most 0.1% of
 //! pixels differ, each by exactly 1/N); shadow rays cast, texels fetched

@@ -1,7 +1,7 @@
 //! Whole frames of the GPU pipeline (`GpuRenderer`) on the built-in
 //! scenes, against the CPU reference renderer (`rayorder_render::Renderer`)
 //! and against itself across orders, sorts and batch sizes. Run on lavapipe
-//! in CI; skipped without an adapter outside CI.
+//! in CI; without an adapter they fail unless `RAYORDER_SKIP_GPU=1`.
 //!
 //! Tolerances (spec section 5a): GPU and CPU AO may differ where a float
 //! decides a grazing hit, so at most 0.1% of the pixels may differ, each by

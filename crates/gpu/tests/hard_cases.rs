@@ -1,7 +1,7 @@
 //! The GPU half of the hard-case suite of issue 5 (the CPU half is the
 //! facade's `tests/hard_cases.rs`): the GPU trace passes and frames on the
-//! same hard cases, against the CPU twins. On lavapipe in CI; skipped
-//! without an adapter outside CI (`test_context`).
+//! same hard cases, against the CPU twins. On lavapipe in CI; without an
+//! adapter they fail unless `RAYORDER_SKIP_GPU=1` (`test_context`).
 //!
 //! Tolerances: the trace passes follow their CPU twins operation for
 //! operation, and lavapipe gives the same bits, so the traced records must

@@ -542,8 +542,12 @@ fn csd_permutation_matches_the_cpu_twin() {
                     .order_csd32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32, sort)
                     .unwrap();
                 let labels: Vec<String> = timer.finish().unwrap().into_iter().map(|(l, _, _)| l).collect();
+                // Each phase's passes under their own kernels' labels (the
+                // frame report names the phases from the schedule's steps).
                 if n > 1 {
-                    for l in ["csd_compress", &format!("csd_sort_{}", sort.name()), "csd_decompress"] {
+                    let sort_label =
+                        format!("{}_sort32", if sort == SortAlgorithm::Radix { "radix" } else { "bitonic" });
+                    for l in ["rle", &format!("csd_sort_{}_pad", sort.name()), &sort_label, "csd_decompress"] {
                         assert!(labels.iter().any(|x| x == l), "timer label {l} missing: {labels:?}");
                     }
                 }

@@ -12,8 +12,10 @@
 //!
 //! Timer labels: `hash32` / `hash192`: one entry, `"radix_sort32"`,
 //! `"radix_sort192"`, `"bitonic_sort32"` or `"bitonic_sort192"` (the sort
-//! alone); `csd32`: `"csd_compress"`, `"csd_sort_{radix,bitonic}_pad"`,
-//! `"csd_sort_{radix,bitonic}"`, `"csd_decompress"`.
+//! alone); `csd32`: `"rle"` (compress), `"csd_sort_{radix,bitonic}_pad"`
+//! and `"{radix,bitonic}_sort32"` (sort), `"csd_decompress"`. These are the
+//! kernels' debug labels only: a frame's report names its passes from the
+//! schedule's steps (`rayorder_core::schedule::Pass::name`).
 
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::PassTimer;
