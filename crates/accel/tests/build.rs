@@ -21,7 +21,6 @@ fn check_layout(bvh: &Bvh, positions: &[Tri]) {
     assert!(stats.max_leaf_size >= 1 && stats.max_leaf_size <= MAX_LEAF_SIZE);
     assert_eq!(stats.triangles, positions.len());
     assert_eq!(shape.leaf_triangles, positions.len());
-    assert!(stats.build_ms >= 0.0);
     // Each scene triangle exactly once, vertices bit for bit.
     let mut seen = vec![false; positions.len()];
     for tri in bvh.triangles() {

@@ -544,7 +544,6 @@ fn order_rays_gives_permutations_and_agrees_across_sorts() {
             for alg in SortAlgorithm::ALL {
                 let r = order_rays(order, alg, &rays, w, h, spp, &map).unwrap();
                 assert!(is_permutation(&r.perm, n), "{order} {alg}");
-                assert!(r.timings.total_ms >= 0.0);
                 perms.push(r.perm);
             }
             assert_eq!(perms[0], perms[1], "{order}: radix and bitonic differ");

@@ -85,7 +85,9 @@ fn lit_textured_room_matches_the_cpu_renderer() {
                 assert_eq!(passes.contains(&p), order.is_dynamic(), "{what}: {p} in {passes:?}");
             }
             assert_eq!(g.report.shadow_order, c.report.shadow_order, "{what}");
-            assert_eq!(g.report.shadow_reorder_ms.total > 0.0, order.is_dynamic(), "{what}");
+            // The shadow reorder's phases are reported exactly when they run.
+            assert_eq!(g.report.shadow_reorder_ms.keys.is_some(), order.is_dynamic(), "{what}");
+            assert_eq!(g.report.shadow_reorder_ms.gather.is_some(), order.is_dynamic(), "{what}");
             assert_eq!(passes.contains(&"texture_fetch"), textures, "{what}");
             assert_eq!(g.report.texel_fetches > 0, textures, "{what}");
             // The GPU plan: the same effects as the CPU's (the reorder

@@ -100,7 +100,9 @@ fn gpu_ao_matches_the_cpu_renderer_on_every_builtin_scene() {
                 r.ao_rays,
                 c.report.ao_rays
             );
-            assert!(r.trace_ms > 0.0 && r.total_ms > 0.0 && r.ao_mrays_per_s > 0.0, "{what}: timings");
+            // The trace pass traced every cast ray (counts, not timings).
+            let any_hit = r.passes.iter().find(|p| p.name == "any_hit").expect("any_hit ran");
+            assert_eq!(any_hit.items, r.ao_rays, "{what}: rays traced");
             assert!((r.ao_mean - c.report.ao_mean).abs() < 1e-3, "{what}: AO mean");
         }
     }
