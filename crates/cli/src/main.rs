@@ -122,6 +122,11 @@ struct RenderArgs {
     /// read, with a warning, and the default material is used.
     #[arg(long)]
     allow_outside_paths: bool,
+    /// Report the order the trace consumed as `order_digest` and
+    /// `shadow_order_digest` (FNV-1a 64 of the traced slots; the GPU reads
+    /// its permutation back for it).
+    #[arg(long)]
+    order_digest: bool,
     /// Print the frame's pass plan (what runs and what is skipped, and why) and exit without rendering.
     #[arg(long)]
     plan: bool,
@@ -185,6 +190,7 @@ fn render(args: RenderArgs) -> Result<()> {
         intersector: args.intersector,
         key: args.key,
         textures: args.textures,
+        order_digest: args.order_digest,
         ..Default::default()
     };
     settings.validate()?;

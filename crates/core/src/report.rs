@@ -157,6 +157,15 @@ pub struct FrameReport {
     /// Texels read by `texture_fetch` (4 per bilinear sample).
     #[serde(default)]
     pub texel_fetches: u64,
+    /// FNV-1a 64 of the AO ray slots (`h * N + k`) in the order the trace
+    /// consumed them, 16 hex digits; `null` unless
+    /// `FrameSettings::order_digest` (`--order-digest`) is on and AO rays
+    /// were traced. Equal on both backends for the same frame.
+    #[serde(default)]
+    pub order_digest: Option<String>,
+    /// The same for the shadow rays (slots `h * L + l`).
+    #[serde(default)]
+    pub shadow_order_digest: Option<String>,
     /// What the scene loader skipped or changed, for the user (e.g. glTF
     /// point and line primitives, which have no surface).
     #[serde(default)]

@@ -312,6 +312,11 @@ pub struct FrameSettings {
     /// Sample base-colour textures (spec section 5: off by default; extension E4).
     #[serde(default)]
     pub textures: bool,
+    /// Report the order the trace passes consumed (`order_digest`,
+    /// `shadow_order_digest`; see `schedule::digest`). Off by default: on
+    /// the GPU it reads the sorted permutation back.
+    #[serde(default)]
+    pub order_digest: bool,
 }
 
 impl Default for FrameSettings {
@@ -328,6 +333,7 @@ impl Default for FrameSettings {
             intersector: Intersector::Watertight,
             key: SortKey::SPEC,
             textures: false,
+            order_digest: false,
         }
     }
 }

@@ -26,7 +26,9 @@ use rayorder_core::camera::CameraBasis;
 use rayorder_core::keys::KeyParams;
 use rayorder_core::layout::AoParams;
 use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
+use rayorder_core::order::static_3d_order;
 use rayorder_core::sampling::halton_table;
+use rayorder_core::schedule::digest::{canonical_shadow_slot, static_3d_slots, OrderDigest};
 use rayorder_core::schedule::engine::{Backend, Counter, Images};
 use rayorder_core::schedule::sizes::BufferSize;
 use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, Schedule, ScheduleError, Step};
@@ -76,6 +78,11 @@ pub(crate) struct GpuBackend<'r> {
     timer: Option<PassTimer<'r>>,
     /// `(step id, first timer entry, end)` of the steps in `timer`.
     recorded: Vec<(usize, usize, usize)>,
+    /// The traced order of the AO and the shadow rays (when asked for),
+    /// with the permutations and the `static-3d` tile order read back.
+    digests: [Option<OrderDigest>; 2],
+    perms: [Option<Vec<u32>>; 2],
+    grid: Option<Vec<u32>>,
 }
 
 impl<'r> GpuBackend<'r> {
@@ -102,6 +109,9 @@ impl<'r> GpuBackend<'r> {
             shadow_sort: SortState::default(),
             timer: None,
             recorded: Vec::new(),
+            digests: [None, None],
+            perms: [None, None],
+            grid: None,
         }
     }
 
@@ -435,6 +445,46 @@ impl<'r> GpuBackend<'r> {
         Ok(())
     }
 
+    /// Adds the canonical slots of the batch `first .. first + count` of
+    /// `set` to its digest, in the order the batch is traced: a dynamic
+    /// order's from its permutation, read back from the device once per
+    /// set; `static-3d`'s from the tile order of the device's hit map.
+    fn digest_traced(&mut self, set: RaySet, first: u32, count: u32, schedule: &Schedule) -> Result<(), GpuError> {
+        let dynamic = self.settings.order.is_dynamic();
+        let static_3d = self.settings.order == Order::Static3d;
+        let (hits, spp, lights) = (self.params.hit_count, self.params.spp, self.r.light_count);
+        if dynamic && self.perms[set as usize].is_none() {
+            let state = match set {
+                RaySet::Ao => &self.ao_sort,
+                RaySet::Shadow => &self.shadow_sort,
+            };
+            let perm = state.perm.as_ref().ok_or_else(|| GpuError::Limits("internal: trace before the sort".into()))?;
+            let n = schedule.sizes.items(FrameBuffer::SortValues(set)) as usize;
+            self.perms[set as usize] = Some(read_buffer(self.ctx, perm, n)?);
+        }
+        if static_3d && set == RaySet::Ao && self.grid.is_none() {
+            let map: Vec<u32> = read_buffer(
+                self.ctx,
+                self.buf(FrameBuffer::HitOfPixel)?,
+                schedule.sizes.items(FrameBuffer::HitOfPixel) as usize,
+            )?;
+            let (w, h) = (self.settings.width, self.settings.height);
+            let grid = static_3d_order(w, h, 1, &map).map_err(|e| GpuError::Limits(format!("internal: {e}")))?;
+            self.grid = Some(grid);
+        }
+        let d = self.digests[set as usize].get_or_insert_with(OrderDigest::default);
+        let span = first as usize..(first + count) as usize;
+        match (set, &self.perms[set as usize], &self.grid) {
+            (_, Some(perm), _) if dynamic => d.extend(perm[span].iter().copied()),
+            (RaySet::Ao, _, Some(grid)) if static_3d => d.extend(static_3d_slots(grid, spp, first, count)),
+            (RaySet::Ao, _, _) => d.extend(first..first + count),
+            (RaySet::Shadow, _, _) => {
+                d.extend((first..first + count).map(|s| canonical_shadow_slot(s, hits, lights, static_3d)))
+            }
+        }
+        Ok(())
+    }
+
     /// The six key-word buffers of a wide key.
     fn words(&self, set: RaySet) -> Result<[&wgpu::Buffer; 6], GpuError> {
         let w = |i: u8| self.buf(FrameBuffer::SortKeyWord(set, i));
@@ -510,6 +560,9 @@ impl Backend for GpuBackend<'_> {
                 self.sort_state(set).params = Some(params);
             }
         }
+        if let (Pass::AnyHit(set), true) = (step.pass, self.settings.order_digest) {
+            self.digest_traced(set, step.span.first, step.span.count, schedule)?;
+        }
         let start = self.timer.as_ref().map_or(0, PassTimer::len);
         self.record(step, schedule)?;
         let end = self.timer.as_ref().map_or(0, PassTimer::len);
@@ -536,6 +589,10 @@ impl Backend for GpuBackend<'_> {
             Counter::TexelFetches => &self.texel_counter,
         };
         Ok(read_buffer::<u32>(self.ctx, buffer, 1)?.first().copied().unwrap_or(0) as u64)
+    }
+
+    fn order_digests(&mut self) -> Result<[Option<OrderDigest>; 2], GpuError> {
+        Ok(self.digests)
     }
 
     fn images(&mut self) -> Result<Images, GpuError> {

@@ -13,6 +13,7 @@ use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
 use rayorder_core::order::{hash192_order, hash32_order, static_3d_order, OrderError};
 use rayorder_core::passes;
 use rayorder_core::rle::RleBlocks;
+use rayorder_core::schedule::digest::{canonical_shadow_slot, static_3d_slots, OrderDigest};
 use rayorder_core::schedule::engine::{Backend, Counter, Images};
 use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, Schedule, Step};
 use rayorder_core::settings::{FrameSettings, Order, SortKey};
@@ -65,6 +66,8 @@ pub(crate) struct CpuBackend<'r, 'i> {
     ao: Vec<f32>,
     rgb: Vec<[f32; 3]>,
     times: Vec<(usize, f64)>,
+    /// The traced order of the AO and the shadow rays (when asked for).
+    digests: [Option<OrderDigest>; 2],
 }
 
 impl<'r, 'i> CpuBackend<'r, 'i> {
@@ -98,6 +101,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
             ao: Vec::new(),
             rgb: Vec::new(),
             times: Vec::new(),
+            digests: [None, None],
         }
     }
 
@@ -113,6 +117,30 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
         match set {
             RaySet::Ao => &mut self.ao_set,
             RaySet::Shadow => &mut self.shadow_set,
+        }
+    }
+
+    /// Adds the canonical slots of the batch `first .. first + count` of
+    /// `set` to its digest, in the order the batch is traced.
+    fn digest_traced(&mut self, set: RaySet, first: u32, count: u32) {
+        let dynamic = self.settings.order.is_dynamic();
+        let (hits, spp) = (self.params.hit_count, self.params.spp);
+        let lights = self.r.effects.lights.len() as u32;
+        // `static-3d`: k-major AO batches, light-major shadow slots.
+        let static_3d = self.settings.order == Order::Static3d;
+        let perm = match set {
+            RaySet::Ao => &self.ao_set.sort.perm,
+            RaySet::Shadow => &self.shadow_set.sort.perm,
+        };
+        let d = self.digests[set as usize].get_or_insert_with(OrderDigest::default);
+        let span = first as usize..(first + count) as usize;
+        match set {
+            _ if dynamic => d.extend(perm[span].iter().copied()),
+            RaySet::Ao if static_3d => d.extend(static_3d_slots(&self.grid, spp, first, count)),
+            RaySet::Ao => d.extend(first..first + count),
+            RaySet::Shadow => {
+                d.extend((first..first + count).map(|s| canonical_shadow_slot(s, hits, lights, static_3d)))
+            }
         }
     }
 
@@ -247,6 +275,9 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                             b.rays[k * hits + i] = k_major[k * hits + h as usize];
                         }
                     }
+                }
+                if self.settings.order_digest {
+                    self.digest_traced(set, first as u32, count as u32);
                 }
                 let b = match set {
                     RaySet::Ao => &mut self.ao_set,
@@ -384,6 +415,10 @@ impl Backend for CpuBackend<'_, '_> {
 
     fn images(&mut self) -> Result<Images, RenderError> {
         Ok((std::mem::take(&mut self.ao), std::mem::take(&mut self.rgb)))
+    }
+
+    fn order_digests(&mut self) -> Result<[Option<OrderDigest>; 2], RenderError> {
+        Ok(self.digests)
     }
 }
 

@@ -7,6 +7,7 @@
 use crate::camera::Camera;
 use crate::passes;
 use crate::report::{ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes};
+use crate::schedule::digest::OrderDigest;
 use crate::schedule::{shadow_order, Pass, Phase, RaySet, SceneInfo, Schedule, ScheduleError, Step};
 use crate::settings::FrameSettings;
 use std::time::Instant;
@@ -50,6 +51,11 @@ pub trait Backend {
 
     /// The AO image and the linear RGB image, `p = y * width + x`.
     fn images(&mut self) -> Result<Images, Self::Error>;
+
+    /// The digests of the order the trace steps consumed, AO rays then
+    /// shadow rays (`None` where the set was not traced or
+    /// `FrameSettings::order_digest` is off); see [`super::digest`].
+    fn order_digests(&mut self) -> Result<[Option<OrderDigest>; 2], Self::Error>;
 }
 
 /// A rendered frame: the AO image, the shaded image and the report.
@@ -226,6 +232,7 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
     let shadow_rays_cast = if shadows_run { backend.read(Counter::ShadowRaysCast)? } else { 0 };
     let texel_fetches = if schedule.runs(Pass::TextureFetch) { backend.read(Counter::TexelFetches)? } else { 0 };
     let (ao, rgb) = backend.images()?;
+    let [ao_digest, shadow_digest] = backend.order_digests()?;
     let total_ms = start.elapsed().as_secs_f64() * 1e3;
 
     log.set_items(Pass::AnyHit(RaySet::Ao), ao_rays);
@@ -274,6 +281,8 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         textures: settings.textures,
         texel_fetches,
         warnings: info.warnings.clone(),
+        order_digest: ao_digest.map(|d| d.hex()),
+        shadow_order_digest: shadow_digest.map(|d| d.hex()),
         plan: schedule.planned(),
     };
     Ok(Frame { width, height, ao, rgb, report })

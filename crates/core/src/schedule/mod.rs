@@ -22,6 +22,7 @@
 //! the rays exists. `static-3d` batches by samples `k` (every hit pixel of
 //! a sample in one batch).
 
+pub mod digest;
 pub mod engine;
 pub mod pass;
 pub mod sizes;

@@ -1,0 +1,100 @@
+//! The order actually traced, observed (issue 16): `order_digest` and
+//! `shadow_order_digest` are FNV-1a 64 digests of the ray slots in the
+//! order the trace steps consumed them. The AO image cannot show a broken
+//! reorder (it is order-invariant by design), so these tests hold the
+//! digests instead: on every built-in x order x sort, scrambled and not,
+//! in one batch and past one batch,
+//!
+//! - the CPU and the GPU trace the same order (same digests), so the
+//!   bench's lockstep statistics, computed from the CPU renderer's traced
+//!   rays, describe the order the GPU traced;
+//! - `static-1d` traces the slots in order (the digest of `0, 1, 2, ...`);
+//! - the orders with different permutations give different digests, and
+//!   the two sorts (and `hash32` and `csd32`, stable sorts by the same key)
+//!   the same;
+//! - batching does not change the order.
+
+use rayorder::core::schedule::digest::OrderDigest;
+use rayorder::core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder::gpu::context::test_context;
+use rayorder::gpu::GpuRenderer;
+use rayorder::render::{Frame, Renderer};
+use std::collections::HashMap;
+
+const SCENES: &[&str] = &["corner", "box-inside", "plane", "city", "forest", "armadillo", "lit-room"];
+
+fn digests(f: &Frame) -> (Option<String>, Option<String>) {
+    (f.report.order_digest.clone(), f.report.shadow_order_digest.clone())
+}
+
+#[test]
+fn both_backends_trace_the_same_order_and_different_orders_differ() {
+    let ctx = test_context();
+    for &name in SCENES {
+        let scene = rayorder::scene::builtin::build(name).unwrap();
+        let camera = scene.camera_or_framed();
+        let cpu = Renderer::new(&scene).unwrap();
+        let cpu_batched = Renderer::new(&scene).unwrap().with_max_batch_rays(500);
+        let gpu = ctx.as_ref().map(|ctx| GpuRenderer::new(ctx, &scene).unwrap().with_max_batch_rays(500));
+        for scramble in [false, true] {
+            let mut by_order: HashMap<(Order, SortAlgorithm), (Option<String>, Option<String>)> = HashMap::new();
+            for order in Order::ALL {
+                for sort in SortAlgorithm::ALL {
+                    let s = FrameSettings {
+                        width: 40,
+                        height: 30,
+                        spp: 4,
+                        scramble,
+                        order,
+                        sort,
+                        order_digest: true,
+                        ..Default::default()
+                    };
+                    let what = format!("{name} {order} {sort} scramble {scramble}");
+                    let one = cpu.render(&camera, &s).unwrap();
+                    let (ao, shadow) = digests(&one);
+                    let ao = ao.unwrap_or_else(|| panic!("{what}: no order digest"));
+                    assert_eq!(shadow.is_some(), !scene.lights.is_empty(), "{what}: shadow digest");
+                    assert_eq!(digests(&cpu_batched.render(&camera, &s).unwrap()), digests(&one), "{what}: batches");
+                    if let Some(gpu) = &gpu {
+                        let g = gpu.render(&camera, &s).unwrap();
+                        assert_eq!(digests(&g), digests(&one), "{what}: GPU and CPU traced different orders");
+                    }
+                    if order == Order::Static1d {
+                        let slots = one.report.hit_pixels as u32 * s.spp;
+                        assert_eq!(ao, OrderDigest::of(0..slots).hex(), "{what}: static-1d is slot order");
+                    }
+                    by_order.insert((order, sort), (Some(ao), shadow));
+                }
+            }
+            let d = |o: Order, s: SortAlgorithm| by_order[&(o, s)].clone();
+            for order in Order::ALL {
+                assert_eq!(d(order, SortAlgorithm::Radix), d(order, SortAlgorithm::Bitonic), "{name}: {order} sorts");
+            }
+            assert_eq!(d(Order::Hash32, SortAlgorithm::Radix), d(Order::Csd32, SortAlgorithm::Radix), "{name}");
+            let distinct = [Order::Static1d, Order::Static3d, Order::Hash32, Order::Hash192];
+            for (i, a) in distinct.iter().enumerate() {
+                for b in &distinct[i + 1..] {
+                    let (da, db) = (d(*a, SortAlgorithm::Radix), d(*b, SortAlgorithm::Radix));
+                    assert_ne!(da.0, db.0, "{name} scramble {scramble}: {a} and {b} traced the same AO order");
+                    if da.1.is_some() {
+                        assert_ne!(da.1, db.1, "{name}: {a} and {b} traced the same shadow order");
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Off by default: no digest, and no readback for it.
+#[test]
+fn digests_are_reported_only_when_asked_for() {
+    let scene = rayorder::scene::builtin::build("lit-room").unwrap();
+    let s = FrameSettings { width: 16, height: 12, spp: 2, order: Order::Hash32, ..Default::default() };
+    let f = Renderer::new(&scene).unwrap().render(&scene.camera_or_framed(), &s).unwrap();
+    assert_eq!(digests(&f), (None, None));
+    let none = FrameSettings { spp: 0, order_digest: true, ..s };
+    let f = Renderer::new(&scene).unwrap().render(&scene.camera_or_framed(), &none).unwrap();
+    assert_eq!(f.report.order_digest, None, "N = 0 traces no AO ray");
+    assert!(f.report.shadow_order_digest.is_some());
+}
