@@ -26,6 +26,22 @@ use rayorder_gpu::GpuRenderer;
 use rayorder_render::{Frame, Renderer};
 use rayorder_scene::{Scene, Triangle};
 
+/// A Möller-Trumbore record may differ between the GPU and the CPU only
+/// where `u`, `v` or `u + v` lies within this many ulps of 1 (`f32::EPSILON`
+/// steps) of 0 or 1: an edge decision of the last bits.
+/// (Measured here: every differing record within 1 ulp.)
+const MT_EDGE_ULPS: f32 = 4.0;
+/// And at most this share of the records may differ, for rays aimed at the
+/// mesh's edges and vertices (measured: 1.5% on icosphere-3, 0.25% on
+/// cube-4; closest-hit records and any-hit flags alike).
+const MT_MAX_DIFFERING: f64 = 0.02;
+
+/// How close a hit lies to an edge of its triangle, in ulps of 1: the
+/// least distance of `u`, `v`, `u + v` to 0 or 1, over `f32::EPSILON`.
+fn edge_ulps(h: &PrimaryHit) -> f32 {
+    [h.u, h.v, h.u + h.v].iter().map(|&x| x.abs().min((x - 1.0).abs()) / f32::EPSILON).fold(f32::INFINITY, f32::min)
+}
+
 fn to_rays(rays: &[(Vec3, Vec3)]) -> Vec<AoRay> {
     rays.iter()
         .enumerate()
@@ -85,10 +101,40 @@ fn closed_mesh_on_gpu(ctx: &GpuContext, name: &str, tris: &[Tri], origins: &[Vec
             "{name} {intersector}: {} rays on the GPU, {leaks} leaks ({any_leaks} any-hit), {differ} records differ from the CPU",
             rays.len()
         );
-        // Möller-Trumbore's edge decisions hang on the last bit of u and v,
-        // which lavapipe does not always round as the CPU does (spec 5a):
-        // its differences are reported, not asserted. The watertight
-        // test's decisions are signs, exact on both.
+        // Möller-Trumbore's edge decisions hang on the last bits of u and
+        // v, which lavapipe does not always round as the CPU does (spec
+        // 5a): every record that differs must be such an edge decision, and
+        // they must stay rare. The watertight test's decisions are signs,
+        // exact on both.
+        if intersector == Intersector::MollerTrumbore {
+            let mut worst = 0.0f32;
+            for (i, (g, c)) in hits.iter().zip(&cpu_hits).enumerate() {
+                if bytemuck::bytes_of(g) == bytemuck::bytes_of(c) {
+                    continue;
+                }
+                let edge = [g, c].iter().filter(|h| h.is_hit()).map(|h| edge_ulps(h)).fold(f32::INFINITY, f32::min);
+                worst = worst.max(edge);
+                assert!(
+                    edge <= MT_EDGE_ULPS,
+                    "{name}: ray {i} differs off an edge ({edge} ulps from one): GPU {g:?}, CPU {c:?}"
+                );
+            }
+            assert!(
+                differ as f64 <= MT_MAX_DIFFERING * rays.len() as f64,
+                "{name}: {differ} of {} Möller-Trumbore records differ from the CPU",
+                rays.len()
+            );
+            let flags_differ = occluded.iter().zip(&cpu_occ).filter(|(g, c)| g != c).count();
+            assert!(
+                flags_differ as f64 <= MT_MAX_DIFFERING * rays.len() as f64,
+                "{name}: {flags_differ} of {} Möller-Trumbore any-hit flags differ from the CPU",
+                rays.len()
+            );
+            println!(
+                "{name}: differing Möller-Trumbore records lie within {worst} ulps of an edge; {flags_differ} any-hit \
+                 flags differ"
+            );
+        }
         if intersector == Intersector::Watertight {
             assert_eq!(differ, 0, "{name}: GPU closest hits differ from the CPU twin");
             assert_eq!(occluded, cpu_occ, "{name}: GPU any hits differ from the CPU twin");
