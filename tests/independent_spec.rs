@@ -2,9 +2,16 @@
 //! implementation of the render spec written here from the spec's text
 //! alone (no BVH, no shared code but the scene), pixel by pixel.
 //!
+//! The whole contract is checked: the AO term (every order, N = 16,
+//! scrambled and not), the default radius derived here from the vertices,
+//! and the dot-normal shading (the material's `Kd`, the 0.8 grey default,
+//! the background colour of pixels that hit nothing).
+//!
 //! Tolerance (spec section 5a): the two may differ only at float ties,
 //! so at most 0.1% of the compared pixels may differ, each by exactly
-//! `1/N`.
+//! `1/N`; where the AO agrees, the colour within 1e-5 of the spec's, except
+//! at as many pixels again (a primary ray on a shared edge may shade from
+//! either triangle).
 
 use glam::Vec3;
 use rayorder::core::camera::Camera;
@@ -65,9 +72,37 @@ fn offset(p: Vec3, n: Vec3) -> Vec3 {
     Vec3::new(f(p.x, n.x), f(p.y, n.y), f(p.z, n.z))
 }
 
-/// AO of pixel (x, y) by the spec, brute force over all triangles.
+/// The default AO radius: 0.1 of the diagonal of the box around every
+/// vertex of the scene (spec section 4).
+fn spec_radius(scene: &Scene) -> f32 {
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for t in &scene.triangles {
+        for p in t.positions {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    0.1 * (hi - lo).length()
+}
+
+/// The background colour the comparisons render with (not black, so that
+/// a background pixel shaded as a hit, or the reverse, shows).
+const BACKGROUND: [f32; 3] = [0.2, 0.3, 0.4];
+
+/// AO and shaded colour of pixel (x, y) by the spec, brute force over all
+/// triangles.
 #[allow(clippy::too_many_arguments)]
-fn spec_ao(scene: &Scene, cam: &Camera, w: u32, h: u32, n: u32, radius: f32, scramble: bool, x: u32, y: u32) -> f32 {
+fn spec_pixel(
+    scene: &Scene,
+    cam: &Camera,
+    w: u32,
+    h: u32,
+    n: u32,
+    radius: f32,
+    scramble: bool,
+    x: u32,
+    y: u32,
+) -> (f32, [f32; 3]) {
     let f = (cam.target - cam.eye).normalize();
     let r = f.cross(cam.up).normalize();
     let u = r.cross(f);
@@ -84,10 +119,7 @@ fn spec_ao(scene: &Scene, cam: &Camera, w: u32, h: u32, n: u32, radius: f32, scr
             }
         }
     }
-    let Some((_, bu, bv, i)) = best else { return 1.0 };
-    if n == 0 {
-        return 1.0;
-    }
+    let Some((_, bu, bv, i)) = best else { return (1.0, BACKGROUND) };
     let tri = &scene.triangles[i];
     let [v0, v1, v2] = tri.positions;
     let w0 = 1.0 - bu - bv;
@@ -109,6 +141,14 @@ fn spec_ao(scene: &Scene, cam: &Camera, w: u32, h: u32, n: u32, radius: f32, scr
     };
     if ns.dot(ng) < 0.0 {
         ns = -ns;
+    }
+    // Dot-normal shading (spec section 5): albedo = the material's Kd, or
+    // 0.8 grey without one; times max(0, ns . -dir) and the AO term.
+    let albedo = scene.materials.get(tri.material as usize).map_or([0.8; 3], |m| m.base_color);
+    let cos_view = ns.dot(-dir).max(0.0);
+    let shaded = |ao: f32| (ao, albedo.map(|a| a * cos_view * ao));
+    if n == 0 {
+        return shaded(1.0);
     }
     let sign = if ns.z.is_sign_negative() { -1.0 } else { 1.0 };
     let ca = -1.0 / (sign + ns.z);
@@ -142,7 +182,7 @@ fn spec_ao(scene: &Scene, cam: &Camera, w: u32, h: u32, n: u32, radius: f32, scr
             unoccluded += 1;
         }
     }
-    unoccluded as f32 / n as f32
+    shaded(unoccluded as f32 / n as f32)
 }
 
 /// Compares the renderer with the brute-force spec on every `stride`-th pixel.
@@ -152,53 +192,86 @@ fn compare(name: &str, w: u32, h: u32, n: u32, scramble: bool, stride: usize) {
     compare_scene(name, &scene, camera, w, h, n, scramble, stride);
 }
 
+/// Renders `scene` in every order and compares each frame with the spec on
+/// every `stride`-th pixel (the spec's pixels computed once).
 #[allow(clippy::too_many_arguments)]
 fn compare_scene(name: &str, scene: &Scene, camera: Camera, w: u32, h: u32, n: u32, scramble: bool, stride: usize) {
     let scene = scene.clone();
-    let settings = FrameSettings { width: w, height: h, spp: n, scramble, order: Order::Hash32, ..Default::default() };
+    let radius = spec_radius(&scene);
+    let pixels: Vec<usize> = (0..(w * h) as usize).step_by(stride).collect();
+    let expected: Vec<(f32, [f32; 3])> = pixels
+        .iter()
+        .map(|&p| spec_pixel(&scene, &camera, w, h, n, radius, scramble, p as u32 % w, p as u32 / w))
+        .collect();
     let renderer = Renderer::new(&scene).expect("renderer");
-    let frame = renderer.render(&camera, &settings).expect("frame");
-    let radius = frame.report.radius;
-    let mut compared = 0usize;
-    let mut differing = 0usize;
-    for p in (0..(w * h) as usize).step_by(stride) {
-        let (x, y) = (p as u32 % w, p as u32 / w);
-        let expected = spec_ao(&scene, &camera, w, h, n, radius, scramble, x, y);
-        let got = frame.ao[p];
-        compared += 1;
-        if got != expected {
-            differing += 1;
-            let diff = (got - expected).abs();
-            assert!((diff - 1.0 / n as f32).abs() < 1e-6, "{name}: pixel ({x},{y}) AO {got} vs spec {expected}");
+    for order in Order::ALL {
+        let settings = FrameSettings {
+            width: w,
+            height: h,
+            spp: n,
+            scramble,
+            order,
+            background: BACKGROUND,
+            ..Default::default()
+        };
+        let frame = renderer.render(&camera, &settings).expect("frame");
+        let what = format!("{name} {order} N={n} scramble={scramble}");
+        assert_eq!(frame.report.radius, radius, "{what}: the default radius");
+        let (mut differing, mut shade_differing) = (0usize, 0usize);
+        for (&p, &(ao, rgb)) in pixels.iter().zip(&expected) {
+            let (x, y) = (p as u32 % w, p as u32 / w);
+            let got = frame.ao[p];
+            if got != ao {
+                differing += 1;
+                let diff = (got - ao).abs();
+                assert!((diff - 1.0 / n as f32).abs() < 1e-6, "{what}: pixel ({x},{y}) AO {got} vs spec {ao}");
+            } else if (0..3).any(|c| (frame.rgb[p][c] - rgb[c]).abs() > 1e-5) {
+                shade_differing += 1;
+            }
         }
+        let compared = pixels.len();
+        assert!(differing * 1000 <= compared, "{what}: {differing} of {compared} pixels' AO differ (over 0.1%)");
+        assert!(
+            shade_differing * 1000 <= compared.max(1000),
+            "{what}: {shade_differing} of {compared} pixels' colours differ from the spec"
+        );
     }
-    assert!(differing * 1000 <= compared, "{name}: {differing} of {compared} pixels differ from the spec (over 0.1%)");
 }
 
 #[test]
 fn corner_matches_the_spec() {
-    compare("corner", 64, 48, 8, false, 1);
-    compare("corner", 64, 48, 8, true, 1);
+    compare("corner", 64, 48, 16, false, 1);
+    compare("corner", 64, 48, 16, true, 1);
 }
 
 #[test]
 fn box_inside_matches_the_spec() {
-    compare("box-inside", 48, 36, 8, true, 1);
+    compare("box-inside", 48, 36, 16, true, 1);
+    compare("box-inside", 48, 36, 16, false, 1);
 }
 
 #[test]
 fn plane_matches_the_spec() {
-    compare("plane", 48, 36, 8, false, 1);
+    compare("plane", 48, 36, 16, false, 1);
+    compare("plane", 48, 36, 16, true, 1);
 }
 
 #[test]
 fn city_matches_the_spec_on_sampled_pixels() {
-    compare("city", 64, 48, 4, true, 13);
+    compare("city", 64, 48, 16, true, 13);
+    compare("city", 64, 48, 16, false, 17);
+}
+
+#[test]
+fn forest_matches_the_spec_on_sampled_pixels() {
+    compare("forest", 48, 48, 16, true, 19);
+    compare("forest", 48, 48, 16, false, 23);
 }
 
 #[test]
 fn armadillo_matches_the_spec_on_sampled_pixels() {
-    compare("armadillo", 48, 48, 4, false, 29);
+    compare("armadillo", 48, 48, 16, false, 29);
+    compare("armadillo", 48, 48, 16, true, 31);
 }
 
 /// Real scenes from the project's shared folder, when it is there (never
