@@ -677,9 +677,10 @@ fn real_scenes_load() {
 
 /// A ground triangle (TRIANGLES), a strip wall (TRIANGLE_STRIP, 6
 /// vertices), a fan roof (TRIANGLE_FAN, 5 vertices), the same fan indexed,
-/// and a LINES primitive: strips and fans expand with the glTF 2.0 winding
+/// and one primitive of each mode without a surface (POINTS, LINES,
+/// LINE_LOOP, LINE_STRIP): strips and fans expand with the glTF 2.0 winding
 /// (section 3.7.2.1), so every triangle here faces +z as its first does;
-/// the lines are skipped with a warning naming the mode.
+/// the others are skipped with a warning naming the mode.
 #[test]
 fn gltf_strips_and_fans_expand_to_triangles_and_lines_are_skipped_with_a_warning() {
     let tri = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
@@ -712,7 +713,10 @@ fn gltf_strips_and_fans_expand_to_triangles_and_lines_are_skipped_with_a_warning
     {{"attributes": {{"POSITION": 1}}, "mode": 5}},
     {{"attributes": {{"POSITION": 2}}, "mode": 6}},
     {{"attributes": {{"POSITION": 2}}, "indices": 4, "mode": 6}},
-    {{"attributes": {{"POSITION": 3}}, "mode": 1}}
+    {{"attributes": {{"POSITION": 3}}, "mode": 1}},
+    {{"attributes": {{"POSITION": 3}}, "mode": 0}},
+    {{"attributes": {{"POSITION": 2}}, "mode": 2}},
+    {{"attributes": {{"POSITION": 2}}, "mode": 3}}
   ]}}],
   "buffers": [{buffer}],
   "bufferViews": [
@@ -750,8 +754,11 @@ fn gltf_strips_and_fans_expand_to_triangles_and_lines_are_skipped_with_a_warning
     for (t, e) in scene.triangles[5..8].iter().chain(&scene.triangles[8..11]).zip(expect.iter().chain(&expect)) {
         assert_eq!(t.positions, *e);
     }
+    // Every mode without a surface is skipped and counted, one warning each.
     let warnings = scene.report.warnings.join("\n");
-    assert!(warnings.contains("1 x primitives of mode Lines skipped"), "{warnings}");
+    for mode in ["Points", "Lines", "LineLoop", "LineStrip"] {
+        assert!(warnings.contains(&format!("1 x primitives of mode {mode} skipped")), "{mode}: {warnings}");
+    }
 }
 
 /// `folder/name` with `data`.
