@@ -70,31 +70,6 @@ fn names(frame: &Frame) -> (Vec<String>, Vec<String>) {
     )
 }
 
-/// The paper's Möller-Trumbore intersector on both backends: the GPU frame
-/// within the contract's float tolerance of the CPU's (spec 5a), on every
-/// built-in, in a static and a dynamic order, scrambled and not.
-#[test]
-fn moller_trumbore_frames_match_the_cpu_within_the_float_tolerance() {
-    if test_context().is_none() {
-        return;
-    }
-    for &name in SCENES {
-        let scene = scene(name);
-        let gpu = gpu(name).unwrap();
-        let cpu = Renderer::new(scene).unwrap();
-        let camera = scene.camera_or_framed();
-        for (order, scramble) in [(Order::Static1d, false), (Order::Hash32, true)] {
-            let s = FrameSettings {
-                intersector: rayorder_core::settings::Intersector::MollerTrumbore,
-                ..settings(order, SortAlgorithm::Radix, scramble)
-            };
-            let (g, c) = (gpu.render(&camera, &s).unwrap(), cpu.render(&camera, &s).unwrap());
-            assert_eq!((g.report.intersector.as_str(), c.report.intersector.as_str()), ("mt", "mt"));
-            assert_close_to_cpu(&g, &c, &format!("{name} mt {order} scramble={scramble}"));
-        }
-    }
-}
-
 #[test]
 fn gpu_ao_matches_the_cpu_renderer_on_every_builtin_scene() {
     if test_context().is_none() {
@@ -105,6 +80,18 @@ fn gpu_ao_matches_the_cpu_renderer_on_every_builtin_scene() {
         let gpu = gpu(name).unwrap();
         let cpu = Renderer::new(scene).unwrap();
         let camera = scene.camera_or_framed();
+        // The paper's Möller-Trumbore intersector on both backends: the GPU
+        // frame within the contract's float tolerance of the CPU's (spec
+        // 5a), in a static and a dynamic order, scrambled and not.
+        for (order, scramble) in [(Order::Static1d, false), (Order::Hash32, true)] {
+            let s = FrameSettings {
+                intersector: rayorder_core::settings::Intersector::MollerTrumbore,
+                ..settings(order, SortAlgorithm::Radix, scramble)
+            };
+            let (g, c) = (gpu.render(&camera, &s).unwrap(), cpu.render(&camera, &s).unwrap());
+            assert_eq!((g.report.intersector.as_str(), c.report.intersector.as_str()), ("mt", "mt"));
+            assert_close_to_cpu(&g, &c, &format!("{name} mt {order} scramble={scramble}"));
+        }
         for scramble in [false, true] {
             let s = settings(Order::Static1d, SortAlgorithm::Radix, scramble);
             let g = gpu.render(&camera, &s).unwrap();
