@@ -14,17 +14,15 @@ use rayorder::scene::Scene;
 
 const SCENES: &[&str] = &["corner", "box-inside", "plane", "city", "forest", "armadillo", "lit-room"];
 
-/// `scene` with its lights replaced: none, or one point light above it.
+/// `scene` without lights, or with lights: its own, or else one point
+/// light above it.
 fn with_lights(scene: &Scene, on: bool) -> Scene {
     let mut s = scene.clone();
-    s.lights.clear();
-    if on {
+    if !on {
+        s.lights.clear();
+    } else if s.lights.is_empty() {
         let b = s.bounds();
-        let above = b.center() + glam::Vec3::Y * b.diagonal();
-        s.lights.push(Light::point(above, 10.0, [1.0, 1.0, 1.0]));
-        if !scene.lights.is_empty() {
-            s.lights = scene.lights.clone();
-        }
+        s.lights.push(Light::point(b.center() + glam::Vec3::Y * b.diagonal(), 10.0, [1.0, 1.0, 1.0]));
     }
     s
 }

@@ -28,7 +28,7 @@ use rayorder_core::layout::AoParams;
 use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
 use rayorder_core::order::static_3d_order;
 use rayorder_core::sampling::halton_table;
-use rayorder_core::schedule::digest::{canonical_shadow_slot, static_3d_slots, OrderDigest};
+use rayorder_core::schedule::digest::{OrderDigest, TracedLayout};
 use rayorder_core::schedule::engine::{Backend, Counter, Images};
 use rayorder_core::schedule::sizes::BufferSize;
 use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, Schedule, ScheduleError, Step};
@@ -158,10 +158,10 @@ impl<'r> GpuBackend<'r> {
         Ok(())
     }
 
-    fn make(&self, size: &BufferSize) -> Result<wgpu::Buffer, GpuError> {
-        let label = size.buffer.label();
-        check_binding(self.ctx, &label, size.bytes())?;
-        Ok(storage(self.ctx, &label, size.bytes().max(size.item_bytes)))
+    /// A frame buffer of `size` (its binding limit checked by `prepare`,
+    /// for every new buffer of the phase before any is made).
+    fn make(&self, size: &BufferSize) -> wgpu::Buffer {
+        storage(self.ctx, &size.buffer.label(), size.bytes().max(size.item_bytes))
     }
 
     fn record(&mut self, step: &Step, schedule: &Schedule) -> Result<(), GpuError> {
@@ -452,7 +452,6 @@ impl<'r> GpuBackend<'r> {
     fn digest_traced(&mut self, set: RaySet, first: u32, count: u32, schedule: &Schedule) -> Result<(), GpuError> {
         let dynamic = self.settings.order.is_dynamic();
         let static_3d = self.settings.order == Order::Static3d;
-        let (hits, spp, lights) = (self.params.hit_count, self.params.spp, self.r.light_count);
         if dynamic && self.perms[set as usize].is_none() {
             let state = match set {
                 RaySet::Ao => &self.ao_sort,
@@ -472,16 +471,14 @@ impl<'r> GpuBackend<'r> {
             let grid = static_3d_order(w, h, 1, &map).map_err(|e| GpuError::Limits(format!("internal: {e}")))?;
             self.grid = Some(grid);
         }
-        let d = self.digests[set as usize].get_or_insert_with(OrderDigest::default);
-        let span = first as usize..(first + count) as usize;
-        match (set, &self.perms[set as usize], &self.grid) {
-            (_, Some(perm), _) if dynamic => d.extend(perm[span].iter().copied()),
-            (RaySet::Ao, _, Some(grid)) if static_3d => d.extend(static_3d_slots(grid, spp, first, count)),
-            (RaySet::Ao, _, _) => d.extend(first..first + count),
-            (RaySet::Shadow, _, _) => {
-                d.extend((first..first + count).map(|s| canonical_shadow_slot(s, hits, lights, static_3d)))
-            }
-        }
+        let layout = TracedLayout {
+            order: self.settings.order,
+            hits: self.params.hit_count,
+            per_hit: if set == RaySet::Ao { self.params.spp } else { self.r.light_count },
+            perm: self.perms[set as usize].as_deref().unwrap_or_default(),
+            grid: self.grid.as_deref().unwrap_or_default(),
+        };
+        self.digests[set as usize].get_or_insert_with(OrderDigest::default).push_batch(set, &layout, first, count);
         Ok(())
     }
 
@@ -515,7 +512,7 @@ impl Backend for GpuBackend<'_> {
             check_binding(self.ctx, &size.buffer.label(), size.bytes())?;
         }
         for size in new {
-            let buffer = self.make(size)?;
+            let buffer = self.make(size);
             self.buffers.insert(size.buffer, buffer);
         }
         match phase {

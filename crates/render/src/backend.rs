@@ -13,7 +13,7 @@ use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
 use rayorder_core::order::{hash192_order, hash32_order, static_3d_order, OrderError};
 use rayorder_core::passes;
 use rayorder_core::rle::RleBlocks;
-use rayorder_core::schedule::digest::{canonical_shadow_slot, static_3d_slots, OrderDigest};
+use rayorder_core::schedule::digest::{OrderDigest, TracedLayout};
 use rayorder_core::schedule::engine::{Backend, Counter, Images};
 use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, Schedule, Step};
 use rayorder_core::settings::{FrameSettings, Order, SortKey};
@@ -123,25 +123,18 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
     /// Adds the canonical slots of the batch `first .. first + count` of
     /// `set` to its digest, in the order the batch is traced.
     fn digest_traced(&mut self, set: RaySet, first: u32, count: u32) {
-        let dynamic = self.settings.order.is_dynamic();
-        let (hits, spp) = (self.params.hit_count, self.params.spp);
-        let lights = self.r.effects.lights.len() as u32;
-        // `static-3d`: k-major AO batches, light-major shadow slots.
-        let static_3d = self.settings.order == Order::Static3d;
-        let perm = match set {
-            RaySet::Ao => &self.ao_set.sort.perm,
-            RaySet::Shadow => &self.shadow_set.sort.perm,
+        let (batch, per_hit) = match set {
+            RaySet::Ao => (&self.ao_set, self.params.spp),
+            RaySet::Shadow => (&self.shadow_set, self.r.effects.lights.len() as u32),
         };
-        let d = self.digests[set as usize].get_or_insert_with(OrderDigest::default);
-        let span = first as usize..(first + count) as usize;
-        match set {
-            _ if dynamic => d.extend(perm[span].iter().copied()),
-            RaySet::Ao if static_3d => d.extend(static_3d_slots(&self.grid, spp, first, count)),
-            RaySet::Ao => d.extend(first..first + count),
-            RaySet::Shadow => {
-                d.extend((first..first + count).map(|s| canonical_shadow_slot(s, hits, lights, static_3d)))
-            }
-        }
+        let layout = TracedLayout {
+            order: self.settings.order,
+            hits: self.params.hit_count,
+            per_hit,
+            perm: &batch.sort.perm,
+            grid: &self.grid,
+        };
+        self.digests[set as usize].get_or_insert_with(OrderDigest::default).push_batch(set, &layout, first, count);
     }
 
     fn run_step(&mut self, step: &Step, schedule: &Schedule) -> Result<(), RenderError> {
@@ -427,7 +420,7 @@ fn ray_set(schedule: &Schedule, set: RaySet) -> RayBatch {
     let sizes = &schedule.sizes;
     let batch = sizes.items(FrameBuffer::RayBatch(set)) as usize;
     let slots = sizes.items(FrameBuffer::SortValues(set)) as usize;
-    let wide = sizes.get(FrameBuffer::SortKeyWord(set, 1)).is_some();
+    let wide = schedule.key.is_wide();
     let sort = SortState {
         keys32: if wide { Vec::new() } else { vec![0; slots] },
         keys192: if wide { vec![[0; 6]; slots] } else { Vec::new() },

@@ -13,6 +13,26 @@
 //! from what their trace steps consumed: the CPU from its traced batches,
 //! the GPU from the permutation read back from the device.
 
+use crate::schedule::RaySet;
+use crate::settings::Order;
+
+/// How a frame lays a ray set out for its trace steps, to map a traced
+/// batch back to canonical slots ([`OrderDigest::push_batch`]).
+#[derive(Clone, Copy, Debug)]
+pub struct TracedLayout<'a> {
+    /// The frame's order.
+    pub order: Order,
+    /// Hit pixels.
+    pub hits: u32,
+    /// Rays per hit pixel: `N` for AO rays, the light count for shadow rays.
+    pub per_hit: u32,
+    /// A dynamic order's permutation of the set: canonical slots in traced
+    /// order (empty for the static orders).
+    pub perm: &'a [u32],
+    /// `static-3d`: the hit indices in (x, y) tile order (empty otherwise).
+    pub grid: &'a [u32],
+}
+
 /// FNV-1a 64 over slot ids, pushed in traced order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct OrderDigest(u64);
@@ -39,6 +59,21 @@ impl OrderDigest {
         }
     }
 
+    /// Adds the canonical slots of the trace batch `first .. first + count`
+    /// of `set` (slots, or samples for `static-3d`'s AO batches), in the
+    /// order the batch is traced.
+    pub fn push_batch(&mut self, set: RaySet, layout: &TracedLayout<'_>, first: u32, count: u32) {
+        let end = first + count;
+        match (set, layout.order) {
+            (_, order) if order.is_dynamic() => self.extend(layout.perm[first as usize..end as usize].iter().copied()),
+            (RaySet::Ao, Order::Static3d) => self.extend(static_3d_slots(layout.grid, layout.per_hit, first, count)),
+            (RaySet::Ao, _) => self.extend(first..end),
+            (RaySet::Shadow, order) => self.extend(
+                (first..end).map(|s| canonical_shadow_slot(s, layout.hits, layout.per_hit, order == Order::Static3d)),
+            ),
+        }
+    }
+
     /// The digest of `slots`, in order.
     pub fn of(slots: impl IntoIterator<Item = u32>) -> Self {
         let mut d = OrderDigest::default();
@@ -56,14 +91,14 @@ impl OrderDigest {
 /// `k0 .. k0 + k_count`, the hit pixels in the (x, y) work-group tile order
 /// `grid` (hit indices, as `order::static_3d_order` with one sample gives
 /// them), each as `h * spp + k`.
-pub fn static_3d_slots(grid: &[u32], spp: u32, k0: u32, k_count: u32) -> impl Iterator<Item = u32> + '_ {
+fn static_3d_slots(grid: &[u32], spp: u32, k0: u32, k_count: u32) -> impl Iterator<Item = u32> + '_ {
     (k0..k0 + k_count).flat_map(move |k| grid.iter().map(move |&h| h * spp + k))
 }
 
 /// The canonical shadow slot (`h * lights + l`) of layout slot `slot` of a
 /// frame with `hits` hit pixels: light-major layouts (`static-3d`) hold
 /// `l * hits + h` there, pixel-major ones the canonical id itself.
-pub fn canonical_shadow_slot(slot: u32, hits: u32, lights: u32, light_major: bool) -> u32 {
+fn canonical_shadow_slot(slot: u32, hits: u32, lights: u32, light_major: bool) -> u32 {
     if light_major && hits > 0 {
         let (l, h) = (slot / hits, slot % hits);
         h * lights + l

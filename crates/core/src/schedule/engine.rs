@@ -146,7 +146,7 @@ impl PassLog {
     }
 }
 
-/// Runs the steps of `phase` of `schedule` (from step `from` on), submitting
+/// Runs the steps of `phase` of `schedule`, submitting
 /// at each batch end, into `log`.
 fn run_phase<B: Backend>(
     backend: &mut B,
@@ -220,7 +220,7 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
     let mut log = PassLog::default();
     let head = Schedule::build(settings, job.scene, None, job.max_batch_rays)?;
     run_phase(backend, &head, Phase::Head, &mut log)?;
-    let hits = backend.read(crate::schedule::engine::Counter::HitPixels)?;
+    let hits = backend.read(Counter::HitPixels)?;
     // The schedule once the hit pixels are known (contract section 6).
     let schedule = Schedule::build(settings, job.scene, Some(hits), job.max_batch_rays)?;
     for phase in &Phase::ALL[1..] {

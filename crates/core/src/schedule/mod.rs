@@ -235,9 +235,10 @@ impl Schedule {
         b.phase = Phase::Ao;
         let spp = settings.spp;
         let ao_slots = slots(h, spp, "samples")?;
-        let ao_runs = ao_skip_reason(spp, hits.unwrap_or(1)).is_none();
+        let ao_skip = ao_skip_reason(spp, hits.unwrap_or(1));
+        let ao_runs = ao_skip.is_none();
         let mut ao_batch = max_batch.min(ao_slots.max(1));
-        if let Some(reason) = ao_skip_reason(spp, hits.unwrap_or(1)) {
+        if let Some(reason) = ao_skip {
             for pass in [Pass::AoRayGen, Pass::Reorder, Pass::AnyHit(RaySet::Ao), Pass::AoAccumulate] {
                 b.skip(pass, reason);
             }

@@ -18,16 +18,6 @@ pub enum RaySet {
     Shadow,
 }
 
-impl RaySet {
-    /// The prefix of this set's pass names.
-    pub fn prefix(self) -> &'static str {
-        match self {
-            RaySet::Ao => "",
-            RaySet::Shadow => "shadow_",
-        }
-    }
-}
-
 /// The key a dynamic order sorts by (contract section 7; the 64-bit key of
 /// the key-precision study).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -133,38 +123,6 @@ impl Pass {
             Pass::Shade => "shade".into(),
             Pass::ShadeLit => "shade_lit".into(),
         }
-    }
-
-    /// The ray set a pass works on, if it works on one.
-    pub fn ray_set(&self) -> Option<RaySet> {
-        match *self {
-            Pass::AoRayGen | Pass::AoAccumulate | Pass::Reorder => Some(RaySet::Ao),
-            Pass::ShadowRays | Pass::ShadowScatter => Some(RaySet::Shadow),
-            Pass::RayAabb(s)
-            | Pass::Keys(s, _)
-            | Pass::Sort(s, _)
-            | Pass::CsdCompress(s)
-            | Pass::CsdSort(s, _)
-            | Pass::CsdDecompress(s)
-            | Pass::Gather(s)
-            | Pass::AnyHit(s) => Some(s),
-            _ => None,
-        }
-    }
-
-    /// Whether the pass belongs to a ray set's reordering (the report's
-    /// `reorder_ms`: keys, sort or c.s.d., gather).
-    pub fn is_reorder(&self) -> bool {
-        matches!(
-            self,
-            Pass::RayAabb(_)
-                | Pass::Keys(..)
-                | Pass::Sort(..)
-                | Pass::CsdCompress(_)
-                | Pass::CsdSort(..)
-                | Pass::CsdDecompress(_)
-                | Pass::Gather(_)
-        )
     }
 }
 

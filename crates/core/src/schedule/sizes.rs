@@ -198,7 +198,7 @@ impl FrameSizes {
                 continue;
             }
             add(B::SortValues(set), slots, 4, (phase, phase));
-            let words = if input.key.is_wide() || input.order == Order::Hash192 { 6 } else { 1 };
+            let words = if input.key.is_wide() { 6 } else { 1 };
             for w in 0..words {
                 add(B::SortKeyWord(set, w), slots, 4, (phase, phase));
             }
