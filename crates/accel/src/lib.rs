@@ -7,9 +7,10 @@
 //! order). Traversal is core's, so the CPU renderer and the CPU twins of the
 //! GPU trace passes run the very same code.
 //!
-//! What is kept: only the flat layout. obvhs's `Bvh2` is dropped after the
-//! conversion (the layout is all the traversals and the GPU need), and no
-//! CWBVH is built (not needed until a wide-BVH GPU pass exists).
+//! Two layouts ([`SceneBvh`], chosen by [`BvhLayout`]): the binary
+//! [`Bvh`] and the compressed wide [`Cwbvh`] (obvhs's CWBVH topology,
+//! boxes requantized outward from the exact triangle boxes). What is kept
+//! is only the flat layout; obvhs's trees are dropped after the conversion.
 //!
 //! Boxes are not copied from obvhs: they are refitted from the triangles'
 //! vertices (exact `min`/`max`, no rounding), so every box contains its
@@ -20,6 +21,12 @@
 
 #![warn(missing_docs)]
 
+mod cwbvh;
+mod scene_bvh;
+
+pub use cwbvh::Cwbvh;
+pub use scene_bvh::SceneBvh;
+
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::node::Bvh2Node;
@@ -27,8 +34,9 @@ use obvhs::bvh2::Bvh2;
 use obvhs::ploc::{PlocSearchDistance, SortPrecision};
 use obvhs::BvhBuildParams;
 use rayorder_core::bvh::{
-    self as core_bvh, BvhLayoutError, BvhNode, BvhSlot, BvhTriangle, Query, TraceResult, STACK_SIZE,
+    self as core_bvh, BvhLayoutError, BvhNode, BvhRef, BvhSlot, BvhTriangle, Query, TraceResult, STACK_SIZE,
 };
+pub use rayorder_core::settings::BvhLayout;
 use rayorder_scene::Scene;
 use std::time::{Duration, Instant};
 use thiserror::Error;
@@ -110,6 +118,19 @@ pub struct BvhStats {
     /// Wall time of the whole build (builder, conversion, refit,
     /// validation), milliseconds.
     pub build_ms: f64,
+    /// The layout.
+    pub layout: BvhLayout,
+    /// Bytes of the node buffer.
+    pub node_bytes: u64,
+    /// Bytes of the triangle buffer.
+    pub triangle_bytes: u64,
+}
+
+impl BvhStats {
+    /// Bytes of both buffers.
+    pub fn bytes(&self) -> u64 {
+        self.node_bytes + self.triangle_bytes
+    }
 }
 
 /// The obvhs parameters of [`Builder::Ploc`]: the `slow_build` preset
@@ -154,15 +175,7 @@ impl Bvh {
     /// error.
     pub fn build_from_positions(positions: &[[Vec3; 3]], builder: Builder) -> Result<Bvh, AccelError> {
         let start = Instant::now();
-        if positions.is_empty() {
-            return Err(AccelError::EmptyScene);
-        }
-        if positions.len() > MAX_TRIANGLES {
-            return Err(AccelError::TooManyTriangles { count: positions.len(), max: MAX_TRIANGLES });
-        }
-        if let Some(index) = positions.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
-            return Err(AccelError::NonFinite { index });
-        }
+        check_positions(positions)?;
         let (tree, builder, fell_back) = match builder {
             Builder::Ploc => {
                 let bvh2 = build_ploc(positions);
@@ -187,6 +200,9 @@ impl Bvh {
             builder,
             fell_back,
             build_ms: start.elapsed().as_secs_f64() * 1e3,
+            layout: BvhLayout::Bvh2,
+            node_bytes: std::mem::size_of_val(nodes.as_slice()) as u64,
+            triangle_bytes: std::mem::size_of_val(triangles.as_slice()) as u64,
         };
         Ok(Bvh { nodes, triangles, stats })
     }
@@ -212,14 +228,39 @@ impl Bvh {
     pub fn traverse(&self, query: &Query) -> TraceResult {
         core_bvh::traverse(&self.nodes, &self.triangles, query)
     }
+
+    /// Both buffers, borrowed.
+    pub fn view(&self) -> BvhRef<'_> {
+        BvhRef::Bvh2 { nodes: &self.nodes, triangles: &self.triangles }
+    }
+}
+
+/// The input checks every builder shares: at least one triangle, at most
+/// [`MAX_TRIANGLES`], finite vertices.
+fn check_positions(positions: &[[Vec3; 3]]) -> Result<(), AccelError> {
+    if positions.is_empty() {
+        return Err(AccelError::EmptyScene);
+    }
+    if positions.len() > MAX_TRIANGLES {
+        return Err(AccelError::TooManyTriangles { count: positions.len(), max: MAX_TRIANGLES });
+    }
+    if let Some(index) = positions.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        return Err(AccelError::NonFinite { index });
+    }
+    Ok(())
+}
+
+/// The triangles as obvhs takes them.
+fn obvhs_triangles(positions: &[[Vec3; 3]]) -> Vec<obvhs::triangle::Triangle> {
+    positions
+        .iter()
+        .map(|[a, b, c]| obvhs::triangle::Triangle { v0: Vec3A::from(*a), v1: Vec3A::from(*b), v2: Vec3A::from(*c) })
+        .collect()
 }
 
 /// obvhs PLOC build with [`build_params`].
 fn build_ploc(positions: &[[Vec3; 3]]) -> Bvh2 {
-    let tris: Vec<obvhs::triangle::Triangle> = positions
-        .iter()
-        .map(|[a, b, c]| obvhs::triangle::Triangle { v0: Vec3A::from(*a), v1: Vec3A::from(*b), v2: Vec3A::from(*c) })
-        .collect();
+    let tris = obvhs_triangles(positions);
     let mut core_time = Duration::default();
     obvhs::bvh2::builder::build_bvh2_from_tris(&tris, build_params(), &mut core_time)
 }
@@ -234,6 +275,11 @@ fn tri_aabb(p: &[Vec3; 3]) -> Aabb {
 /// leaves indexing `primitive_indices`) so that it shares the conversion.
 /// Boxes are left empty: the conversion refits them.
 fn build_median(positions: &[[Vec3; 3]]) -> Bvh2 {
+    build_median_with_leaf(positions, MEDIAN_LEAF_SIZE)
+}
+
+/// [`build_median`] with leaves of at most `leaf_size` triangles.
+fn build_median_with_leaf(positions: &[[Vec3; 3]], leaf_size: usize) -> Bvh2 {
     let centroids: Vec<Vec3> = positions.iter().map(|[a, b, c]| (*a + *b + *c) / 3.0).collect();
     let mut indices: Vec<u32> = (0..positions.len() as u32).collect();
     let mut nodes = vec![Bvh2Node::default()];
@@ -241,7 +287,7 @@ fn build_median(positions: &[[Vec3; 3]]) -> Bvh2 {
     let mut work = vec![(0usize, 0usize, indices.len())];
     while let Some((node, start, end)) = work.pop() {
         let count = end - start;
-        if count <= MEDIAN_LEAF_SIZE {
+        if count <= leaf_size.max(1) {
             nodes[node] = Bvh2Node::new(Aabb::empty(), count as u32, start as u32);
             continue;
         }

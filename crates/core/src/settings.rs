@@ -284,6 +284,52 @@ impl FromStr for SortKey {
     }
 }
 
+/// The BVH layout both trace passes traverse (`--bvh`). Both give the same
+/// hits (closest hit ties go to the lower triangle index, render contract
+/// section 2), so the choice changes speed and memory, never the image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum BvhLayout {
+    /// The compressed wide BVH (Ylitie, Karras and Laine, HPG 2017): eight
+    /// children per 80-byte node, quantized boxes (`bvh::CwbvhNode`).
+    #[default]
+    #[serde(rename = "cwbvh")]
+    Cwbvh,
+    /// The binary BVH with both child boxes in each 64-byte node (Aila and
+    /// Laine 2009; `bvh::BvhNode`).
+    #[serde(rename = "bvh2")]
+    Bvh2,
+}
+
+impl BvhLayout {
+    /// Both layouts, the default first.
+    pub const ALL: [BvhLayout; 2] = [BvhLayout::Cwbvh, BvhLayout::Bvh2];
+
+    /// The name as the CLI and the run report write it (`cwbvh`, `bvh2`).
+    pub fn name(self) -> &'static str {
+        match self {
+            BvhLayout::Cwbvh => "cwbvh",
+            BvhLayout::Bvh2 => "bvh2",
+        }
+    }
+}
+
+impl FromStr for BvhLayout {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "cwbvh" => Ok(BvhLayout::Cwbvh),
+            "bvh2" => Ok(BvhLayout::Bvh2),
+            _ => Err(UnknownName { kind: "BVH layout", given: s.to_string(), expected: "cwbvh, bvh2" }),
+        }
+    }
+}
+
+impl fmt::Display for BvhLayout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Everything about a frame that is not the scene or the camera.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrameSettings {

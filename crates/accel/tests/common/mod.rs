@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use glam::Vec3;
-use rayorder_accel::Bvh;
+use rayorder_accel::SceneBvh;
 use rayorder_core::bvh::{intersect_watertight, ray_box, Query, SlabRay, WatertightRay};
 
 /// The default intersector of the traversals (watertight), as brute force uses it.
@@ -308,7 +308,7 @@ pub struct Checked {
 /// test says hit a hair outside the exact box), the BVH's answer must lie
 /// between them. Closest hits of different triangles are accepted as ties
 /// within 1e-6 relative.
-pub fn check(label: &str, bvh: &Bvh, tris: &[Tri], count: usize, seed: u64) -> Checked {
+pub fn check(label: &str, bvh: &SceneBvh, tris: &[Tri], count: usize, seed: u64) -> Checked {
     let mut rng = Rng::new(seed);
     let mut seen = Checked::default();
     let diag = {

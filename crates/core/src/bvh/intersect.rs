@@ -13,6 +13,19 @@ use glam::Vec3;
 /// that rounding in the slab test never lets a ray slip between boxes.
 pub const FAR_PAD: f32 = 1.0 + 2.0 * f32::EPSILON;
 
+/// Factor applied to the end of the interval boxes are culled against
+/// (the best `t` so far for a closest hit, `t_max` for an any hit):
+/// `1 + 2^-12`, exact in f32. A triangle's computed `t` and its box's
+/// computed entry distance round differently (a triangle lying in its
+/// box's face plane gives entry distances an ulp past its `t`), so an
+/// unpadded bound can cull the box of a triangle that would have won by
+/// an ulp or tied; which boxes that happens to depends on the layout. With
+/// the pad, every triangle whose `t` rounds to at most the bound is
+/// tested, so both layouts return the same hit (render contract section
+/// 2). Acceptance is unchanged (`t < best`, or `t <= t_max`): the pad only
+/// visits a few more boxes.
+pub const BOUND_PAD: f32 = 1.0 + 1.0 / 4096.0;
+
 /// Möller-Trumbore ray-triangle intersection (Möller and Trumbore, "Fast,
 /// Minimum Storage Ray/Triangle Intersection", 1997; the paper's section 5
 /// uses it), without back-face culling.

@@ -52,21 +52,33 @@
 //! - `intersect.rs`: [`intersect_watertight`], [`intersect_triangle`],
 //!   [`exact_diff_sign`], [`ray_box`] and the prepared rays;
 //! - `traverse.rs`: [`traverse`] and its [`Query`], [`TraceResult`];
-//! - `validate.rs`: [`validate`], [`BvhShape`], [`BvhLayoutError`].
+//! - `validate.rs`: [`validate`], [`BvhShape`], [`BvhLayoutError`];
+//! - `cwbvh.rs`: the compressed wide layout ([`CwbvhNode`]) and
+//!   [`validate_cwbvh`]; `cwbvh_traverse.rs`: its traversal
+//!   [`traverse_cwbvh`] (twin of `shaders/shared/cwbvh.wgsl`);
+//! - `view.rs`: [`BvhRef`], either layout borrowed, with one `traverse`.
 //!
 //! Everything is re-exported here: the paths are `rayorder_core::bvh::NAME`.
 
+mod cwbvh;
+mod cwbvh_traverse;
 mod intersect;
 mod layout;
 mod traverse;
 mod validate;
+mod view;
 
+pub use cwbvh::{
+    cwbvh_plane, cwbvh_step, validate_cwbvh, CwbvhChild, CwbvhNode, CWBVH_MAX_LEAF, CWBVH_Q_MAX, CWBVH_WIDTH,
+};
+pub use cwbvh_traverse::{cwbvh_node_hits, cwbvh_octant, traverse_cwbvh};
 pub use intersect::{
-    exact_diff_sign, intersect_triangle, intersect_watertight, ray_box, SlabRay, WatertightRay, FAR_PAD,
+    exact_diff_sign, intersect_triangle, intersect_watertight, ray_box, SlabRay, WatertightRay, BOUND_PAD, FAR_PAD,
 };
 pub use layout::{BvhNode, BvhSlot, BvhTriangle, INVALID, STACK_SIZE};
 pub use traverse::{traverse, HitKind, Query, TraceResult, TraversalCounts};
 pub use validate::{validate, BvhLayoutError, BvhShape};
+pub use view::BvhRef;
 
 /// Layout builders shared by the unit tests of the files above.
 #[cfg(test)]

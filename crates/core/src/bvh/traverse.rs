@@ -6,7 +6,7 @@
 //! work is counted (paper section 4: the traversal work a ray order saves)
 //! and which [`Intersector`] tests the triangles.
 
-use super::intersect::{ray_box, SlabRay, WatertightRay};
+use super::intersect::{ray_box, SlabRay, WatertightRay, BOUND_PAD};
 use super::layout::{BvhNode, BvhTriangle, STACK_SIZE};
 use crate::layout::PrimaryHit;
 use crate::settings::Intersector;
@@ -33,8 +33,9 @@ impl std::ops::AddAssign for TraversalCounts {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum HitKind {
     /// The closest hit over `t in (0, inf)`, both faces, no culling (spec
-    /// section 2). Among triangles at the very same `t`, the first one met
-    /// in traversal order wins.
+    /// section 2). Among triangles at the very same `t`, the one with the
+    /// lower scene index wins (render contract section 2), whatever the
+    /// layout and the traversal order.
     Closest,
     /// Any hit, either face, for some `t in (0, t_max]` (spec section 4);
     /// the traversal stops at the first one. An empty interval (`t_max <=
@@ -177,7 +178,9 @@ fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
         best.t = t_max;
     }
     // The box interval's end: t_best for closest hit, t_max for any hit.
-    let mut bound = t_max;
+    // The end of the interval boxes are tested against: the best t so far
+    // (closest) or t_max (any), widened by BOUND_PAD.
+    let mut bound = t_max * BOUND_PAD;
     let ray = SlabRay::new(origin, dir);
     let wt_ray = WatertightRay::new(origin, dir);
     let mut stack = [0u32; STACK_SIZE];
@@ -220,9 +223,12 @@ fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
                             if t > 0.0 && t <= t_max {
                                 return PrimaryHit { t, u, v, prim: tri.prim };
                             }
-                        } else if t > 0.0 && t < best.t {
+                        } else if t > 0.0 && t < t_max && (t < best.t || (t == best.t && tri.prim < best.prim)) {
+                            // A tie in t goes to the lower scene index (render
+                            // contract section 2), so the hit does not depend on
+                            // the layout or the traversal order.
                             best = PrimaryHit { t, u, v, prim: tri.prim };
-                            bound = t;
+                            bound = t * BOUND_PAD;
                         }
                     }
                 }

@@ -86,6 +86,15 @@ pub enum BvhLayoutError {
         /// Slot (0 or 1).
         slot: u32,
     },
+    /// A wide node's slot whose `child_meta` is malformed or disagrees with
+    /// `imask`, or a zero grid exponent (reported as slot 0).
+    #[error("wide node {node} slot {slot}: malformed child_meta, imask or grid exponent")]
+    BadMeta {
+        /// Node index.
+        node: u32,
+        /// Slot (0 to 7).
+        slot: u32,
+    },
     /// Deeper than the traversal stack allows.
     #[error("BVH depth {depth} exceeds the traversal limit {limit}")]
     TooDeep {
