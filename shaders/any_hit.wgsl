@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/bvh.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/trace.wgsl shared/bvh.wgsl
 // AO any-hit traversal (spec section 4: any hit on either face inside
 // (0, t_max] occludes; a sample below the surface, t_max == 0, casts no
 // ray and counts as occluded). CPU twin: `rayorder_core::passes::any_hit`.

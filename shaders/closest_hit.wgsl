@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/bvh.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/trace.wgsl shared/bvh.wgsl
 // Closest hit of the primary rays (spec section 2: t in (0, inf), both
 // faces, no culling). CPU twin: `rayorder_core::passes::closest_hit`.
 //

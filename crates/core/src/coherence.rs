@@ -14,7 +14,7 @@
 //! Slots with `t_max = 0` (samples below the surface) take 0 steps but
 //! still occupy a lane, as they do on the GPU.
 
-use crate::bvh::{traverse, BvhNode, BvhTriangle, Query};
+use crate::bvh::{BvhRef, Query};
 use crate::layout::AoRay;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -43,12 +43,7 @@ pub struct LockstepStats {
 /// [`LockstepStats`] of tracing `rays` in the given order with subgroups of
 /// `lanes` consecutive rays, for each entry of `lanes` (clamped to at
 /// least 1). The rays are traversed once; the groupings reuse the counts.
-pub fn lockstep_stats(
-    nodes: &[BvhNode],
-    triangles: &[BvhTriangle],
-    rays: &[AoRay],
-    lanes: &[u32],
-) -> Vec<LockstepStats> {
+pub fn lockstep_stats(bvh: BvhRef<'_>, rays: &[AoRay], lanes: &[u32]) -> Vec<LockstepStats> {
     // Per slot: nodes fetched (0 for a slot that casts no ray) and triangle tests.
     let counts: Vec<(u32, u32)> = rays
         .par_iter()
@@ -56,7 +51,7 @@ pub fn lockstep_stats(
             if !r.is_cast() {
                 return (0, 0);
             }
-            let c = traverse(nodes, triangles, &Query::any(r.origin(), r.dir(), r.t_max).counted()).counts;
+            let c = bvh.traverse(&Query::any(r.origin(), r.dir(), r.t_max).counted()).counts;
             (c.node_visits, c.triangle_tests)
         })
         .collect();
@@ -101,7 +96,7 @@ mod tests {
     fn identical_rays_keep_every_lane_busy_and_missing_slots_idle() {
         let (nodes, tris) = one_box();
         let ray = AoRay { origin: [0.0; 3], t_max: 5.0, dir: [0.0, 0.0, 1.0], hit: 0 };
-        let stats = lockstep_stats(&nodes, &tris, &[ray; 16], &[8])[0];
+        let stats = lockstep_stats(BvhRef::Bvh2 { nodes: &nodes, triangles: &tris }, &[ray; 16], &[8])[0];
         assert_eq!(stats.rays_cast, 16);
         assert_eq!(stats.active_lane_share, 1.0);
         assert_eq!(stats.nodes_per_ray, 1.0);
@@ -113,7 +108,7 @@ mod tests {
         for r in mixed.iter_mut().skip(12) {
             r.t_max = 0.0;
         }
-        let stats = lockstep_stats(&nodes, &tris, &mixed, &[8, 16]);
+        let stats = lockstep_stats(BvhRef::Bvh2 { nodes: &nodes, triangles: &tris }, &mixed, &[8, 16]);
         assert_eq!(stats[0].active_lane_share, stats[1].active_lane_share);
         let stats = stats[0];
         assert_eq!(stats.rays_cast, 8);

@@ -56,7 +56,19 @@ impl Kernel {
         decl: &'static KernelDecl,
         constants: &[(&str, f64)],
     ) -> Result<Self, GpuError> {
-        Self::build(ctx, decl, constants, wgpu::ShaderRuntimeChecks::checked())
+        Self::build(ctx, decl, constants, &[], wgpu::ShaderRuntimeChecks::checked())
+    }
+
+    /// As [`Kernel::with_constants`], composing the WGSL with some required
+    /// shared files replaced ([`shader::compose_with`]; the trace passes'
+    /// BVH layout).
+    pub fn with_swaps(
+        ctx: &GpuContext,
+        decl: &'static KernelDecl,
+        constants: &[(&str, f64)],
+        swaps: &[(&str, &str)],
+    ) -> Result<Self, GpuError> {
+        Self::build(ctx, decl, constants, swaps, wgpu::ShaderRuntimeChecks::checked())
     }
 
     /// As [`Kernel::with_constants`], from a shader module built without
@@ -72,17 +84,18 @@ impl Kernel {
         decl: &'static KernelDecl,
         constants: &[(&str, f64)],
     ) -> Result<Self, GpuError> {
-        Self::build(ctx, decl, constants, wgpu::ShaderRuntimeChecks::unchecked())
+        Self::build(ctx, decl, constants, &[], wgpu::ShaderRuntimeChecks::unchecked())
     }
 
     fn build(
         ctx: &GpuContext,
         decl: &'static KernelDecl,
         constants: &[(&str, f64)],
+        swaps: &[(&str, &str)],
         checks: wgpu::ShaderRuntimeChecks,
     ) -> Result<Self, GpuError> {
         let (path, entry) = (decl.file, decl.entry);
-        let composed = shader::compose(path)?;
+        let composed = shader::compose_with(path, swaps)?;
         shader::validate(&composed)?;
         let name = format!("{}:{entry}", path.trim_end_matches(".wgsl"));
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);

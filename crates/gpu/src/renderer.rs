@@ -25,13 +25,14 @@ use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
 use crate::passes::scan::ExclusiveScan;
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
-use rayorder_accel::Bvh;
+use rayorder_accel::SceneBvh;
 use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoRay, SurfaceTriangle};
 use rayorder_core::light::GpuLight;
 use rayorder_core::report::AdapterReport;
 use rayorder_core::schedule::engine::{execute, Frame, FrameJob, RendererInfo};
 use rayorder_core::schedule::SceneInfo;
+use rayorder_core::settings::BvhLayout;
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
 use rayorder_core::texture::srgb_decode_table;
 use rayorder_scene::records::{gpu_lights, scene_info, surface_triangles, texture_atlas, triangle_uvs};
@@ -65,7 +66,7 @@ impl GpuRenderer {
     /// first-dispatch compilation is not in a timed frame. A scene the BVH
     /// builder refuses (empty, too many triangles) is a [`GpuError::Accel`].
     pub fn new(ctx: &GpuContext, scene: &Scene) -> Result<Self, GpuError> {
-        let bvh = Bvh::build(scene)?;
+        let bvh = SceneBvh::build(scene, BvhLayout::default())?;
         let surface = surface_triangles(scene);
         // Texturing is off (spec section 5): the base colour is the albedo.
         let albedo: Vec<[f32; 4]> =
@@ -80,13 +81,13 @@ impl GpuRenderer {
         };
         let k = Kernels {
             primary: PrimaryRays::new(ctx)?,
-            closest: ClosestHit::new(ctx)?,
+            closest: ClosestHit::new(ctx, bvh.layout())?,
             compact: CompactHits::new(ctx)?,
             scan: ExclusiveScan::new(ctx)?,
             hit_points: HitPoints::new(ctx)?,
             ray_gen: AoRayGen::new(ctx)?,
             gather: GatherRays::new(ctx)?,
-            any_hit: AnyHit::new(ctx)?,
+            any_hit: AnyHit::new(ctx, bvh.layout())?,
             accumulate: AoAccumulate::new(ctx)?,
             shade: Shade::new(ctx)?,
             aabb: RayAabb::new(ctx)?,
@@ -161,7 +162,7 @@ impl GpuRenderer {
         if size == self.scene.k.any_hit.workgroup_size() {
             return Ok(());
         }
-        self.scene.k.any_hit = AnyHit::with_workgroup_size(&self.ctx, size)?;
+        self.scene.k.any_hit = AnyHit::with_workgroup_size(&self.ctx, size, self.scene.bvh.layout())?;
         let probe = FrameSettings { width: 8, height: 8, spp: 1, ..Default::default() };
         self.render(&self.warm_camera, &probe).map(|_| ())
     }

@@ -52,6 +52,15 @@ impl Composed {
 
 /// Prepends the shared files that `path` requires (each once, in order).
 pub fn compose(path: &str) -> Result<Composed, GpuError> {
+    compose_with(path, &[])
+}
+
+/// [`compose`] with some required shared files replaced: `(named, used)`
+/// pairs. The trace passes require `shared/bvh.wgsl` (the binary layout)
+/// and are compiled for the wide layout with it replaced by
+/// `shared/cwbvh.wgsl`, which defines the same node binding and traversal
+/// function (`crates/gpu/src/passes/trace.rs`).
+pub fn compose_with(path: &str, swaps: &[(&str, &str)]) -> Result<Composed, GpuError> {
     let main = source(path)?;
     let mut text = String::new();
     let mut parts = Vec::new();
@@ -67,6 +76,7 @@ pub fn compose(path: &str) -> Result<Composed, GpuError> {
     };
     let mut seen = Vec::new();
     for dep in requires(main) {
+        let dep = swaps.iter().find(|(named, _)| *named == dep).map_or(dep, |&(_, used)| used);
         if !seen.contains(&dep) {
             seen.push(dep);
             push(dep, source(dep)?, &mut text);

@@ -140,11 +140,11 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
     fn run_step(&mut self, step: &Step, schedule: &Schedule) -> Result<(), RenderError> {
         let (first, count) = (step.span.first as usize, step.span.count as usize);
         let r = self.r;
-        let (nodes, tris) = (r.bvh.nodes(), r.bvh.triangles());
+        let bvh = r.bvh.view();
         let intersector = self.settings.intersector;
         match step.pass {
             Pass::PrimaryRays => passes::primary_rays(&self.basis, &mut self.rays),
-            Pass::ClosestHit => passes::closest_hit_with(nodes, tris, &self.rays, &mut self.hits, intersector),
+            Pass::ClosestHit => passes::closest_hit_with(bvh, &self.rays, &mut self.hits, intersector),
             Pass::CompactHits => {
                 self.params.hit_count = passes::compact_hits(&self.hits, &mut self.hit_of_pixel, &mut self.hit_pixels);
             }
@@ -280,7 +280,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 if set == RaySet::Ao {
                     (self.inspect)(rays);
                 }
-                passes::any_hit_with(nodes, tris, rays, &mut b.flags[..rays_in_batch], intersector);
+                passes::any_hit_with(bvh, rays, &mut b.flags[..rays_in_batch], intersector);
                 b.cast += rays.iter().filter(|ray| ray.is_cast()).count() as u64;
                 if set == RaySet::Shadow && !self.settings.order.is_dynamic() {
                     self.shadow_occluded[first..first + count].copy_from_slice(&b.flags[..count]);

@@ -26,13 +26,14 @@ mod backend;
 pub mod output;
 
 use backend::CpuBackend;
-use rayorder_accel::Bvh;
+use rayorder_accel::SceneBvh;
 use rayorder_core::camera::{Camera, CameraError};
 use rayorder_core::coherence::{lockstep_stats, LockstepStats};
 use rayorder_core::layout::{AoRay, SurfaceTriangle};
 use rayorder_core::light::{GpuLight, LightError};
 use rayorder_core::schedule::engine::{execute, FrameJob, RendererInfo};
 use rayorder_core::schedule::{Schedule, ScheduleError};
+use rayorder_core::settings::BvhLayout;
 use rayorder_core::settings::{FrameSettings, SettingsError};
 use rayorder_core::texture::TriangleUv;
 use rayorder_scene::records::{gpu_lights, scene_info, surface_triangles, texture_atlas, triangle_uvs, TextureAtlas};
@@ -70,7 +71,7 @@ pub enum RenderError {
 /// the hit-point and shading passes.
 pub struct Renderer<'a> {
     scene: &'a Scene,
-    bvh: Bvh,
+    bvh: SceneBvh,
     surface: Vec<SurfaceTriangle>,
     albedo: Vec<[f32; 3]>,
     /// Boxed so that a `Renderer` stays small beside a boxed GPU renderer.
@@ -95,7 +96,7 @@ pub fn plan(scene: &Scene, settings: &FrameSettings) -> Result<Schedule, Schedul
 impl<'a> Renderer<'a> {
     /// Builds the BVH and the per-triangle buffers of `scene`.
     pub fn new(scene: &'a Scene) -> Result<Self, RenderError> {
-        let bvh = Bvh::build(scene)?;
+        let bvh = SceneBvh::build(scene, BvhLayout::default())?;
         let surface = surface_triangles(scene);
         // Texturing is not part of the spec's default (section 5): the
         // base colour alone is the albedo.
@@ -115,7 +116,7 @@ impl<'a> Renderer<'a> {
     }
 
     /// The BVH.
-    pub fn bvh(&self) -> &Bvh {
+    pub fn bvh(&self) -> &SceneBvh {
         &self.bvh
     }
 
@@ -139,11 +140,7 @@ impl<'a> Renderer<'a> {
     ) -> Result<(Vec<LockstepStats>, Frame), RenderError> {
         let mut traced: Vec<AoRay> = Vec::new();
         let frame = self.render_inspecting(camera, settings, &mut |rays| traced.extend_from_slice(rays))?;
-        let stats = if traced.is_empty() {
-            Vec::new()
-        } else {
-            lockstep_stats(self.bvh.nodes(), self.bvh.triangles(), &traced, lanes)
-        };
+        let stats = if traced.is_empty() { Vec::new() } else { lockstep_stats(self.bvh.view(), &traced, lanes) };
         Ok((stats, frame))
     }
 

@@ -1,10 +1,14 @@
 //! The trace passes: `closest_hit` for primary rays (spec section 2) and
-//! `any_hit` for AO rays (spec section 4), over the flat BVH layout of
-//! [`rayorder_core::bvh`] uploaded as a [`GpuBvh`]. CPU twins:
+//! `any_hit` for AO rays (spec section 4), over either BVH layout of
+//! [`rayorder_core::bvh`] ([`BvhLayout`]: the compressed wide BVH, the
+//! default, or the binary one) uploaded as a [`GpuBvh`]. Each pass is
+//! compiled for one layout: its WGSL requires `shared/trace.wgsl` and
+//! `shared/bvh.wgsl`, and the wide variant swaps the latter for
+//! `shared/cwbvh.wgsl` ([`layout_swaps`]). CPU twins:
 //! [`rayorder_core::passes::closest_hit`] and
-//! [`rayorder_core::passes::any_hit`]; both WGSL passes follow
-//! `rayorder_core::bvh`'s traversal step for step (`shaders/shared/bvh.wgsl`),
-//! so results agree bit for bit except where the driver contracts a
+//! [`rayorder_core::passes::any_hit`]; the WGSL follows the layout's
+//! traversal (`rayorder_core::bvh::traverse` or `traverse_cwbvh`) step for
+//! step, so results agree bit for bit except where the driver contracts a
 //! multiply-add differently (spec section 5a).
 //!
 //! Bindings: [`KERNELS`] (the BVH's `bvh_nodes` and `bvh_tris` at 0 and 1,
@@ -25,12 +29,23 @@ use crate::bindings::{read, read_write, uniform, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage_init, Arg, Kernel, PassTimer, MAX_GROUPS_PER_DIM};
 use bytemuck::{Pod, Zeroable};
-use rayorder_core::bvh::{BvhNode, BvhTriangle, STACK_SIZE};
+use rayorder_core::bvh::STACK_SIZE;
 use rayorder_core::layout::{AoRay, PrimaryHit};
-use rayorder_core::settings::Intersector;
+use rayorder_core::settings::{BvhLayout, Intersector};
+
+/// The shared-file swaps that compile a trace pass for `layout`: the
+/// passes require `shared/bvh.wgsl` (the binary layout); the wide layout
+/// replaces it with `shared/cwbvh.wgsl`, which declares the same node
+/// binding and the same `bvh_traverse`.
+pub fn layout_swaps(layout: BvhLayout) -> &'static [(&'static str, &'static str)] {
+    match layout {
+        BvhLayout::Bvh2 => &[],
+        BvhLayout::Cwbvh => &[("shared/bvh.wgsl", "shared/cwbvh.wgsl")],
+    }
+}
 
 /// The uniform of the trace passes, mirrored by `TraceParams` in
-/// `shaders/shared/bvh.wgsl` (size and offsets checked by
+/// `shaders/shared/trace.wgsl` (size and offsets checked by
 /// `crates/gpu/tests/bindings_reflection.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
@@ -93,58 +108,64 @@ pub const ANY_HIT_GRID_3D: KernelDecl = KernelDecl {
 pub const KERNELS: &[&KernelDecl] = &[&CLOSEST_HIT, &ANY_HIT_LINEAR, &ANY_HIT_LINEAR_COUNTED, &ANY_HIT_GRID_3D];
 
 /// A BVH on the device: the node and triangle buffers of the trace passes
-/// (bindings 0 and 1), uploaded from a [`rayorder_accel::Bvh`], whose
-/// layout `rayorder_core::bvh::validate` has checked (indices in range, a
-/// tree, at most [`STACK_SIZE`] deep, which the shaders' fixed stack
-/// relies on).
+/// (bindings 0 and 1), uploaded from a [`rayorder_accel::SceneBvh`] of
+/// either layout, which its builder has validated (indices in range, a
+/// tree, at most [`STACK_SIZE`] deep, which the shaders' fixed stack relies
+/// on). Trace it with passes compiled for the same [`BvhLayout`].
 pub struct GpuBvh {
     nodes: wgpu::Buffer,
     triangles: wgpu::Buffer,
     node_count: usize,
     triangle_count: usize,
     max_depth: u32,
+    layout: BvhLayout,
 }
 
 impl GpuBvh {
-    /// Uploads `bvh`. Fails with [`GpuError::Limits`] when the node or the
-    /// triangle buffer is larger than the device's largest storage binding.
-    pub fn upload(ctx: &GpuContext, bvh: &rayorder_accel::Bvh) -> Result<GpuBvh, GpuError> {
+    /// Uploads `bvh`. Fails with [`GpuError::Limits`], before allocating,
+    /// when the node or the triangle buffer is larger than the device's
+    /// largest storage binding.
+    pub fn upload(ctx: &GpuContext, bvh: &rayorder_accel::SceneBvh) -> Result<GpuBvh, GpuError> {
         let max = ctx.max_binding_bytes();
-        let check = |what: &str, count: usize, size: usize| {
-            let bytes = count as u64 * size as u64;
+        let view = bvh.view();
+        let check = |what: &str, count: usize, bytes: usize| {
+            let bytes = bytes as u64;
             if bytes > max {
                 Err(GpuError::Limits(format!(
-                    "the BVH's {what} buffer is {bytes} bytes ({count} x {size} B), more than the device's largest \
-                     storage binding of {max} bytes"
+                    "the {} BVH's {what} buffer is {bytes} bytes ({count} records), more than the device's largest \
+                     storage binding of {max} bytes",
+                    bvh.layout()
                 )))
             } else {
                 Ok(())
             }
         };
-        check("node", bvh.nodes().len(), std::mem::size_of::<BvhNode>())?;
-        check("triangle", bvh.triangles().len(), std::mem::size_of::<BvhTriangle>())?;
+        let triangles = view.triangles();
+        check("node", view.node_count(), view.node_bytes().len())?;
+        check("triangle", triangles.len(), std::mem::size_of_val(triangles))?;
         let depth = bvh.stats().max_depth;
         if depth as usize > STACK_SIZE {
-            // Unreachable for a built Bvh (validated); kept so the shaders' stack bound is checked here too.
+            // Unreachable for a built BVH (validated); kept so the shaders' stack bound is checked here too.
             return Err(GpuError::Limits(format!(
                 "the BVH is {depth} deep, more than the trace stack of {STACK_SIZE}"
             )));
         }
         Ok(GpuBvh {
-            nodes: storage_init(ctx, "bvh nodes", bvh.nodes()),
-            triangles: storage_init(ctx, "bvh triangles", bvh.triangles()),
-            node_count: bvh.nodes().len(),
-            triangle_count: bvh.triangles().len(),
+            nodes: storage_init(ctx, "bvh nodes", view.node_bytes()),
+            triangles: storage_init(ctx, "bvh triangles", triangles),
+            node_count: view.node_count(),
+            triangle_count: triangles.len(),
             max_depth: depth,
+            layout: bvh.layout(),
         })
     }
 
-    /// The node buffer ([`BvhNode`]s; binding 0).
+    /// The node buffer (binding 0).
     pub fn nodes(&self) -> &wgpu::Buffer {
         &self.nodes
     }
 
-    /// The triangle buffer ([`BvhTriangle`]s in leaf order; binding 1).
+    /// The triangle buffer (`BvhTriangle`s in leaf order; binding 1).
     pub fn triangles(&self) -> &wgpu::Buffer {
         &self.triangles
     }
@@ -162,6 +183,11 @@ impl GpuBvh {
     /// Depth of the deepest node (root = 1).
     pub fn max_depth(&self) -> u32 {
         self.max_depth
+    }
+
+    /// The layout of the buffers.
+    pub fn layout(&self) -> BvhLayout {
+        self.layout
     }
 }
 
@@ -207,15 +233,21 @@ pub struct ClosestHitBuffers<'a> {
 /// The compiled `closest_hit` pass (`shaders/closest_hit.wgsl`).
 pub struct ClosestHit {
     kernel: Kernel,
+    layout: BvhLayout,
 }
 
 impl ClosestHit {
     /// Work-group size of `closest_hit.wgsl`.
     pub const WORKGROUP: u32 = 128;
 
-    /// Compiles the pass.
-    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(ClosestHit { kernel: Kernel::new(ctx, &CLOSEST_HIT)? })
+    /// Compiles the pass for BVHs of `layout`.
+    pub fn new(ctx: &GpuContext, layout: BvhLayout) -> Result<Self, GpuError> {
+        Ok(ClosestHit { kernel: Kernel::with_swaps(ctx, &CLOSEST_HIT, &[], layout_swaps(layout))?, layout })
+    }
+
+    /// The layout the pass traverses.
+    pub fn layout(&self) -> BvhLayout {
+        self.layout
     }
 
     /// Records the pass (timer label `"closest_hit"`): for `i < count`,
@@ -280,6 +312,7 @@ pub struct AnyHit {
     grid: Kernel,
     counted: Kernel,
     workgroup: u32,
+    layout: BvhLayout,
 }
 
 /// The buffers of `any_hit` (entry `linear`), by binding name.
@@ -328,26 +361,34 @@ impl AnyHit {
     /// Work group of `grid_3d` (spec section 7: 8 x 16 x 1).
     pub const GRID_WORKGROUP: [u32; 3] = [8, 16, 1];
 
-    /// Compiles the pass with 1-D work groups of [`AnyHit::WORKGROUP`].
-    pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Self::with_workgroup_size(ctx, Self::WORKGROUP)
+    /// Compiles the pass for BVHs of `layout`, with 1-D work groups of
+    /// [`AnyHit::WORKGROUP`].
+    pub fn new(ctx: &GpuContext, layout: BvhLayout) -> Result<Self, GpuError> {
+        Self::with_workgroup_size(ctx, Self::WORKGROUP, layout)
+    }
+
+    /// The layout the pass traverses.
+    pub fn layout(&self) -> BvhLayout {
+        self.layout
     }
 
     /// Compiles the pass with 1-D work groups of `size` threads for
     /// `linear` and `linear_counted` (the WGSL override `WORKGROUP_SIZE`),
     /// for the paper's Figure 3 sweep (trace time against work-group size,
     /// 32 to 512). Fails when the device allows no such work group.
-    pub fn with_workgroup_size(ctx: &GpuContext, size: u32) -> Result<Self, GpuError> {
+    pub fn with_workgroup_size(ctx: &GpuContext, size: u32, layout: BvhLayout) -> Result<Self, GpuError> {
         let max = ctx.limits.max_compute_invocations_per_workgroup.min(ctx.limits.max_compute_workgroup_size_x);
         if size == 0 || size > max {
             return Err(GpuError::Limits(format!("any_hit: work-group size {size} is outside 1..={max}")));
         }
         let constants = [("WORKGROUP_SIZE", size as f64)];
+        let swaps = layout_swaps(layout);
         Ok(AnyHit {
-            linear: Kernel::with_constants(ctx, &ANY_HIT_LINEAR, &constants)?,
-            grid: Kernel::new(ctx, &ANY_HIT_GRID_3D)?,
-            counted: Kernel::with_constants(ctx, &ANY_HIT_LINEAR_COUNTED, &constants)?,
+            linear: Kernel::with_swaps(ctx, &ANY_HIT_LINEAR, &constants, swaps)?,
+            grid: Kernel::with_swaps(ctx, &ANY_HIT_GRID_3D, &[], swaps)?,
+            counted: Kernel::with_swaps(ctx, &ANY_HIT_LINEAR_COUNTED, &constants, swaps)?,
             workgroup: size,
+            layout,
         })
     }
 

@@ -1,0 +1,172 @@
+// The compressed wide BVH layout (CWBVH: Ylitie, Karras and Laine,
+// "Efficient Incoherent Ray Traversal on GPUs Through Compressed Wide
+// BVHs", HPG 2017) and its traversal (`bvh_traverse`), one of the two
+// layout files a trace pass compiles against (the other is
+// shared/bvh.wgsl; shared/trace.wgsl, which must come first, holds what
+// both share). Mirrors `crates/core/src/bvh/cwbvh.rs` (the record) and
+// `crates/core/src/bvh/cwbvh_traverse.rs` (`traverse_cwbvh`, the CPU twin,
+// step for step: the same hits and, counted, the same node count).
+
+// A node is 80 bytes, five rows of vec4<u32> (`rayorder_core::bvh::CwbvhNode`):
+//   r0: p.x, p.y, p.z (f32 bits), e.x | e.y << 8 | e.z << 16 | imask << 24
+//   r1: child_base, prim_base, child_meta[0..4], child_meta[4..8]
+//   r2: q_lo_x[0..4], q_lo_x[4..8], q_hi_x[0..4], q_hi_x[4..8]
+//   r3, r4: the same for y and z
+// (byte j of a word is slot 4 * word + j). The root is node 0.
+@group(0) @binding(0) var<storage, read> bvh_nodes: array<vec4<u32>>;
+
+// A dequantized child box, as `CwbvhNode::child_box`: p + step * q per
+// plane (step a power of two, q an 8-bit integer, so step * q is exact and
+// a fused multiply-add rounds the same as the separate operations).
+fn cwbvh_box_hit(p: vec3<f32>, step: vec3<f32>, q_lo: vec3<u32>, q_hi: vec3<u32>, ray: BvhSlabRay,
+                 bound: f32) -> bool {
+    let lo = p + step * vec3<f32>(q_lo);
+    let hi = p + step * vec3<f32>(q_hi);
+    return bvh_ray_box(lo, hi, ray, 0.0, bound) >= 0.0;
+}
+
+// The hit bits of the four slots 4 * half .. 4 * half + 3, from their words
+// (`cwbvh_node_hits`): an inner child sets bit 24 + (slot ^ octant), a leaf
+// its triangles' bits offset .. offset + count (the unary count, 1, 3 or 7,
+// shifted to its offset); empty slots (meta 0) set nothing.
+fn cwbvh_half_hits(half: u32, meta: u32, lo: vec3<u32>, hi: vec3<u32>, imask: u32, p: vec3<f32>,
+                   step: vec3<f32>, ray: BvhSlabRay, octant: u32, bound: f32) -> u32 {
+    var mask = 0u;
+    for (var j = 0u; j < 4u; j += 1u) {
+        let shift = 8u * j;
+        let m = (meta >> shift) & 0xffu;
+        if (m == 0u) {
+            continue;
+        }
+        let q_lo = (lo >> vec3<u32>(shift)) & vec3<u32>(0xffu);
+        let q_hi = (hi >> vec3<u32>(shift)) & vec3<u32>(0xffu);
+        if (!cwbvh_box_hit(p, step, q_lo, q_hi, ray, bound)) {
+            continue;
+        }
+        let slot = 4u * half + j;
+        if ((imask & (1u << slot)) != 0u) {
+            mask |= 1u << (24u + (slot ^ octant));
+        } else {
+            mask |= (m >> 5u) << (m & 0x1fu);
+        }
+    }
+    return mask;
+}
+
+// The traversal of `rayorder_core::bvh::traverse_cwbvh`, step for step;
+// same signature and contract as shared/bvh.wgsl's `bvh_traverse`:
+// closest hit over (0, t_max) (a tie in t to the lower scene index) or,
+// with `any_hit`, the first hit in (0, t_max]; an empty interval or a
+// non-finite ray hits nothing; `prim` is MISS (0xffffffff) on a miss.
+//
+// A node group (base, mask) holds the entered inner children of one node
+// in mask bits 24..31 at 24 + (slot ^ octant), highest first: the order the
+// builder arranged for the ray's octant, near to far. The node's entered
+// leaf triangles (bits 0..23 of its hit mask) are tested at once. The
+// stack holds the rest of each group, at most one per level: its top
+// BVH_REG_STACK entries in registers (s0 = top; a variable-indexed private
+// array is slow on lavapipe), deeper ones in `stack`. The layout was
+// checked by `rayorder_core::bvh::validate_cwbvh` (indices in range, a
+// tree at most BVH_STACK_SIZE deep), so the loop ends and the stack holds.
+fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, intersector: u32) -> BvhTrace {
+    var best = BvhTrace(bitcast<f32>(BVH_INF_BITS), 0.0, 0.0, 0xffffffffu, 0u, 0u);
+    if (!bvh_finite3(origin) || !bvh_finite3(dir)) {
+        return best;
+    }
+    if (any_hit) {
+        if (!(t_max > 0.0)) {
+            return best;
+        }
+    } else {
+        best.t = t_max;
+    }
+    var bound = t_max * BVH_BOUND_PAD;
+    let ray = bvh_slab_ray(origin, dir);
+    let wt_ray = bvh_wt_ray(origin, dir);
+    let watertight = intersector == BVH_WATERTIGHT;
+    // `cwbvh_octant`: 4, 2, 1 for a non-negative x, y, z (sign of inv_dir).
+    let octant = select(4u, 0u, ray.negative.x) | select(2u, 0u, ray.negative.y) | select(1u, 0u, ray.negative.z);
+    var stack: array<vec2<u32>, BVH_STACK_SIZE>;
+    var sp = 0u;
+    var s0 = vec2<u32>(0u);
+    var s1 = vec2<u32>(0u);
+    var s2 = vec2<u32>(0u);
+    var s3 = vec2<u32>(0u);
+    // The root as a group of one (base 0, bit 31).
+    var group = vec2<u32>(0u, 0x80000000u);
+    loop {
+        let bit = firstLeadingBit(group.y);
+        let hits_imask = group.y;
+        group.y &= ~(1u << bit);
+        if ((group.y & 0xff000000u) != 0u) {
+            if (sp >= BVH_REG_STACK) {
+                stack[sp - BVH_REG_STACK] = s3;
+            }
+            s3 = s2;
+            s2 = s1;
+            s1 = s0;
+            s0 = group;
+            sp += 1u;
+        }
+        let slot = (bit - 24u) ^ octant;
+        let node_index = group.x + countOneBits(hits_imask & ~(0xffffffffu << slot));
+        let b = node_index * 5u;
+        let r0 = bvh_nodes[b];
+        let r1 = bvh_nodes[b + 1u];
+        let r2 = bvh_nodes[b + 2u];
+        let r3 = bvh_nodes[b + 3u];
+        let r4 = bvh_nodes[b + 4u];
+        best.node_visits += 1u;
+        let p = bitcast<vec3<f32>>(r0.xyz);
+        let e = (vec3<u32>(r0.w) >> vec3<u32>(0u, 8u, 16u)) & vec3<u32>(0xffu);
+        let step = bitcast<vec3<f32>>(e << vec3<u32>(23u));
+        let imask = r0.w >> 24u;
+        let mask = cwbvh_half_hits(0u, r1.z, vec3<u32>(r2.x, r3.x, r4.x), vec3<u32>(r2.z, r3.z, r4.z), imask, p,
+                                   step, ray, octant, bound)
+                 | cwbvh_half_hits(1u, r1.w, vec3<u32>(r2.y, r3.y, r4.y), vec3<u32>(r2.w, r3.w, r4.w), imask, p,
+                                   step, ray, octant, bound);
+        group = vec2<u32>(r1.x, (mask & 0xff000000u) | imask);
+        var tri_mask = mask & 0x00ffffffu;
+        while (tri_mask != 0u) {
+            let t_bit = firstLeadingBit(tri_mask);
+            tri_mask &= ~(1u << t_bit);
+            let tri = bvh_load_triangle(r1.y + t_bit);
+            best.triangle_tests += 1u;
+            var h: vec3<f32>;
+            if (watertight) {
+                h = bvh_intersect_watertight(tri, wt_ray);
+            } else {
+                h = bvh_intersect(tri, origin, dir);
+            }
+            if (any_hit) {
+                if (h.x > 0.0 && h.x <= t_max) {
+                    best.t = h.x;
+                    best.u = h.y;
+                    best.v = h.z;
+                    best.prim = tri.prim;
+                    return best;
+                }
+            } else if (h.x > 0.0 && h.x < t_max && (h.x < best.t || (h.x == best.t && tri.prim < best.prim))) {
+                best.t = h.x;
+                best.u = h.y;
+                best.v = h.z;
+                best.prim = tri.prim;
+                bound = h.x * BVH_BOUND_PAD;
+            }
+        }
+        if ((group.y & 0xff000000u) == 0u) {
+            if (sp == 0u) {
+                break;
+            }
+            group = s0;
+            s0 = s1;
+            s1 = s2;
+            s2 = s3;
+            if (sp > BVH_REG_STACK) {
+                s3 = stack[sp - BVH_REG_STACK - 1u];
+            }
+            sp -= 1u;
+        }
+    }
+    return best;
+}
