@@ -12,14 +12,15 @@
 //! - 1 x 1 images, widths that are not a multiple of a work group,
 //!   `N = 0, 1, 256`, and frames where every pixel misses.
 //!
-//! Integers (hit counts, leaks, checksums) are compared exactly.
+//! Integers (hit counts, leaks, checksums) are compared exactly. Every
+//! case runs with both BVH layouts (`BvhLayout::ALL`).
 
 use glam::Vec3;
 use rayon::prelude::*;
-use rayorder::accel::{Builder, Bvh};
+use rayorder::accel::{Builder, SceneBvh};
 use rayorder::core::bvh::{intersect_watertight, Query, WatertightRay};
 use rayorder::core::camera::Camera;
-use rayorder::core::settings::{FrameSettings, Intersector, Order};
+use rayorder::core::settings::{BvhLayout, FrameSettings, Intersector, Order};
 use rayorder::render::{Frame, Renderer};
 use rayorder::scene::{Scene, Triangle};
 
@@ -34,7 +35,7 @@ fn crossings(tris: &[Tri], o: Vec3, d: Vec3) -> usize {
 }
 
 /// (leaks, any-hit misses) of `rays` against `bvh` with `intersector`.
-fn leaks(bvh: &Bvh, rays: &[(Vec3, Vec3)], intersector: Intersector) -> (usize, usize) {
+fn leaks(bvh: &SceneBvh, rays: &[(Vec3, Vec3)], intersector: Intersector) -> (usize, usize) {
     rays.par_iter()
         .map(|&(o, d)| {
             let closest = bvh.traverse(&Query::closest(o, d).with_intersector(intersector));
@@ -45,18 +46,24 @@ fn leaks(bvh: &Bvh, rays: &[(Vec3, Vec3)], intersector: Intersector) -> (usize, 
 }
 
 fn closed_mesh_case(name: &str, tris: &[Tri], origins: &[Vec3], per_edge: usize, brute_every: usize) {
-    let bvh = Bvh::build_from_positions(tris, Builder::Ploc).unwrap();
     let rays = edge_rays(tris, origins, per_edge, 0xed9e);
     assert!(rays.len() >= 1_000_000, "{name}: only {} rays", rays.len());
-    let (wt_leaks, wt_any) = leaks(&bvh, &rays, Intersector::Watertight);
-    let (mt_leaks, mt_any) = leaks(&bvh, &rays, Intersector::MollerTrumbore);
-    println!(
-        "{name}: {} triangles, {} rays at vertices and edges: watertight {wt_leaks} leaks ({wt_any} any-hit), \
-         Möller-Trumbore {mt_leaks} leaks ({mt_any} any-hit)",
-        tris.len(),
-        rays.len()
-    );
-    assert_eq!((wt_leaks, wt_any), (0, 0), "{name}: watertight rays leaked");
+    let mut mt_by_layout = Vec::new();
+    for layout in BvhLayout::ALL {
+        let bvh = SceneBvh::build_from_positions(tris, Builder::Ploc, layout).unwrap();
+        let (wt_leaks, wt_any) = leaks(&bvh, &rays, Intersector::Watertight);
+        let (mt_leaks, mt_any) = leaks(&bvh, &rays, Intersector::MollerTrumbore);
+        println!(
+            "{name} ({layout}): {} triangles, {} rays at vertices and edges: watertight {wt_leaks} leaks \
+             ({wt_any} any-hit), Möller-Trumbore {mt_leaks} leaks ({mt_any} any-hit)",
+            tris.len(),
+            rays.len()
+        );
+        assert_eq!((wt_leaks, wt_any), (0, 0), "{name} ({layout}): watertight rays leaked");
+        mt_by_layout.push((mt_leaks, mt_any));
+    }
+    // The layouts test the same triangles for every ray: the same leaks.
+    assert!(mt_by_layout.windows(2).all(|w| w[0] == w[1]), "{name}: Möller-Trumbore leaks differ by layout");
     // Each crossing counted once: from inside a star-shaped closed mesh a
     // ray crosses it exactly once, and the tie rule gives a ray through a
     // shared edge or vertex to exactly one triangle (brute force over all).
@@ -84,7 +91,8 @@ fn closed_cube_from_inside_has_no_leaks_and_counts_each_hit_once() {
 #[test]
 fn axis_aligned_rays_with_signed_zeros_hit_the_cube_walls() {
     let tris = cube(4);
-    let bvh = Bvh::build_from_positions(&tris, Builder::Ploc).unwrap();
+    let bvhs: Vec<SceneBvh> =
+        BvhLayout::ALL.iter().map(|&l| SceneBvh::build_from_positions(&tris, Builder::Ploc, l).unwrap()).collect();
     let z = [0.0f32, -0.0];
     // Origins on box planes of the BVH (grid lines of the faces) and off them.
     let origins = [Vec3::ZERO, Vec3::new(0.5, 0.5, -0.5), Vec3::new(-0.5, 0.0, 0.25), Vec3::new(0.1, 0.2, 0.3)];
@@ -97,9 +105,10 @@ fn axis_aligned_rays_with_signed_zeros_hit_the_cube_walls() {
                     d[(axis + 1) % 3] = za;
                     d[(axis + 2) % 3] = zb;
                     let d = Vec3::from_array(d);
-                    for intersector in Intersector::ALL {
+                    for (bvh, intersector) in bvhs.iter().flat_map(|b| Intersector::ALL.map(|i| (b, i))) {
                         let h = bvh.traverse(&Query::closest(o, d).with_intersector(intersector)).hit;
                         let want = 1.0 - s * o[axis];
+                        let intersector = format!("{intersector} {}", bvh.layout());
                         assert!(h.is_hit(), "{intersector} o {o:?} d {d:?}: miss");
                         // t within 2 ulps (the tests round inside T / det).
                         assert!((h.t - want).abs() <= 2.5e-7 * want, "{intersector} o {o:?} d {d:?}: t {}", h.t);
@@ -122,6 +131,11 @@ fn transformed(name: &str, scale: f32, offset: Vec3) -> (Scene, Camera) {
     (scene, camera)
 }
 
+/// Every BVH layout with every intersector.
+fn layouts_and_intersectors() -> Vec<(BvhLayout, Intersector)> {
+    BvhLayout::ALL.into_iter().flat_map(|l| Intersector::ALL.map(|i| (l, i))).collect()
+}
+
 /// Placements `(scale, translation)`: scaled to 1e-4, and translated by
 /// 1e6 on every axis. At 1e6 box-inside is scaled up 100x first: the
 /// spec's Wächter-Binder offset is 256 ulps of the coordinate (section 4),
@@ -131,9 +145,9 @@ const PLANE_PLACEMENTS: [(f32, f32); 2] = [(1e-4, 0.0), (1.0, 1e6)];
 const BOX_PLACEMENTS: [(f32, f32); 2] = [(1e-4, 0.0), (100.0, 1e6)];
 
 /// The primary hit point of pixel `p` as spec section 3 computes it.
-fn hit_point(scene: &Scene, renderer: &Renderer, camera: &Camera, w: u32, h: u32, p: u32) -> Vec3 {
+fn hit_point(scene: &Scene, bvh: &SceneBvh, camera: &Camera, w: u32, h: u32, p: u32) -> Vec3 {
     let d = camera.basis(w, h).unwrap().primary_dir(p % w, p / w);
-    let hit = renderer.bvh().traverse(&Query::closest(camera.eye, d)).hit;
+    let hit = bvh.traverse(&Query::closest(camera.eye, d)).hit;
     let [v0, v1, v2] = scene.triangles[hit.prim as usize].positions;
     (1.0 - hit.u - hit.v) * v0 + hit.u * v1 + hit.v * v2
 }
@@ -141,13 +155,13 @@ fn hit_point(scene: &Scene, renderer: &Renderer, camera: &Camera, w: u32, h: u32
 #[test]
 fn far_and_tiny_scenes_keep_exact_ao() {
     let (w, h) = (48, 36);
-    for intersector in Intersector::ALL {
+    for (bvh, intersector) in layouts_and_intersectors() {
         let settings =
-            FrameSettings { width: w, height: h, spp: 16, scramble: true, intersector, ..Default::default() };
+            FrameSettings { width: w, height: h, spp: 16, scramble: true, intersector, bvh, ..Default::default() };
         for (scale, shift) in PLANE_PLACEMENTS {
             let (plane, camera) = transformed("plane", scale, Vec3::splat(shift));
-            let f = Renderer::new(&plane).unwrap().render(&camera, &settings).unwrap();
-            let what = format!("plane x{scale} +{shift} {intersector}");
+            let f = Renderer::with_layout(&plane, bvh).unwrap().render(&camera, &settings).unwrap();
+            let what = format!("plane x{scale} +{shift} {intersector} {bvh}");
             assert!(f.report.hit_pixels > 0, "{what}");
             let occluded = f.ao.iter().filter(|&&a| a != 1.0).count();
             assert_eq!(occluded, 0, "{what}: {occluded} pixels self-occluded");
@@ -156,9 +170,10 @@ fn far_and_tiny_scenes_keep_exact_ao() {
             let (b, camera) = transformed("box-inside", scale, Vec3::splat(shift));
             let bounds = b.bounds();
             let s = FrameSettings { radius: Some(bounds.diagonal() * 1.5), ..settings };
-            let renderer = Renderer::new(&b).unwrap();
+            let renderer = Renderer::with_layout(&b, bvh).unwrap();
             let f = renderer.render(&camera, &s).unwrap();
-            let what = format!("box-inside x{scale} +{shift} {intersector}");
+            let what = format!("box-inside x{scale} +{shift} {intersector} {bvh}");
+            let scene_bvh = renderer.bvh(bvh).unwrap();
             assert_eq!(f.report.hit_pixels, (w * h) as u64, "{what}: background seen from inside");
             let open: Vec<u32> = (0..w * h).filter(|&p| f.ao[p as usize] != 0.0).collect();
             if shift == 0.0 {
@@ -173,7 +188,7 @@ fn far_and_tiny_scenes_keep_exact_ao() {
             // (Möller-Trumbore's do, there: reported, not asserted).
             let mut through_edges = 0;
             for &p in &open {
-                let q = hit_point(&b, &renderer, &camera, w, h, p);
+                let q = hit_point(&b, scene_bvh, &camera, w, h, p);
                 let on_planes = (0..3).filter(|&i| q[i] == bounds.min[i] || q[i] == bounds.max[i]).count();
                 through_edges += (on_planes < 2) as usize;
             }
@@ -182,7 +197,7 @@ fn far_and_tiny_scenes_keep_exact_ao() {
                 continue;
             }
             for &p in &open {
-                let q = hit_point(&b, &renderer, &camera, w, h, p);
+                let q = hit_point(&b, scene_bvh, &camera, w, h, p);
                 let on_planes = (0..3).filter(|&i| q[i] == bounds.min[i] || q[i] == bounds.max[i]).count();
                 assert!(on_planes >= 2, "{what}: pixel {p} (hit {q:?}) sees out of the box");
             }
@@ -225,12 +240,18 @@ fn degenerate_triangles_are_dropped_counted_and_change_nothing() {
         assert_eq!(dirty.report.dropped_non_finite, non_finite, "{name}");
         assert_eq!(dirty.triangles.len(), clean.triangles.len());
         let camera = clean.camera_or_framed();
-        let s = FrameSettings { width: 64, height: 48, spp: 8, ..Default::default() };
-        let a = Renderer::new(&clean).unwrap().render(&camera, &s).unwrap();
-        let b = Renderer::new(&dirty).unwrap().render(&camera, &s).unwrap();
-        assert_eq!(a.report.ao_checksum, b.report.ao_checksum, "{name}");
-        assert_eq!(a.rgb, b.rgb, "{name}");
-        assert_eq!(b.report.dropped_triangles as usize, dropped);
+        let (clean_renderer, dirty_renderer) = (Renderer::new(&clean).unwrap(), Renderer::new(&dirty).unwrap());
+        let mut checksums = Vec::new();
+        for bvh in BvhLayout::ALL {
+            let s = FrameSettings { width: 64, height: 48, spp: 8, bvh, ..Default::default() };
+            let a = clean_renderer.render(&camera, &s).unwrap();
+            let b = dirty_renderer.render(&camera, &s).unwrap();
+            assert_eq!(a.report.ao_checksum, b.report.ao_checksum, "{name} {bvh}");
+            assert_eq!(a.rgb, b.rgb, "{name} {bvh}");
+            assert_eq!(b.report.dropped_triangles as usize, dropped);
+            checksums.push(a.report.ao_checksum);
+        }
+        assert!(checksums.windows(2).all(|w| w[0] == w[1]), "{name}: the layouts' images differ: {checksums:?}");
     }
 }
 
@@ -251,10 +272,10 @@ fn tiny_odd_and_sample_count_edge_frames() {
     let camera = scene.camera_or_framed();
     for (w, h) in [(1, 1), (129, 7), (7, 129), (127, 3), (1, 200)] {
         for spp in [0, 1, 256] {
-            for order in Order::ALL {
-                let s = FrameSettings { width: w, height: h, spp, order, ..Default::default() };
+            for (order, bvh) in Order::ALL.into_iter().flat_map(|o| BvhLayout::ALL.map(|l| (o, l))) {
+                let s = FrameSettings { width: w, height: h, spp, order, bvh, ..Default::default() };
                 let f = renderer.render(&camera, &s).unwrap();
-                let what = format!("{w}x{h} N={spp} {order}");
+                let what = format!("{w}x{h} N={spp} {order} {bvh}");
                 assert_eq!(f.ao.len(), (w * h) as usize, "{what}");
                 check_finite(&f, &what);
                 if spp == 0 {
@@ -265,12 +286,12 @@ fn tiny_odd_and_sample_count_edge_frames() {
     }
     // Every pixel misses: the camera looks away from the scene.
     let away = Camera { target: camera.eye + (camera.eye - camera.target), ..camera };
-    for order in Order::ALL {
-        let s = FrameSettings { width: 33, height: 17, spp: 4, order, ..Default::default() };
+    for (order, bvh) in Order::ALL.into_iter().flat_map(|o| BvhLayout::ALL.map(|l| (o, l))) {
+        let s = FrameSettings { width: 33, height: 17, spp: 4, order, bvh, ..Default::default() };
         let f = renderer.render(&away, &s).unwrap();
-        assert_eq!((f.report.hit_pixels, f.report.ao_rays), (0, 0), "{order}");
-        assert!(f.ao.iter().all(|&a| a == 1.0), "{order}: background AO is 1");
-        assert!(f.rgb.iter().all(|c| *c == [0.0; 3]), "{order}: background colour");
+        assert_eq!((f.report.hit_pixels, f.report.ao_rays), (0, 0), "{order} {bvh}");
+        assert!(f.ao.iter().all(|&a| a == 1.0), "{order} {bvh}: background AO is 1");
+        assert!(f.rgb.iter().all(|c| *c == [0.0; 3]), "{order} {bvh}: background colour");
     }
 }
 
@@ -281,7 +302,7 @@ fn no_nan_or_infinity_on_any_builtin_order_or_intersector() {
         let renderer = Renderer::new(&scene).unwrap();
         let camera = scene.camera_or_framed();
         for order in Order::ALL {
-            for intersector in Intersector::ALL {
+            for (bvh, intersector) in layouts_and_intersectors() {
                 let s = FrameSettings {
                     width: 24,
                     height: 18,
@@ -289,11 +310,12 @@ fn no_nan_or_infinity_on_any_builtin_order_or_intersector() {
                     scramble: true,
                     order,
                     intersector,
+                    bvh,
                     ..Default::default()
                 };
                 let f = renderer.render(&camera, &s).unwrap();
-                check_finite(&f, &format!("{name} {order} {intersector}"));
-                assert_eq!(f.report.intersector, intersector.name());
+                check_finite(&f, &format!("{name} {order} {intersector} {bvh}"));
+                assert_eq!((f.report.intersector.as_str(), f.report.bvh.as_str()), (intersector.name(), bvh.name()));
             }
         }
     }

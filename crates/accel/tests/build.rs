@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use rayorder_accel::{AccelError, Builder, Bvh, MAX_LEAF_SIZE};
+use rayorder_accel::{AccelError, Builder, Bvh, BvhLayout, SceneBvh, MAX_LEAF_SIZE};
 use rayorder_core::bvh::{validate, BvhSlot, Query, STACK_SIZE};
 use rayorder_scene::{Scene, Triangle};
 
@@ -113,8 +113,13 @@ fn build_from_scene_reports_scene_indices() {
     let bvh = Bvh::build(&scene).unwrap();
     check_layout(&bvh, &positions);
     assert_eq!(bvh.stats().builder, Builder::Ploc);
-    let seen = check("scene soup", &bvh, &positions, 500, 3);
-    assert!(seen.hits > 0);
+    for layout in BvhLayout::ALL {
+        let bvh = SceneBvh::build(&scene, layout).unwrap();
+        assert_eq!((bvh.layout(), bvh.stats().layout), (layout, layout));
+        assert_eq!(bvh.stats().builder, Builder::Ploc);
+        let seen = check(&format!("scene soup, {layout}"), &bvh, &positions, 500, 3);
+        assert!(seen.hits > 0, "{layout}");
+    }
 }
 
 /// Triangles at exponentially growing distances: agglomerative clustering
@@ -122,6 +127,17 @@ fn build_from_scene_reports_scene_indices() {
 /// median builder.
 #[test]
 fn too_deep_falls_back_to_median() {
+    let tris = exponential_chain();
+    let bvh = Bvh::build_from_positions(&tris, Builder::Ploc).unwrap();
+    check_layout(&bvh, &tris);
+    println!("exponential chain: {:?}", bvh.stats());
+    assert!(bvh.stats().fell_back, "PLOC built depth {} (expected > {STACK_SIZE})", bvh.stats().max_depth);
+    assert_eq!(bvh.stats().builder, Builder::Median);
+    check("exponential chain", &SceneBvh::Bvh2(bvh), &tris, 2000, 5);
+}
+
+/// Triangles at exponentially growing distances, 120 of them.
+fn exponential_chain() -> Vec<Tri> {
     let mut tris = Vec::new();
     let mut x = 1.0f32;
     for _ in 0..120 {
@@ -129,10 +145,17 @@ fn too_deep_falls_back_to_median() {
         tris.push([Vec3::new(x, 0.0, 0.0), Vec3::new(x + s, 0.0, 0.0), Vec3::new(x, s, s)]);
         x *= 1.9;
     }
-    let bvh = Bvh::build_from_positions(&tris, Builder::Ploc).unwrap();
-    check_layout(&bvh, &tris);
-    println!("exponential chain: {:?}", bvh.stats());
-    assert!(bvh.stats().fell_back, "PLOC built depth {} (expected > {STACK_SIZE})", bvh.stats().max_depth);
-    assert_eq!(bvh.stats().builder, Builder::Median);
-    check("exponential chain", &bvh, &tris, 2000, 5);
+    tris
+}
+
+/// The same chain in the wide layout: built (within the stack) and traced
+/// like brute force.
+#[test]
+#[ignore = "obvhs 0.4's bvh2_to_cwbvh fails its `distribute_left < 7` debug assertion on this chain \
+            (crates/accel/src/cwbvh.rs, build_ploc_cwbvh); run with --ignored once fixed"]
+fn too_deep_chain_in_the_wide_layout() {
+    let tris = exponential_chain();
+    let bvh = SceneBvh::build_from_positions(&tris, Builder::Ploc, BvhLayout::Cwbvh).unwrap();
+    assert!(bvh.stats().max_depth as usize <= STACK_SIZE, "{:?}", bvh.stats());
+    check("exponential chain, cwbvh", &bvh, &tris, 2000, 5);
 }

@@ -4,7 +4,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use rayorder_core::light::Light;
-use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm, SortKey};
+use rayorder_core::settings::{BvhLayout, FrameSettings, Intersector, Order, SortAlgorithm, SortKey};
 use rayorder_gpu::{GpuContext, GpuError, GpuRenderer};
 use rayorder_render::{output, Renderer};
 use std::path::PathBuf;
@@ -95,6 +95,11 @@ struct RenderArgs {
     /// split `O+D` (O a multiple of 3, D even, at most 8 bits per angle), or `64` (hash32 only).
     #[arg(long, default_value = "24+8")]
     key: SortKey,
+    /// BVH layout both trace passes traverse: cwbvh (compressed wide BVH,
+    /// eight children per 80-byte node) or bvh2 (binary, 64-byte nodes).
+    /// Both give the same image; they differ in speed and memory.
+    #[arg(long, default_value = "cwbvh")]
+    bvh: BvhLayout,
     /// Where the frame runs.
     #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
@@ -189,6 +194,7 @@ fn render(args: RenderArgs) -> Result<()> {
         sort: args.sort,
         intersector: args.intersector,
         key: args.key,
+        bvh: args.bvh,
         textures: args.textures,
         order_digest: args.order_digest,
         ..Default::default()
@@ -198,24 +204,25 @@ fn render(args: RenderArgs) -> Result<()> {
     if args.plan {
         let plan = rayorder_render::plan(&scene, &settings)?;
         println!(
-            "{}: {} lights, {} textured materials, textures {}, order {}, {} spp, backend {:?}",
+            "{}: {} lights, {} textured materials, textures {}, order {}, {} spp, bvh {}, backend {:?}",
             scene.name,
             scene.lights.len(),
             scene.textured_materials(),
             if args.textures { "on" } else { "off" },
             settings.order,
             settings.spp,
+            settings.bvh,
             args.backend
         );
         print!("{}", plan.to_text());
         return Ok(());
     }
     let frame = match args.backend {
-        Backend::Cpu => Renderer::new(&scene)?.render(&camera, &settings)?,
+        Backend::Cpu => Renderer::with_layout(&scene, settings.bvh)?.render(&camera, &settings)?,
         Backend::Gpu => {
             let ctx = GpuContext::new()?;
             eprintln!("adapter: {}", ctx.adapter_description());
-            let renderer = GpuRenderer::new(&ctx, &scene)?;
+            let renderer = GpuRenderer::with_layout(&ctx, &scene, settings.bvh)?;
             if std::env::var("RAYORDER_FAULT").is_ok_and(|f| f == "device-lost") {
                 // Fault injection for the exit-status test: what a driver
                 // reset between frames looks like to the renderer.
@@ -228,6 +235,10 @@ fn render(args: RenderArgs) -> Result<()> {
     eprintln!(
         "{}: {} triangles, {}x{} x {} spp, order {} ({}), intersector {}, {} hit pixels, {} AO rays",
         r.scene, r.triangles, r.width, r.height, r.spp, r.order, r.sort, r.intersector, r.hit_pixels, r.ao_rays
+    );
+    eprintln!(
+        "bvh {}: {} nodes, {} bytes (nodes + triangles), built in {:.1} ms",
+        r.bvh, r.bvh_nodes, r.bvh_bytes, r.bvh_build_ms
     );
     eprintln!(
         "reorder {:.1} ms, trace {:.1} ms ({:.2} AO Mrays/s), frame {:.1} ms; AO mean {:.4}, checksum {}",

@@ -83,6 +83,7 @@ pub fn lockstep_stats(bvh: BvhRef<'_>, rays: &[AoRay], lanes: &[u32]) -> Vec<Loc
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bvh::{BvhNode, BvhTriangle};
     use glam::Vec3;
 
     fn one_box() -> (Vec<BvhNode>, Vec<BvhTriangle>) {

@@ -115,7 +115,16 @@ pub struct FrameReport {
     pub ao_samples_below_surface: u64,
     /// Pixels whose primary ray hit the scene.
     pub hit_pixels: u64,
-    /// BVH build time in milliseconds.
+    /// The BVH layout both trace passes traversed (`cwbvh` or `bvh2`;
+    /// `settings::BvhLayout`).
+    pub bvh: String,
+    /// Nodes of that BVH.
+    pub bvh_nodes: u64,
+    /// Bytes of that BVH: its node buffer plus its triangle buffer (what
+    /// the GPU holds resident for it).
+    pub bvh_bytes: u64,
+    /// Build time of that BVH in milliseconds (measured once, when the
+    /// renderer first built the layout; not part of `total_ms`).
     pub bvh_build_ms: f64,
     /// Every pass that ran, in order.
     pub passes: Vec<PassReport>,

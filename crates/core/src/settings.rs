@@ -355,6 +355,11 @@ pub struct FrameSettings {
     /// The key of `hash32` and `csd32` (default: the spec's 32-bit key).
     #[serde(default)]
     pub key: SortKey,
+    /// The BVH layout both trace passes traverse (default: the compressed
+    /// wide BVH). It changes speed and memory, never the image: both
+    /// layouts give the same hits.
+    #[serde(default)]
+    pub bvh: BvhLayout,
     /// Sample base-colour textures (spec section 5: off by default; extension E4).
     #[serde(default)]
     pub textures: bool,
@@ -378,6 +383,7 @@ impl Default for FrameSettings {
             background: [0.0; 3],
             intersector: Intersector::Watertight,
             key: SortKey::SPEC,
+            bvh: BvhLayout::Cwbvh,
             textures: false,
             order_digest: false,
         }

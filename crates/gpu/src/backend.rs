@@ -6,7 +6,7 @@
 //! per-binding limit have been checked against the same sizes.
 
 use crate::context::{GpuContext, GpuError};
-use crate::device_scene::{check_binding, DeviceScene};
+use crate::device_scene::{check_binding, DeviceBvh, DeviceScene};
 use crate::kernel::{read_buffer, storage, storage_init, PassTimer};
 use crate::passes::csd::SortedBlocks;
 use crate::passes::effects::{
@@ -62,6 +62,8 @@ enum Made {
 /// A frame on the device.
 pub(crate) struct GpuBackend<'r> {
     r: &'r DeviceScene,
+    /// The frame's BVH layout and its trace passes.
+    trace: &'r DeviceBvh,
     ctx: &'r GpuContext,
     settings: FrameSettings,
     basis: CameraBasis,
@@ -89,12 +91,14 @@ impl<'r> GpuBackend<'r> {
     pub(crate) fn new(
         ctx: &'r GpuContext,
         r: &'r DeviceScene,
+        trace: &'r DeviceBvh,
         settings: &FrameSettings,
         basis: CameraBasis,
         radius: f32,
     ) -> Self {
         GpuBackend {
             r,
+            trace,
             ctx,
             settings: *settings,
             basis,
@@ -170,7 +174,8 @@ impl<'r> GpuBackend<'r> {
         let ctx = self.ctx;
         let r = self.r;
         let k = &r.k;
-        let (bvh_nodes, bvh_tris) = (r.bvh.nodes(), r.bvh.triangles());
+        let trace = self.trace;
+        let (bvh_nodes, bvh_tris) = (trace.bvh.nodes(), trace.bvh.triangles());
         let intersector = self.settings.intersector;
         let pixels = schedule.sizes.items(B::AoImage) as u32;
         let hits = self.params.hit_count;
@@ -185,7 +190,7 @@ impl<'r> GpuBackend<'r> {
                 Pass::ClosestHit => {
                     let (rays, hits) = (self.buf(B::PrimaryRays)?, self.buf(B::PrimaryHits)?);
                     let b = ClosestHitBuffers { bvh_nodes, bvh_tris, rays, hits };
-                    k.closest.record(ctx, t, b, pixels, intersector)?
+                    trace.closest.record(ctx, t, b, pixels, intersector)?
                 }
                 Pass::CompactHits => {
                     let (hits, offsets) = (self.buf(B::PrimaryHits)?, self.buf(B::HitOffsets)?);
@@ -347,10 +352,10 @@ impl<'r> GpuBackend<'r> {
                         };
                         let hit_of_pixel = self.buf(B::HitOfPixel)?;
                         let b = AnyHitGrid3d { bvh_nodes, bvh_tris, rays, occluded, hit_of_pixel };
-                        k.any_hit.record_grid_3d(ctx, t, b, grid, intersector)?;
+                        trace.any_hit.record_grid_3d(ctx, t, b, grid, intersector)?;
                     } else {
                         let b = AnyHitLinear { bvh_nodes, bvh_tris, rays, occluded };
-                        k.any_hit.record_linear(ctx, t, b, count, intersector)?;
+                        trace.any_hit.record_linear(ctx, t, b, count, intersector)?;
                     }
                 }
                 Pass::AnyHit(RaySet::Shadow) => {
@@ -362,7 +367,7 @@ impl<'r> GpuBackend<'r> {
                     // when one batch holds every slot, else copied there.
                     let flags = if direct { occluded } else { self.buf(B::FlagBatch(RaySet::Shadow))? };
                     let b = AnyHitLinear { bvh_nodes, bvh_tris, rays, occluded: flags };
-                    k.any_hit.record_linear(ctx, t, b, count, intersector)?;
+                    trace.any_hit.record_linear(ctx, t, b, count, intersector)?;
                     if !direct && !self.settings.order.is_dynamic() {
                         t.encoder().copy_buffer_to_buffer(flags, 0, occluded, first as u64 * 4, count as u64 * 4);
                     }

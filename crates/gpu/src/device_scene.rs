@@ -1,7 +1,8 @@
-//! A scene on the device as a frame's steps read it: the BVH, the
+//! A scene on the device as a frame's steps read it: the BVH of each
+//! layout a frame has asked for (with its two trace passes), the
 //! per-triangle and per-material buffers, the lights and textures, and
-//! every compiled pass. The renderer owns one; each frame's GPU backend
-//! borrows it.
+//! every other compiled pass. The renderer owns one; each frame's GPU
+//! backend borrows it.
 
 use crate::context::{GpuContext, GpuError};
 use crate::passes::effects::{ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
@@ -11,17 +12,19 @@ use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
 use crate::passes::scan::ExclusiveScan;
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
+use rayorder_accel::BvhStats;
+use rayorder_core::settings::BvhLayout;
+use std::sync::OnceLock;
 
-/// Every compiled pass of a frame.
+/// Every compiled pass of a frame but the trace passes, which are
+/// compiled per BVH layout ([`DeviceBvh`]).
 pub(crate) struct Kernels {
     pub(crate) primary: PrimaryRays,
-    pub(crate) closest: ClosestHit,
     pub(crate) compact: CompactHits,
     pub(crate) scan: ExclusiveScan,
     pub(crate) hit_points: HitPoints,
     pub(crate) ray_gen: AoRayGen,
     pub(crate) gather: GatherRays,
-    pub(crate) any_hit: AnyHit,
     pub(crate) accumulate: AoAccumulate,
     pub(crate) shade: Shade,
     pub(crate) aabb: RayAabb,
@@ -32,9 +35,20 @@ pub(crate) struct Kernels {
     pub(crate) shade_lit: ShadeLit,
 }
 
+/// One BVH layout on the device: its node and triangle buffers, the two
+/// trace passes compiled for it, and the figures of its build.
+pub(crate) struct DeviceBvh {
+    pub(crate) bvh: GpuBvh,
+    pub(crate) closest: ClosestHit,
+    pub(crate) any_hit: AnyHit,
+    pub(crate) stats: BvhStats,
+}
+
 /// The scene's buffers on the device, and the passes.
 pub(crate) struct DeviceScene {
-    pub(crate) bvh: GpuBvh,
+    /// One entry per layout, in [`BvhLayout::ALL`] order: set once a
+    /// frame (or the renderer's constructor) has asked for the layout.
+    pub(crate) layouts: [OnceLock<DeviceBvh>; 2],
     pub(crate) surface: wgpu::Buffer,
     pub(crate) albedo: wgpu::Buffer,
     /// Entries of `albedo` that are real materials.
@@ -51,10 +65,21 @@ pub(crate) struct DeviceScene {
 }
 
 impl DeviceScene {
-    /// Bytes of the scene's buffers (BVH, surface triangles, albedo), which
-    /// a frame's budget check adds to the frame's own.
+    /// Bytes of the scene's buffers (every uploaded BVH, surface
+    /// triangles, albedo), which a frame's budget check adds to the frame's own.
     pub(crate) fn resident_bytes(&self) -> u64 {
-        self.bvh.nodes().size() + self.bvh.triangles().size() + self.surface.size() + self.albedo.size()
+        let bvhs: u64 = self
+            .layouts
+            .iter()
+            .filter_map(OnceLock::get)
+            .map(|l| l.bvh.nodes().size() + l.bvh.triangles().size())
+            .sum();
+        bvhs + self.surface.size() + self.albedo.size()
+    }
+
+    /// The device BVH of `layout`, if it has been uploaded.
+    pub(crate) fn layout(&self, layout: BvhLayout) -> Option<&DeviceBvh> {
+        self.layouts[layout_index(layout)].get()
     }
 }
 
@@ -68,4 +93,9 @@ pub(crate) fn check_binding(ctx: &GpuContext, label: &str, bytes: u64) -> Result
         )));
     }
     Ok(())
+}
+
+/// The slot of `layout` in [`DeviceScene::layouts`] ([`BvhLayout::ALL`] order).
+pub(crate) fn layout_index(layout: BvhLayout) -> usize {
+    BvhLayout::ALL.iter().position(|&l| l == layout).unwrap_or(0)
 }

@@ -8,6 +8,12 @@
 //! renderer (`rayorder-render`) runs the same schedule on the passes' CPU
 //! twins.
 //!
+//! A renderer traces frames of either BVH layout (`FrameSettings::bvh`):
+//! the layout it was made with is built, uploaded and warmed up by the
+//! constructor; the other the first time a frame asks for it (before that
+//! frame starts, so neither the build nor the trace passes' first-dispatch
+//! compilation is in its timings), and both are kept.
+//!
 //! A frame whose buffers (the schedule's `FrameSizes`) exceed one storage
 //! binding is refused with [`GpuError::Limits`] naming the buffer, its
 //! size and the limit; nothing is truncated. Pass times come from
@@ -16,7 +22,7 @@
 
 use crate::backend::GpuBackend;
 use crate::context::{GpuContext, GpuError};
-use crate::device_scene::{check_binding, DeviceScene, Kernels};
+use crate::device_scene::{check_binding, layout_index, DeviceBvh, DeviceScene, Kernels};
 use crate::kernel::storage_init;
 use crate::passes::effects::{ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
 use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
@@ -25,18 +31,19 @@ use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
 use crate::passes::scan::ExclusiveScan;
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
-use rayorder_accel::SceneBvh;
+use glam::Vec3;
+use rayorder_accel::{Builder, SceneBvh};
 use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoRay, SurfaceTriangle};
 use rayorder_core::light::GpuLight;
 use rayorder_core::report::AdapterReport;
 use rayorder_core::schedule::engine::{execute, Frame, FrameJob, RendererInfo};
 use rayorder_core::schedule::SceneInfo;
-use rayorder_core::settings::BvhLayout;
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder_core::texture::srgb_decode_table;
 use rayorder_scene::records::{gpu_lights, scene_info, surface_triangles, texture_atlas, triangle_uvs};
 use rayorder_scene::Scene;
+use std::sync::OnceLock;
 
 const RAY_BYTES: u64 = std::mem::size_of::<AoRay>() as u64;
 
@@ -49,7 +56,10 @@ pub struct GpuRenderer {
     triangles: u64,
     dropped_triangles: u64,
     diagonal: f32,
-    bvh_build_ms: f64,
+    /// The scene's triangles, for the BVH of a layout built later.
+    positions: Vec<[Vec3; 3]>,
+    /// The `any_hit` work-group size of the 1-D orders, for every layout.
+    any_hit_workgroup: u32,
     /// The scene's buffers and every compiled pass.
     scene: DeviceScene,
     max_batch_rays: u32,
@@ -60,13 +70,25 @@ pub struct GpuRenderer {
 }
 
 impl GpuRenderer {
-    /// Builds the BVH of `scene` (with `rayorder_accel`), uploads it with
-    /// the scene's triangles and materials, compiles every kernel and runs
-    /// a tiny warm-up frame of every order and sort, so that the driver's
-    /// first-dispatch compilation is not in a timed frame. A scene the BVH
-    /// builder refuses (empty, too many triangles) is a [`GpuError::Accel`].
+    /// Builds the BVH of `scene` in the default layout
+    /// ([`BvhLayout::default`]; see [`GpuRenderer::with_layout`]).
     pub fn new(ctx: &GpuContext, scene: &Scene) -> Result<Self, GpuError> {
-        let bvh = SceneBvh::build(scene, BvhLayout::default())?;
+        Self::with_layout(ctx, scene, BvhLayout::default())
+    }
+
+    /// Builds the BVH of `scene` in `layout` (with `rayorder_accel`),
+    /// uploads it with the scene's triangles and materials, compiles every
+    /// kernel and runs a tiny warm-up frame of every order and sort, so
+    /// that the driver's first-dispatch compilation is not in a timed
+    /// frame. Frames of the other layout build, upload and warm up theirs
+    /// when they first ask for it. A scene the BVH builder refuses (empty,
+    /// too many triangles) is a [`GpuError::Accel`]; a BVH whose node or
+    /// triangle buffer exceeds one storage binding is refused with
+    /// [`GpuError::Limits`] (the buffer, its bytes and the limit) before
+    /// it is allocated.
+    pub fn with_layout(ctx: &GpuContext, scene: &Scene, layout: BvhLayout) -> Result<Self, GpuError> {
+        let positions: Vec<[Vec3; 3]> = scene.triangles.iter().map(|t| t.positions).collect();
+        let first = build_layout(ctx, &positions, layout, AnyHit::WORKGROUP)?;
         let surface = surface_triangles(scene);
         // Texturing is off (spec section 5): the base colour is the albedo.
         let albedo: Vec<[f32; 4]> =
@@ -81,13 +103,11 @@ impl GpuRenderer {
         };
         let k = Kernels {
             primary: PrimaryRays::new(ctx)?,
-            closest: ClosestHit::new(ctx, bvh.layout())?,
             compact: CompactHits::new(ctx)?,
             scan: ExclusiveScan::new(ctx)?,
             hit_points: HitPoints::new(ctx)?,
             ray_gen: AoRayGen::new(ctx)?,
             gather: GatherRays::new(ctx)?,
-            any_hit: AnyHit::new(ctx, bvh.layout())?,
             accumulate: AoAccumulate::new(ctx)?,
             shade: Shade::new(ctx)?,
             aabb: RayAabb::new(ctx)?,
@@ -113,8 +133,10 @@ impl GpuRenderer {
             uvs: storage_init(ctx, "triangle UVs", &at_least_one(uvs)),
         };
         let info = scene_info(scene);
+        let layouts: [OnceLock<DeviceBvh>; 2] = Default::default();
+        let _ = layouts[layout_index(layout)].set(first);
         let device_scene = DeviceScene {
-            bvh: GpuBvh::upload(ctx, &bvh)?,
+            layouts,
             surface: surface_buf,
             albedo: storage_init(ctx, "albedo", &albedo),
             materials,
@@ -131,7 +153,8 @@ impl GpuRenderer {
             triangles: scene.triangles.len() as u64,
             dropped_triangles: scene.report.dropped_triangles as u64,
             diagonal: scene.bounds().diagonal(),
-            bvh_build_ms: bvh.stats().build_ms,
+            positions,
+            any_hit_workgroup: AnyHit::WORKGROUP,
             scene: device_scene,
             max_batch_rays: (ctx.max_binding_bytes() / RAY_BYTES).min(u32::MAX as u64) as u32,
             scene_info: info,
@@ -139,7 +162,7 @@ impl GpuRenderer {
         };
         // Uploads run outside a frame's error scopes: surface their errors.
         ctx.check_errors("the scene upload")?;
-        renderer.warm_up(&renderer.warm_camera)?;
+        renderer.warm_up(layout, &Order::ALL)?;
         Ok(renderer)
     }
 
@@ -155,21 +178,63 @@ impl GpuRenderer {
     /// Rebuilds the `any_hit` pass of the 1-D orders (`static-1d` and the
     /// sorted orders) with `size` threads per work group (default
     /// [`AnyHit::WORKGROUP`], the paper's 128), for the paper's Figure 3
-    /// (trace time against work-group size); warms the new pipeline up so
-    /// the next frame's timing does not include its compilation. `static-3d`
-    /// keeps its 8 x 16 x 1 layout.
+    /// (trace time against work-group size), for every BVH layout: those
+    /// already uploaded now (each warmed up so the next frame's timing does
+    /// not include its compilation), the others when they are built.
+    /// `static-3d` keeps its 8 x 16 x 1 layout.
     pub fn set_any_hit_workgroup_size(&mut self, size: u32) -> Result<(), GpuError> {
-        if size == self.scene.k.any_hit.workgroup_size() {
+        if size == self.any_hit_workgroup {
             return Ok(());
         }
-        self.scene.k.any_hit = AnyHit::with_workgroup_size(&self.ctx, size, self.scene.bvh.layout())?;
-        let probe = FrameSettings { width: 8, height: 8, spp: 1, ..Default::default() };
-        self.render(&self.warm_camera, &probe).map(|_| ())
+        // Compile every layout's pass before replacing any, so that a
+        // refused size leaves the renderer as it was.
+        let mut rebuilt = Vec::new();
+        for layout in BvhLayout::ALL {
+            if self.scene.layout(layout).is_some() {
+                rebuilt.push((layout, AnyHit::with_workgroup_size(&self.ctx, size, layout)?));
+            }
+        }
+        self.any_hit_workgroup = size;
+        for (layout, pass) in rebuilt {
+            if let Some(l) = self.scene.layouts[layout_index(layout)].get_mut() {
+                l.any_hit = pass;
+            }
+            self.warm_up(layout, &[Order::Static1d])?;
+        }
+        Ok(())
     }
 
     /// The `any_hit` work-group size of the 1-D orders.
     pub fn any_hit_workgroup_size(&self) -> u32 {
-        self.scene.k.any_hit.workgroup_size()
+        self.any_hit_workgroup
+    }
+
+    /// The layouts uploaded so far (the constructor's, and each a frame has asked for).
+    pub fn built_layouts(&self) -> Vec<BvhLayout> {
+        BvhLayout::ALL.into_iter().filter(|&l| self.scene.layout(l).is_some()).collect()
+    }
+
+    /// Figures about the build of `layout`'s BVH (nodes, bytes, build
+    /// time), once it has been uploaded.
+    pub fn bvh_stats(&self, layout: BvhLayout) -> Option<&rayorder_accel::BvhStats> {
+        self.scene.layout(layout).map(|l| &l.stats)
+    }
+
+    /// The device BVH of `layout`: built, uploaded, its trace passes
+    /// compiled and warmed up first if no frame has used it yet.
+    fn device_bvh(&self, layout: BvhLayout) -> Result<&DeviceBvh, GpuError> {
+        let cell = &self.scene.layouts[layout_index(layout)];
+        if let Some(l) = cell.get() {
+            return Ok(l);
+        }
+        let built = build_layout(&self.ctx, &self.positions, layout, self.any_hit_workgroup)?;
+        self.ctx.check_errors("the BVH upload")?;
+        let _ = cell.set(built);
+        // The trace passes' entry points: closest_hit and any_hit's linear
+        // (static-1d, shadow rays) and grid_3d (static-3d); the other
+        // passes are shared by the layouts and warm already.
+        self.warm_up(layout, &[Order::Static1d, Order::Static3d])?;
+        cell.get().ok_or_else(|| GpuError::Limits(format!("internal: the {layout} BVH was not kept")))
     }
 
     /// The most AO rays per trace batch.
@@ -182,17 +247,26 @@ impl GpuRenderer {
         &self.ctx
     }
 
-    /// Renders 8 x 8 x 1 spp frames of every order and sort (both
-    /// scramble settings share kernels), so every pipeline has run once.
-    fn warm_up(&self, camera: &Camera) -> Result<(), GpuError> {
-        for order in Order::ALL {
+    /// Renders 8 x 8 x 1 spp frames of `layout` in each of `orders` with
+    /// every sort (both scramble settings share kernels), so every
+    /// pipeline those frames use has run once.
+    fn warm_up(&self, layout: BvhLayout, orders: &[Order]) -> Result<(), GpuError> {
+        for &order in orders {
             let sorts: &[SortAlgorithm] =
                 if order.is_dynamic() { &SortAlgorithm::ALL } else { &[SortAlgorithm::Radix] };
             for &sort in sorts {
                 // Textures on: a textured scene's texture_fetch warms up too.
-                let settings =
-                    FrameSettings { width: 8, height: 8, spp: 1, order, sort, textures: true, ..Default::default() };
-                self.render(camera, &settings)?;
+                let settings = FrameSettings {
+                    width: 8,
+                    height: 8,
+                    spp: 1,
+                    order,
+                    sort,
+                    bvh: layout,
+                    textures: true,
+                    ..Default::default()
+                };
+                self.render(&self.warm_camera, &settings)?;
             }
         }
         Ok(())
@@ -220,14 +294,21 @@ impl GpuRenderer {
     /// whose buffers would exceed the context's memory budget
     /// ([`GpuContext::memory_budget`]) is refused with [`GpuError::Limits`]
     /// before its buffers are made, with the bytes it needs and has.
+    ///
+    /// The first frame of a layout the renderer has not uploaded builds,
+    /// uploads and warms it up before the frame starts (a
+    /// [`GpuError::Accel`] or [`GpuError::Limits`] from there is this
+    /// frame's error).
     pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
+        settings.validate()?;
+        let trace = self.device_bvh(settings.bvh)?;
         let device = &self.ctx.device;
         // A poll runs pending callbacks, the device-lost one among them.
         let _ = device.poll(wgpu::PollType::Poll);
         self.ctx.check_lost("the start of a frame")?;
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.render_frame(camera, settings);
+        let result = self.render_frame(camera, settings, trace);
         let v = pollster::block_on(validation.pop());
         let o = pollster::block_on(oom.pop());
         // A lost device explains every other error of the frame.
@@ -241,7 +322,7 @@ impl GpuRenderer {
         result
     }
 
-    fn render_frame(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
+    fn render_frame(&self, camera: &Camera, settings: &FrameSettings, trace: &DeviceBvh) -> Result<Frame, GpuError> {
         settings.validate()?;
         let basis = camera.basis(settings.width, settings.height)?;
         let radius = settings.radius_for(self.diagonal);
@@ -253,7 +334,10 @@ impl GpuRenderer {
             scene: self.scene_name.clone(),
             triangles: self.triangles,
             dropped_triangles: self.dropped_triangles,
-            bvh_build_ms: self.bvh_build_ms,
+            bvh: trace.bvh.layout(),
+            bvh_nodes: trace.stats.nodes as u64,
+            bvh_bytes: trace.stats.bytes(),
+            bvh_build_ms: trace.stats.build_ms,
             backend: "gpu",
             adapter: Some(AdapterReport {
                 name: ctx.info.name.clone(),
@@ -270,9 +354,28 @@ impl GpuRenderer {
             max_batch_rays: self.max_batch_rays,
             info: &info,
         };
-        let mut backend = GpuBackend::new(&self.ctx, &self.scene, settings, basis, radius);
+        let mut backend = GpuBackend::new(&self.ctx, &self.scene, trace, settings, basis, radius);
         execute(&mut backend, &job)
     }
+}
+
+/// `positions`' BVH in `layout`, uploaded (refused before allocation when
+/// a buffer exceeds one storage binding), with its trace passes compiled
+/// (`any_hit` with 1-D work groups of `workgroup`).
+fn build_layout(
+    ctx: &GpuContext,
+    positions: &[[Vec3; 3]],
+    layout: BvhLayout,
+    workgroup: u32,
+) -> Result<DeviceBvh, GpuError> {
+    let bvh = SceneBvh::build_from_positions(positions, Builder::Ploc, layout)?;
+    let gpu = GpuBvh::upload(ctx, &bvh)?;
+    Ok(DeviceBvh {
+        bvh: gpu,
+        closest: ClosestHit::new(ctx, layout)?,
+        any_hit: AnyHit::with_workgroup_size(ctx, workgroup, layout)?,
+        stats: *bvh.stats(),
+    })
 }
 
 /// `v`, or one default record when it is empty.

@@ -5,6 +5,7 @@
 
 use crate::{RenderError, Renderer};
 use glam::Vec3;
+use rayorder_core::bvh::BvhRef;
 use rayorder_core::camera::CameraBasis;
 use rayorder_core::csd::{csd_compress, csd_decompress, csd_sort, SortedBlocks};
 use rayorder_core::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
@@ -44,6 +45,8 @@ struct RayBatch {
 /// A frame on the CPU: the renderer's scene data and the frame's buffers.
 pub(crate) struct CpuBackend<'r, 'i> {
     r: &'r Renderer<'r>,
+    /// The BVH of the frame's layout.
+    bvh: BvhRef<'r>,
     settings: FrameSettings,
     basis: CameraBasis,
     params: AoParams,
@@ -73,6 +76,7 @@ pub(crate) struct CpuBackend<'r, 'i> {
 impl<'r, 'i> CpuBackend<'r, 'i> {
     pub(crate) fn new(
         r: &'r Renderer<'r>,
+        bvh: BvhRef<'r>,
         settings: &FrameSettings,
         basis: CameraBasis,
         radius: f32,
@@ -81,6 +85,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
         let params = AoParams { spp: settings.spp, scramble: settings.scramble as u32, radius, hit_count: 0 };
         CpuBackend {
             r,
+            bvh,
             settings: *settings,
             basis,
             params,
@@ -140,7 +145,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
     fn run_step(&mut self, step: &Step, schedule: &Schedule) -> Result<(), RenderError> {
         let (first, count) = (step.span.first as usize, step.span.count as usize);
         let r = self.r;
-        let bvh = r.bvh.view();
+        let bvh = self.bvh;
         let intersector = self.settings.intersector;
         match step.pass {
             Pass::PrimaryRays => passes::primary_rays(&self.basis, &mut self.rays),

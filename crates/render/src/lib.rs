@@ -33,11 +33,11 @@ use rayorder_core::layout::{AoRay, SurfaceTriangle};
 use rayorder_core::light::{GpuLight, LightError};
 use rayorder_core::schedule::engine::{execute, FrameJob, RendererInfo};
 use rayorder_core::schedule::{Schedule, ScheduleError};
-use rayorder_core::settings::BvhLayout;
-use rayorder_core::settings::{FrameSettings, SettingsError};
+use rayorder_core::settings::{BvhLayout, FrameSettings, SettingsError};
 use rayorder_core::texture::TriangleUv;
 use rayorder_scene::records::{gpu_lights, scene_info, surface_triangles, texture_atlas, triangle_uvs, TextureAtlas};
 use rayorder_scene::Scene;
+use std::sync::OnceLock;
 
 pub use rayorder_core::report;
 pub use rayorder_core::schedule::engine::Frame;
@@ -69,9 +69,15 @@ pub enum RenderError {
 
 /// A scene prepared for rendering: its BVH and the per-triangle data of
 /// the hit-point and shading passes.
+///
+/// A renderer renders frames of either BVH layout (`FrameSettings::bvh`):
+/// the layout it was made with is built by the constructor, the other the
+/// first time a frame asks for it (outside the frame's timings), and both
+/// are kept.
 pub struct Renderer<'a> {
     scene: &'a Scene,
-    bvh: SceneBvh,
+    /// One BVH per layout, in [`BvhLayout::ALL`] order, built on first use.
+    bvhs: [OnceLock<SceneBvh>; 2],
     surface: Vec<SurfaceTriangle>,
     albedo: Vec<[f32; 3]>,
     /// Boxed so that a `Renderer` stays small beside a boxed GPU renderer.
@@ -94,16 +100,26 @@ pub fn plan(scene: &Scene, settings: &FrameSettings) -> Result<Schedule, Schedul
 }
 
 impl<'a> Renderer<'a> {
-    /// Builds the BVH and the per-triangle buffers of `scene`.
+    /// Builds the default layout's BVH ([`BvhLayout::default`]) and the
+    /// per-triangle buffers of `scene`.
     pub fn new(scene: &'a Scene) -> Result<Self, RenderError> {
-        let bvh = SceneBvh::build(scene, BvhLayout::default())?;
+        Self::with_layout(scene, BvhLayout::default())
+    }
+
+    /// [`Renderer::new`] building `layout`'s BVH first (frames of the
+    /// other layout build theirs when they first ask for it). A scene the
+    /// BVH builder refuses (empty, too many triangles) is a
+    /// [`RenderError::Accel`].
+    pub fn with_layout(scene: &'a Scene, layout: BvhLayout) -> Result<Self, RenderError> {
+        let bvhs: [OnceLock<SceneBvh>; 2] = Default::default();
+        let _ = bvhs[layout_index(layout)].set(SceneBvh::build(scene, layout)?);
         let surface = surface_triangles(scene);
         // Texturing is not part of the spec's default (section 5): the
         // base colour alone is the albedo.
         let albedo = scene.materials.iter().map(|m| m.base_color).collect();
         let lights = gpu_lights(scene)?;
         let effects = Box::new(Effects { lights, textures: texture_atlas(scene), uvs: triangle_uvs(scene) });
-        Ok(Renderer { scene, bvh, surface, albedo, effects, max_batch_rays: u32::MAX })
+        Ok(Renderer { scene, bvhs, surface, albedo, effects, max_batch_rays: u32::MAX })
     }
 
     /// For tests: traces at most `rays` rays per batch (at least 1), as the
@@ -115,9 +131,19 @@ impl<'a> Renderer<'a> {
         self
     }
 
-    /// The BVH.
-    pub fn bvh(&self) -> &SceneBvh {
-        &self.bvh
+    /// The BVH of `layout`, built now if no frame has used it yet.
+    pub fn bvh(&self, layout: BvhLayout) -> Result<&SceneBvh, RenderError> {
+        let cell = &self.bvhs[layout_index(layout)];
+        if let Some(bvh) = cell.get() {
+            return Ok(bvh);
+        }
+        let built = SceneBvh::build(self.scene, layout)?;
+        Ok(cell.get_or_init(|| built))
+    }
+
+    /// The layouts whose BVH is built.
+    pub fn built_layouts(&self) -> Vec<BvhLayout> {
+        BvhLayout::ALL.into_iter().filter(|&l| self.bvhs[layout_index(l)].get().is_some()).collect()
     }
 
     /// Renders one frame as the spec describes, tracing the AO rays in
@@ -140,7 +166,8 @@ impl<'a> Renderer<'a> {
     ) -> Result<(Vec<LockstepStats>, Frame), RenderError> {
         let mut traced: Vec<AoRay> = Vec::new();
         let frame = self.render_inspecting(camera, settings, &mut |rays| traced.extend_from_slice(rays))?;
-        let stats = if traced.is_empty() { Vec::new() } else { lockstep_stats(self.bvh.view(), &traced, lanes) };
+        let bvh = self.bvh(settings.bvh)?.view();
+        let stats = if traced.is_empty() { Vec::new() } else { lockstep_stats(bvh, &traced, lanes) };
         Ok((stats, frame))
     }
 
@@ -158,11 +185,17 @@ impl<'a> Renderer<'a> {
         if !(radius.is_finite() && radius > 0.0) {
             return Err(SettingsError::BadRadius(radius).into());
         }
+        // The layout's BVH, built before the frame (and its timings) starts.
+        let bvh = self.bvh(settings.bvh)?;
+        let stats = bvh.stats();
         let info = RendererInfo {
             scene: self.scene.name.clone(),
             triangles: self.scene.triangles.len() as u64,
             dropped_triangles: self.scene.report.dropped_triangles as u64,
-            bvh_build_ms: self.bvh.stats().build_ms,
+            bvh: bvh.layout(),
+            bvh_nodes: stats.nodes as u64,
+            bvh_bytes: stats.bytes(),
+            bvh_build_ms: stats.build_ms,
             backend: "cpu",
             adapter: None,
             warnings: self.scene.report.warnings.clone(),
@@ -175,7 +208,12 @@ impl<'a> Renderer<'a> {
             max_batch_rays: self.max_batch_rays,
             info: &info,
         };
-        let mut backend = CpuBackend::new(self, settings, basis, radius, inspect);
+        let mut backend = CpuBackend::new(self, bvh.view(), settings, basis, radius, inspect);
         execute(&mut backend, &job)
     }
+}
+
+/// The slot of `layout` in a renderer's per-layout array ([`BvhLayout::ALL`] order).
+fn layout_index(layout: BvhLayout) -> usize {
+    BvhLayout::ALL.iter().position(|&l| l == layout).unwrap_or(0)
 }

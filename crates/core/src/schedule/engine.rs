@@ -9,7 +9,7 @@ use crate::passes;
 use crate::report::{ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes};
 use crate::schedule::digest::OrderDigest;
 use crate::schedule::{shadow_order, Pass, Phase, RaySet, SceneInfo, Schedule, ScheduleError, Step};
-use crate::settings::FrameSettings;
+use crate::settings::{BvhLayout, FrameSettings};
 use std::time::Instant;
 
 /// A counter a backend reads back after the steps that write it.
@@ -89,7 +89,13 @@ pub struct RendererInfo {
     pub triangles: u64,
     /// Triangles dropped at load as degenerate (contract section 1).
     pub dropped_triangles: u64,
-    /// BVH build time in milliseconds.
+    /// The BVH layout the frame traverses.
+    pub bvh: BvhLayout,
+    /// Nodes of that BVH.
+    pub bvh_nodes: u64,
+    /// Bytes of that BVH's node and triangle buffers.
+    pub bvh_bytes: u64,
+    /// Build time of that BVH in milliseconds.
     pub bvh_build_ms: f64,
     /// `cpu` or `gpu`.
     pub backend: &'static str,
@@ -264,6 +270,9 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         ao_rays,
         ao_samples_below_surface: slots.saturating_sub(ao_rays),
         hit_pixels: hits,
+        bvh: info.bvh.name().to_string(),
+        bvh_nodes: info.bvh_nodes,
+        bvh_bytes: info.bvh_bytes,
         bvh_build_ms: info.bvh_build_ms,
         reorder_ms: reorder_times(&log, &schedule, RaySet::Ao),
         shadow_reorder_ms: reorder_times(&log, &schedule, RaySet::Shadow),

@@ -197,7 +197,8 @@ impl Schedule {
         // Stage 1: one ray per pixel, closest hit, compaction.
         b.run(Pass::PrimaryRays, "one ray per pixel (spec section 2)");
         b.step(Pass::PrimaryRays, whole(pixels), pixels, false);
-        b.run(Pass::ClosestHit, "closest hit of every primary ray (spec section 2)");
+        let bvh = settings.bvh;
+        b.run(Pass::ClosestHit, &format!("closest hit of every primary ray, {bvh} BVH (spec section 2)"));
         b.step(Pass::ClosestHit, whole(pixels), pixels, false);
         b.run(Pass::CompactHits, "list of hit pixels: only they spawn AO and shadow rays (spec section 6)");
         b.step(Pass::CompactHits, whole(pixels), pixels, true);
@@ -263,7 +264,7 @@ impl Schedule {
                 }
                 order => b.plan_sorted(RaySet::Ao, order, settings, key),
             }
-            b.run(Pass::AnyHit(RaySet::Ao), "any-hit traversal of the AO rays (spec section 4)");
+            b.run(Pass::AnyHit(RaySet::Ao), &format!("any-hit traversal of the AO rays, {bvh} BVH (spec section 4)"));
             b.run(Pass::AoAccumulate, "unoccluded samples per hit pixel (spec section 4)");
             if hits.is_some() {
                 match settings.order {
@@ -324,7 +325,8 @@ impl Schedule {
                 if dynamic {
                     b.plan_sorted(RaySet::Shadow, settings.order, settings, key);
                 }
-                b.run(Pass::AnyHit(RaySet::Shadow), "any-hit traversal of the shadow rays (extension E2)");
+                let reason = format!("any-hit traversal of the shadow rays, {bvh} BVH (extension E2)");
+                b.run(Pass::AnyHit(RaySet::Shadow), &reason);
                 if dynamic {
                     b.run(Pass::ShadowScatter, "occlusion flags back to their (hit pixel, light) slots");
                 }
