@@ -23,7 +23,7 @@
 //!   tests do.
 
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, SamplingMode, Throughput};
-use rayorder::accel::Bvh;
+use rayorder::accel::SceneBvh;
 use rayorder::core::csd::compress_sort_decompress;
 use rayorder::core::keys::{keys_hash192, keys_hash32, ray_aabb, KeyParams};
 use rayorder::core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
@@ -31,7 +31,7 @@ use rayorder::core::passes;
 use rayorder::core::rle::rle_compress;
 use rayorder::core::sampling::halton_table;
 use rayorder::core::scan::{exclusive_scan, par_exclusive_scan};
-use rayorder::core::settings::{Intersector, SortAlgorithm};
+use rayorder::core::settings::{BvhLayout, SortAlgorithm};
 use rayorder::core::sort::{
     bitonic_sort_pairs32, par_radix_sort_pairs192, par_radix_sort_pairs32, radix_sort_pairs192, radix_sort_pairs32,
 };
@@ -42,11 +42,14 @@ use rayorder::gpu::passes::radix::{RadixSort, SPEC192_WORDS};
 use rayorder::gpu::passes::reorder::GpuReorder;
 use rayorder::gpu::passes::rle::{Rle, RleBuffers};
 use rayorder::gpu::passes::scan::{ExclusiveScan, ScanBuffers};
-use rayorder::gpu::passes::trace::{AnyHit, AnyHitLinear, ClosestHit, ClosestHitBuffers, GpuBvh};
 use rayorder::gpu::passes::{SortPairs192, SortPairs32};
 use rayorder::gpu::{GpuContext, GpuError};
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
+
+#[path = "passes/trace.rs"]
+mod trace;
+use trace::bench_trace;
 
 /// Rays per storage binding: 4M rays of 32 bytes = 128 MiB, lavapipe's
 /// binding limit, so larger ray sets are uploaded and traced in batches
@@ -171,21 +174,27 @@ fn noise(n: usize, seed: u64) -> Vec<u32> {
         .collect()
 }
 
-/// The city scene and its BVH (built once, on first use).
+/// The city scene and its BVH in every layout (built once, on first use).
 struct City {
     /// The scene.
     scene: rayorder::scene::Scene,
-    /// Its BVH.
-    bvh: Bvh,
+    /// Its BVHs, in [`BvhLayout::ALL`] order.
+    bvhs: Vec<SceneBvh>,
 }
 
 impl City {
-    /// Builds the scene and its BVH (internal invariants: the built-in
+    /// Builds the scene and its BVHs (internal invariants: the built-in
     /// scene is valid, so failures are bugs).
     fn build() -> Self {
         let scene = rayorder::scene::builtin::build("city").expect("the built-in city scene builds");
-        let bvh = Bvh::build(&scene).expect("the city BVH builds");
-        City { scene, bvh }
+        let bvhs =
+            BvhLayout::ALL.iter().map(|&l| SceneBvh::build(&scene, l).expect("the city BVH builds")).collect();
+        City { scene, bvhs }
+    }
+
+    /// The BVH of `layout`.
+    fn bvh(&self, layout: BvhLayout) -> &SceneBvh {
+        self.bvhs.iter().find(|b| b.layout() == layout).expect("every layout is built")
     }
 
     /// The primary rays of a `side` x `side` frame of the scene's camera.
@@ -201,7 +210,7 @@ impl City {
     fn ao_rays(&self, side: u32) -> Vec<AoRay> {
         let prim = self.primary_rays(side);
         let mut hits = vec![PrimaryHit::NONE; prim.len()];
-        passes::closest_hit(self.bvh.nodes(), self.bvh.triangles(), &prim, &mut hits);
+        passes::closest_hit(self.bvh(BvhLayout::default()).view(), &prim, &mut hits);
         let mut hit_of_pixel = vec![0u32; prim.len()];
         let mut hit_pixels = Vec::new();
         let hit_count = passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels);
@@ -616,96 +625,6 @@ fn bench_sorts(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
             }
             g.finish();
         }
-    }
-}
-
-/// Closest hit of the primary rays of a square city frame with `n` pixels
-/// and any hit of the frame's `n` AO ray slots in `static-1d` order
-/// (`closest_hit.wgsl`, `any_hit.wgsl:linear` against
-/// `rayorder_core::passes::closest_hit` / `any_hit`). Slots with
-/// `t_max = 0` (samples below the surface) count among the `n` elements.
-fn bench_trace(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: &mut Data) {
-    let mut closest = None;
-    let mut any = None;
-    let mut gpu_bvh = None;
-    for &n in &cfg.sizes {
-        let label = size_label(n);
-        let side = (n as f64).sqrt() as u32;
-        let mut prim = None;
-        let mut bufs = None;
-        let mut cpu_hits = None;
-
-        let mut g = group(c, "closest_hit");
-        g.throughput(Throughput::Elements(n as u64));
-        if let Some(ctx) = gpu {
-            g.bench_function(BenchmarkId::new("gpu", &label), |b| {
-                let pass = closest.get_or_insert_with(|| ClosestHit::new(ctx).expect("closest_hit compiles"));
-                let city = data.city();
-                let bvh = gpu_bvh.get_or_insert_with(|| GpuBvh::upload(ctx, &city.bvh).expect("the BVH uploads"));
-                let rays = prim.get_or_insert_with(|| city.primary_rays(side));
-                let (batches, hits) = &*bufs.get_or_insert_with(|| {
-                    let hit_bytes = n.min(BATCH) * std::mem::size_of::<PrimaryHit>();
-                    (upload_batches(ctx, rays), storage(ctx, "bench hits", hit_bytes as u64))
-                });
-                b.iter_custom(|iters| {
-                    sum_iters(iters, || {
-                        gpu_time(ctx, |t| {
-                            for (rays, count) in batches {
-                                let b =
-                                    ClosestHitBuffers { bvh_nodes: bvh.nodes(), bvh_tris: bvh.triangles(), rays, hits };
-                                pass.record(ctx, t, b, *count, Intersector::default())?;
-                            }
-                            Ok(())
-                        })
-                    })
-                })
-            });
-        }
-        g.bench_function(BenchmarkId::new("cpu", &label), |b| {
-            let city = data.city();
-            let rays = prim.get_or_insert_with(|| city.primary_rays(side));
-            let hits = cpu_hits.get_or_insert_with(|| vec![PrimaryHit::NONE; n]);
-            b.iter(|| passes::closest_hit(city.bvh.nodes(), city.bvh.triangles(), rays, hits))
-        });
-        g.finish();
-        // The primary rays and their GPU copies are not needed past here.
-        drop((prim, bufs, cpu_hits));
-        let mut bufs = None;
-        let mut cpu_occluded = None;
-
-        let mut g = group(c, "any_hit");
-        g.throughput(Throughput::Elements(n as u64));
-        if let Some(ctx) = gpu {
-            g.bench_function(BenchmarkId::new("gpu", &label), |b| {
-                let pass = any.get_or_insert_with(|| AnyHit::new(ctx).expect("any_hit compiles"));
-                let bvh =
-                    gpu_bvh.get_or_insert_with(|| GpuBvh::upload(ctx, &data.city().bvh).expect("the BVH uploads"));
-                let (batches, occluded) = &*bufs.get_or_insert_with(|| {
-                    (upload_batches(ctx, &data.ao(n).rays), storage(ctx, "bench occluded", (n.min(BATCH) * 4) as u64))
-                });
-                b.iter_custom(|iters| {
-                    sum_iters(iters, || {
-                        gpu_time(ctx, |t| {
-                            for (rays, count) in batches {
-                                let wt = Intersector::default();
-                                let b =
-                                    AnyHitLinear { bvh_nodes: bvh.nodes(), bvh_tris: bvh.triangles(), rays, occluded };
-                                pass.record_linear(ctx, t, b, *count, wt)?;
-                            }
-                            Ok(())
-                        })
-                    })
-                })
-            });
-        }
-        g.bench_function(BenchmarkId::new("cpu", &label), |b| {
-            data.ao(n);
-            let set = &data.ao[&n];
-            let city = data.city.as_ref().expect("made with the AO rays");
-            let occluded = cpu_occluded.get_or_insert_with(|| vec![2u32; n]);
-            b.iter(|| passes::any_hit(city.bvh.nodes(), city.bvh.triangles(), &set.rays, occluded))
-        });
-        g.finish();
     }
 }
 

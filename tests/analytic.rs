@@ -1,14 +1,24 @@
 //! Analytic scenes with known AO (issue 2's "analytic" tests), and the
 //! order invariance of the AO image (spec section 4: every ordering gives
-//! the same image, bit for bit).
+//! the same image, bit for bit), with every BVH layout (the layouts find
+//! the same hits, so the image does not depend on the layout either).
 
-use rayorder::core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder::core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder::render::{Frame, Renderer};
 
+/// The frame of `settings` with every BVH layout (`settings.bvh` is
+/// ignored), which must be the same image; returns the first.
 fn render(name: &str, settings: FrameSettings) -> Frame {
     let scene = rayorder::scene::builtin::build(name).expect("built-in");
     let renderer = Renderer::new(&scene).expect("renderer");
-    renderer.render(&scene.camera_or_framed(), &settings).expect("frame")
+    let camera = scene.camera_or_framed();
+    let frames = BvhLayout::ALL.map(|bvh| renderer.render(&camera, &FrameSettings { bvh, ..settings }).expect("frame"));
+    for (f, bvh) in frames.iter().zip(BvhLayout::ALL) {
+        assert_eq!(f.report.bvh, bvh.name());
+        assert_eq!((&f.ao, &f.rgb), (&frames[0].ao, &frames[0].rgb), "{name}: {bvh} gives another image");
+    }
+    let [first, ..] = frames;
+    first
 }
 
 fn small(spp: u32) -> FrameSettings {
@@ -75,8 +85,11 @@ fn corner_ao_falls_toward_the_edges() {
 }
 
 #[test]
-fn every_order_and_sort_gives_the_same_ao_image() {
+fn every_order_sort_and_layout_gives_the_same_ao_image() {
     for name in ["corner", "city", "forest"] {
+        let scene = rayorder::scene::builtin::build(name).expect("built-in");
+        let renderer = Renderer::new(&scene).expect("renderer");
+        let camera = scene.camera_or_framed();
         for scramble in [false, true] {
             let mut checksums = Vec::new();
             for order in Order::ALL {
@@ -84,14 +97,16 @@ fn every_order_and_sort_gives_the_same_ao_image() {
                     if !order.is_dynamic() && sort == SortAlgorithm::Bitonic {
                         continue;
                     }
-                    let settings = FrameSettings { order, sort, scramble, ..small(8) };
-                    let frame = render(name, settings);
-                    checksums.push((order, sort, frame.report.ao_checksum.clone()));
+                    for bvh in BvhLayout::ALL {
+                        let settings = FrameSettings { order, sort, scramble, bvh, ..small(8) };
+                        let frame = renderer.render(&camera, &settings).expect("frame");
+                        checksums.push((order, sort, bvh, frame.report.ao_checksum.clone()));
+                    }
                 }
             }
-            let first = &checksums[0].2;
-            for (order, sort, c) in &checksums {
-                assert_eq!(c, first, "{name} scramble={scramble}: {order} {sort} differs");
+            let first = &checksums[0].3;
+            for (order, sort, bvh, c) in &checksums {
+                assert_eq!(c, first, "{name} scramble={scramble}: {order} {sort} {bvh} differs");
             }
         }
     }

@@ -1,5 +1,5 @@
-//! Pinned AO checksums: every built-in scene x order x sort x backend,
-//! scrambled and not, at one small size. The table was recorded from the
+//! Pinned AO checksums: every built-in scene x order x sort x backend x
+//! BVH layout, scrambled and not, at one small size. The table was recorded from the
 //! code before the frame layer became one schedule (issue 10) and guards
 //! every later change to the frame layer: an AO image is an integer count
 //! per pixel (render contract section 4), so any change to what is traced
@@ -7,11 +7,16 @@
 //!
 //! The checksums of the two backends are pinned separately: the GPU and
 //! the CPU agree up to float ties (contract section 5a), not bit for bit.
+//! The BVH layouts are not: every frame is rendered with each layout
+//! (`BvhLayout::ALL`), and both must give the one pinned checksum (closest
+//! hit ties go to the lower triangle index, so the layouts find the same
+//! hits; the values were recorded with the binary BVH, before the wide one
+//! existed, and did not change).
 //! Set `RAYORDER_PRINT_CHECKSUMS=1` to print the table instead of checking
 //! it (after a deliberate change to the images, with the reason in the
 //! commit).
 
-use rayorder::core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder::core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder::gpu::context::test_context;
 use rayorder::gpu::GpuRenderer;
 use rayorder::render::Renderer;
@@ -50,20 +55,19 @@ const PINNED: &[(&str, bool, &str, &str)] = &[
     ("lit-room", true, "gpu", "9e8a118e577563f5"),
 ];
 
-fn combos() -> Vec<(Order, SortAlgorithm)> {
+fn combos() -> Vec<(Order, SortAlgorithm, BvhLayout)> {
     let mut out = Vec::new();
     for order in Order::ALL {
-        if order.is_dynamic() {
-            out.extend(SortAlgorithm::ALL.map(|s| (order, s)));
-        } else {
-            out.push((order, SortAlgorithm::Radix));
+        let sorts: &[SortAlgorithm] = if order.is_dynamic() { &SortAlgorithm::ALL } else { &[SortAlgorithm::Radix] };
+        for &sort in sorts {
+            out.extend(BvhLayout::ALL.map(|bvh| (order, sort, bvh)));
         }
     }
     out
 }
 
-fn settings(order: Order, sort: SortAlgorithm, scramble: bool) -> FrameSettings {
-    FrameSettings { width: 48, height: 32, spp: 4, scramble, order, sort, ..Default::default() }
+fn settings(order: Order, sort: SortAlgorithm, bvh: BvhLayout, scramble: bool) -> FrameSettings {
+    FrameSettings { width: 48, height: 32, spp: 4, scramble, order, sort, bvh, ..Default::default() }
 }
 
 #[test]
@@ -78,16 +82,19 @@ fn every_builtin_order_sort_and_backend_keeps_its_pinned_checksum() {
         let gpu = ctx.as_ref().map(|ctx| GpuRenderer::new(ctx, &scene).unwrap());
         for scramble in [false, true] {
             let mut seen: Vec<(&str, String)> = Vec::new();
-            for (order, sort) in combos() {
-                let s = settings(order, sort, scramble);
-                let mut frames = vec![("cpu", cpu.render(&camera, &s).unwrap().report.ao_checksum)];
+            for (order, sort, bvh) in combos() {
+                let s = settings(order, sort, bvh, scramble);
+                let mut frames = vec![("cpu", cpu.render(&camera, &s).unwrap().report)];
                 if let Some(gpu) = &gpu {
-                    frames.push(("gpu", gpu.render(&camera, &s).unwrap().report.ao_checksum));
+                    frames.push(("gpu", gpu.render(&camera, &s).unwrap().report));
                 }
-                for (backend, sum) in frames {
+                for (backend, report) in frames {
+                    assert_eq!(report.bvh, bvh.name(), "{name} {backend}: the frame traversed another layout");
+                    let sum = report.ao_checksum;
                     match seen.iter().find(|(b, _)| *b == backend) {
-                        Some((_, first)) if *first != sum => failures
-                            .push(format!("{name} scramble={scramble} {backend} {order} {sort}: {sum} != {first}")),
+                        Some((_, first)) if *first != sum => failures.push(format!(
+                            "{name} scramble={scramble} {backend} {order} {sort} {bvh}: {sum} != {first}"
+                        )),
                         Some(_) => {}
                         None => seen.push((backend, sum.clone())),
                     }
@@ -96,7 +103,7 @@ fn every_builtin_order_sort_and_backend_keeps_its_pinned_checksum() {
                     }
                     match PINNED.iter().find(|p| p.0 == name && p.1 == scramble && p.2 == backend) {
                         Some(p) if p.3 != sum => failures.push(format!(
-                            "{name} scramble={scramble} {backend} {order} {sort}: {sum}, pinned {}",
+                            "{name} scramble={scramble} {backend} {order} {sort} {bvh}: {sum}, pinned {}",
                             p.3
                         )),
                         Some(_) => {}

@@ -2,8 +2,8 @@
 //! implementation of the render spec written here from the spec's text
 //! alone (no BVH, no shared code but the scene), pixel by pixel.
 //!
-//! The whole contract is checked: the AO term (every order, N = 16,
-//! scrambled and not), the default radius derived here from the vertices,
+//! The whole contract is checked: the AO term (every order and BVH
+//! layout, N = 16, scrambled and not), the default radius derived here from the vertices,
 //! and the dot-normal shading (the material's `Kd`, the 0.8 grey default,
 //! the background colour of pixels that hit nothing).
 //!
@@ -15,7 +15,7 @@
 
 use glam::Vec3;
 use rayorder::core::camera::Camera;
-use rayorder::core::settings::{FrameSettings, Order};
+use rayorder::core::settings::{BvhLayout, FrameSettings, Order};
 use rayorder::render::Renderer;
 use rayorder::scene::Scene;
 
@@ -192,8 +192,9 @@ fn compare(name: &str, w: u32, h: u32, n: u32, scramble: bool, stride: usize) {
     compare_scene(name, &scene, camera, w, h, n, scramble, stride);
 }
 
-/// Renders `scene` in every order and compares each frame with the spec on
-/// every `stride`-th pixel (the spec's pixels computed once).
+/// Renders `scene` in every order with every BVH layout and compares each
+/// frame with the spec on every `stride`-th pixel (the spec's pixels
+/// computed once).
 #[allow(clippy::too_many_arguments)]
 fn compare_scene(name: &str, scene: &Scene, camera: Camera, w: u32, h: u32, n: u32, scramble: bool, stride: usize) {
     let scene = scene.clone();
@@ -204,18 +205,20 @@ fn compare_scene(name: &str, scene: &Scene, camera: Camera, w: u32, h: u32, n: u
         .map(|&p| spec_pixel(&scene, &camera, w, h, n, radius, scramble, p as u32 % w, p as u32 / w))
         .collect();
     let renderer = Renderer::new(&scene).expect("renderer");
-    for order in Order::ALL {
+    for (order, bvh) in Order::ALL.into_iter().flat_map(|o| BvhLayout::ALL.map(|l| (o, l))) {
         let settings = FrameSettings {
             width: w,
             height: h,
             spp: n,
             scramble,
             order,
+            bvh,
             background: BACKGROUND,
             ..Default::default()
         };
         let frame = renderer.render(&camera, &settings).expect("frame");
-        let what = format!("{name} {order} N={n} scramble={scramble}");
+        let what = format!("{name} {order} {bvh} N={n} scramble={scramble}");
+        assert_eq!(frame.report.bvh, bvh.name(), "{what}");
         assert_eq!(frame.report.radius, radius, "{what}: the default radius");
         let (mut differing, mut shade_differing) = (0usize, 0usize);
         for (&p, &(ao, rgb)) in pixels.iter().zip(&expected) {

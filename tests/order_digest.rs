@@ -12,10 +12,12 @@
 //! - the orders with different permutations give different digests, and
 //!   the two sorts (and `hash32` and `csd32`, stable sorts by the same key)
 //!   the same;
-//! - batching does not change the order.
+//! - batching does not change the order, nor does the BVH layout (the
+//!   batched CPU frames and the GPU frames alternate between the layouts
+//!   and must match the one-batch CPU frame of the default layout).
 
 use rayorder::core::schedule::digest::OrderDigest;
-use rayorder::core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder::core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder::gpu::context::test_context;
 use rayorder::gpu::GpuRenderer;
 use rayorder::render::{Frame, Renderer};
@@ -39,7 +41,7 @@ fn both_backends_trace_the_same_order_and_different_orders_differ() {
         for scramble in [false, true] {
             let mut by_order: HashMap<(Order, SortAlgorithm), (Option<String>, Option<String>)> = HashMap::new();
             for order in Order::ALL {
-                for sort in SortAlgorithm::ALL {
+                for (i, sort) in SortAlgorithm::ALL.into_iter().enumerate() {
                     let s = FrameSettings {
                         width: 40,
                         height: 30,
@@ -55,9 +57,13 @@ fn both_backends_trace_the_same_order_and_different_orders_differ() {
                     let (ao, shadow) = digests(&one);
                     let ao = ao.unwrap_or_else(|| panic!("{what}: no order digest"));
                     assert_eq!(shadow.is_some(), !scene.lights.is_empty(), "{what}: shadow digest");
-                    assert_eq!(digests(&cpu_batched.render(&camera, &s).unwrap()), digests(&one), "{what}: batches");
+                    // The other frames alternate the layouts.
+                    let layout = |k: usize| BvhLayout::ALL[(i + k + scramble as usize) % BvhLayout::ALL.len()];
+                    let s_batched = FrameSettings { bvh: layout(1), ..s };
+                    let batched = cpu_batched.render(&camera, &s_batched).unwrap();
+                    assert_eq!(digests(&batched), digests(&one), "{what}: batches, {}", layout(1));
                     if let Some(gpu) = &gpu {
-                        let g = gpu.render(&camera, &s).unwrap();
+                        let g = gpu.render(&camera, &FrameSettings { bvh: layout(0), ..s }).unwrap();
                         assert_eq!(digests(&g), digests(&one), "{what}: GPU and CPU traced different orders");
                     }
                     if order == Order::Static1d {

@@ -3,10 +3,12 @@
 //! the CPU and the GPU, the passes a frame executes, in order, are the
 //! `run` steps of the plan that `rayorder render --plan` prints for it, and
 //! the report's `plan` and `skipped_passes` are that plan. Batches forced
-//! small run the same passes with the same image.
+//! small run the same passes with the same image. The BVH layout changes
+//! no pass: the frames alternate between the layouts (and the forced
+//! batches run both).
 
 use rayorder::core::light::Light;
-use rayorder::core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder::core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder::gpu::context::test_context;
 use rayorder::gpu::GpuRenderer;
 use rayorder::render::{Frame, Renderer};
@@ -32,6 +34,7 @@ fn executed(frame: &Frame) -> Vec<String> {
 }
 
 fn check(frame: &Frame, scene: &Scene, settings: &FrameSettings, what: &str) {
+    assert_eq!(frame.report.bvh, settings.bvh.name(), "{what}: the report's layout");
     let plan = rayorder::render::plan(scene, settings).unwrap();
     assert_eq!(executed(frame), plan.run_names(), "{what}: executed passes are not the plan's run steps");
     let planned: Vec<(String, bool)> = frame.report.plan.iter().map(|p| (p.name.clone(), p.run)).collect();
@@ -62,12 +65,15 @@ fn every_builtin_order_and_effect_executes_exactly_its_plan_on_both_backends() {
             let camera = scene.camera_or_framed();
             let cpu = Renderer::new(&scene).unwrap();
             let gpu = ctx.as_ref().map(|ctx| GpuRenderer::new(ctx, &scene).unwrap());
+            let mut frames = 0usize;
             for order in Order::ALL {
                 for textures in [false, true] {
                     for spp in [0, 3] {
+                        let bvh = BvhLayout::ALL[frames % BvhLayout::ALL.len()];
+                        frames += 1;
                         let settings =
-                            FrameSettings { width: 24, height: 16, spp, order, textures, ..Default::default() };
-                        let what = format!("{name} lights {lights} {order} textures {textures} spp {spp}");
+                            FrameSettings { width: 24, height: 16, spp, order, textures, bvh, ..Default::default() };
+                        let what = format!("{name} lights {lights} {order} textures {textures} spp {spp} {bvh}");
                         let c = cpu.render(&camera, &settings).unwrap();
                         check(&c, &scene, &settings, &format!("cpu {what}"));
                         if let Some(gpu) = &gpu {
@@ -94,9 +100,9 @@ fn forced_small_batches_run_the_same_passes_with_the_same_image() {
         let cpu_small = Renderer::new(&scene).unwrap().with_max_batch_rays(7);
         let gpu = ctx.as_ref().map(|ctx| GpuRenderer::new(ctx, &scene).unwrap().with_max_batch_rays(7));
         for order in Order::ALL {
-            for sort in SortAlgorithm::ALL {
-                let settings = FrameSettings { width: 20, height: 14, spp: 3, order, sort, ..Default::default() };
-                let what = format!("{name} {order} {sort}");
+            for (sort, bvh) in SortAlgorithm::ALL.into_iter().flat_map(|s| BvhLayout::ALL.map(|l| (s, l))) {
+                let settings = FrameSettings { width: 20, height: 14, spp: 3, order, sort, bvh, ..Default::default() };
+                let what = format!("{name} {order} {sort} {bvh}");
                 let one = cpu.render(&camera, &settings).unwrap();
                 let many = cpu_small.render(&camera, &settings).unwrap();
                 assert_eq!(executed(&one), executed(&many), "{what}");
