@@ -187,8 +187,7 @@ impl City {
     /// scene is valid, so failures are bugs).
     fn build() -> Self {
         let scene = rayorder::scene::builtin::build("city").expect("the built-in city scene builds");
-        let bvhs =
-            BvhLayout::ALL.iter().map(|&l| SceneBvh::build(&scene, l).expect("the city BVH builds")).collect();
+        let bvhs = BvhLayout::ALL.iter().map(|&l| SceneBvh::build(&scene, l).expect("the city BVH builds")).collect();
         City { scene, bvhs }
     }
 
