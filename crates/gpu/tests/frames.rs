@@ -1,6 +1,7 @@
 //! Whole frames of the GPU pipeline (`GpuRenderer`) on the built-in
 //! scenes, against the CPU reference renderer (`rayorder_render::Renderer`)
-//! and against itself across orders, sorts and batch sizes. Run on lavapipe
+//! and against itself across orders, sorts, BVH layouts and batch sizes
+//! (the layouts find the same hits, so they give the same image). Run on lavapipe
 //! in CI; without an adapter they fail unless `RAYORDER_SKIP_GPU=1`.
 //!
 //! Tolerances (spec section 5a): GPU and CPU AO may differ where a float
@@ -8,7 +9,7 @@
 //! exactly 1/N; between orders, sorts and batch sizes of the GPU the AO is
 //! an integer count over N and must be identical (same checksum).
 
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder_gpu::context::test_context;
 use rayorder_gpu::{GpuError, GpuRenderer};
 use rayorder_render::{Frame, Renderer};
@@ -93,10 +94,14 @@ fn gpu_ao_matches_the_cpu_renderer_on_every_builtin_scene() {
             assert_close_to_cpu(&g, &c, &format!("{name} mt {order} scramble={scramble}"));
         }
         for scramble in [false, true] {
+            // Each backend in another layout, the other way round when scrambled.
+            let (gpu_bvh, cpu_bvh) =
+                if scramble { (BvhLayout::Bvh2, BvhLayout::Cwbvh) } else { (BvhLayout::Cwbvh, BvhLayout::Bvh2) };
             let s = settings(Order::Static1d, SortAlgorithm::Radix, scramble);
-            let g = gpu.render(&camera, &s).unwrap();
-            let c = cpu.render(&camera, &s).unwrap();
-            let what = format!("{name} scramble={scramble}");
+            let g = gpu.render(&camera, &FrameSettings { bvh: gpu_bvh, ..s }).unwrap();
+            let c = cpu.render(&camera, &FrameSettings { bvh: cpu_bvh, ..s }).unwrap();
+            let what = format!("{name} scramble={scramble} gpu {gpu_bvh} cpu {cpu_bvh}");
+            assert_eq!((g.report.bvh.as_str(), c.report.bvh.as_str()), (gpu_bvh.name(), cpu_bvh.name()));
             assert_close_to_cpu(&g, &c, &what);
             // The same report shape as the CPU's.
             assert_eq!(names(&g), names(&c), "{what}: passes and skipped passes");
@@ -121,7 +126,7 @@ fn gpu_ao_matches_the_cpu_renderer_on_every_builtin_scene() {
 }
 
 #[test]
-fn every_order_and_sort_gives_the_same_ao() {
+fn every_order_sort_and_layout_gives_the_same_ao() {
     if test_context().is_none() {
         return;
     }
@@ -132,9 +137,12 @@ fn every_order_and_sort_gives_the_same_ao() {
         for scramble in [false, true] {
             let base = gpu.render(&camera, &settings(Order::Static1d, SortAlgorithm::Radix, scramble)).unwrap();
             for order in Order::ALL {
-                for sort in SortAlgorithm::ALL {
-                    let f = gpu.render(&camera, &settings(order, sort, scramble)).unwrap();
-                    let what = format!("{name} scramble={scramble} {order} {sort}");
+                // The sorts alternate the layouts (the other way round
+                // when scrambled): every order is traced with each layout.
+                for (i, sort) in SortAlgorithm::ALL.into_iter().enumerate() {
+                    let bvh = BvhLayout::ALL[(i + scramble as usize) % BvhLayout::ALL.len()];
+                    let f = gpu.render(&camera, &FrameSettings { bvh, ..settings(order, sort, scramble) }).unwrap();
+                    let what = format!("{name} scramble={scramble} {order} {sort} {bvh}");
                     assert_eq!(f.report.ao_checksum, base.report.ao_checksum, "{what}");
                     assert_eq!(f.report.ao_rays, base.report.ao_rays, "{what}: AO rays");
                     let (passes, skipped) = names(&f);
