@@ -1,6 +1,7 @@
 //! `rayorder bench` end to end: every output file (tables, CSVs, charts,
-//! images), every cell of results.json, the studies' entries, and Table 1's
-//! speedups recomputed from the stored medians.
+//! images), every cell of results.json (Table 1's in the first BVH layout,
+//! one per order in the other), the studies' entries, Table 1's speedups
+//! and the trace table's Mrays/s recomputed from the stored numbers.
 
 use serde_json::Value;
 use std::path::Path;
@@ -19,10 +20,20 @@ const CELLS: [(&str, &str); 8] = [
     ("csd32", "bitonic"),
 ];
 
+/// The orders of the trace table, each with its cell's sort: the cells of
+/// the second layout.
+const TRACE_CELLS: [(&str, &str); 5] =
+    [("static-1d", "none"), ("static-3d", "none"), ("hash32", "radix"), ("hash192", "radix"), ("csd32", "radix")];
+const LAYOUTS: [&str; 2] = ["cwbvh", "bvh2"];
+
 fn run_bench(backend: &str, out: &Path) -> String {
+    run_bench_with(backend, out, &SCENES, &[])
+}
+
+fn run_bench_with(backend: &str, out: &Path, scenes: &[&str], extra: &[&str]) -> String {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_rayorder"));
-    cmd.args(["bench", "--quick"]);
-    for s in SCENES {
+    cmd.args(["bench", "--quick"]).args(extra);
+    for s in scenes {
         cmd.args(["--scene", s]);
     }
     cmd.args(["--width", "32", "--height", "24", "--spp", "2", "--runs", "1", "--backend", backend])
@@ -37,13 +48,18 @@ fn number(v: &Value, what: &str) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("{what} is not a number: {v}"))
 }
 
+/// Table 1's cell (the first layout's).
 fn find_cell<'a>(scene: &'a Value, order: &str, sort: &str) -> &'a Value {
+    find_layout_cell(scene, order, sort, LAYOUTS[0])
+}
+
+fn find_layout_cell<'a>(scene: &'a Value, order: &str, sort: &str, bvh: &str) -> &'a Value {
     scene["cells"]
         .as_array()
         .unwrap()
         .iter()
-        .find(|c| c["order"] == order && c["sort"] == sort)
-        .unwrap_or_else(|| panic!("no cell {order} {sort} in {}", scene["scene"]))
+        .find(|c| c["order"] == order && c["sort"] == sort && c["bvh"] == bvh)
+        .unwrap_or_else(|| panic!("no cell {order} {sort} {bvh} in {}", scene["scene"]))
 }
 
 fn median(cell: &Value, key: &str) -> f64 {
@@ -92,12 +108,23 @@ fn check(backend: &str) {
     assert_eq!(json["settings"]["backend"], backend);
     let scenes = json["scenes"].as_array().unwrap();
     assert_eq!(scenes.len(), SCENES.len());
+    assert_eq!(json["settings"]["bvh"], serde_json::json!(LAYOUTS));
+    let layout_cells: Vec<(&str, &str, &str)> = CELLS
+        .iter()
+        .map(|&(o, s)| (o, s, LAYOUTS[0]))
+        .chain(TRACE_CELLS.iter().map(|&(o, s)| (o, s, LAYOUTS[1])))
+        .collect();
     for (scene, name) in scenes.iter().zip(SCENES) {
         assert_eq!(scene["scene"], name);
-        assert_eq!(scene["cells"].as_array().unwrap().len(), CELLS.len());
+        assert_eq!(scene["bvh"], LAYOUTS[0]);
+        assert_eq!(scene["cells"].as_array().unwrap().len(), layout_cells.len());
         let checksum = &find_cell(scene, "static-1d", "none")["ao_checksum"];
-        for (order, sort) in CELLS {
-            let c = find_cell(scene, order, sort);
+        for &(order, sort, bvh) in &layout_cells {
+            let c = find_layout_cell(scene, order, sort, bvh);
+            let (nodes, bytes) = (c["bvh_nodes"].as_u64().unwrap(), c["bvh_bytes"].as_u64().unwrap());
+            let node_size = if bvh == "cwbvh" { 80 } else { 64 };
+            assert_eq!(bytes, nodes * node_size + scene["triangles"].as_u64().unwrap() * 48, "{order} {bvh}");
+            assert!(number(&c["bvh_build_ms"], "bvh_build_ms") > 0.0);
             for key in ["render_ms", "trace_ms", "shade_ms", "reorder_ms", "total_ms"] {
                 let m = median(c, key);
                 assert!(m.is_finite(), "{order} {sort} {key} = {m}");
@@ -109,7 +136,23 @@ fn check(backend: &str) {
             assert!(c["ao_rays"].as_u64().unwrap() > 0);
             assert!(c["hit_pixels"].as_u64().unwrap() > 0);
             assert!(number(&c["mrays_per_s"], "mrays_per_s").is_finite());
-            assert_eq!(&c["ao_checksum"], checksum, "{order} {sort} gave another AO image");
+            assert_eq!(&c["ao_checksum"], checksum, "{order} {sort} {bvh} gave another AO image");
+        }
+    }
+    // The trace table: one row per scene and layout, Mrays/s per order as
+    // results.json has them.
+    for (scene, label) in scenes.iter().zip(LABELS) {
+        for bvh in LAYOUTS {
+            let prefix = format!("| {label} | {bvh} |");
+            let line = table.lines().find(|l| l.starts_with(&prefix)).unwrap_or_else(|| panic!("no row {prefix}"));
+            let fields: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+            assert_eq!(fields.len(), 5 + TRACE_CELLS.len(), "{line}");
+            let first = find_layout_cell(scene, "static-1d", "none", bvh);
+            assert_eq!(fields[2], first["bvh_nodes"].to_string(), "{line}");
+            for (&(order, sort), shown) in TRACE_CELLS.iter().zip(&fields[5..]) {
+                let c = find_layout_cell(scene, order, sort, bvh);
+                assert_eq!(*shown, format!("{:.2}", number(&c["mrays_per_s"], "mrays_per_s")), "{line}");
+            }
         }
     }
     for scene in scenes {
@@ -185,7 +228,9 @@ fn check(backend: &str) {
     }
     assert_eq!(std::fs::read_to_string(dir.path().join("effects.csv")).unwrap().lines().count(), 7);
     let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + SCENES.len() * CELLS.len());
+    assert_eq!(csv.lines().count(), 1 + SCENES.len() * layout_cells.len());
+    assert!(csv.starts_with("scene,order,sort,bvh,"), "{csv}");
+    assert_eq!(csv.lines().filter(|l| l.contains(",bvh2,")).count(), SCENES.len() * TRACE_CELLS.len());
 
     // Speedup rows: `render: ORDER` and `reorder + render: ORDER[ (SORT)]`,
     // one column per scene, each `base / other` with two decimals.
@@ -216,6 +261,20 @@ fn check(backend: &str) {
 #[test]
 fn bench_on_the_cpu_writes_every_result_and_consistent_speedups() {
     check("cpu");
+}
+
+/// `--bvh bvh2`: Table 1 in the binary layout alone.
+#[test]
+fn bench_with_one_layout_runs_table_1_in_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let stdout = run_bench_with("cpu", dir.path(), &SCENES[..1], &["--table-only", "--bvh", "bvh2"]);
+    let json: Value = serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["settings"]["bvh"], serde_json::json!(["bvh2"]));
+    let cells = json["scenes"][0]["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), CELLS.len());
+    assert!(cells.iter().all(|c| c["bvh"] == "bvh2"), "{cells:?}");
+    assert!(stdout.contains("bvh2 BVH") && stdout.contains("| corner | bvh2 |"), "{stdout}");
+    assert!(!stdout.contains("| corner | cwbvh |"), "{stdout}");
 }
 
 #[test]

@@ -54,10 +54,15 @@ fn render_writes_exr_png_and_a_report_with_every_key() {
         "total_ms",
         "ao_mean",
         "ao_checksum",
+        "bvh",
+        "bvh_nodes",
+        "bvh_bytes",
+        "bvh_build_ms",
     ] {
         assert!(json.get(key).is_some(), "report lacks `{key}`");
     }
     assert_eq!(json["order"], "csd32");
+    assert_eq!(json["bvh"], "cwbvh", "the default layout");
     assert_eq!(json["sort"], "bitonic");
     assert_eq!(json["backend"], "cpu");
     assert_eq!(json["intersector"], "watertight");
@@ -204,6 +209,49 @@ fn plan_prints_exactly_the_passes_the_render_executes() {
             assert_eq!(printed, executed, "{case:?} {backend}: --plan printed\n{text}");
         }
     }
+}
+
+/// `--bvh` picks the layout both trace passes traverse: the report and
+/// `--plan` name it, with its nodes and bytes, and both layouts give the
+/// same image on both backends; an unknown layout is a command-line error.
+#[test]
+fn bvh_flag_picks_the_layout_and_both_give_the_same_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let backends: &[&str] = if has_gpu() { &["cpu", "gpu"] } else { &["cpu"] };
+    let common = ["render", "--scene", "builtin:forest", "--width", "32", "--height", "24", "--spp", "4"];
+    for &backend in backends {
+        let (mut nodes, mut checksums) = (Vec::new(), Vec::new());
+        for bvh in ["cwbvh", "bvh2"] {
+            let report = dir.path().join(format!("{backend}-{bvh}.json"));
+            let out = rayorder()
+                .args(common)
+                .args(["--backend", backend, "--bvh", bvh, "--order", "hash32", "--report"])
+                .arg(&report)
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            assert!(String::from_utf8_lossy(&out.stderr).contains(&format!("bvh {bvh}: ")), "{backend} {bvh}");
+            let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+            assert_eq!(json["bvh"], bvh, "{backend}");
+            let (n, bytes) = (json["bvh_nodes"].as_u64().unwrap(), json["bvh_bytes"].as_u64().unwrap());
+            let node_size = if bvh == "cwbvh" { 80 } else { 64 };
+            let triangles = json["triangles"].as_u64().unwrap();
+            assert_eq!(bytes, n * node_size + triangles * 48, "{backend} {bvh}: nodes + triangles");
+            assert!(json["bvh_build_ms"].as_f64().unwrap() > 0.0);
+            nodes.push(n);
+            checksums.push(json["ao_checksum"].as_str().unwrap().to_string());
+        }
+        assert!(nodes[0] < nodes[1], "{backend}: eight-wide nodes are fewer: {nodes:?}");
+        assert_eq!(checksums[0], checksums[1], "{backend}: the layouts gave different images");
+        let plan = rayorder().args(common).args(["--backend", backend, "--bvh", "bvh2", "--plan"]).output().unwrap();
+        let text = String::from_utf8_lossy(&plan.stdout);
+        assert!(text.lines().next().is_some_and(|l| l.contains("bvh bvh2")), "{text}");
+        let any_hit = text.lines().find(|l| l.split_whitespace().nth(1) == Some("any_hit")).unwrap_or("");
+        assert!(any_hit.starts_with("run") && any_hit.contains("bvh2 BVH"), "{text}");
+    }
+    let out = rayorder().args(["render", "--scene", "builtin:corner", "--plan", "--bvh", "bvh4"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cwbvh, bvh2"), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]

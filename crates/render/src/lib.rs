@@ -76,8 +76,9 @@ pub enum RenderError {
 /// are kept.
 pub struct Renderer<'a> {
     scene: &'a Scene,
-    /// One BVH per layout, in [`BvhLayout::ALL`] order, built on first use.
-    bvhs: [OnceLock<SceneBvh>; 2],
+    /// One BVH per layout, in [`BvhLayout::ALL`] order, built on first use
+    /// (boxed, like `effects`).
+    bvhs: Box<[OnceLock<SceneBvh>; 2]>,
     surface: Vec<SurfaceTriangle>,
     albedo: Vec<[f32; 3]>,
     /// Boxed so that a `Renderer` stays small beside a boxed GPU renderer.
@@ -111,7 +112,7 @@ impl<'a> Renderer<'a> {
     /// BVH builder refuses (empty, too many triangles) is a
     /// [`RenderError::Accel`].
     pub fn with_layout(scene: &'a Scene, layout: BvhLayout) -> Result<Self, RenderError> {
-        let bvhs: [OnceLock<SceneBvh>; 2] = Default::default();
+        let bvhs: Box<[OnceLock<SceneBvh>; 2]> = Box::default();
         let _ = bvhs[layout_index(layout)].set(SceneBvh::build(scene, layout)?);
         let surface = surface_triangles(scene);
         // Texturing is not part of the spec's default (section 5): the

@@ -5,7 +5,7 @@ use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use rayorder_core::camera::Camera;
 use rayorder_core::report::FrameReport;
-use rayorder_core::settings::FrameSettings;
+use rayorder_core::settings::{BvhLayout, FrameSettings};
 use rayorder_gpu::{GpuContext, GpuRenderer};
 use rayorder_render::{Frame, Renderer};
 use rayorder_scene::Scene;
@@ -17,11 +17,13 @@ pub(super) enum Backends<'a> {
 }
 
 impl<'a> Backends<'a> {
-    /// A renderer of `scene`: on the GPU context, or the CPU renderer without one.
-    pub(super) fn new(ctx: Option<&GpuContext>, scene: &'a Scene) -> Result<Backends<'a>> {
+    /// A renderer of `scene` with `layout`'s BVH built (the other layouts
+    /// are built by their first frame): on the GPU context, or the CPU
+    /// renderer without one.
+    pub(super) fn new(ctx: Option<&GpuContext>, scene: &'a Scene, layout: BvhLayout) -> Result<Backends<'a>> {
         Ok(match ctx {
-            Some(ctx) => Backends::Gpu(Box::new(GpuRenderer::new(ctx, scene)?)),
-            None => Backends::Cpu(Renderer::new(scene)?),
+            Some(ctx) => Backends::Gpu(Box::new(GpuRenderer::with_layout(ctx, scene, layout)?)),
+            None => Backends::Cpu(Renderer::with_layout(scene, layout)?),
         })
     }
 

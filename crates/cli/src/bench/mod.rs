@@ -7,8 +7,11 @@
 //! then every cell — `static-1d`, `static-3d` (sort irrelevant: run once),
 //! and `hash32`, `hash192`, `csd32` with radix and with bitonic sort — renders
 //! one warm-up frame and `K` timed frames of the same settings; the tables
-//! report medians of the `K` samples. The studies (`studies`) follow
-//! the same rule.
+//! report medians of the `K` samples. Those cells and the studies trace the
+//! first BVH layout of `--bvh` (default: `cwbvh`, then `bvh2`); each other
+//! layout adds one cell per order (radix sort), for the trace table's AO
+//! Mrays/s per order and layout. The studies (`studies`) follow the same
+//! rule.
 //!
 //! Modules, each using only those above it: `stats` (medians, `Samples`)
 //! and `format` (numbers in the tables); `backends` (the renderer, timed
@@ -29,7 +32,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayorder_core::camera::Camera;
-use rayorder_core::settings::FrameSettings;
+use rayorder_core::settings::{BvhLayout, FrameSettings};
 use rayorder_gpu::GpuContext;
 use rayorder_render::{output, Frame, Renderer};
 use rayorder_scene::Scene;
@@ -75,7 +78,7 @@ pub struct BenchArgs {
     #[arg(long)]
     scramble: bool,
     /// A small benchmark: 128 x 128, 4 spp, 3 timed runs for Table 1 and one for the studies, samples study at
-    /// 32 x 32 (explicit flags still win; about 35 s on lavapipe here).
+    /// 32 x 32 (explicit flags still win).
     #[arg(long)]
     quick: bool,
     /// Camera for every scene (default: each scene's own camera or framing).
@@ -87,6 +90,11 @@ pub struct BenchArgs {
     /// Where the frames run.
     #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
+    /// BVH layouts to measure, comma-separated or repeated: cwbvh, bvh2 (default: both, cwbvh first).
+    /// Table 1 and the studies trace the first; every layout gets one cell per order in the trace
+    /// table (AO Mrays/s per order and layout, in table1.md).
+    #[arg(long = "bvh", value_delimiter = ',')]
+    bvh: Vec<BvhLayout>,
     /// Output folder: table1.md, accuracy.md, results.json, results.csv (+ keys, samples,
     /// workgroups CSVs), the charts (fig3_workgroup, fig4_csd_phases, fig6_times, keys_times,
     /// keys_lanes, samples_error .png), `{scene}-ao.exr`, `{scene}.png`.
@@ -101,6 +109,8 @@ struct Plan {
     /// File-name stems of the scenes' images, one per scene.
     labels: Vec<String>,
     base: FrameSettings,
+    /// The layouts measured, without repeats; `base.bvh` is the first.
+    layouts: Vec<BvhLayout>,
     runs: u32,
     study_runs: u32,
     /// Not `--table-only`.
@@ -127,10 +137,17 @@ impl Plan {
             args.scenes.clone()
         };
         let labels = unique_labels(&scenes);
-        let base = FrameSettings { width, height, spp, scramble: args.scramble, ..Default::default() };
+        let mut layouts: Vec<BvhLayout> = Vec::new();
+        for &l in if args.bvh.is_empty() { &BvhLayout::ALL[..] } else { &args.bvh[..] } {
+            if !layouts.contains(&l) {
+                layouts.push(l);
+            }
+        }
+        let bvh = layouts.first().copied().unwrap_or_default();
+        let base = FrameSettings { width, height, spp, scramble: args.scramble, bvh, ..Default::default() };
         base.validate()?;
         let samples_side = if args.quick { SAMPLES_SIDE.1 } else { SAMPLES_SIDE.0 };
-        Ok(Plan { scenes, labels, base, runs, study_runs, studies: !args.table_only, samples_side })
+        Ok(Plan { scenes, labels, base, layouts, runs, study_runs, studies: !args.table_only, samples_side })
     }
 
     /// Frames the run renders, for the progress bar: `cells` per scene,
@@ -163,6 +180,7 @@ impl Plan {
                 Backend::Cpu => "cpu".into(),
             },
             quick: args.quick,
+            bvh: self.layouts.iter().map(|l| l.name().to_string()).collect(),
         }
     }
 }
@@ -230,7 +248,7 @@ impl Bench<'_> {
         camera.basis(plan.base.width, plan.base.height).context("invalid camera")?;
         bar.set_message(format!("{label}: building the renderer"));
         let started = Instant::now();
-        let mut renderer = Backends::new(self.ctx, &scene)?;
+        let mut renderer = Backends::new(self.ctx, &scene, plan.base.bvh)?;
         let renderer_build_ms = started.elapsed().as_secs_f64() * 1e3;
         clock.lap("scenes, renderers, images");
 
@@ -249,6 +267,7 @@ impl Bench<'_> {
         output::write_png_rgb8(&out.join(&png_image), frame.width, frame.height, &frame.rgb8())?;
         Ok(SceneResult {
             scene: spec.to_string(),
+            bvh: plan.base.bvh.name().to_string(),
             label: label.to_string(),
             triangles: frame.report.triangles,
             radius: frame.report.radius,
@@ -283,7 +302,7 @@ impl Bench<'_> {
             studies::workgroup_sweep(renderer, camera, base, runs, bar).with_context(|| format!("{spec}: figure 3"))?;
         clock.lap("figure 3");
         bar.set_message(format!("{label}: CPU twin for the lockstep statistics"));
-        let cpu = Renderer::new(scene)?;
+        let cpu = Renderer::with_layout(scene, base.bvh)?;
         let checksum = frame.report.ao_checksum.clone();
         let keys = studies::key_study(renderer, &cpu, camera, base, runs, &self.lanes, &checksum, bar)
             .with_context(|| format!("{spec}: key precision"))?;
@@ -299,7 +318,8 @@ impl Bench<'_> {
         self.bar.set_message("effects: building the renderers");
         let lit_scene = rayorder_scene::open(studies::EFFECTS_SCENE)?;
         let unlit_scene = rayorder_scene::open("builtin:corner")?;
-        let (lit, unlit) = (Backends::new(self.ctx, &lit_scene)?, Backends::new(self.ctx, &unlit_scene)?);
+        let bvh = self.plan.base.bvh;
+        let (lit, unlit) = (Backends::new(self.ctx, &lit_scene, bvh)?, Backends::new(self.ctx, &unlit_scene, bvh)?);
         let (camera, unlit_camera) = (lit_scene.camera_or_framed(), unlit_scene.camera_or_framed());
         let effects = studies::effects_study(
             &lit,
@@ -326,7 +346,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let adapter = ctx.as_ref().map_or_else(|| "cpu reference renderer".to_string(), |c| c.adapter_description());
     eprintln!("adapter: {adapter}");
 
-    let cells = CellKey::all();
+    let cells = CellKey::all(&plan.layouts);
     let bar = progress_bar(plan.frames(cells.len(), ctx.is_some()))?;
     let bench = Bench { args: &args, plan: &plan, ctx: ctx.as_ref(), cells, lanes: lockstep_lanes(ctx.as_ref()), bar };
     let mut clock = PhaseClock::start();

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::format::{csv_field, fmt_ms, timed_runs};
-use super::results::{cell, BenchResults, CellResult, SceneResult};
+use super::results::{cell, layout_cell, BenchResults, CellResult, SceneResult};
 use super::studies::{KeyRow, SamplesStudy};
 use super::table1::{csv, table1};
 use crate::charts::{self, Bars, Lines};
@@ -249,7 +249,7 @@ fn summary_md(bench: &BenchResults) -> String {
     let mut worst_both: Option<(f64, String, String)> = None;
     for sc in &bench.scenes {
         let Some(base) = cell(sc, "static-1d", "none") else { continue };
-        for c in sc.cells.iter().filter(|c| c.order != "static-1d") {
+        for c in sc.cells.iter().filter(|c| c.order != "static-1d" && c.bvh == sc.bvh) {
             let r = base.render_ms.median / c.render_ms.median;
             let b = (base.render_ms.median + base.reorder_ms.median) / (c.render_ms.median + c.reorder_ms.median);
             let what = if c.sort == "none" { c.order.clone() } else { format!("{} ({})", c.order, c.sort) };
@@ -302,8 +302,36 @@ fn summary_md(bench: &BenchResults) -> String {
         };
         let _ = write!(s, " Sorting by key raises lockstep coherence ({}); {verdict}.", lanes_line.join("; "));
     }
+    s.push_str(&layouts_line(bench));
     s.push('\n');
     s
+}
+
+/// What the BVH layouts do to trace speed: per scene, the other layouts'
+/// `static-1d` Mrays/s against the first's (empty with one layout).
+fn layouts_line(bench: &BenchResults) -> String {
+    let layouts = &bench.settings.bvh;
+    let Some((first, others)) = layouts.split_first() else { return String::new() };
+    let mut parts = Vec::new();
+    for sc in &bench.scenes {
+        let Some(a) = layout_cell(sc, "static-1d", "none", first) else { continue };
+        for other in others {
+            let Some(b) = layout_cell(sc, "static-1d", "none", other) else { continue };
+            parts.push(format!(
+                "{}: {first} {:.2} against {other} {:.2} AO Mrays/s ({:.2}x) in {:.1} against {:.1} MiB",
+                sc.label,
+                a.mrays_per_s,
+                b.mrays_per_s,
+                a.mrays_per_s / b.mrays_per_s,
+                a.bvh_bytes as f64 / (1u64 << 20) as f64,
+                b.bvh_bytes as f64 / (1u64 << 20) as f64
+            ));
+        }
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(" BVH layouts, static-1d trace (the same image from each): {}.", parts.join("; "))
 }
 
 /// A key row's name in charts and tables: the order for the static rows,

@@ -8,12 +8,18 @@ use std::collections::BTreeMap;
 use super::stats::Samples;
 use super::studies::{EffectsRow, KeyRow, SamplesStudy, WorkgroupPoint};
 
-/// Everything measured for one scene, order and sort.
+/// Everything measured for one scene, order, sort and BVH layout.
 #[derive(Clone, Debug, Serialize)]
 pub(super) struct CellResult {
     pub(super) order: String,
     /// `radix`, `bitonic`, or `none` for the static orders.
     pub(super) sort: String,
+    /// The BVH layout both trace passes traversed (`cwbvh`, `bvh2`).
+    pub(super) bvh: String,
+    /// Its nodes, bytes (node + triangle buffers) and build time.
+    pub(super) bvh_nodes: u64,
+    pub(super) bvh_bytes: u64,
+    pub(super) bvh_build_ms: f64,
     /// Render time: `trace_ms` (the `any_hit` pass) + `ao_accumulate` +
     /// `shade`. Like the paper's "render time" it excludes reordering;
     /// primary rays and hit compaction are excluded too (the same for every order).
@@ -38,6 +44,9 @@ pub(super) struct CellResult {
 #[derive(Clone, Debug, Serialize)]
 pub(super) struct SceneResult {
     pub(super) scene: String,
+    /// The BVH layout of Table 1's cells and of the studies (the first of
+    /// `settings.bvh`); `cells` holds the other layouts' trace cells too.
+    pub(super) bvh: String,
     /// File-name stem of the scene's images.
     pub(super) label: String,
     pub(super) triangles: u64,
@@ -71,6 +80,8 @@ pub(super) struct BenchSettings {
     pub(super) warm_up_runs: u32,
     pub(super) backend: String,
     pub(super) quick: bool,
+    /// The BVH layouts measured; the first is Table 1's and the studies'.
+    pub(super) bvh: Vec<String>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -94,6 +105,8 @@ pub(super) fn definitions() -> BTreeMap<&'static str, &'static str> {
     BTreeMap::from([
         ("render_ms", "trace_ms (any_hit) + ao_accumulate + shade; excludes reordering, as the paper's render time"),
         ("trace_ms", "the any_hit pass: AO ray traversal"),
+        ("bvh", "the BVH layout both trace passes traversed; Table 1 and the studies use the first of settings.bvh"),
+        ("mrays_per_s", "AO rays cast per second of the median trace_ms, millions"),
         ("shade_ms", "ao_accumulate + shade"),
         ("reorder_ms", "reorder_ms.total of the frame report: keys, sort or csd, gather"),
         ("total_ms", "the whole frame from primary rays to shading"),
@@ -101,7 +114,13 @@ pub(super) fn definitions() -> BTreeMap<&'static str, &'static str> {
     ])
 }
 
-/// The cell of `scene` with this order and sort, if it ran.
+/// The Table 1 cell of `scene` with this order and sort (in the scene's
+/// Table 1 layout), if it ran.
 pub(super) fn cell<'a>(scene: &'a SceneResult, order: &str, sort: &str) -> Option<&'a CellResult> {
-    scene.cells.iter().find(|c| c.order == order && c.sort == sort)
+    layout_cell(scene, order, sort, &scene.bvh)
+}
+
+/// The cell of `scene` with this order, sort and BVH layout, if it ran.
+pub(super) fn layout_cell<'a>(scene: &'a SceneResult, order: &str, sort: &str, bvh: &str) -> Option<&'a CellResult> {
+    scene.cells.iter().find(|c| c.order == order && c.sort == sort && c.bvh == bvh)
 }

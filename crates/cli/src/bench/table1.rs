@@ -1,39 +1,48 @@
-//! Table 1 of `rayorder bench`: every cell (order and sort) of a scene
-//! rendered one warm-up and `K` timed frames, summarized to medians, and
-//! the table itself as Markdown (with the speedups against `static-1d`)
-//! and CSV.
+//! Table 1 of `rayorder bench`: every cell (order, sort and BVH layout)
+//! of a scene rendered one warm-up and `K` timed frames, summarized to
+//! medians, and the table itself as Markdown (with the speedups against
+//! `static-1d`), the trace speed per order and layout, and the CSV.
 
 use anyhow::{bail, Context, Result};
 use indicatif::ProgressBar;
 use rayorder_core::camera::Camera;
 use rayorder_core::report::FrameReport;
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
+use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder_render::Frame;
 use std::fmt::Write as _;
 
 use super::backends::Backends;
 use super::format::{csv_field, fmt_ms};
-use super::results::{cell, BenchResults, CellResult, SceneResult};
+use super::results::{cell, layout_cell, BenchResults, CellResult, SceneResult};
 use super::stats::{pass_medians, render_ms, shade_ms, Samples};
 
-/// One benchmarked configuration: an order and, for the dynamic orders, a sort.
+/// One benchmarked configuration: an order, for the dynamic orders a
+/// sort, and the BVH layout both trace passes traverse.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct CellKey {
     order: Order,
     /// `None` for the static orders, which sort nothing.
     sort: Option<SortAlgorithm>,
+    bvh: BvhLayout,
 }
 
 impl CellKey {
-    pub(super) fn all() -> Vec<CellKey> {
+    /// Table 1's cells (every order and sort) in the first of `layouts`,
+    /// then one cell per order (radix sort) in each other layout: the
+    /// trace table's rows (the sort does not change what is traced).
+    pub(super) fn all(layouts: &[BvhLayout]) -> Vec<CellKey> {
         let mut cells = Vec::new();
-        for order in Order::ALL {
-            if order.is_dynamic() {
-                for sort in [SortAlgorithm::Radix, SortAlgorithm::Bitonic] {
-                    cells.push(CellKey { order, sort: Some(sort) });
+        for (i, &bvh) in layouts.iter().enumerate() {
+            for order in Order::ALL {
+                if !order.is_dynamic() {
+                    cells.push(CellKey { order, sort: None, bvh });
+                } else if i == 0 {
+                    for sort in [SortAlgorithm::Radix, SortAlgorithm::Bitonic] {
+                        cells.push(CellKey { order, sort: Some(sort), bvh });
+                    }
+                } else {
+                    cells.push(CellKey { order, sort: Some(SortAlgorithm::Radix), bvh });
                 }
-            } else {
-                cells.push(CellKey { order, sort: None });
             }
         }
         cells
@@ -62,21 +71,27 @@ pub(super) fn run_cells(
     let mut first_frame: Option<Frame> = None;
     let mut reference: Option<(String, String)> = None;
     for cell in cells {
-        bar.set_message(format!("{label}: {} ({})", cell.order, cell.sort_name()));
-        let settings =
-            FrameSettings { order: cell.order, sort: cell.sort.unwrap_or(SortAlgorithm::Radix), ..*base_settings };
+        bar.set_message(format!("{label}: {} ({}, {})", cell.order, cell.sort_name(), cell.bvh));
+        let settings = FrameSettings {
+            order: cell.order,
+            sort: cell.sort.unwrap_or(SortAlgorithm::Radix),
+            bvh: cell.bvh,
+            ..*base_settings
+        };
         let mut reports = Vec::new();
+        // Run 0 is the warm-up: the first frame of a layout the renderer
+        // has not used builds it (outside the frame's timings).
         for run in 0..=runs {
-            let frame = renderer
-                .render(camera, &settings)
-                .with_context(|| format!("rendering {spec} with order {} and sort {}", cell.order, cell.sort_name()))?;
+            let frame = renderer.render(camera, &settings).with_context(|| {
+                format!("rendering {spec} with order {}, sort {} and bvh {}", cell.order, cell.sort_name(), cell.bvh)
+            })?;
             bar.inc(1);
             let checksum = frame.report.ao_checksum.clone();
-            let what = format!("{} ({}), run {run}", cell.order, cell.sort_name());
+            let what = format!("{} ({}, {}), run {run}", cell.order, cell.sort_name(), cell.bvh);
             match &reference {
                 None => reference = Some((checksum, what)),
                 Some((want, first)) if *want != checksum => {
-                    bail!("{spec}: AO checksum {checksum} of {what} differs from {want} of {first}: every order must give the same AO image")
+                    bail!("{spec}: AO checksum {checksum} of {what} differs from {want} of {first}: every order and BVH layout must give the same AO image")
                 }
                 Some(_) => {}
             }
@@ -102,6 +117,10 @@ fn summarize(cell: CellKey, reports: &[FrameReport]) -> CellResult {
     CellResult {
         order: cell.order.name().to_string(),
         sort: cell.sort_name().to_string(),
+        bvh: cell.bvh.name().to_string(),
+        bvh_nodes: first.bvh_nodes,
+        bvh_bytes: first.bvh_bytes,
+        bvh_build_ms: first.bvh_build_ms,
         render_ms: collect(&render_ms),
         shade_ms: collect(&shade_ms),
         reorder_ms: collect(&|r| r.reorder_ms.total),
@@ -193,7 +212,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     let st = &bench.settings;
     let _ = write!(
         s,
-        "\nTable 1. Median of {} timed runs (after 1 warm-up run), {} x {} pixels, {} spp{}, backend {} on {}. \
+        "\nTable 1. Median of {} timed runs (after 1 warm-up run), {} x {} pixels, {} spp{}, {} BVH, backend {} on {}. \
          Render time = trace (any_hit) + ao_accumulate + shade, without reordering; \
          reorder time = keys + sort or c.s.d. + gather.\n",
         st.runs,
@@ -201,24 +220,80 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         st.height,
         st.spp,
         if st.scramble { ", scrambled" } else { "" },
+        st.bvh.first().map_or("cwbvh", String::as_str),
         st.backend,
         bench.adapter
+    );
+    s.push_str(&trace_table(bench));
+    s
+}
+
+/// The orders of the trace table, each with the sort of its cell.
+const TRACE_ORDERS: [(&str, &str); 5] =
+    [("static-1d", "none"), ("static-3d", "none"), ("hash32", "radix"), ("hash192", "radix"), ("csd32", "radix")];
+
+/// AO rays traced per second (millions, at the median trace time) per
+/// order and BVH layout: one row per scene and layout, with the layout's
+/// size and build time.
+pub(super) fn trace_table(bench: &BenchResults) -> String {
+    let mut s = String::from("\n| scene | bvh | nodes | BVH MiB | build ms |");
+    for (order, _) in TRACE_ORDERS {
+        let _ = write!(s, " {order} |");
+    }
+    s.push_str("\n|---|---|---:|---:|---:|");
+    s.push_str(&"---:|".repeat(TRACE_ORDERS.len()));
+    s.push('\n');
+    for sc in &bench.scenes {
+        for bvh in &bench.settings.bvh {
+            let Some(any) = sc.cells.iter().find(|c| &c.bvh == bvh) else { continue };
+            let _ = write!(
+                s,
+                "| {} | {} | {} | {:.2} | {:.1} |",
+                sc.label,
+                bvh,
+                any.bvh_nodes,
+                any.bvh_bytes as f64 / (1u64 << 20) as f64,
+                any.bvh_build_ms
+            );
+            for (order, sort) in TRACE_ORDERS {
+                let mrays = layout_cell(sc, order, sort, bvh).map_or(f64::NAN, |c| c.mrays_per_s);
+                let _ = write!(s, " {} |", fmt_mrays(mrays));
+            }
+            s.push('\n');
+        }
+    }
+    let st = &bench.settings;
+    let _ = write!(
+        s,
+        "\nTrace speed: AO Mrays/s of the any_hit pass per order (radix sort for the dynamic orders) and BVH layout, \
+         at the median of {} timed runs, {} x {} pixels, {} spp; BVH MiB = node + triangle buffers. \
+         Every layout gives the same AO image.\n",
+        st.runs, st.width, st.height, st.spp
     );
     s
 }
 
+fn fmt_mrays(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.2}")
+    } else {
+        "n/a".into()
+    }
+}
+
 pub(super) fn csv(bench: &BenchResults) -> String {
     let mut s = String::from(
-        "scene,order,sort,render_ms,trace_ms,shade_ms,reorder_ms,total_ms,ao_rays,hit_pixels,mrays_per_s,ao_checksum\n",
+        "scene,order,sort,bvh,render_ms,trace_ms,shade_ms,reorder_ms,total_ms,ao_rays,hit_pixels,mrays_per_s,ao_checksum,bvh_nodes,bvh_bytes,bvh_build_ms\n",
     );
     for sc in &bench.scenes {
         for c in &sc.cells {
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 csv_field(&sc.scene),
                 c.order,
                 c.sort,
+                c.bvh,
                 c.render_ms.median,
                 c.trace_ms.median,
                 c.shade_ms.median,
@@ -227,7 +302,10 @@ pub(super) fn csv(bench: &BenchResults) -> String {
                 c.ao_rays,
                 c.hit_pixels,
                 c.mrays_per_s,
-                c.ao_checksum
+                c.ao_checksum,
+                c.bvh_nodes,
+                c.bvh_bytes,
+                c.bvh_build_ms
             );
         }
     }
