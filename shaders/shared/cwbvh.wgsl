@@ -15,42 +15,54 @@
 // (byte j of a word is slot 4 * word + j). The root is node 0.
 @group(0) @binding(0) var<storage, read> bvh_nodes: array<vec4<u32>>;
 
-// A dequantized child box, as `CwbvhNode::child_box`: p + step * q per
-// plane (step a power of two, q an 8-bit integer, so step * q is exact and
-// a fused multiply-add rounds the same as the separate operations).
-fn cwbvh_box_hit(p: vec3<f32>, step: vec3<f32>, q_lo: vec3<u32>, q_hi: vec3<u32>, ray: BvhSlabRay,
-                 bound: f32) -> bool {
-    let lo = p + step * vec3<f32>(q_lo);
-    let hi = p + step * vec3<f32>(q_hi);
-    return bvh_ray_box(lo, hi, ray, 0.0, bound) >= 0.0;
+// The four quantized planes of one word (byte j = slot 4 * half + j) as floats.
+fn cwbvh_bytes(w: u32) -> vec4<f32> {
+    return vec4<f32>((vec4<u32>(w) >> vec4<u32>(0u, 8u, 16u, 24u)) & vec4<u32>(0xffu));
 }
 
-// The hit bits of the four slots 4 * half .. 4 * half + 3, from their words
-// (`cwbvh_node_hits`): an inner child sets bit 24 + (slot ^ octant), a leaf
-// its triangles' bits offset .. offset + count (the unary count, 1, 3 or 7,
-// shifted to its offset); empty slots (meta 0) set nothing.
-fn cwbvh_half_hits(half: u32, meta: u32, lo: vec3<u32>, hi: vec3<u32>, imask: u32, p: vec3<f32>,
+// `bvh_max_keep` and `bvh_min_keep` on four lanes: NaN distances ignored.
+fn cwbvh_max_keep4(acc: vec4<f32>, t: vec4<f32>) -> vec4<f32> {
+    return select(acc, t, t > acc);
+}
+
+fn cwbvh_min_keep4(acc: vec4<f32>, t: vec4<f32>) -> vec4<f32> {
+    return select(acc, t, t < acc);
+}
+
+// The slab distances of one axis for four children: the near and far
+// dequantized planes (`CwbvhNode::child_box`: p + step * q, where step * q
+// is exact, so a fused multiply-add rounds the same), then `bvh_ray_box`'s
+// (plane - origin) * inv_dir, the far one times BVH_FAR_PAD.
+fn cwbvh_axis(near_q: u32, far_q: u32, p: f32, step: f32, o: f32, inv: f32) -> array<vec4<f32>, 2> {
+    let n = vec4<f32>(p) + vec4<f32>(step) * cwbvh_bytes(near_q);
+    let f = vec4<f32>(p) + vec4<f32>(step) * cwbvh_bytes(far_q);
+    return array<vec4<f32>, 2>((n - vec4<f32>(o)) * inv, (f - vec4<f32>(o)) * inv * BVH_FAR_PAD);
+}
+
+// The hit bits of the four slots 4 * half .. 4 * half + 3
+// (`cwbvh_node_hits`, on four lanes without branches): each entered
+// non-empty slot's inner bit 24 + (slot ^ octant) or its leaf's triangle
+// bits offset .. offset + count (the unary count, 1, 3 or 7, shifted).
+// `lo` and `hi` are the slots' q_lo and q_hi words per axis; the box test is
+// `bvh_ray_box(lo, hi, ray, 0, bound)` term for term, so each lane's
+// decision is the CPU twin's bit for bit.
+fn cwbvh_half_hits(half: u32, metas: u32, lo: vec3<u32>, hi: vec3<u32>, imask: u32, p: vec3<f32>,
                    step: vec3<f32>, ray: BvhSlabRay, octant: u32, bound: f32) -> u32 {
-    var mask = 0u;
-    for (var j = 0u; j < 4u; j += 1u) {
-        let shift = 8u * j;
-        let m = (meta >> shift) & 0xffu;
-        if (m == 0u) {
-            continue;
-        }
-        let q_lo = (lo >> vec3<u32>(shift)) & vec3<u32>(0xffu);
-        let q_hi = (hi >> vec3<u32>(shift)) & vec3<u32>(0xffu);
-        if (!cwbvh_box_hit(p, step, q_lo, q_hi, ray, bound)) {
-            continue;
-        }
-        let slot = 4u * half + j;
-        if ((imask & (1u << slot)) != 0u) {
-            mask |= 1u << (24u + (slot ^ octant));
-        } else {
-            mask |= (m >> 5u) << (m & 0x1fu);
-        }
-    }
-    return mask;
+    let nq = select(lo, hi, ray.negative);
+    let fq = select(hi, lo, ray.negative);
+    let x = cwbvh_axis(nq.x, fq.x, p.x, step.x, ray.origin.x, ray.inv_dir.x);
+    let y = cwbvh_axis(nq.y, fq.y, p.y, step.y, ray.origin.y, ray.inv_dir.y);
+    let z = cwbvh_axis(nq.z, fq.z, p.z, step.z, ray.origin.z, ray.inv_dir.z);
+    let near = cwbvh_max_keep4(cwbvh_max_keep4(cwbvh_max_keep4(vec4<f32>(0.0), x[0]), y[0]), z[0]);
+    let far = cwbvh_min_keep4(cwbvh_min_keep4(cwbvh_min_keep4(vec4<f32>(bound), x[1]), y[1]), z[1]);
+    let m4 = (vec4<u32>(metas) >> vec4<u32>(0u, 8u, 16u, 24u)) & vec4<u32>(0xffu);
+    let live = (near <= far) & (m4 != vec4<u32>(0u));
+    let slots = vec4<u32>(4u * half) + vec4<u32>(0u, 1u, 2u, 3u);
+    let inner = (vec4<u32>(imask) & (vec4<u32>(1u) << slots)) != vec4<u32>(0u);
+    let bits = select((m4 >> vec4<u32>(5u)) << (m4 & vec4<u32>(0x1fu)),
+                      vec4<u32>(1u) << (vec4<u32>(24u) + (slots ^ vec4<u32>(octant))), inner);
+    let b4 = select(vec4<u32>(0u), bits, live);
+    return b4.x | b4.y | b4.z | b4.w;
 }
 
 // The traversal of `rayorder_core::bvh::traverse_cwbvh`, step for step;

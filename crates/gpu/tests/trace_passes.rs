@@ -8,12 +8,12 @@
 //! 100,000 rays) and states its float tolerances.
 
 use glam::Vec3;
-use rayorder_accel::Bvh;
+use rayorder_accel::SceneBvh;
 use rayorder_core::bvh::Query;
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
-use rayorder_core::settings::Intersector;
+use rayorder_core::settings::{BvhLayout, Intersector};
 use rayorder_gpu::context::{test_context, GpuContext};
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
 use rayorder_gpu::passes::trace::{
@@ -96,13 +96,13 @@ struct Frame {
     ao_rays: Vec<AoRay>,
 }
 
-fn cpu_frame(scene: &Scene, bvh: &Bvh, width: u32, height: u32, spp: u32) -> Frame {
+fn cpu_frame(scene: &Scene, bvh: &SceneBvh, width: u32, height: u32, spp: u32) -> Frame {
     let basis = scene.camera_or_framed().basis(width, height).unwrap();
     let pixels = (width * height) as usize;
     let mut rays = vec![AoRay::default(); pixels];
     passes::primary_rays(&basis, &mut rays);
     let mut hits = vec![PrimaryHit::NONE; pixels];
-    passes::closest_hit(bvh.nodes(), bvh.triangles(), &rays, &mut hits);
+    passes::closest_hit(bvh.view(), &rays, &mut hits);
     let mut hit_of_pixel = vec![0u32; pixels];
     let mut hit_pixels = Vec::new();
     let hit_count = passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels);
@@ -134,18 +134,25 @@ fn ao_batch(frame: &Frame, n: usize) -> Vec<AoRay> {
 
 struct Setup {
     scene: Scene,
-    bvh: Bvh,
+    bvh: SceneBvh,
     gpu_bvh: GpuBvh,
 }
 
-fn setup(ctx: &GpuContext, name: &str) -> Setup {
+fn setup(ctx: &GpuContext, name: &str, layout: BvhLayout) -> Setup {
     let scene = rayorder_scene::builtin::build(name).unwrap();
-    let bvh = Bvh::build(&scene).unwrap();
+    let bvh = SceneBvh::build(&scene, layout).unwrap();
     let gpu_bvh = GpuBvh::upload(ctx, &bvh).unwrap();
     Setup { scene, bvh, gpu_bvh }
 }
 
-fn gpu_closest(ctx: &GpuContext, pass: &ClosestHit, s: &Setup, rays: &[AoRay], seed: u32) -> Vec<PrimaryHit> {
+fn gpu_closest(
+    ctx: &GpuContext,
+    pass: &ClosestHit,
+    s: &Setup,
+    rays: &[AoRay],
+    seed: u32,
+    wt: Intersector,
+) -> Vec<PrimaryHit> {
     let ray_buf = storage_init(ctx, "rays", rays);
     let hits = storage(ctx, "hits", (rays.len() * std::mem::size_of::<PrimaryHit>()) as u64);
     fill_noise(ctx, &hits, seed);
@@ -156,7 +163,7 @@ fn gpu_closest(ctx: &GpuContext, pass: &ClosestHit, s: &Setup, rays: &[AoRay], s
         &mut timer,
         ClosestHitBuffers { bvh_nodes: nodes, bvh_tris: tris, rays: &ray_buf, hits: &hits },
         rays.len() as u32,
-        Intersector::default(),
+        wt,
     )
     .unwrap();
     let times = timer.finish().unwrap();
@@ -164,7 +171,7 @@ fn gpu_closest(ctx: &GpuContext, pass: &ClosestHit, s: &Setup, rays: &[AoRay], s
     read_buffer(ctx, &hits, rays.len()).unwrap()
 }
 
-fn gpu_any_linear(ctx: &GpuContext, pass: &AnyHit, s: &Setup, rays: &[AoRay], seed: u32) -> Vec<u32> {
+fn gpu_any_linear(ctx: &GpuContext, pass: &AnyHit, s: &Setup, rays: &[AoRay], seed: u32, wt: Intersector) -> Vec<u32> {
     let ray_buf = storage_init(ctx, "rays", rays);
     let occluded = storage(ctx, "occluded", (rays.len() * 4) as u64);
     fill_noise(ctx, &occluded, seed);
@@ -179,7 +186,7 @@ fn gpu_any_linear(ctx: &GpuContext, pass: &AnyHit, s: &Setup, rays: &[AoRay], se
             occluded: &occluded,
         },
         rays.len() as u32,
-        Intersector::default(),
+        wt,
     )
     .unwrap();
     let times = timer.finish().unwrap();
@@ -231,95 +238,109 @@ fn count_diff(gpu: &[u32], cpu: &[u32]) -> usize {
 #[test]
 fn closest_hit_matches_the_cpu_twin() {
     let Some(ctx) = test_context() else { return };
-    let pass = ClosestHit::new(&ctx).unwrap();
-    for (si, &name) in SCENES.iter().enumerate() {
-        let s = setup(&ctx, name);
-        let mut hit_total = 0;
-        for (ni, &n) in SIZES.iter().enumerate() {
-            let rays = random_rays(&s.scene, n, (si * 100 + ni) as u64 + 1);
-            let gpu = gpu_closest(&ctx, &pass, &s, &rays, n as u32 + 7);
-            let mut cpu = vec![PrimaryHit::NONE; n];
-            passes::closest_hit(s.bvh.nodes(), s.bvh.triangles(), &rays, &mut cpu);
-            let (mismatches, identical) = check_closest(&format!("{name} random {n}"), &gpu, &cpu);
-            hit_total += cpu.iter().filter(|h| h.is_hit()).count();
-            println!("{name}: {n} random rays: {identical} bit-identical, {mismatches} prim mismatches");
+    for layout in BvhLayout::ALL {
+        let pass = ClosestHit::new(&ctx, layout).unwrap();
+        for wt in Intersector::ALL {
+            for (si, &name) in SCENES.iter().enumerate() {
+                let s = setup(&ctx, name, layout);
+                let name = &format!("{name} {layout} {wt}");
+                let mut hit_total = 0;
+                for (ni, &n) in SIZES.iter().enumerate() {
+                    let rays = random_rays(&s.scene, n, (si * 100 + ni) as u64 + 1);
+                    let gpu = gpu_closest(&ctx, &pass, &s, &rays, n as u32 + 7, wt);
+                    let mut cpu = vec![PrimaryHit::NONE; n];
+                    passes::closest_hit_with(s.bvh.view(), &rays, &mut cpu, wt);
+                    let (mismatches, identical) = check_closest(&format!("{name} random {n}"), &gpu, &cpu);
+                    hit_total += cpu.iter().filter(|h| h.is_hit()).count();
+                    println!("{name}: {n} random rays: {identical} bit-identical, {mismatches} prim mismatches");
+                }
+                assert!(hit_total > 0, "{name}: the random rays hit nothing; the test is vacuous");
+                // Real primary rays: a 97 x 61 image (not a multiple of the work group).
+                let basis = s.scene.camera_or_framed().basis(97, 61).unwrap();
+                let mut rays = vec![AoRay::default(); 97 * 61];
+                passes::primary_rays(&basis, &mut rays);
+                let gpu = gpu_closest(&ctx, &pass, &s, &rays, 99, wt);
+                let mut cpu = vec![PrimaryHit::NONE; rays.len()];
+                passes::closest_hit_with(s.bvh.view(), &rays, &mut cpu, wt);
+                check_closest(&format!("{name} primary"), &gpu, &cpu);
+            }
         }
-        assert!(hit_total > 0, "{name}: the random rays hit nothing; the test is vacuous");
-        // Real primary rays: a 97 x 61 image (not a multiple of the work group).
-        let basis = s.scene.camera_or_framed().basis(97, 61).unwrap();
-        let mut rays = vec![AoRay::default(); 97 * 61];
-        passes::primary_rays(&basis, &mut rays);
-        let gpu = gpu_closest(&ctx, &pass, &s, &rays, 99);
-        let mut cpu = vec![PrimaryHit::NONE; rays.len()];
-        passes::closest_hit(s.bvh.nodes(), s.bvh.triangles(), &rays, &mut cpu);
-        check_closest(&format!("{name} primary"), &gpu, &cpu);
     }
 }
 
 #[test]
 fn closest_hit_large_batch() {
     let Some(ctx) = test_context() else { return };
-    let pass = ClosestHit::new(&ctx).unwrap();
-    let s = setup(&ctx, "city");
-    let rays = random_rays(&s.scene, LARGE, 4242);
-    let gpu = gpu_closest(&ctx, &pass, &s, &rays, 5);
-    let mut cpu = vec![PrimaryHit::NONE; LARGE];
-    passes::closest_hit(s.bvh.nodes(), s.bvh.triangles(), &rays, &mut cpu);
-    let (mismatches, identical) = check_closest("city random 1M", &gpu, &cpu);
-    println!("city: {LARGE} random rays: {identical} bit-identical, {mismatches} prim mismatches");
+    for layout in BvhLayout::ALL {
+        let pass = ClosestHit::new(&ctx, layout).unwrap();
+        let s = setup(&ctx, "city", layout);
+        let rays = random_rays(&s.scene, LARGE, 4242);
+        let gpu = gpu_closest(&ctx, &pass, &s, &rays, 5, Intersector::default());
+        let mut cpu = vec![PrimaryHit::NONE; LARGE];
+        passes::closest_hit(s.bvh.view(), &rays, &mut cpu);
+        let (mismatches, identical) = check_closest("city random 1M", &gpu, &cpu);
+        println!("city {layout}: {LARGE} random rays: {identical} bit-identical, {mismatches} prim mismatches");
+    }
 }
 
 #[test]
 fn any_hit_matches_the_cpu_twin() {
     let Some(ctx) = test_context() else { return };
-    let pass = AnyHit::new(&ctx).unwrap();
-    for &name in SCENES {
-        let s = setup(&ctx, name);
-        let frame = cpu_frame(&s.scene, &s.bvh, 64, 48, 8);
-        assert!(frame.hit_count > 0, "{name}: no hit pixels");
-        for &n in SIZES {
-            let rays = ao_batch(&frame, n);
-            let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, n as u32 + 3);
-            let mut cpu = vec![0u32; n];
-            passes::any_hit(s.bvh.nodes(), s.bvh.triangles(), &rays, &mut cpu);
-            let diff = count_diff(&gpu, &cpu);
-            assert!(gpu.iter().all(|&o| o <= 1), "{name} {n}: flags must be 0 or 1");
-            for (i, r) in rays.iter().enumerate() {
-                if !r.is_cast() {
-                    assert_eq!(gpu[i], 1, "{name} {n}: ray {i} with t_max {} must be occluded", r.t_max);
+    for layout in BvhLayout::ALL {
+        let pass = AnyHit::new(&ctx, layout).unwrap();
+        for wt in Intersector::ALL {
+            for &name in SCENES {
+                let s = setup(&ctx, name, layout);
+                let name = &format!("{name} {layout} {wt}");
+                let frame = cpu_frame(&s.scene, &s.bvh, 64, 48, 8);
+                assert!(frame.hit_count > 0, "{name}: no hit pixels");
+                for &n in SIZES {
+                    let rays = ao_batch(&frame, n);
+                    let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, n as u32 + 3, wt);
+                    let mut cpu = vec![0u32; n];
+                    passes::any_hit_with(s.bvh.view(), &rays, &mut cpu, wt);
+                    let diff = count_diff(&gpu, &cpu);
+                    assert!(gpu.iter().all(|&o| o <= 1), "{name} {n}: flags must be 0 or 1");
+                    for (i, r) in rays.iter().enumerate() {
+                        if !r.is_cast() {
+                            assert_eq!(gpu[i], 1, "{name} {n}: ray {i} with t_max {} must be occluded", r.t_max);
+                        }
+                    }
+                    assert!(diff <= allowed(n), "{name} {n} AO rays: {diff} flags differ");
+                    let occ = cpu.iter().filter(|&&o| o == 1).count();
+                    println!("{name}: {n} AO rays, {occ} occluded, {diff} differ");
                 }
+                // Random rays with a random finite t_max, for the (0, t_max] end.
+                let diag = s.scene.bounds().diagonal();
+                let mut rng = Rng(77);
+                let mut rays = random_rays(&s.scene, 10_000, 31);
+                for r in &mut rays {
+                    r.t_max = rng.unit() * diag;
+                }
+                let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, 1, wt);
+                let mut cpu = vec![0u32; rays.len()];
+                passes::any_hit_with(s.bvh.view(), &rays, &mut cpu, wt);
+                assert!(count_diff(&gpu, &cpu) <= allowed(rays.len()), "{name}: random any-hit rays differ");
             }
-            assert!(diff <= allowed(n), "{name} {n} AO rays: {diff} flags differ");
-            let occ = cpu.iter().filter(|&&o| o == 1).count();
-            println!("{name}: {n} AO rays, {occ} occluded, {diff} differ");
         }
-        // Random rays with a random finite t_max, for the (0, t_max] end.
-        let diag = s.scene.bounds().diagonal();
-        let mut rng = Rng(77);
-        let mut rays = random_rays(&s.scene, 10_000, 31);
-        for r in &mut rays {
-            r.t_max = rng.unit() * diag;
-        }
-        let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, 1);
-        let mut cpu = vec![0u32; rays.len()];
-        passes::any_hit(s.bvh.nodes(), s.bvh.triangles(), &rays, &mut cpu);
-        assert!(count_diff(&gpu, &cpu) <= allowed(rays.len()), "{name}: random any-hit rays differ");
     }
 }
 
 #[test]
 fn any_hit_large_batch() {
     let Some(ctx) = test_context() else { return };
-    let pass = AnyHit::new(&ctx).unwrap();
-    let s = setup(&ctx, "city");
-    let frame = cpu_frame(&s.scene, &s.bvh, 320, 240, 16);
-    let rays = ao_batch(&frame, LARGE);
-    let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, 9);
-    let mut cpu = vec![0u32; LARGE];
-    passes::any_hit(s.bvh.nodes(), s.bvh.triangles(), &rays, &mut cpu);
-    let diff = count_diff(&gpu, &cpu);
-    println!("city: {LARGE} AO rays, {diff} flags differ");
-    assert!(diff <= allowed(LARGE), "{diff} of {LARGE} flags differ");
+    for layout in BvhLayout::ALL {
+        let pass = AnyHit::new(&ctx, layout).unwrap();
+        let s = setup(&ctx, "city", layout);
+        let frame = cpu_frame(&s.scene, &s.bvh, 320, 240, 16);
+        let rays = ao_batch(&frame, LARGE);
+        let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, 9, Intersector::default());
+        let mut cpu = vec![0u32; LARGE];
+        passes::any_hit(s.bvh.view(), &rays, &mut cpu);
+        let diff = count_diff(&gpu, &cpu);
+        println!("city {layout}: {LARGE} AO rays, {diff} flags differ");
+        assert!(diff <= allowed(LARGE), "{diff} of {LARGE} flags differ");
+    }
 }
 
 /// `linear_counted` writes the same flags as `linear`, and the node visits
@@ -327,53 +348,56 @@ fn any_hit_large_batch() {
 #[test]
 fn any_hit_counted_matches_any_hit_counted() {
     let Some(ctx) = test_context() else { return };
-    let pass = AnyHit::new(&ctx).unwrap();
-    for &name in &["city", "armadillo"] {
-        let s = setup(&ctx, name);
-        let frame = cpu_frame(&s.scene, &s.bvh, 64, 48, 8);
-        let rays = ao_batch(&frame, 10_000);
-        let n = rays.len();
-        let linear = gpu_any_linear(&ctx, &pass, &s, &rays, 4);
-        let ray_buf = storage_init(&ctx, "rays", &rays);
-        let occluded = storage(&ctx, "occluded", (n * 4) as u64);
-        let visits = storage(&ctx, "visits", (n * 4) as u64);
-        fill_noise(&ctx, &occluded, 1);
-        fill_noise(&ctx, &visits, 2);
-        let mut timer = PassTimer::new(&ctx);
-        pass.record_linear_counted(
-            &ctx,
-            &mut timer,
-            AnyHitLinearCounted {
-                bvh_nodes: s.gpu_bvh.nodes(),
-                bvh_tris: s.gpu_bvh.triangles(),
-                rays: &ray_buf,
-                occluded: &occluded,
-                node_visits: &visits,
-            },
-            n as u32,
-            Intersector::default(),
-        )
-        .unwrap();
-        timer.finish().unwrap();
-        let occ: Vec<u32> = read_buffer(&ctx, &occluded, n).unwrap();
-        let vis: Vec<u32> = read_buffer(&ctx, &visits, n).unwrap();
-        assert_eq!(occ, linear, "{name}: linear_counted and linear flags differ");
-        let cpu: Vec<u32> = rays
-            .iter()
-            .map(|r| {
-                if r.t_max > 0.0 {
-                    s.bvh.traverse(&Query::any(r.origin(), r.dir(), r.t_max).counted()).counts.node_visits
-                } else {
-                    0
-                }
-            })
-            .collect();
-        let diff = count_diff(&vis, &cpu);
-        println!(
-            "{name}: node visits differ for {diff} of {n} rays; total {}",
-            vis.iter().map(|&v| v as u64).sum::<u64>()
-        );
-        assert!(diff <= allowed(n), "{name}: node visits differ for {diff} of {n} rays");
+    for layout in BvhLayout::ALL {
+        let pass = AnyHit::new(&ctx, layout).unwrap();
+        for &name in &["city", "armadillo"] {
+            let s = setup(&ctx, name, layout);
+            let name = &format!("{name} {layout}");
+            let frame = cpu_frame(&s.scene, &s.bvh, 64, 48, 8);
+            let rays = ao_batch(&frame, 10_000);
+            let n = rays.len();
+            let linear = gpu_any_linear(&ctx, &pass, &s, &rays, 4, Intersector::default());
+            let ray_buf = storage_init(&ctx, "rays", &rays);
+            let occluded = storage(&ctx, "occluded", (n * 4) as u64);
+            let visits = storage(&ctx, "visits", (n * 4) as u64);
+            fill_noise(&ctx, &occluded, 1);
+            fill_noise(&ctx, &visits, 2);
+            let mut timer = PassTimer::new(&ctx);
+            pass.record_linear_counted(
+                &ctx,
+                &mut timer,
+                AnyHitLinearCounted {
+                    bvh_nodes: s.gpu_bvh.nodes(),
+                    bvh_tris: s.gpu_bvh.triangles(),
+                    rays: &ray_buf,
+                    occluded: &occluded,
+                    node_visits: &visits,
+                },
+                n as u32,
+                Intersector::default(),
+            )
+            .unwrap();
+            timer.finish().unwrap();
+            let occ: Vec<u32> = read_buffer(&ctx, &occluded, n).unwrap();
+            let vis: Vec<u32> = read_buffer(&ctx, &visits, n).unwrap();
+            assert_eq!(occ, linear, "{name}: linear_counted and linear flags differ");
+            let cpu: Vec<u32> = rays
+                .iter()
+                .map(|r| {
+                    if r.t_max > 0.0 {
+                        s.bvh.traverse(&Query::any(r.origin(), r.dir(), r.t_max).counted()).counts.node_visits
+                    } else {
+                        0
+                    }
+                })
+                .collect();
+            let diff = count_diff(&vis, &cpu);
+            println!(
+                "{name}: node visits differ for {diff} of {n} rays; total {}",
+                vis.iter().map(|&v| v as u64).sum::<u64>()
+            );
+            assert!(diff <= allowed(n), "{name}: node visits differ for {diff} of {n} rays");
+        }
     }
 }
 
@@ -382,59 +406,62 @@ fn any_hit_counted_matches_any_hit_counted() {
 #[test]
 fn grid_3d_matches_linear() {
     let Some(ctx) = test_context() else { return };
-    let pass = AnyHit::new(&ctx).unwrap();
-    for &name in &["city", "box-inside", "corner"] {
-        let s = setup(&ctx, name);
-        // An image that is not a multiple of the 8 x 16 work group.
-        let frame = cpu_frame(&s.scene, &s.bvh, 61, 37, 8);
-        let (hc, spp) = (frame.hit_count as usize, frame.spp as usize);
-        let map = storage_init(&ctx, "hit_of_pixel", &frame.hit_of_pixel);
-        for (k0, k_count) in [(0usize, 5usize), (5, 3), (0, 8), (7, 1)] {
-            // The batch, k-major: slot k_local * hit_count + h holds sample k0 + k_local of hit h.
-            let mut batch = vec![AoRay::default(); k_count * hc];
-            for kl in 0..k_count {
-                for h in 0..hc {
-                    batch[kl * hc + h] = frame.ao_rays[h * spp + k0 + kl];
+    for layout in BvhLayout::ALL {
+        let pass = AnyHit::new(&ctx, layout).unwrap();
+        for &name in &["city", "box-inside", "corner"] {
+            let s = setup(&ctx, name, layout);
+            let name = &format!("{name} {layout}");
+            // An image that is not a multiple of the 8 x 16 work group.
+            let frame = cpu_frame(&s.scene, &s.bvh, 61, 37, 8);
+            let (hc, spp) = (frame.hit_count as usize, frame.spp as usize);
+            let map = storage_init(&ctx, "hit_of_pixel", &frame.hit_of_pixel);
+            for (k0, k_count) in [(0usize, 5usize), (5, 3), (0, 8), (7, 1)] {
+                // The batch, k-major: slot k_local * hit_count + h holds sample k0 + k_local of hit h.
+                let mut batch = vec![AoRay::default(); k_count * hc];
+                for kl in 0..k_count {
+                    for h in 0..hc {
+                        batch[kl * hc + h] = frame.ao_rays[h * spp + k0 + kl];
+                    }
                 }
-            }
-            for (i, r) in batch.iter_mut().enumerate() {
-                if i % 89 == 11 {
-                    r.t_max = 0.0;
+                for (i, r) in batch.iter_mut().enumerate() {
+                    if i % 89 == 11 {
+                        r.t_max = 0.0;
+                    }
                 }
+                let ray_buf = storage_init(&ctx, "rays", &batch);
+                let occluded = storage(&ctx, "occluded", (batch.len() * 4) as u64);
+                fill_noise(&ctx, &occluded, k0 as u32 * 10 + k_count as u32);
+                let mut timer = PassTimer::new(&ctx);
+                pass.record_grid_3d(
+                    &ctx,
+                    &mut timer,
+                    AnyHitGrid3d {
+                        bvh_nodes: s.gpu_bvh.nodes(),
+                        bvh_tris: s.gpu_bvh.triangles(),
+                        rays: &ray_buf,
+                        occluded: &occluded,
+                        hit_of_pixel: &map,
+                    },
+                    Grid3d {
+                        width: frame.width,
+                        height: frame.height,
+                        hit_count: frame.hit_count,
+                        k0: k0 as u32,
+                        k_count: k_count as u32,
+                    },
+                    Intersector::default(),
+                )
+                .unwrap();
+                let times = timer.finish().unwrap();
+                assert_eq!(times[0].0, "any_hit");
+                let grid: Vec<u32> = read_buffer(&ctx, &occluded, batch.len()).unwrap();
+                let linear = gpu_any_linear(&ctx, &pass, &s, &batch, 3, Intersector::default());
+                assert_eq!(grid, linear, "{name} k0 {k0} k_count {k_count}: grid_3d and linear differ");
+                let mut cpu = vec![0u32; batch.len()];
+                passes::any_hit(s.bvh.view(), &batch, &mut cpu);
+                let diff = count_diff(&grid, &cpu);
+                assert!(diff <= allowed(batch.len()), "{name}: {diff} flags differ from the CPU twin");
             }
-            let ray_buf = storage_init(&ctx, "rays", &batch);
-            let occluded = storage(&ctx, "occluded", (batch.len() * 4) as u64);
-            fill_noise(&ctx, &occluded, k0 as u32 * 10 + k_count as u32);
-            let mut timer = PassTimer::new(&ctx);
-            pass.record_grid_3d(
-                &ctx,
-                &mut timer,
-                AnyHitGrid3d {
-                    bvh_nodes: s.gpu_bvh.nodes(),
-                    bvh_tris: s.gpu_bvh.triangles(),
-                    rays: &ray_buf,
-                    occluded: &occluded,
-                    hit_of_pixel: &map,
-                },
-                Grid3d {
-                    width: frame.width,
-                    height: frame.height,
-                    hit_count: frame.hit_count,
-                    k0: k0 as u32,
-                    k_count: k_count as u32,
-                },
-                Intersector::default(),
-            )
-            .unwrap();
-            let times = timer.finish().unwrap();
-            assert_eq!(times[0].0, "any_hit");
-            let grid: Vec<u32> = read_buffer(&ctx, &occluded, batch.len()).unwrap();
-            let linear = gpu_any_linear(&ctx, &pass, &s, &batch, 3);
-            assert_eq!(grid, linear, "{name} k0 {k0} k_count {k_count}: grid_3d and linear differ");
-            let mut cpu = vec![0u32; batch.len()];
-            passes::any_hit(s.bvh.nodes(), s.bvh.triangles(), &batch, &mut cpu);
-            let diff = count_diff(&grid, &cpu);
-            assert!(diff <= allowed(batch.len()), "{name}: {diff} flags differ from the CPU twin");
         }
     }
 }
@@ -444,28 +471,31 @@ fn grid_3d_matches_linear() {
 #[test]
 fn any_hit_workgroup_sizes_agree() {
     let Some(ctx) = test_context() else { return };
-    let s = setup(&ctx, "armadillo");
-    let frame = cpu_frame(&s.scene, &s.bvh, 48, 32, 4);
-    let rays = ao_batch(&frame, 5_000);
-    let reference = gpu_any_linear(&ctx, &AnyHit::new(&ctx).unwrap(), &s, &rays, 1);
-    for size in [32, 64, 256, 512] {
-        let pass = AnyHit::with_workgroup_size(&ctx, size).unwrap();
-        assert_eq!(pass.workgroup_size(), size);
-        assert_eq!(gpu_any_linear(&ctx, &pass, &s, &rays, size), reference, "work-group size {size}");
+    for layout in BvhLayout::ALL {
+        let wt = Intersector::default();
+        let s = setup(&ctx, "armadillo", layout);
+        let frame = cpu_frame(&s.scene, &s.bvh, 48, 32, 4);
+        let rays = ao_batch(&frame, 5_000);
+        let reference = gpu_any_linear(&ctx, &AnyHit::new(&ctx, layout).unwrap(), &s, &rays, 1, wt);
+        for size in [32, 64, 256, 512] {
+            let pass = AnyHit::with_workgroup_size(&ctx, size, layout).unwrap();
+            assert_eq!(pass.workgroup_size(), size);
+            assert_eq!(gpu_any_linear(&ctx, &pass, &s, &rays, size, wt), reference, "{layout} work-group size {size}");
+        }
+        assert!(AnyHit::with_workgroup_size(&ctx, 0, layout).is_err());
+        assert!(AnyHit::with_workgroup_size(&ctx, 1 << 20, layout).is_err());
     }
-    assert!(AnyHit::with_workgroup_size(&ctx, 0).is_err());
-    assert!(AnyHit::with_workgroup_size(&ctx, 1 << 20).is_err());
 }
 
 /// Undersized buffers are an error, not a dispatch.
 #[test]
 fn undersized_buffers_are_rejected() {
     let Some(ctx) = test_context() else { return };
-    let s = setup(&ctx, "corner");
+    let s = setup(&ctx, "corner", BvhLayout::Bvh2);
     let rays = storage(&ctx, "rays", 32 * 10);
     let out = storage(&ctx, "out", 16 * 10);
     let mut timer = PassTimer::new(&ctx);
-    let closest = ClosestHit::new(&ctx).unwrap();
+    let closest = ClosestHit::new(&ctx, BvhLayout::Bvh2).unwrap();
     let (nodes, tris, wt) = (s.gpu_bvh.nodes(), s.gpu_bvh.triangles(), Intersector::default());
     assert!(closest
         .record(
@@ -476,7 +506,7 @@ fn undersized_buffers_are_rejected() {
             wt
         )
         .is_err());
-    let any = AnyHit::new(&ctx).unwrap();
+    let any = AnyHit::new(&ctx, BvhLayout::Bvh2).unwrap();
     assert!(any
         .record_linear(
             &ctx,
@@ -487,6 +517,6 @@ fn undersized_buffers_are_rejected() {
         )
         .is_err());
     timer.finish().unwrap();
-    assert_eq!(s.gpu_bvh.node_count(), s.bvh.nodes().len());
+    assert_eq!(s.gpu_bvh.node_count(), s.bvh.view().node_count());
     assert_eq!(s.gpu_bvh.triangle_count(), s.bvh.triangles().len());
 }
