@@ -15,6 +15,11 @@
 // (byte j of a word is slot 4 * word + j). The root is node 0.
 @group(0) @binding(0) var<storage, read> bvh_nodes: array<vec4<u32>>;
 
+// `rayorder_core::bvh::CWBVH_STACK_SIZE`: the depth limit of a validated
+// CWBVH, so the traversal holds at most CWBVH_STACK_SIZE - 1 node groups
+// (BVH_REG_STACK of them in registers).
+const CWBVH_STACK_SIZE: u32 = 20u;
+
 // The four quantized planes of one word (byte j = slot 4 * half + j) as floats.
 fn cwbvh_bytes(w: u32) -> vec4<f32> {
     return vec4<f32>((vec4<u32>(w) >> vec4<u32>(0u, 8u, 16u, 24u)) & vec4<u32>(0xffu));
@@ -79,7 +84,7 @@ fn cwbvh_half_hits(half: u32, metas: u32, lo: vec3<u32>, hi: vec3<u32>, imask: u
 // BVH_REG_STACK entries in registers (s0 = top; a variable-indexed private
 // array is slow on lavapipe), deeper ones in `stack`. The layout was
 // checked by `rayorder_core::bvh::validate_cwbvh` (indices in range, a
-// tree at most BVH_STACK_SIZE deep), so the loop ends and the stack holds.
+// tree at most CWBVH_STACK_SIZE deep), so the loop ends and the stack holds.
 fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, intersector: u32) -> BvhTrace {
     var best = BvhTrace(bitcast<f32>(BVH_INF_BITS), 0.0, 0.0, 0xffffffffu, 0u, 0u);
     if (!bvh_finite3(origin) || !bvh_finite3(dir)) {
@@ -98,7 +103,8 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, in
     let watertight = intersector == BVH_WATERTIGHT;
     // `cwbvh_octant`: 4, 2, 1 for a non-negative x, y, z (sign of inv_dir).
     let octant = select(4u, 0u, ray.negative.x) | select(2u, 0u, ray.negative.y) | select(1u, 0u, ray.negative.z);
-    var stack: array<vec2<u32>, BVH_STACK_SIZE>;
+    // WGSL zero-initialises this array on every invocation: keep it short.
+    var stack: array<vec2<u32>, CWBVH_STACK_SIZE - BVH_REG_STACK>;
     var sp = 0u;
     var s0 = vec2<u32>(0u);
     var s1 = vec2<u32>(0u);

@@ -10,15 +10,17 @@
 use crate::{build_median_with_leaf, AccelError, Builder, BvhStats};
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::cwbvh::CwBvh;
+use obvhs::ploc::PlocBuilder;
 use rayorder_core::bvh::{
     cwbvh_plane, cwbvh_step, validate_cwbvh, BvhLayoutError, BvhRef, BvhTriangle, CwbvhChild, CwbvhNode, Query,
-    TraceResult, CWBVH_MAX_LEAF, CWBVH_Q_MAX, CWBVH_WIDTH, STACK_SIZE,
+    TraceResult, CWBVH_MAX_LEAF, CWBVH_Q_MAX, CWBVH_STACK_SIZE, CWBVH_WIDTH,
 };
 use rayorder_core::settings::BvhLayout;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// A CWBVH ready for upload: [`Cwbvh::nodes`] then [`Cwbvh::triangles`],
 /// the two storage buffers of the wide trace passes.
@@ -32,20 +34,19 @@ pub struct Cwbvh {
 impl Cwbvh {
     /// Builds the CWBVH of triangles given by their corners with the chosen
     /// builder (PLOC falls back to the object-median split when its tree is
-    /// deeper than [`STACK_SIZE`]); triangle `i` is reported as `prim = i`.
+    /// deeper than [`CWBVH_STACK_SIZE`]); triangle `i` is reported as `prim = i`.
     /// The same errors as [`crate::Bvh::build_from_positions`].
     pub fn build_from_positions(positions: &[[Vec3; 3]], builder: Builder) -> Result<Cwbvh, AccelError> {
         let start = Instant::now();
         crate::check_positions(positions)?;
         let (tree, builder, fell_back) = match builder {
-            Builder::Ploc => match flatten(&build_ploc_cwbvh(positions), positions) {
+            // A PLOC tree that is too deep, or that obvhs cannot convert,
+            // falls back to the balanced median tree.
+            Builder::Ploc => match build_ploc_cwbvh(positions).and_then(|c| flatten(&c, positions)) {
                 Ok(tree) => (tree, Builder::Ploc, false),
-                Err(AccelError::TooDeep { .. }) | Err(AccelError::Layout(BvhLayoutError::TooDeep { .. })) => {
-                    (flatten(&median_cwbvh(positions), positions)?, Builder::Median, true)
-                }
-                Err(e) => return Err(e),
+                Err(_) => (flatten(&median_cwbvh(positions)?, positions)?, Builder::Median, true),
             },
-            Builder::Median => (flatten(&median_cwbvh(positions), positions)?, Builder::Median, false),
+            Builder::Median => (flatten(&median_cwbvh(positions)?, positions)?, Builder::Median, false),
         };
         let (nodes, triangles) = tree;
         let shape = validate_cwbvh(&nodes, &triangles)?;
@@ -92,19 +93,59 @@ impl Cwbvh {
 }
 
 /// obvhs's CWBVH build ([`crate::build_params`], which its builder clamps
-/// to leaves of at most three triangles).
-fn build_ploc_cwbvh(positions: &[[Vec3; 3]]) -> CwBvh {
-    let tris = crate::obvhs_triangles(positions);
-    let mut core_time = Duration::default();
-    obvhs::cwbvh::builder::build_cwbvh_from_tris(&tris, crate::build_params(), &mut core_time)
+/// to leaves of at most three triangles), on [`scaled`] positions.
+fn build_ploc_cwbvh(positions: &[[Vec3; 3]]) -> Result<CwBvh, AccelError> {
+    let tris = crate::obvhs_triangles(&scaled(positions));
+    // obvhs's `build_cwbvh_from_tris` without its debug-build validation
+    // (which asserts a depth below 32 rather than report it; `flatten`
+    // checks the depth and the caller falls back).
+    let params = crate::build_params();
+    guarded(|| {
+        let mut bvh2 = PlocBuilder::with_capacity(tris.len()).build(
+            params.ploc_search_distance,
+            &tris,
+            (0..tris.len() as u32).collect::<Vec<_>>(),
+            params.sort_precision,
+            params.search_depth_threshold,
+        );
+        ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+        bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, CWBVH_MAX_LEAF), true, false)
+    })
 }
 
 /// The object-median tree (leaves of one triangle, boxes refitted) converted
-/// to a CWBVH by obvhs.
-fn median_cwbvh(positions: &[[Vec3; 3]]) -> CwBvh {
-    let mut bvh2: Bvh2 = build_median_with_leaf(positions, 1);
-    refit(&mut bvh2, positions);
-    bvh2_to_cwbvh(&bvh2, CWBVH_MAX_LEAF, true, false)
+/// to a CWBVH by obvhs, on [`scaled`] positions.
+fn median_cwbvh(positions: &[[Vec3; 3]]) -> Result<CwBvh, AccelError> {
+    let scaled = scaled(positions);
+    let mut bvh2: Bvh2 = build_median_with_leaf(&scaled, 1);
+    refit(&mut bvh2, &scaled);
+    guarded(|| bvh2_to_cwbvh(&bvh2, CWBVH_MAX_LEAF, true, false))
+}
+
+/// The positions times a power of two that brings the largest coordinate
+/// magnitude into `[1, 2)`: exact (up to underflow of coordinates far
+/// below the largest), and the tree obvhs builds depends only on ratios.
+/// obvhs's BVH8 conversion computes SAH costs from f32 surface areas,
+/// which overflow to infinity for scenes past about 1e19 (every cost ties
+/// at infinity and the conversion fails) and vanish for tiny ones; the
+/// topology is built on the scaled copy and flattened with the originals.
+fn scaled(positions: &[[Vec3; 3]]) -> Vec<[Vec3; 3]> {
+    let largest = positions.iter().flatten().fold(0.0f32, |m, v| m.max(v.abs().max_element()));
+    if !(largest > 0.0 && largest.is_finite()) {
+        return positions.to_vec();
+    }
+    let exponent = largest.log2().floor() as i32;
+    // 2^-exponent in two steps, each a normal power of two.
+    let half = exponent / 2;
+    let (a, b) = (2f32.powi(-half), 2f32.powi(half - exponent));
+    positions.iter().map(|t| t.map(|v| v * a * b)).collect()
+}
+
+/// Runs an obvhs conversion, turning a panic (an assertion on input it
+/// does not handle) into an error, so that the caller can fall back.
+fn guarded(build: impl FnOnce() -> CwBvh) -> Result<CwBvh, AccelError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(build))
+        .map_err(|_| AccelError::Layout(BvhLayoutError::NoNodes))
 }
 
 /// Fills the boxes of a `Bvh2` whose children follow their parents.
@@ -130,7 +171,7 @@ fn refit(bvh2: &mut Bvh2, positions: &[[Vec3; 3]]) {
 
 /// obvhs's CWBVH as [`CwbvhNode`]s (its records byte for byte, boxes
 /// requantized by [`quantize`]) and the triangles in leaf order. Fails on
-/// a malformed tree or one deeper than [`STACK_SIZE`].
+/// a malformed tree or one deeper than [`CWBVH_STACK_SIZE`].
 fn flatten(cwbvh: &CwBvh, positions: &[[Vec3; 3]]) -> Result<(Vec<CwbvhNode>, Vec<BvhTriangle>), AccelError> {
     let malformed = || AccelError::Layout(BvhLayoutError::NoNodes);
     if cwbvh.nodes.is_empty() || cwbvh.primitive_indices.len() != positions.len() {
@@ -147,8 +188,8 @@ fn flatten(cwbvh: &CwBvh, positions: &[[Vec3; 3]]) -> Result<(Vec<CwbvhNode>, Ve
     let mut order: Vec<u32> = Vec::with_capacity(nodes.len());
     let mut stack = vec![(0u32, 1usize)];
     while let Some((index, depth)) = stack.pop() {
-        if depth > STACK_SIZE {
-            return Err(AccelError::TooDeep { limit: STACK_SIZE });
+        if depth > CWBVH_STACK_SIZE {
+            return Err(AccelError::TooDeep { limit: CWBVH_STACK_SIZE });
         }
         if order.len() >= nodes.len() {
             return Err(malformed());

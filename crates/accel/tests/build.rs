@@ -151,8 +151,6 @@ fn exponential_chain() -> Vec<Tri> {
 /// The same chain in the wide layout: built (within the stack) and traced
 /// like brute force.
 #[test]
-#[ignore = "obvhs 0.4's bvh2_to_cwbvh fails its `distribute_left < 7` debug assertion on this chain \
-            (crates/accel/src/cwbvh.rs, build_ploc_cwbvh); run with --ignored once fixed"]
 fn too_deep_chain_in_the_wide_layout() {
     let tris = exponential_chain();
     let bvh = SceneBvh::build_from_positions(&tris, Builder::Ploc, BvhLayout::Cwbvh).unwrap();

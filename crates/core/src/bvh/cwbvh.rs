@@ -24,7 +24,7 @@
 //! - `ccc_ooooo`: a leaf of 1 to 3 triangles (`ccc` unary: `001`, `011`,
 //!   `111`) from triangle `prim_base + ooooo` (`ooooo < 24`).
 
-use super::layout::{BvhTriangle, STACK_SIZE};
+use super::layout::BvhTriangle;
 use super::validate::{BvhLayoutError, BvhShape};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -34,6 +34,16 @@ pub const CWBVH_WIDTH: usize = 8;
 
 /// Largest quantized plane (8 bits per plane).
 pub const CWBVH_Q_MAX: u32 = 255;
+
+/// Depth limit of a CWBVH (root = 1), and the entries of its traversal
+/// stack (at most one node group per level below the root). Wide trees
+/// are shallow (the built-in scenes' are 8 to 10 deep; a balanced tree of
+/// 2^31 triangles in leaves of three is 11), and a short stack pays: WGSL
+/// zero-initialises a function's private array on every invocation, which
+/// lavapipe does lane by lane (a 64-entry stack cost about 12% of the
+/// any-hit pass against 16). A deeper PLOC tree falls back to the
+/// object-median builder (`rayorder-accel`).
+pub const CWBVH_STACK_SIZE: usize = 20;
 
 /// Most triangles in one leaf child (the 3-bit unary count of `child_meta`).
 pub const CWBVH_MAX_LEAF: u32 = 3;
@@ -158,7 +168,7 @@ fn contains(lo: Vec3, hi: Vec3, inner_lo: Vec3, inner_hi: Vec3) -> bool {
 /// `child_meta` (module docs) agreeing with `imask`, leaf ranges inside
 /// `triangles`, nonzero grid exponents, every dequantized child box
 /// ([`CwbvhNode::child_box`]) containing its child's exact box (the union
-/// of its triangles' vertex boxes), and depth at most [`STACK_SIZE`]. In
+/// of its triangles' vertex boxes), and depth at most [`CWBVH_STACK_SIZE`]. In
 /// [`BvhShape`], `leaves` counts leaf slots and `max_leaf_size` the
 /// largest. Never panics; linear in the layout's size.
 pub fn validate_cwbvh(nodes: &[CwbvhNode], triangles: &[BvhTriangle]) -> Result<BvhShape, BvhLayoutError> {
@@ -174,8 +184,8 @@ pub fn validate_cwbvh(nodes: &[CwbvhNode], triangles: &[BvhTriangle]) -> Result<
         preorder.push(index);
         shape.nodes += 1;
         shape.max_depth = shape.max_depth.max(depth);
-        if depth > STACK_SIZE as u32 {
-            return Err(BvhLayoutError::TooDeep { depth, limit: STACK_SIZE as u32 });
+        if depth > CWBVH_STACK_SIZE as u32 {
+            return Err(BvhLayoutError::TooDeep { depth, limit: CWBVH_STACK_SIZE as u32 });
         }
         let node = &nodes[index as usize];
         if node.e.contains(&0) {

@@ -13,9 +13,9 @@
 //! triangles in bits 0..23. The stack holds compressed node groups, one per
 //! level at most.
 
-use super::cwbvh::{CwbvhNode, CWBVH_WIDTH};
+use super::cwbvh::{CwbvhNode, CWBVH_STACK_SIZE, CWBVH_WIDTH};
 use super::intersect::{ray_box, SlabRay, WatertightRay, BOUND_PAD};
-use super::layout::{BvhTriangle, STACK_SIZE};
+use super::layout::BvhTriangle;
 use super::traverse::{HitKind, Query, TraceResult, TraversalCounts};
 use crate::layout::PrimaryHit;
 use crate::settings::Intersector;
@@ -66,7 +66,7 @@ pub fn cwbvh_node_hits(node: &CwbvhNode, ray: &SlabRay, octant: u32, bound: f32)
 /// broken by the lower scene triangle index (render contract section 2),
 /// or the first hit found in `(0, t_max]`; a non-finite ray, an empty
 /// interval or an empty `nodes` is a miss. Panics if the layout indexes out
-/// of range or is deeper than [`STACK_SIZE`] (see
+/// of range or is deeper than [`CWBVH_STACK_SIZE`] (see
 /// [`super::validate_cwbvh`]).
 pub fn traverse_cwbvh(nodes: &[CwbvhNode], triangles: &[BvhTriangle], query: &Query) -> TraceResult {
     let mut counts = TraversalCounts::default();
@@ -117,7 +117,7 @@ fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
     let ray = SlabRay::new(origin, dir);
     let wt_ray = WatertightRay::new(origin, dir);
     let octant = cwbvh_octant(&ray);
-    let mut stack = [[0u32; 2]; STACK_SIZE];
+    let mut stack = [[0u32; 2]; CWBVH_STACK_SIZE];
     let mut sp = 0usize;
     // The root as a group of one: base 0, bit 31 (whose slot, 7 ^ octant,
     // has no inner slots below it in the empty imask, so index 0).

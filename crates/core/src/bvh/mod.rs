@@ -69,7 +69,8 @@ mod validate;
 mod view;
 
 pub use cwbvh::{
-    cwbvh_plane, cwbvh_step, validate_cwbvh, CwbvhChild, CwbvhNode, CWBVH_MAX_LEAF, CWBVH_Q_MAX, CWBVH_WIDTH,
+    cwbvh_plane, cwbvh_step, validate_cwbvh, CwbvhChild, CwbvhNode, CWBVH_MAX_LEAF, CWBVH_Q_MAX, CWBVH_STACK_SIZE,
+    CWBVH_WIDTH,
 };
 pub use cwbvh_traverse::{cwbvh_node_hits, cwbvh_octant, traverse_cwbvh};
 pub use intersect::{

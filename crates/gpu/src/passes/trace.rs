@@ -29,7 +29,7 @@ use crate::bindings::{read, read_write, uniform, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage_init, Arg, Kernel, PassTimer, MAX_GROUPS_PER_DIM};
 use bytemuck::{Pod, Zeroable};
-use rayorder_core::bvh::STACK_SIZE;
+use rayorder_core::bvh::{CWBVH_STACK_SIZE, STACK_SIZE};
 use rayorder_core::layout::{AoRay, PrimaryHit};
 use rayorder_core::settings::{BvhLayout, Intersector};
 
@@ -110,7 +110,7 @@ pub const KERNELS: &[&KernelDecl] = &[&CLOSEST_HIT, &ANY_HIT_LINEAR, &ANY_HIT_LI
 /// A BVH on the device: the node and triangle buffers of the trace passes
 /// (bindings 0 and 1), uploaded from a [`rayorder_accel::SceneBvh`] of
 /// either layout, which its builder has validated (indices in range, a
-/// tree, at most [`STACK_SIZE`] deep, which the shaders' fixed stack relies
+/// tree, at most [`STACK_SIZE`] (BVH2) or [`CWBVH_STACK_SIZE`] deep, which the shaders' fixed stack relies
 /// on). Trace it with passes compiled for the same [`BvhLayout`].
 pub struct GpuBvh {
     nodes: wgpu::Buffer,
@@ -144,11 +144,13 @@ impl GpuBvh {
         check("node", view.node_count(), view.node_bytes().len())?;
         check("triangle", triangles.len(), std::mem::size_of_val(triangles))?;
         let depth = bvh.stats().max_depth;
-        if depth as usize > STACK_SIZE {
+        let limit = match bvh.layout() {
+            BvhLayout::Bvh2 => STACK_SIZE,
+            BvhLayout::Cwbvh => CWBVH_STACK_SIZE,
+        };
+        if depth as usize > limit {
             // Unreachable for a built BVH (validated); kept so the shaders' stack bound is checked here too.
-            return Err(GpuError::Limits(format!(
-                "the BVH is {depth} deep, more than the trace stack of {STACK_SIZE}"
-            )));
+            return Err(GpuError::Limits(format!("the BVH is {depth} deep, more than the trace stack of {limit}")));
         }
         Ok(GpuBvh {
             nodes: storage_init(ctx, "bvh nodes", view.node_bytes()),
