@@ -14,11 +14,11 @@ mod meshes;
 
 use glam::Vec3;
 use meshes::{cube, edge_rays, icosphere, Tri};
-use rayorder_accel::{Builder, Bvh};
+use rayorder_accel::{Builder, SceneBvh};
 use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoRay, PrimaryHit};
 use rayorder_core::passes;
-use rayorder_core::settings::{FrameSettings, Intersector, Order, SortAlgorithm};
+use rayorder_core::settings::{BvhLayout, FrameSettings, Intersector, Order, SortAlgorithm};
 use rayorder_gpu::context::{test_context, GpuContext};
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
 use rayorder_gpu::passes::trace::{AnyHit, AnyHitLinear, ClosestHit, ClosestHitBuffers, GpuBvh};
@@ -50,8 +50,8 @@ fn to_rays(rays: &[(Vec3, Vec3)]) -> Vec<AoRay> {
 }
 
 fn gpu_trace(ctx: &GpuContext, bvh: &GpuBvh, rays: &[AoRay], intersector: Intersector) -> (Vec<PrimaryHit>, Vec<u32>) {
-    let closest = ClosestHit::new(ctx).unwrap();
-    let any = AnyHit::new(ctx).unwrap();
+    let closest = ClosestHit::new(ctx, bvh.layout()).unwrap();
+    let any = AnyHit::new(ctx, bvh.layout()).unwrap();
     let ray_buf = storage_init(ctx, "rays", rays);
     let n = rays.len() as u32;
     let hits = storage(ctx, "hits", (rays.len() * std::mem::size_of::<PrimaryHit>()) as u64);
@@ -84,61 +84,64 @@ fn gpu_trace(ctx: &GpuContext, bvh: &GpuBvh, rays: &[AoRay], intersector: Inters
 /// records equal the CPU twin's bit for bit with both intersectors, and
 /// the watertight ones never leak.
 fn closed_mesh_on_gpu(ctx: &GpuContext, name: &str, tris: &[Tri], origins: &[Vec3], per_edge: usize) {
-    let bvh = Bvh::build_from_positions(tris, Builder::Ploc).unwrap();
-    let gpu_bvh = GpuBvh::upload(ctx, &bvh).unwrap();
     let rays = to_rays(&edge_rays(tris, origins, per_edge, 0x96e));
-    for intersector in Intersector::ALL {
-        let (hits, occluded) = gpu_trace(ctx, &gpu_bvh, &rays, intersector);
-        let mut cpu_hits = vec![PrimaryHit::NONE; rays.len()];
-        passes::closest_hit_with(bvh.nodes(), bvh.triangles(), &rays, &mut cpu_hits, intersector);
-        let mut cpu_occ = vec![0u32; rays.len()];
-        passes::any_hit_with(bvh.nodes(), bvh.triangles(), &rays, &mut cpu_occ, intersector);
-        let differ =
-            hits.iter().zip(&cpu_hits).filter(|(g, c)| bytemuck::bytes_of(*g) != bytemuck::bytes_of(*c)).count();
-        let leaks = hits.iter().filter(|h| !h.is_hit()).count();
-        let any_leaks = occluded.iter().filter(|&&o| o == 0).count();
-        println!(
+    for layout in BvhLayout::ALL {
+        let name = &format!("{name} {layout}");
+        let bvh = SceneBvh::build_from_positions(tris, Builder::Ploc, layout).unwrap();
+        let gpu_bvh = GpuBvh::upload(ctx, &bvh).unwrap();
+        for intersector in Intersector::ALL {
+            let (hits, occluded) = gpu_trace(ctx, &gpu_bvh, &rays, intersector);
+            let mut cpu_hits = vec![PrimaryHit::NONE; rays.len()];
+            passes::closest_hit_with(bvh.view(), &rays, &mut cpu_hits, intersector);
+            let mut cpu_occ = vec![0u32; rays.len()];
+            passes::any_hit_with(bvh.view(), &rays, &mut cpu_occ, intersector);
+            let differ =
+                hits.iter().zip(&cpu_hits).filter(|(g, c)| bytemuck::bytes_of(*g) != bytemuck::bytes_of(*c)).count();
+            let leaks = hits.iter().filter(|h| !h.is_hit()).count();
+            let any_leaks = occluded.iter().filter(|&&o| o == 0).count();
+            println!(
             "{name} {intersector}: {} rays on the GPU, {leaks} leaks ({any_leaks} any-hit), {differ} records differ from the CPU",
             rays.len()
         );
-        // Möller-Trumbore's edge decisions hang on the last bits of u and
-        // v, which lavapipe does not always round as the CPU does (spec
-        // 5a): every record that differs must be such an edge decision, and
-        // they must stay rare. The watertight test's decisions are signs,
-        // exact on both.
-        if intersector == Intersector::MollerTrumbore {
-            let mut worst = 0.0f32;
-            for (i, (g, c)) in hits.iter().zip(&cpu_hits).enumerate() {
-                if bytemuck::bytes_of(g) == bytemuck::bytes_of(c) {
-                    continue;
+            // Möller-Trumbore's edge decisions hang on the last bits of u and
+            // v, which lavapipe does not always round as the CPU does (spec
+            // 5a): every record that differs must be such an edge decision, and
+            // they must stay rare. The watertight test's decisions are signs,
+            // exact on both.
+            if intersector == Intersector::MollerTrumbore {
+                let mut worst = 0.0f32;
+                for (i, (g, c)) in hits.iter().zip(&cpu_hits).enumerate() {
+                    if bytemuck::bytes_of(g) == bytemuck::bytes_of(c) {
+                        continue;
+                    }
+                    let edge = [g, c].iter().filter(|h| h.is_hit()).map(|h| edge_ulps(h)).fold(f32::INFINITY, f32::min);
+                    worst = worst.max(edge);
+                    assert!(
+                        edge <= MT_EDGE_ULPS,
+                        "{name}: ray {i} differs off an edge ({edge} ulps from one): GPU {g:?}, CPU {c:?}"
+                    );
                 }
-                let edge = [g, c].iter().filter(|h| h.is_hit()).map(|h| edge_ulps(h)).fold(f32::INFINITY, f32::min);
-                worst = worst.max(edge);
                 assert!(
-                    edge <= MT_EDGE_ULPS,
-                    "{name}: ray {i} differs off an edge ({edge} ulps from one): GPU {g:?}, CPU {c:?}"
+                    differ as f64 <= MT_MAX_DIFFERING * rays.len() as f64,
+                    "{name}: {differ} of {} Möller-Trumbore records differ from the CPU",
+                    rays.len()
                 );
-            }
-            assert!(
-                differ as f64 <= MT_MAX_DIFFERING * rays.len() as f64,
-                "{name}: {differ} of {} Möller-Trumbore records differ from the CPU",
-                rays.len()
-            );
-            let flags_differ = occluded.iter().zip(&cpu_occ).filter(|(g, c)| g != c).count();
-            assert!(
-                flags_differ as f64 <= MT_MAX_DIFFERING * rays.len() as f64,
-                "{name}: {flags_differ} of {} Möller-Trumbore any-hit flags differ from the CPU",
-                rays.len()
-            );
-            println!(
+                let flags_differ = occluded.iter().zip(&cpu_occ).filter(|(g, c)| g != c).count();
+                assert!(
+                    flags_differ as f64 <= MT_MAX_DIFFERING * rays.len() as f64,
+                    "{name}: {flags_differ} of {} Möller-Trumbore any-hit flags differ from the CPU",
+                    rays.len()
+                );
+                println!(
                 "{name}: differing Möller-Trumbore records lie within {worst} ulps of an edge; {flags_differ} any-hit \
                  flags differ"
             );
-        }
-        if intersector == Intersector::Watertight {
-            assert_eq!(differ, 0, "{name}: GPU closest hits differ from the CPU twin");
-            assert_eq!(occluded, cpu_occ, "{name}: GPU any hits differ from the CPU twin");
-            assert_eq!((leaks, any_leaks), (0, 0), "{name}: watertight rays leaked on the GPU");
+            }
+            if intersector == Intersector::Watertight {
+                assert_eq!(differ, 0, "{name}: GPU closest hits differ from the CPU twin");
+                assert_eq!(occluded, cpu_occ, "{name}: GPU any hits differ from the CPU twin");
+                assert_eq!((leaks, any_leaks), (0, 0), "{name}: watertight rays leaked on the GPU");
+            }
         }
     }
 }
@@ -155,8 +158,6 @@ fn closed_meshes_from_inside_on_the_gpu() {
 fn signed_zero_axis_rays_on_the_gpu() {
     let Some(ctx) = test_context() else { return };
     let tris = cube(4);
-    let bvh = Bvh::build_from_positions(&tris, Builder::Ploc).unwrap();
-    let gpu_bvh = GpuBvh::upload(&ctx, &bvh).unwrap();
     let mut rays = Vec::new();
     for o in [Vec3::ZERO, Vec3::new(0.5, 0.5, -0.5), Vec3::new(-0.5, 0.0, 0.25)] {
         for axis in 0..3 {
@@ -172,12 +173,14 @@ fn signed_zero_axis_rays_on_the_gpu() {
         }
     }
     let rays = to_rays(&rays);
-    for intersector in Intersector::ALL {
+    for (layout, intersector) in BvhLayout::ALL.into_iter().flat_map(|l| Intersector::ALL.map(|i| (l, i))) {
+        let bvh = SceneBvh::build_from_positions(&tris, Builder::Ploc, layout).unwrap();
+        let gpu_bvh = GpuBvh::upload(&ctx, &bvh).unwrap();
         let (hits, occluded) = gpu_trace(&ctx, &gpu_bvh, &rays, intersector);
         let mut cpu = vec![PrimaryHit::NONE; rays.len()];
-        passes::closest_hit_with(bvh.nodes(), bvh.triangles(), &rays, &mut cpu, intersector);
+        passes::closest_hit_with(bvh.view(), &rays, &mut cpu, intersector);
         for (i, (g, c)) in hits.iter().zip(&cpu).enumerate() {
-            assert_eq!(bytemuck::bytes_of(g), bytemuck::bytes_of(c), "{intersector} ray {i}: {g:?} vs {c:?}");
+            assert_eq!(bytemuck::bytes_of(g), bytemuck::bytes_of(c), "{layout} {intersector} ray {i}: {g:?} vs {c:?}");
             assert!(g.is_hit() && g.t.is_finite() && g.u.is_finite() && g.v.is_finite(), "{intersector} ray {i}");
         }
         assert!(occluded.iter().all(|&o| o == 1), "{intersector}");

@@ -343,6 +343,27 @@ fn any_hit_large_batch() {
     }
 }
 
+/// A batch of exactly one storage binding of rays (`max_binding_bytes / 32`,
+/// 4,194,304 on lavapipe), the most one dispatch may trace: flags equal
+/// the CPU twin's, for both layouts.
+#[test]
+fn any_hit_at_the_binding_limit() {
+    let Some(ctx) = test_context() else { return };
+    let n = (ctx.max_binding_bytes() / std::mem::size_of::<AoRay>() as u64).min(1 << 23) as usize;
+    for layout in BvhLayout::ALL {
+        let pass = AnyHit::new(&ctx, layout).unwrap();
+        let s = setup(&ctx, "forest", layout);
+        let frame = cpu_frame(&s.scene, &s.bvh, 160, 120, 16);
+        let rays = ao_batch(&frame, n);
+        let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, 21, Intersector::default());
+        let mut cpu = vec![0u32; n];
+        passes::any_hit(s.bvh.view(), &rays, &mut cpu);
+        let diff = count_diff(&gpu, &cpu);
+        println!("forest {layout}: {n} AO rays at the binding limit, {diff} flags differ");
+        assert!(diff <= allowed(n), "{layout}: {diff} of {n} flags differ");
+    }
+}
+
 /// `linear_counted` writes the same flags as `linear`, and the node visits
 /// of `rayorder_core::bvh::traverse` (a counted any-hit `Query`).
 #[test]
