@@ -301,11 +301,11 @@ impl GpuRenderer {
     /// frame's error).
     pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
         settings.validate()?;
-        let trace = self.device_bvh(settings.bvh)?;
         let device = &self.ctx.device;
         // A poll runs pending callbacks, the device-lost one among them.
         let _ = device.poll(wgpu::PollType::Poll);
         self.ctx.check_lost("the start of a frame")?;
+        let trace = self.device_bvh(settings.bvh)?;
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = self.render_frame(camera, settings, trace);

@@ -114,3 +114,19 @@ fn a_bvh_past_one_storage_binding_is_refused_for_each_layout() {
         }
     }
 }
+
+/// A lost device before a layout's first frame: that frame fails with the
+/// device fault, before anything of the layout is built.
+#[test]
+fn a_lost_device_ends_a_new_layouts_first_frame_with_an_error() {
+    if test_context().is_none() {
+        return;
+    }
+    let ctx = rayorder_gpu::GpuContext::new().expect("a second device on the same adapter");
+    let scene = rayorder_scene::builtin::build("corner").unwrap();
+    let gpu = GpuRenderer::new(&ctx, &scene).unwrap();
+    ctx.device.destroy();
+    let err = gpu.render(&scene.camera_or_framed(), &small(Order::Static1d, BvhLayout::Bvh2)).err();
+    assert!(err.as_ref().is_some_and(|e| e.is_device_fault()), "{err:?}");
+    assert_eq!(gpu.built_layouts(), [BvhLayout::Cwbvh]);
+}
