@@ -7,7 +7,9 @@
 //! the exact child box (obvhs quantizes from float boxes with rounded
 //! arithmetic, which can cut a plane inside by an ulp).
 
-use crate::{build_median_with_leaf, AccelError, Builder, BvhStats};
+use crate::build::{
+    build_median_with_leaf, build_params, check_positions, obvhs_triangles, AccelError, Builder, BvhStats,
+};
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
@@ -38,7 +40,7 @@ impl Cwbvh {
     /// The same errors as [`crate::Bvh::build_from_positions`].
     pub fn build_from_positions(positions: &[[Vec3; 3]], builder: Builder) -> Result<Cwbvh, AccelError> {
         let start = Instant::now();
-        crate::check_positions(positions)?;
+        check_positions(positions)?;
         let (tree, builder, fell_back) = match builder {
             // A PLOC tree that is too deep, or that obvhs cannot convert,
             // falls back to the balanced median tree.
@@ -95,11 +97,11 @@ impl Cwbvh {
 /// obvhs's CWBVH build ([`crate::build_params`], which its builder clamps
 /// to leaves of at most three triangles), on [`scaled`] positions.
 fn build_ploc_cwbvh(positions: &[[Vec3; 3]]) -> Result<CwBvh, AccelError> {
-    let tris = crate::obvhs_triangles(&scaled(positions));
+    let tris = obvhs_triangles(&scaled(positions));
     // obvhs's `build_cwbvh_from_tris` without its debug-build validation
     // (which asserts a depth below 32 rather than report it; `flatten`
     // checks the depth and the caller falls back).
-    let params = crate::build_params();
+    let params = build_params();
     guarded(|| {
         let mut bvh2 = PlocBuilder::with_capacity(tris.len()).build(
             params.ploc_search_distance,

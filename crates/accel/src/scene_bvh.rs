@@ -1,7 +1,9 @@
 //! [`SceneBvh`]: the scene's BVH in the layout a frame asks for
 //! ([`BvhLayout`]), owned; what the renderers keep and upload.
 
-use crate::{AccelError, Builder, Bvh, BvhStats, Cwbvh};
+use crate::build::{AccelError, Builder, BvhStats};
+use crate::bvh2::Bvh;
+use crate::cwbvh::Cwbvh;
 use glam::Vec3;
 use rayorder_core::bvh::{BvhRef, BvhTriangle, Query, TraceResult};
 use rayorder_core::settings::BvhLayout;
