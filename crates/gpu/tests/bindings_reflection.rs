@@ -135,6 +135,46 @@ fn every_entry_point_has_a_declaration_matching_its_bindings() {
     assert!(entries.len() >= 40, "only {} entry points found", entries.len());
 }
 
+/// The trace passes compiled for the wide layout (`shared/bvh.wgsl`
+/// swapped for `shared/cwbvh.wgsl`, `passes::trace::layout_swaps`) use
+/// exactly the bindings declared for them, as the binary variant does; the
+/// wide node buffer is read as rows of `vec4<u32>`, five per 80-byte
+/// `CwbvhNode`.
+#[test]
+fn trace_passes_declare_the_wide_layout_bindings_too() {
+    use rayorder_core::settings::BvhLayout;
+    use rayorder_gpu::passes::trace::{layout_swaps, KERNELS};
+    assert_eq!(size_of::<rayorder_core::bvh::CwbvhNode>(), 5 * 16);
+    let mut errors = Vec::new();
+    for layout in BvhLayout::ALL {
+        for decl in KERNELS {
+            let composed = shader::compose_with(decl.file, layout_swaps(layout)).unwrap();
+            let module = naga::front::wgsl::parse_str(&composed.text)
+                .unwrap_or_else(|e| panic!("{} {layout}: {}", decl.file, e.emit_to_string(&composed.text)));
+            let mut validator =
+                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
+            let info = validator
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("{} {layout}: {}", decl.file, e.emit_to_string(&composed.text)));
+            let r = Reflected { path: decl.file, module, info };
+            let index = r.module.entry_points.iter().position(|e| e.name == decl.entry).unwrap();
+            let used = used_bindings(&r, index).unwrap();
+            let want: BTreeMap<u32, (String, BindingKind)> =
+                decl.bindings.iter().map(|b: &Binding| (b.number, (b.name.to_string(), b.kind))).collect();
+            if want != used {
+                errors.push(format!(
+                    "{}:{} {layout}: declared {} but uses {}",
+                    decl.file,
+                    decl.entry,
+                    suggestion(&want),
+                    suggestion(&used)
+                ));
+            }
+        }
+    }
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
+}
+
 /// A Rust record and the WGSL struct it mirrors: size and the offsets of
 /// the fields both name alike (padding aside).
 struct Mirror {
