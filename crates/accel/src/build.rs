@@ -8,8 +8,9 @@ use obvhs::bvh2::node::Bvh2Node;
 use obvhs::bvh2::Bvh2;
 use obvhs::ploc::{PlocSearchDistance, SortPrecision};
 use obvhs::BvhBuildParams;
-use rayorder_core::bvh::BvhLayoutError;
+use rayorder_core::bvh::{BvhLayoutError, BvhRef, BvhShape};
 use rayorder_core::settings::BvhLayout;
+use std::time::Instant;
 use thiserror::Error;
 
 /// The most triangles a BVH may hold: obvhs's tree has `2n - 1` nodes
@@ -98,6 +99,30 @@ pub struct BvhStats {
 }
 
 impl BvhStats {
+    /// The figures of a validated layout (`shape`, from its validation)
+    /// built by `builder` since `start`.
+    pub(crate) fn measured(
+        view: BvhRef<'_>,
+        shape: BvhShape,
+        builder: Builder,
+        fell_back: bool,
+        start: Instant,
+    ) -> Self {
+        BvhStats {
+            triangles: view.triangles().len(),
+            nodes: shape.nodes,
+            leaves: shape.leaves,
+            max_leaf_size: shape.max_leaf_size,
+            max_depth: shape.max_depth,
+            builder,
+            fell_back,
+            build_ms: start.elapsed().as_secs_f64() * 1e3,
+            layout: view.layout(),
+            node_bytes: view.node_bytes().len() as u64,
+            triangle_bytes: std::mem::size_of_val(view.triangles()) as u64,
+        }
+    }
+
     /// Bytes of both buffers.
     pub fn bytes(&self) -> u64 {
         self.node_bytes + self.triangle_bytes

@@ -10,7 +10,6 @@ use obvhs::bvh2::Bvh2;
 use rayorder_core::bvh::{
     self as core_bvh, BvhLayoutError, BvhNode, BvhRef, BvhSlot, BvhTriangle, Query, TraceResult, STACK_SIZE,
 };
-use rayorder_core::settings::BvhLayout;
 use rayorder_scene::Scene;
 use std::time::{Duration, Instant};
 
@@ -55,19 +54,8 @@ impl Bvh {
         };
         let (nodes, triangles) = tree;
         let shape = core_bvh::validate(&nodes, &triangles)?;
-        let stats = BvhStats {
-            triangles: triangles.len(),
-            nodes: shape.nodes,
-            leaves: shape.leaves,
-            max_leaf_size: shape.max_leaf_size,
-            max_depth: shape.max_depth,
-            builder,
-            fell_back,
-            build_ms: start.elapsed().as_secs_f64() * 1e3,
-            layout: BvhLayout::Bvh2,
-            node_bytes: std::mem::size_of_val(nodes.as_slice()) as u64,
-            triangle_bytes: std::mem::size_of_val(triangles.as_slice()) as u64,
-        };
+        let stats =
+            BvhStats::measured(BvhRef::Bvh2 { nodes: &nodes, triangles: &triangles }, shape, builder, fell_back, start);
         Ok(Bvh { nodes, triangles, stats })
     }
 

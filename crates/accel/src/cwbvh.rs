@@ -21,7 +21,6 @@ use rayorder_core::bvh::{
     cwbvh_plane, cwbvh_step, validate_cwbvh, BvhLayoutError, BvhRef, BvhTriangle, CwbvhChild, CwbvhNode, Query,
     TraceResult, CWBVH_MAX_LEAF, CWBVH_Q_MAX, CWBVH_STACK_SIZE, CWBVH_WIDTH,
 };
-use rayorder_core::settings::BvhLayout;
 use std::time::Instant;
 
 /// A CWBVH ready for upload: [`Cwbvh::nodes`] then [`Cwbvh::triangles`],
@@ -52,19 +51,13 @@ impl Cwbvh {
         };
         let (nodes, triangles) = tree;
         let shape = validate_cwbvh(&nodes, &triangles)?;
-        let stats = BvhStats {
-            triangles: triangles.len(),
-            nodes: shape.nodes,
-            leaves: shape.leaves,
-            max_leaf_size: shape.max_leaf_size,
-            max_depth: shape.max_depth,
+        let stats = BvhStats::measured(
+            BvhRef::Cwbvh { nodes: &nodes, triangles: &triangles },
+            shape,
             builder,
             fell_back,
-            build_ms: start.elapsed().as_secs_f64() * 1e3,
-            layout: BvhLayout::Cwbvh,
-            node_bytes: std::mem::size_of_val(nodes.as_slice()) as u64,
-            triangle_bytes: std::mem::size_of_val(triangles.as_slice()) as u64,
-        };
+            start,
+        );
         Ok(Cwbvh { nodes, triangles, stats })
     }
 

@@ -16,9 +16,8 @@
 use super::cwbvh::{CwbvhNode, CWBVH_STACK_SIZE, CWBVH_WIDTH};
 use super::intersect::{ray_box, SlabRay, WatertightRay, BOUND_PAD};
 use super::layout::BvhTriangle;
-use super::traverse::{HitKind, Query, TraceResult, TraversalCounts};
+use super::traverse::{closer, run_query, Query, TraceResult, TraversalCounts, Walk};
 use crate::layout::PrimaryHit;
-use crate::settings::Intersector;
 use glam::Vec3;
 
 /// The octant code of the traversal order, from the slab ray's per-axis
@@ -69,28 +68,26 @@ pub fn cwbvh_node_hits(node: &CwbvhNode, ray: &SlabRay, octant: u32, bound: f32)
 /// of range or is deeper than [`CWBVH_STACK_SIZE`] (see
 /// [`super::validate_cwbvh`]).
 pub fn traverse_cwbvh(nodes: &[CwbvhNode], triangles: &[BvhTriangle], query: &Query) -> TraceResult {
-    let mut counts = TraversalCounts::default();
-    let (any, t_max) = match query.kind {
-        HitKind::Closest => (false, f32::INFINITY),
-        HitKind::Any { t_max } => (true, t_max),
-    };
-    let wt = query.intersector == Intersector::Watertight;
-    let (n, t, o, d, c) = (nodes, triangles, query.origin, query.dir, &mut counts);
-    let hit = match (any, wt, query.counted) {
-        (false, true, true) => walk::<false, true, true>(n, t, o, d, t_max, c),
-        (false, true, false) => walk::<false, true, false>(n, t, o, d, t_max, c),
-        (false, false, true) => walk::<false, false, true>(n, t, o, d, t_max, c),
-        (false, false, false) => walk::<false, false, false>(n, t, o, d, t_max, c),
-        (true, true, true) => walk::<true, true, true>(n, t, o, d, t_max, c),
-        (true, true, false) => walk::<true, true, false>(n, t, o, d, t_max, c),
-        (true, false, true) => walk::<true, false, true>(n, t, o, d, t_max, c),
-        (true, false, false) => walk::<true, false, false>(n, t, o, d, t_max, c),
-    };
-    TraceResult { hit, counts }
+    run_query(&CwbvhWalk(nodes, triangles), query)
 }
 
-/// The loop of [`traverse_cwbvh`], monomorphised per (kind, intersector,
-/// counted) like [`super::traverse`]'s.
+/// The wide layout's buffers, for [`run_query`].
+struct CwbvhWalk<'a>(&'a [CwbvhNode], &'a [BvhTriangle]);
+
+impl Walk for CwbvhWalk<'_> {
+    #[inline(always)]
+    fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f32,
+        counts: &mut TraversalCounts,
+    ) -> PrimaryHit {
+        walk::<ANY, WT, COUNT>(self.0, self.1, origin, dir, t_max, counts)
+    }
+}
+
+/// The loop of [`traverse_cwbvh`] ([`Walk`]).
 #[inline(always)]
 fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
     nodes: &[CwbvhNode],
@@ -153,7 +150,7 @@ fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
                     if t > 0.0 && t <= t_max {
                         return PrimaryHit { t, u, v, prim: tri.prim };
                     }
-                } else if t > 0.0 && t < t_max && (t < best.t || (t == best.t && tri.prim < best.prim)) {
+                } else if closer(t, tri.prim, &best, t_max) {
                     best = PrimaryHit { t, u, v, prim: tri.prim };
                     bound = t * BOUND_PAD;
                 }

@@ -130,27 +130,72 @@ impl TraceResult {
 /// non-finite component. Panics if the layout indexes out of range or is
 /// deeper than [`STACK_SIZE`].
 pub fn traverse(nodes: &[BvhNode], triangles: &[BvhTriangle], query: &Query) -> TraceResult {
+    run_query(&Bvh2Walk(nodes, triangles), query)
+}
+
+/// A layout's traversal loop, monomorphised per (kind, intersector,
+/// counted): `ANY` stops at the first hit in `(0, t_max]`, `WT` selects the
+/// watertight test, `COUNT` keeps the counters (without it they are
+/// compiled out).
+pub(super) trait Walk {
+    /// Traces `origin + t dir` over `(0, t_max]` (any) or `(0, t_max)` (closest).
+    fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f32,
+        counts: &mut TraversalCounts,
+    ) -> PrimaryHit;
+}
+
+/// Runs `query` with the loop of `layout` that matches it: one
+/// monomorphised loop per (kind, intersector, counted), so that the
+/// branches on them are resolved at compile time, as in the shader's
+/// separate entries, and an uncounted loop has no counters.
+pub(super) fn run_query<W: Walk>(layout: &W, query: &Query) -> TraceResult {
     let mut counts = TraversalCounts::default();
     let (any, t_max) = match query.kind {
         HitKind::Closest => (false, f32::INFINITY),
         HitKind::Any { t_max } => (true, t_max),
     };
     let wt = query.intersector == Intersector::Watertight;
-    let (n, t, o, d, c) = (nodes, triangles, query.origin, query.dir, &mut counts);
-    // One monomorphised loop per (kind, intersector, counted), so that the
-    // branches on them are resolved at compile time, as in the shader's
-    // separate entries, and an uncounted loop has no counters.
+    let (o, d, c) = (query.origin, query.dir, &mut counts);
     let hit = match (any, wt, query.counted) {
-        (false, true, true) => walk::<false, true, true>(n, t, o, d, t_max, c),
-        (false, true, false) => walk::<false, true, false>(n, t, o, d, t_max, c),
-        (false, false, true) => walk::<false, false, true>(n, t, o, d, t_max, c),
-        (false, false, false) => walk::<false, false, false>(n, t, o, d, t_max, c),
-        (true, true, true) => walk::<true, true, true>(n, t, o, d, t_max, c),
-        (true, true, false) => walk::<true, true, false>(n, t, o, d, t_max, c),
-        (true, false, true) => walk::<true, false, true>(n, t, o, d, t_max, c),
-        (true, false, false) => walk::<true, false, false>(n, t, o, d, t_max, c),
+        (false, true, true) => layout.walk::<false, true, true>(o, d, t_max, c),
+        (false, true, false) => layout.walk::<false, true, false>(o, d, t_max, c),
+        (false, false, true) => layout.walk::<false, false, true>(o, d, t_max, c),
+        (false, false, false) => layout.walk::<false, false, false>(o, d, t_max, c),
+        (true, true, true) => layout.walk::<true, true, true>(o, d, t_max, c),
+        (true, true, false) => layout.walk::<true, true, false>(o, d, t_max, c),
+        (true, false, true) => layout.walk::<true, false, true>(o, d, t_max, c),
+        (true, false, false) => layout.walk::<true, false, false>(o, d, t_max, c),
     };
     TraceResult { hit, counts }
+}
+
+/// Whether a closest-hit candidate at `t` (triangle `prim`) replaces `best`:
+/// inside `(0, t_max)` and nearer, or as near with the lower scene index
+/// (render contract section 2), so the hit does not depend on the layout
+/// or the traversal order.
+#[inline(always)]
+pub(super) fn closer(t: f32, prim: u32, best: &PrimaryHit, t_max: f32) -> bool {
+    t > 0.0 && t < t_max && (t < best.t || (t == best.t && prim < best.prim))
+}
+
+/// The binary layout's buffers, for [`run_query`].
+struct Bvh2Walk<'a>(&'a [BvhNode], &'a [BvhTriangle]);
+
+impl Walk for Bvh2Walk<'_> {
+    #[inline(always)]
+    fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f32,
+        counts: &mut TraversalCounts,
+    ) -> PrimaryHit {
+        walk::<ANY, WT, COUNT>(self.0, self.1, origin, dir, t_max, counts)
+    }
 }
 
 /// The stack-based loop of [`traverse`]. `ANY` stops at the first hit in
@@ -223,10 +268,7 @@ fn walk<const ANY: bool, const WT: bool, const COUNT: bool>(
                             if t > 0.0 && t <= t_max {
                                 return PrimaryHit { t, u, v, prim: tri.prim };
                             }
-                        } else if t > 0.0 && t < t_max && (t < best.t || (t == best.t && tri.prim < best.prim)) {
-                            // A tie in t goes to the lower scene index (render
-                            // contract section 2), so the hit does not depend on
-                            // the layout or the traversal order.
+                        } else if closer(t, tri.prim, &best, t_max) {
                             best = PrimaryHit { t, u, v, prim: tri.prim };
                             bound = t * BOUND_PAD;
                         }
