@@ -215,6 +215,22 @@ impl Kernel {
         pass.dispatch_workgroups(x, y, 1);
     }
 
+    /// Records a dispatch whose work-group counts a previous dispatch wrote
+    /// into `args` at byte `offset` (three `u32`s, x y z; a buffer made with
+    /// [`wgpu::BufferUsages::INDIRECT`]). The shader linearises the grid as
+    /// for [`Kernel::dispatch`]; a count of 0 dispatches nothing.
+    pub fn dispatch_indirect(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        bind: &wgpu::BindGroup,
+        args: &wgpu::Buffer,
+        offset: u64,
+    ) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind, &[]);
+        pass.dispatch_workgroups_indirect(args, offset);
+    }
+
     /// Records a dispatch of an explicit 3-D grid of work groups.
     pub fn dispatch_3d(&self, pass: &mut wgpu::ComputePass<'_>, bind: &wgpu::BindGroup, groups: [u32; 3]) {
         if groups.contains(&0) {

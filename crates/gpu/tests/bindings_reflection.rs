@@ -206,7 +206,7 @@ fn mirrors() -> Vec<Mirror> {
     use rayorder_gpu::passes::frame::{RangeUniform, ShadeUniform};
     use rayorder_gpu::passes::keys::{KeyBatch, KeyEdges};
     use rayorder_gpu::passes::primary::CameraUniform;
-    use rayorder_gpu::passes::radix::RadixParams;
+    use rayorder_gpu::passes::radix::{RadixParams, RadixPlan};
     use rayorder_gpu::passes::rle::RleParams;
     use rayorder_gpu::passes::scan::ScanParams;
     use rayorder_gpu::passes::trace::TraceParams;
@@ -231,7 +231,9 @@ fn mirrors() -> Vec<Mirror> {
         mirror!(ShadeUniform => "ShadeUniform" { background, pixels, materials }),
         mirror!(KeyEdges => "KeyEdges" { cos_theta, phi_cos, phi_sin }),
         mirror!(KeyBatch => "KeyBatch" { count, offset }),
-        mirror!(RadixParams => "RadixParams" { n, shift, tiles, recount }),
+        mirror!(RadixParams => "RadixParams" { n, slot, tiles, recount, lanecnt_base }),
+        mirror!(RadixPlan => "RadixPlan" { or_keys, or_not_keys, passes, varying_mask, shifts, sweep, copy }),
+        mirror!(RadixPlan => "RadixPlanAtomic" { or_keys, or_not_keys, passes, varying_mask, shifts, sweep, copy }),
         mirror!(BitonicParams => "BitonicParams" { n, m, k, j }),
         mirror!(ScanParams => "ScanParams" { count, tiles, has_carry, write_total }),
         mirror!(RleParams => "RleParams" { n }),
@@ -306,7 +308,7 @@ fn mirrored_structs_have_the_rust_size_and_offsets() {
         }
     }
     assert!(errors.is_empty(), "{}", errors.join("\n"));
-    assert_eq!(mirrors.len(), 25);
+    assert_eq!(mirrors.len(), 27);
 }
 
 /// `Range` (and `RleParams`) are defined once, in `shaders/shared/`.

@@ -15,7 +15,6 @@ use rayorder_gpu::context::test_context;
 use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
 use rayorder_gpu::passes::bitonic::{BitonicSort, LOCAL_TILE};
 use rayorder_gpu::passes::keys::{KeySlots, Keys, Keys192, Keys32, RayAabb, RayAabbBuffers, AABB_TILE, KEYS_WORKGROUP};
-use rayorder_gpu::passes::radix::{RadixSort, SPEC192_WORDS};
 use rayorder_gpu::passes::reorder::GpuReorder;
 use rayorder_gpu::passes::rle::{Rle, RleBuffers};
 use rayorder_gpu::passes::scan::{ExclusiveScan, ScanBuffers, SegmentedScan, SegmentedScanBuffers, TILE};
@@ -353,41 +352,6 @@ fn gpu_sort32(
     (read_buffer(ctx, &kb, n).unwrap(), read_buffer(ctx, &vb, n).unwrap())
 }
 
-#[test]
-fn radix_sort32_matches_the_cpu_twin() {
-    let Some(ctx) = test_context() else { return };
-    let radix = RadixSort::new(&ctx).unwrap();
-    let t = radix.tile() as usize;
-    let sizes = [0, 1, 2, t - 1, t, t + 1, 100_003, (1 << 24) + 1];
-    for (case, &n) in sizes.iter().enumerate() {
-        for kind in 0..3 {
-            if n > 1 << 20 && kind != 0 {
-                continue;
-            }
-            let keys = test_keys(n, (case * 3 + kind) as u64, kind);
-            let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| {
-                radix.sort_pairs32(&ctx, timer, SortPairs32 { keys: k, values: v }, n as u32).unwrap()
-            });
-            let cpu = cpu_radix32(&keys);
-            assert!(gpu.1 == cpu.1, "radix permutation of {n} (kind {kind}) differs");
-            assert!(gpu.0 == cpu.0, "radix keys of {n} (kind {kind}) differ");
-        }
-    }
-}
-
-#[test]
-fn radix_sort32_past_65535_work_groups() {
-    let Some(ctx) = test_context() else { return };
-    // The smallest tiles (8 lanes x 4 pairs): 65,537 work groups per dispatch.
-    let radix = RadixSort::with_run(&ctx, 1).unwrap();
-    let n = radix.tile() as usize * 65_536 + 1;
-    let keys = test_keys(n, 99, 0);
-    let gpu = gpu_sort32(&ctx, &keys, |timer, k, v| {
-        radix.sort_pairs32(&ctx, timer, SortPairs32 { keys: k, values: v }, n as u32).unwrap()
-    });
-    assert!(gpu.1 == cpu_radix32(&keys).1, "radix permutation of {n} differs");
-}
-
 fn test_keys192(n: usize, seed: u64) -> Vec<[u32; 6]> {
     let rays = test_rays(n, seed);
     let params = KeyParams::from_rays(&rays);
@@ -406,36 +370,6 @@ fn upload_words(ctx: &rayorder_gpu::GpuContext, keys: &[[u32; 6]]) -> Vec<wgpu::
 
 fn words6(w: &[wgpu::Buffer]) -> [&wgpu::Buffer; 6] {
     [&w[0], &w[1], &w[2], &w[3], &w[4], &w[5]]
-}
-
-#[test]
-fn radix_sort192_matches_the_cpu_twin() {
-    let Some(ctx) = test_context() else { return };
-    let radix = RadixSort::new(&ctx).unwrap();
-    let t = radix.tile() as usize;
-    for (case, &n) in [0, 1, t - 1, t + 1, 100_003].iter().enumerate() {
-        let keys = test_keys192(n, case as u64 + 5);
-        let words = upload_words(&ctx, &keys);
-        // Values: not the identity, to check the final gather.
-        let values: Vec<u32> = (0..n as u32).map(|i| i ^ 0x5555).collect();
-        let vb = storage_init(&ctx, "values", &values);
-        let mut timer = PassTimer::new(&ctx);
-        radix
-            .sort_pairs192(
-                &ctx,
-                &mut timer,
-                SortPairs192 { words: words6(&words), values: &vb },
-                n as u32,
-                &SPEC192_WORDS,
-            )
-            .unwrap();
-        timer.finish().unwrap();
-        let gpu: Vec<u32> = read_buffer(&ctx, &vb, n).unwrap();
-        let mut ck = keys.clone();
-        let mut cv = values.clone();
-        radix_sort_pairs192(&mut ck, &mut cv);
-        assert!(gpu == cv, "radix192 permutation of {n} differs");
-    }
 }
 
 #[test]

@@ -126,8 +126,10 @@ impl Csd {
         bitonic: &BitonicSort,
     ) -> Result<SortedBlocks, GpuError> {
         let n = blocks.n;
-        let keys = storage(ctx, "csd sorted block keys", n as u64 * 4);
-        let order = storage(ctx, "csd sorted block order", n as u64 * 4);
+        // Whole vec4s past `n`, so the radix sort sorts them where they are.
+        let padded = n.div_ceil(4) as u64 * 16;
+        let keys = storage(ctx, "csd sorted block keys", padded);
+        let order = storage(ctx, "csd sorted block order", padded);
         let label = format!("csd_sort_{}", sort.name());
         if n == 0 {
             return Ok(SortedBlocks { keys, order });
@@ -147,7 +149,9 @@ impl Csd {
             self.rle.pad_blocks.dispatch(pass, &pad, n.div_ceil(WORKGROUP))
         });
         match sort {
-            SortAlgorithm::Radix => radix.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?,
+            SortAlgorithm::Radix => {
+                radix.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?;
+            }
             SortAlgorithm::Bitonic => {
                 bitonic.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?
             }

@@ -54,7 +54,9 @@ impl GpuReorder {
     ) -> Result<wgpu::Buffer, GpuError> {
         let values = b.values;
         match sort {
-            SortAlgorithm::Radix => self.radix.sort_pairs32(ctx, timer, b, n)?,
+            SortAlgorithm::Radix => {
+                self.radix.sort_pairs32(ctx, timer, b, n)?;
+            }
             SortAlgorithm::Bitonic => self.bitonic.sort_pairs32(ctx, timer, b, n)?,
         }
         Ok(values.clone())
@@ -103,7 +105,9 @@ impl GpuReorder {
     ) -> Result<wgpu::Buffer, GpuError> {
         let values = b.values;
         match sort {
-            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, b, n, radix_words)?,
+            SortAlgorithm::Radix => {
+                self.radix.sort_pairs192(ctx, timer, b, n, radix_words)?;
+            }
             SortAlgorithm::Bitonic => self.bitonic.sort_pairs192(ctx, timer, b, n)?,
         }
         Ok(values.clone())
