@@ -259,3 +259,17 @@ fn radix_sort_refuses_buffers_too_small() {
     let r = radix.sort_pairs32(&ctx, &mut timer, SortPairs32 { keys: &small, values: &small }, 100);
     assert!(r.is_err(), "a 16-byte buffer cannot hold 100 pairs");
 }
+
+/// `.ci/run` reruns these tests with `LP_NATIVE_VECTOR_WIDTH=128` and
+/// `=512`: on lavapipe that must give subgroups of 4 and 16 lanes (8 by
+/// default), or those runs would not test what they claim.
+#[test]
+fn lavapipe_runs_the_subgroup_width_ci_asks_for() {
+    let Some(ctx) = test_context() else { return };
+    let (lo, hi) = (ctx.info.subgroup_min_size, ctx.info.subgroup_max_size);
+    eprintln!("{}: subgroup sizes {lo}..={hi}", ctx.adapter_description());
+    let width = std::env::var("LP_NATIVE_VECTOR_WIDTH").ok().and_then(|w| w.parse::<u32>().ok());
+    if let (Some(width), true) = (width, ctx.info.name.contains("llvmpipe")) {
+        assert_eq!((lo, hi), (width / 32, width / 32), "LP_NATIVE_VECTOR_WIDTH={width}");
+    }
+}
