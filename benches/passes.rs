@@ -511,19 +511,57 @@ enum Sort {
     Radix192,
     /// Bitonic sort of (32-bit key, slot) pairs.
     Bitonic32,
+    /// Radix sort of random 32-bit keys (every digit varies: 4 passes).
+    Radix32Random,
+    /// Radix sort of random 32-bit keys whose low 8 bits are constant (the
+    /// GPU sort skips that digit: 3 passes).
+    Radix32Low8Constant,
+}
+
+/// Seeded random 32-bit keys (xorshift), the low byte set to 0x2a when
+/// `low8_constant`.
+fn random_keys32(n: usize, low8_constant: bool) -> Vec<u32> {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    (0..n)
+        .map(|_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let k = (state >> 32) as u32;
+            if low8_constant {
+                (k & !0xff) | 0x2a
+            } else {
+                k
+            }
+        })
+        .collect()
+}
+
+/// The 32-bit keys a sort benchmark sorts: the frame's AO keys, or
+/// random keys.
+fn keys32_for(sort: Sort, data: &mut Data, n: usize) -> Vec<u32> {
+    match sort {
+        Sort::Radix32Random => random_keys32(n, false),
+        Sort::Radix32Low8Constant => random_keys32(n, true),
+        _ => data.ao(n).keys32.clone(),
+    }
 }
 
 /// Radix sort of `(32-bit key, slot)` and `(192-bit key, slot)` pairs and
 /// bitonic sort of 32-bit pairs (`radix_sort.wgsl`, `bitonic_sort.wgsl`
-/// against `rayorder_core::sort`), on the frame's keys with slot ids.
+/// against `rayorder_core::sort`), on the frame's keys with slot ids, and
+/// the radix sort of random keys (`radix_sort32_random`) and of random keys
+/// whose low byte is constant (`radix_sort32_low8const`, one digit skipped).
 fn bench_sorts(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: &mut Data) {
     let mut radix = None;
     let mut bitonic = None;
-    for sort in [Sort::Radix32, Sort::Radix192, Sort::Bitonic32] {
+    for sort in [Sort::Radix32, Sort::Radix192, Sort::Bitonic32, Sort::Radix32Random, Sort::Radix32Low8Constant] {
         let name = match sort {
             Sort::Radix32 => "radix_sort32",
             Sort::Radix192 => "radix_sort192",
             Sort::Bitonic32 => "bitonic_sort32",
+            Sort::Radix32Random => "radix_sort32_random",
+            Sort::Radix32Low8Constant => "radix_sort32_low8const",
         };
         for &n in &cfg.sizes {
             if sort == Sort::Bitonic32 && n >= BIG && !cfg.bitonic_16m {
@@ -557,7 +595,7 @@ fn bench_sorts(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
                             v
                         } else {
                             vec![
-                                storage_init(ctx, "bench keys", &data.ao(n).keys32),
+                                storage_init(ctx, "bench keys", &keys32_for(sort, data, n)),
                                 storage_init(ctx, "bench slots", &slots),
                             ]
                         };
@@ -573,12 +611,14 @@ fn bench_sorts(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
                             restore(ctx, &pairs, bytes);
                             let pairs32 = || SortPairs32 { keys: &work[0], values: &work[1] };
                             gpu_time(ctx, |t| match sort {
-                                Sort::Radix32 => radix.sort_pairs32(ctx, t, pairs32(), n as u32),
+                                Sort::Radix32 | Sort::Radix32Random | Sort::Radix32Low8Constant => {
+                                    radix.sort_pairs32(ctx, t, pairs32(), n as u32).map(|_| ())
+                                }
                                 Sort::Bitonic32 => bitonic.sort_pairs32(ctx, t, pairs32(), n as u32),
                                 Sort::Radix192 => {
                                     let w = [&work[0], &work[1], &work[2], &work[3], &work[4], &work[5]];
                                     let b = SortPairs192 { words: w, values: &work[6] };
-                                    radix.sort_pairs192(ctx, t, b, n as u32, &SPEC192_WORDS)
+                                    radix.sort_pairs192(ctx, t, b, n as u32, &SPEC192_WORDS).map(|_| ())
                                 }
                             })
                         })
@@ -607,7 +647,7 @@ fn bench_sorts(c: &mut Criterion, cfg: &Config, gpu: Option<&GpuContext>, data: 
                             )
                         })
                     } else {
-                        let keys = &data.ao(n).keys32;
+                        let keys = &keys32_for(sort, data, n);
                         b.iter_custom(|iters| {
                             wall_iters(
                                 iters,

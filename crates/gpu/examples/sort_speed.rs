@@ -7,6 +7,8 @@
 //!   `par_radix_sort_pairs32`.
 //! * `low8const32`: the same keys with the low 8 bits one constant (the
 //!   GPU sort skips that digit).
+//! * `random32_unchecked`: `random32` with the sweeps built without
+//!   shader runtime bounds checks (`RadixSort::with_options(.., false)`).
 //! * `hash192`: the spec's 192-bit keys of random rays, GPU radix vs
 //!   `par_radix_sort_pairs192`.
 //! * `csd32`: compress-sort-decompress of the 32-bit keys of the same
@@ -27,6 +29,7 @@ use rayorder_core::settings::SortAlgorithm;
 use rayorder_core::sort::{par_radix_sort_pairs192, par_radix_sort_pairs32};
 use rayorder_gpu::kernel::{read_buffer, storage_init, PassTimer};
 use rayorder_gpu::passes::bitonic::BitonicSort;
+use rayorder_gpu::passes::radix::{RadixSort, RUN};
 use rayorder_gpu::passes::reorder::GpuReorder;
 use rayorder_gpu::passes::{SortPairs192, SortPairs32};
 use rayorder_gpu::GpuContext;
@@ -95,19 +98,22 @@ fn main() -> Res<()> {
     drop(rays);
     let iota: Vec<u32> = (0..n as u32).collect();
     let reorder = GpuReorder::new(&ctx)?;
+    let unchecked = RadixSort::with_options(&ctx, RUN, false)?;
     let ctx = &ctx;
     let reorder = &reorder;
+    let unchecked = &unchecked;
 
-    let gpu32 = |keys: &'static str, data: &[u32]| -> GpuRun<'_> {
+    let gpu32 = |radix: &'static str, data: &[u32]| -> GpuRun<'_> {
         let data = data.to_vec();
         let iota = iota.clone();
+        let radix = if radix == "unchecked" { unchecked } else { &reorder.radix };
         Box::new(move || {
-            let kb = storage_init(ctx, keys, &data);
+            let kb = storage_init(ctx, "keys", &data);
             let vb = storage_init(ctx, "values", &iota);
             let mut timer = PassTimer::new(ctx);
-            reorder.radix.sort_pairs32(ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32)?;
+            radix.sort_pairs32(ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32)?;
             let gpu = timer.finish()?.iter().map(|(_, ms, _)| ms).sum();
-            let passes = reorder.radix.take_passes(ctx)?;
+            let passes = radix.take_passes(ctx)?;
             Ok((gpu, read_buffer(ctx, &vb, n)?, passes))
         })
     };
@@ -121,8 +127,11 @@ fn main() -> Res<()> {
             (t.elapsed().as_secs_f64() * 1e3, v)
         })
     };
-    let mut table: Vec<(&str, GpuRun<'_>, CpuRun<'_>)> =
-        vec![("random32", gpu32("keys", &random), cpu32(&random)), ("low8const32", gpu32("keys", &low8), cpu32(&low8))];
+    let mut table: Vec<(&str, GpuRun<'_>, CpuRun<'_>)> = vec![
+        ("random32", gpu32("checked", &random), cpu32(&random)),
+        ("random32_unchecked", gpu32("unchecked", &random), cpu32(&random)),
+        ("low8const32", gpu32("checked", &low8), cpu32(&low8)),
+    ];
     table.push((
         "hash192",
         Box::new(|| {
@@ -178,7 +187,7 @@ fn main() -> Res<()> {
         }
         let (g, c) = (median(&mut gpus), median(&mut cpus));
         let ok = if same { "same permutation as the CPU" } else { "PERMUTATION DIFFERS" };
-        println!("{name:12} GPU {g:8.1} ms  CPU {c:8.1} ms  {:5.2}x  sort_passes {passes:2}  {ok}", g / c);
+        println!("{name:18} GPU {g:8.1} ms  CPU {c:8.1} ms  {:5.2}x  sort_passes {passes:2}  {ok}", g / c);
     }
     if std::env::var_os("SKIP_BITONIC").is_none() && wanted("bitonic32") {
         let bitonic = BitonicSort::new(ctx)?;
