@@ -301,11 +301,14 @@ fn init_buffer(ctx: &GpuContext, label: &str, bytes: &[u8], min: u64, usage: wgp
     buffer
 }
 
-/// An uninitialised storage buffer of `bytes` bytes (at least 16).
+/// An uninitialised storage buffer of `bytes` bytes (at least 16), rounded
+/// up to whole vec4s: passes that read `u32` arrays as `vec4<u32>`s (the
+/// radix sort's keys and values) can then read the last, partial vec4 from
+/// the buffer itself.
 pub fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
     ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
-        size: bytes.max(16).next_multiple_of(4),
+        size: bytes.max(16).next_multiple_of(16),
         usage: STORAGE,
         mapped_at_creation: false,
     })
