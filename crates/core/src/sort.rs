@@ -113,6 +113,17 @@ pub fn radix_sort_pairs<K: RadixKey>(keys: &mut [K], values: &mut [u32]) {
     }
 }
 
+/// The digit passes an LSD radix sort of `keys` runs: the digits that are
+/// not the same in every key (a pass over a digit every key shares is the
+/// identity and is skipped, here and on the GPU). 0 for fewer than 2 keys.
+/// The GPU sort finds the same digits from the OR of the keys and of their
+/// complements (`shaders/radix_sort.wgsl`, `varying_bits` and `plan`); this
+/// is the report's `sort_passes` on the CPU backend.
+pub fn radix_passes<K: RadixKey>(keys: &[K]) -> u32 {
+    let Some(first) = keys.first() else { return 0 };
+    (0..K::DIGITS).filter(|&p| keys.iter().any(|k| k.digit(p) != first.digit(p))).count() as u32
+}
+
 /// Stable LSD radix sort of 32-bit keys with `u32` values (4 passes).
 pub fn radix_sort_pairs32(keys: &mut [u32], values: &mut [u32]) {
     radix_sort_pairs(keys, values)
@@ -568,6 +579,18 @@ pub fn sort_pairs192(keys: &mut [[u32; 6]], values: &mut [u32], alg: SortAlgorit
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn radix_passes_are_the_digits_that_vary() {
+        assert_eq!(super::radix_passes::<u32>(&[]), 0);
+        assert_eq!(super::radix_passes(&[0xdead_beef_u32]), 0);
+        assert_eq!(super::radix_passes(&[7u32, 7, 7]), 0);
+        assert_eq!(super::radix_passes(&[0x0100u32, 0x0200, 0x0100]), 1);
+        assert_eq!(super::radix_passes(&[0x2a_u32, 0xffff_ff2a]), 3);
+        assert_eq!(super::radix_passes(&[1u32, 0x8000_0000]), 2);
+        let wide = [[1u32, 0, 5, 0, 0, 0], [2, 0, 5, 0, 0x100, 0]];
+        assert_eq!(super::radix_passes(&wide), 2);
+    }
+
     use super::*;
 
     #[test]

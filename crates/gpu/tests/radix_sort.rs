@@ -7,7 +7,7 @@
 //! buffers' elements past `n` are left alone, and the sort's scratch is
 //! filled with noise first, so no pass relies on zeroed memory.
 
-use rayorder_core::sort::{radix_sort_pairs192, radix_sort_pairs32};
+use rayorder_core::sort::{radix_passes, radix_sort_pairs192, radix_sort_pairs32};
 use rayorder_gpu::context::test_context;
 use rayorder_gpu::kernel::{read_buffer, storage, storage_init, PassTimer};
 use rayorder_gpu::passes::radix::{RadixSort, SPEC192_WORDS, WG};
@@ -82,17 +82,6 @@ fn make_keys(kind: Keys, n: usize, seed: u64) -> Vec<u32> {
     keys
 }
 
-/// The digit passes the sort must run: the bytes that are not the same in
-/// every key (0 for fewer than 2 keys).
-fn varying_digits(keys: &[u32]) -> u32 {
-    if keys.len() < 2 {
-        return 0;
-    }
-    let or = keys.iter().fold(0, |a, &k| a | k);
-    let and = keys.iter().fold(!0, |a, &k| a & k);
-    (0..4).filter(|d| ((or ^ and) >> (8 * d)) & 0xff != 0).count() as u32
-}
-
 /// Random payloads (so stability is checked against values that are not
 /// the index), or the identity.
 fn make_values(n: usize, seed: u64) -> Vec<u32> {
@@ -151,7 +140,7 @@ fn check32(ctx: &GpuContext, radix: &RadixSort, kind: Keys, n: usize, seed: u64,
         shown(&keys)
     );
     assert!(gk == ck, "radix keys of {n} {kind:?} keys (pad {pad}) differ from the CPU sort's");
-    assert_eq!(passes, varying_digits(&keys), "digit passes run for {n} {kind:?} keys");
+    assert_eq!(passes, radix_passes(&keys), "digit passes run for {n} {kind:?} keys");
 }
 
 #[test]
@@ -241,7 +230,7 @@ fn radix_sort192_matches_the_cpu_twin() {
         let (mut ck, mut cv) = (keys.clone(), values.clone());
         radix_sort_pairs192(&mut ck, &mut cv);
         assert!(gpu == cv, "radix192 permutation of {n} differs from the CPU sort's");
-        let expected: u32 = SPEC192_WORDS.iter().map(|&w| varying_digits(&words_of(&keys, w))).sum();
+        let expected: u32 = SPEC192_WORDS.iter().map(|&w| radix_passes(&words_of(&keys, w))).sum();
         assert_eq!(passes.read(&ctx).unwrap(), expected, "digit passes of the 192-bit sort of {n}");
         for (w, b) in bufs.iter().enumerate() {
             let back: Vec<u32> = read_buffer(&ctx, b, n).unwrap();
