@@ -138,13 +138,30 @@ impl std::fmt::Debug for GpuContext {
     }
 }
 
+/// The limits [`GpuContext::new`] requests: the adapter's, or with
+/// `RAYORDER_LIMITS=webgpu` wgpu's defaults (the WebGPU defaults).
+fn requested_limits(adapter: &wgpu::Adapter) -> Result<wgpu::Limits, GpuError> {
+    match std::env::var("RAYORDER_LIMITS").ok().as_deref().map(str::trim) {
+        None | Some("") | Some("adapter") => Ok(adapter.limits()),
+        Some("webgpu") => Ok(wgpu::Limits::default()),
+        Some(other) => {
+            Err(GpuError::Limits(format!("RAYORDER_LIMITS={other}: expected `adapter` (the default) or `webgpu`")))
+        }
+    }
+}
+
 impl GpuContext {
     /// Opens the first high-performance adapter of Vulkan, Metal or DX12
     /// (`WGPU_BACKEND` picks others, OpenGL included, at the user's risk:
     /// the sort passes are wrong on llvmpipe's GL; the related environment
     /// variables are honoured too),
     /// requesting its own limits (past wgpu's 256 MiB default buffer cap)
-    /// and the optional features it has.
+    /// and the optional features it has. With `RAYORDER_LIMITS=webgpu` it
+    /// requests wgpu's default limits instead, the WebGPU defaults (8
+    /// storage buffers per shader stage, 128 MiB per storage binding, 256
+    /// MiB per buffer, 16 KiB of workgroup memory, 256 invocations per work
+    /// group, 65,535 work groups per dimension), so a run shows that every
+    /// pass fits a browser's or a default-limits device.
     pub fn new() -> Result<Self, GpuError> {
         pollster::block_on(Self::new_async())
     }
@@ -173,7 +190,7 @@ impl GpuContext {
         let wanted =
             wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES | wgpu::Features::SUBGROUP;
         let required_features = adapter.features() & wanted;
-        let required_limits = adapter.limits();
+        let required_limits = requested_limits(&adapter)?;
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("rayorder"),
