@@ -498,7 +498,9 @@ fn any_hit_workgroup_sizes_agree() {
         let frame = cpu_frame(&s.scene, &s.bvh, 48, 32, 4);
         let rays = ao_batch(&frame, 5_000);
         let reference = gpu_any_linear(&ctx, &AnyHit::new(&ctx, layout).unwrap(), &s, &rays, 1, wt);
-        for size in [32, 64, 256, 512] {
+        // 512 only where the device allows it (not under RAYORDER_LIMITS=webgpu).
+        let max = ctx.limits.max_compute_invocations_per_workgroup;
+        for size in [32, 64, 256, 512].into_iter().filter(|&s| s <= max) {
             let pass = AnyHit::with_workgroup_size(&ctx, size, layout).unwrap();
             assert_eq!(pass.workgroup_size(), size);
             assert_eq!(gpu_any_linear(&ctx, &pass, &s, &rays, size, wt), reference, "{layout} work-group size {size}");
