@@ -1,11 +1,12 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/trace.wgsl shared/bvh.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/range.wgsl shared/trace.wgsl shared/bvh.wgsl
 // AO any-hit traversal (spec section 4: any hit on either face inside
 // (0, t_max] occludes; a sample below the surface, t_max == 0, casts no
 // ray and counts as occluded). CPU twin: `rayorder_core::passes::any_hit`.
 //
 // Bindings: 0 nodes, 1 triangles (shared/bvh.wgsl), 2 params, 3 rays,
 // 4 occluded, then 5: hit_of_pixel (grid_3d) or node_visits
-// (linear_counted). Every entry point calls `trace_slot`, one traversal.
+// (linear_counted); `sorted` reads no rays but 6 ao, 7 range, 8 halton,
+// 9 points, 10 perm. Every entry point calls `trace_ray`, one traversal.
 //
 // - `linear`: the paper's static-1d dispatch (spec 7): 1-D work groups of
 //   WORKGROUP_SIZE threads (128 unless the pipeline overrides it, for the
@@ -20,6 +21,15 @@
 //   (the node_visits of `rayorder_core::bvh::traverse` for a counted
 //   any-hit query; 0 for a ray not traced), for comparing ray orders (paper
 //   section 4).
+// - `sorted`: a dynamic order's trace (spec section 7), reading its rays
+//   through the permutation: thread i < range.count takes slot s =
+//   perm[range.first + i] and makes its ray in registers with `ao_ray`
+//   (hit s / N, sample s % N; the same bits as `ao_ray_gen`), so no
+//   gathered copy of the rays is written or read. It writes the code
+//   occluded[i] = occluded bit (1; also for a sample below the surface) |
+//   cast bit (2), which `ao_accumulate.wgsl:sorted` reads with the
+//   permutation, so the accumulation reads no ray record either. CPU twin:
+//   `rayorder_core::passes::any_hit_sorted`.
 
 override WORKGROUP_SIZE: u32 = 128u;
 
@@ -29,9 +39,8 @@ override WORKGROUP_SIZE: u32 = 128u;
 @group(0) @binding(5) var<storage, read> hit_of_pixel: array<u32>;
 @group(0) @binding(5) var<storage, read_write> node_visits: array<u32>;
 
-// Traces rays[slot]: returns (occluded, node visits).
-fn trace_slot(slot: u32) -> vec2<u32> {
-    let ray = rays[slot];
+// Traces `ray`: returns (occluded, node visits).
+fn trace_ray(ray: AoRay) -> vec2<u32> {
     // `!(t_max > 0)` rather than `t_max == 0`, as the twin's `is_cast`: a
     // NaN or negative t_max is an empty interval, counted occluded too.
     if (!(ray.t_max > 0.0)) {
@@ -39,6 +48,11 @@ fn trace_slot(slot: u32) -> vec2<u32> {
     }
     let r = bvh_traverse(ray.origin, ray.dir, ray.t_max, true, params.intersector);
     return vec2<u32>(u32(r.prim != MISS), r.node_visits);
+}
+
+// Traces rays[slot]: returns (occluded, node visits).
+fn trace_slot(slot: u32) -> vec2<u32> {
+    return trace_ray(rays[slot]);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
@@ -76,4 +90,34 @@ fn linear_counted(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups)
     let r = trace_slot(i);
     occluded[i] = r.x;
     node_visits[i] = r.y;
+}
+
+@group(0) @binding(6) var<uniform> ao: AoParams;
+@group(0) @binding(7) var<uniform> range: Range;
+@group(0) @binding(8) var<storage, read> halton: array<vec2<f32>>;
+@group(0) @binding(9) var<storage, read> points: array<HitPoint>;
+@group(0) @binding(10) var<storage, read> perm: array<u32>;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn sorted(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * WORKGROUP_SIZE + li;
+    if (i >= range.count) {
+        return;
+    }
+    let slot = perm[range.first + i];
+    let h = slot / ao.spp;
+    let made = ao_ray(ao, halton[slot % ao.spp], points[h], h);
+    // The ray as `ao_ray_gen` stores it: `range.pad0` is 0 (the host
+    // writes it so), and the XOR keeps the driver from fusing the ray's
+    // last operations into the traversal's first ones (see
+    // `hit_keys.wgsl:opaque3`), so the trace sees the bits of a ray read
+    // from memory.
+    let z = vec3<u32>(range.pad0);
+    let origin = bitcast<vec3<f32>>(bitcast<vec3<u32>>(made.origin) ^ z);
+    let dir = bitcast<vec3<f32>>(bitcast<vec3<u32>>(made.dir) ^ z);
+    let t_max = bitcast<f32>(bitcast<u32>(made.t_max) ^ range.pad0);
+    let ray = AoRay(origin, t_max, dir, h);
+    // Bit 1: cast (t_max > 0, the report's ao_rays); bit 0: occluded.
+    occluded[i] = trace_ray(ray).x | select(0u, 2u, ray.t_max > 0.0);
 }

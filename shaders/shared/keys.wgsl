@@ -31,3 +31,10 @@ struct KeyBatch {
     pad0: u32,
     pad1: u32,
 }
+
+// The Halton table of `hit_keys.wgsl` as a uniform (`crates/gpu/src/passes/
+// keys.rs`, HaltonUniform): point k at row k >> 1, `xy` for even k and `zw`
+// for odd k; MAX_SPP = 4096 points.
+struct HaltonTable {
+    rows: array<vec4<f32>, 2048>,
+}

@@ -39,7 +39,8 @@ pub struct SkippedPass {
 /// Where reordering time went, in milliseconds (absent phases are `None`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ReorderTimes {
-    /// Ray AABB reduction and key generation.
+    /// Ray AABB reduction and key generation (`hit_aabb` + `hit_keys_*`
+    /// for a dynamic order's AO rays, `ray_aabb` + `keys_*` for shadow rays).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub keys: Option<f64>,
     /// Sorting (hash32, hash192), or building the static-3d permutation.
@@ -51,7 +52,8 @@ pub struct ReorderTimes {
     /// The csd phases: compress (RLE), sort of blocks, decompress (paper Figure 4).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub csd_phases: Option<[f64; 3]>,
-    /// Gathering rays into the traced order.
+    /// Gathering rays into the traced order (`None` for a dynamic order's
+    /// AO rays: their trace reads through the permutation, no gather runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gather: Option<f64>,
     /// Sum of the above.

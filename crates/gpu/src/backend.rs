@@ -13,14 +13,15 @@ use crate::passes::effects::{
     ShadeLitBuffers, ShadowGather, ShadowRaysBuffers, ShadowScatter, TextureFetchBuffers, TextureParams,
 };
 use crate::passes::frame::{
-    AoAccumulateBuffers, AoRayGenBuffers, CompactHitsFlags, CompactHitsScatter, GatherRaysBuffers, HitPointsBuffers,
-    ShadeBuffers, ShadeInputs,
+    AoAccumulateBuffers, AoAccumulateSorted, AoRayGenBuffers, CompactHitsFlags, CompactHitsScatter, GatherRaysBuffers,
+    HitPointsBuffers, ShadeBuffers, ShadeInputs,
 };
+use crate::passes::hit_keys::{HaltonUniform, HitAabbBuffers, HitKeyInputs, KeyWords};
 use crate::passes::keys::{KeySlots, Keys192, Keys32, RayAabb, RayAabbBuffers};
 use crate::passes::primary::PrimaryRaysBuffers;
 use crate::passes::rle::RleBuffers;
 use crate::passes::scan::ScanBuffers;
-use crate::passes::trace::{AnyHitGrid3d, AnyHitLinear, ClosestHitBuffers, Grid3d};
+use crate::passes::trace::{AnyHitGrid3d, AnyHitLinear, AnyHitSorted, ClosestHitBuffers, Grid3d};
 use crate::passes::{SortPairs192, SortPairs32};
 use rayorder_core::camera::CameraBasis;
 use rayorder_core::keys::KeyParams;
@@ -70,6 +71,8 @@ pub(crate) struct GpuBackend<'r> {
     params: AoParams,
     buffers: HashMap<FrameBuffer, wgpu::Buffer>,
     halton: Option<wgpu::Buffer>,
+    /// The Halton table as the uniform of `hit_keys` (dynamic orders).
+    halton_uniform: Option<wgpu::Buffer>,
     /// Hit count, AO counters (rays cast), texels read, shadow rays cast.
     hit_total: wgpu::Buffer,
     counters: wgpu::Buffer,
@@ -105,6 +108,7 @@ impl<'r> GpuBackend<'r> {
             params: AoParams { spp: settings.spp, scramble: settings.scramble as u32, radius, hit_count: 0 },
             buffers: HashMap::new(),
             halton: None,
+            halton_uniform: None,
             hit_total: storage(ctx, "hit count", 16),
             counters: storage(ctx, "counters", 16),
             texel_counter: storage(ctx, "texel counter", 16),
@@ -247,6 +251,30 @@ impl<'r> GpuBackend<'r> {
                         state.aabb.as_ref().ok_or_else(|| GpuError::Limits("internal: no AABB buffer".into()))?;
                     k.aabb.record(ctx, t, RayAabbBuffers { rays, aabb }, count)?;
                 }
+                Pass::HitAabb => {
+                    let aabb = self
+                        .ao_sort
+                        .aabb
+                        .as_ref()
+                        .ok_or_else(|| GpuError::Limits("internal: no AABB buffer".into()))?;
+                    k.hit_aabb.record(ctx, t, HitAabbBuffers { points: self.buf(B::HitPoints)?, aabb }, count)?;
+                }
+                Pass::HitKeys(kind) => {
+                    let kp =
+                        self.ao_sort.params.ok_or_else(|| GpuError::Limits("internal: keys before the AABB".into()))?;
+                    let halton = self
+                        .halton_uniform
+                        .as_ref()
+                        .ok_or_else(|| GpuError::Limits("internal: no Halton uniform".into()))?;
+                    let inputs = HitKeyInputs { ao: &params, halton, points: self.buf(B::HitPoints)? };
+                    let words = match kind {
+                        KeyKind::Hash32 => KeyWords::One(self.buf(B::SortKeyWord(RaySet::Ao, 0))?),
+                        _ => KeyWords::Six(self.words(RaySet::Ao)?),
+                    };
+                    let values = self.buf(B::SortValues(RaySet::Ao))?;
+                    let slots = KeySlots { count, offset: first };
+                    k.hit_keys.record(ctx, t, &kp, (kind, self.settings.key), inputs, words, values, slots)?;
+                }
                 Pass::Keys(set, kind) => {
                     let state = match set {
                         RaySet::Ao => &self.ao_sort,
@@ -340,6 +368,15 @@ impl<'r> GpuBackend<'r> {
                         }
                     }
                 }
+                Pass::AnyHit(RaySet::Ao) if self.settings.order.is_dynamic() => {
+                    let (halton, perm) = (self.halton.as_ref(), self.ao_sort.perm.as_ref());
+                    let (Some(halton), Some(perm)) = (halton, perm) else {
+                        return Err(GpuError::Limits("internal: a sorted trace before the sort".into()));
+                    };
+                    let (points, occluded) = (self.buf(B::HitPoints)?, self.buf(B::FlagBatch(RaySet::Ao))?);
+                    let b = AnyHitSorted { bvh_nodes, bvh_tris, occluded, halton, points, perm };
+                    trace.any_hit.record_sorted(ctx, t, b, (&params, first, count), intersector)?;
+                }
                 Pass::AnyHit(RaySet::Ao) => {
                     let (rays, occluded) = (self.buf(B::RayBatch(RaySet::Ao))?, self.buf(B::FlagBatch(RaySet::Ao))?);
                     if self.settings.order == Order::Static3d {
@@ -371,6 +408,20 @@ impl<'r> GpuBackend<'r> {
                     if !direct && !self.settings.order.is_dynamic() {
                         t.encoder().copy_buffer_to_buffer(flags, 0, occluded, first as u64 * 4, count as u64 * 4);
                     }
+                }
+                Pass::AoAccumulate if self.settings.order.is_dynamic() => {
+                    let perm = self
+                        .ao_sort
+                        .perm
+                        .as_ref()
+                        .ok_or_else(|| GpuError::Limits("internal: accumulation before the sort".into()))?;
+                    let b = AoAccumulateSorted {
+                        occluded: self.buf(B::FlagBatch(RaySet::Ao))?,
+                        visible: self.buf(B::Visible)?,
+                        counters: &self.counters,
+                        perm,
+                    };
+                    k.accumulate.record_sorted(ctx, t, &params, b, first, count);
                 }
                 Pass::AoAccumulate => {
                     let rays_in_batch = match self.settings.order {
@@ -528,11 +579,13 @@ impl Backend for GpuBackend<'_> {
                 let counters = self.counters.clone();
                 self.r.k.accumulate.clear(self.timer(), &visible, &counters);
             }
-            Phase::Ao if sizes.get(FrameBuffer::RayBatch(RaySet::Ao)).is_some() => {
-                self.halton = Some(storage_init(self.ctx, "halton", &halton_table(self.settings.spp.max(1))));
+            Phase::Ao if sizes.get(FrameBuffer::FlagBatch(RaySet::Ao)).is_some() => {
+                let table = halton_table(self.settings.spp.max(1));
+                self.halton = Some(storage_init(self.ctx, "halton", &table));
                 self.ao_sort = SortState::default();
                 if self.settings.order.is_dynamic() {
                     self.ao_sort.aabb = Some(RayAabb::new_buffer(self.ctx));
+                    self.halton_uniform = Some(HaltonUniform::buffer(self.ctx, &table)?);
                 }
             }
             Phase::Shadows => {
@@ -551,7 +604,12 @@ impl Backend for GpuBackend<'_> {
         // The key pass needs the AABB on the host (its `KeyParams` are
         // built with the CPU's exact bits); the engine has submitted the
         // AABB batches before the first key batch.
-        if let Pass::Keys(set, _) = step.pass {
+        let keyed = match step.pass {
+            Pass::Keys(set, _) => Some(set),
+            Pass::HitKeys(_) => Some(RaySet::Ao),
+            _ => None,
+        };
+        if let Some(set) = keyed {
             let state = match set {
                 RaySet::Ao => &self.ao_sort,
                 RaySet::Shadow => &self.shadow_sort,

@@ -7,6 +7,7 @@
 use crate::context::{GpuContext, GpuError};
 use crate::passes::effects::{ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
 use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
+use crate::passes::hit_keys::{HitAabb, HitKeys};
 use crate::passes::keys::{Keys, RayAabb};
 use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
@@ -28,7 +29,9 @@ pub(crate) struct Kernels {
     pub(crate) accumulate: AoAccumulate,
     pub(crate) shade: Shade,
     pub(crate) aabb: RayAabb,
+    pub(crate) hit_aabb: HitAabb,
     pub(crate) keys: Keys,
+    pub(crate) hit_keys: HitKeys,
     pub(crate) reorder: GpuReorder,
     pub(crate) shadow_rays: ShadowRays,
     pub(crate) texture_fetch: TextureFetch,

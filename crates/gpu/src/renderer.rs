@@ -26,6 +26,7 @@ use crate::device_scene::{check_binding, layout_index, DeviceBvh, DeviceScene, K
 use crate::kernel::storage_init;
 use crate::passes::effects::{ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
 use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
+use crate::passes::hit_keys::{HitAabb, HitKeys};
 use crate::passes::keys::{Keys, RayAabb};
 use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
@@ -111,7 +112,9 @@ impl GpuRenderer {
             accumulate: AoAccumulate::new(ctx)?,
             shade: Shade::new(ctx)?,
             aabb: RayAabb::new(ctx)?,
+            hit_aabb: HitAabb::new(ctx)?,
             keys: Keys::new(ctx)?,
+            hit_keys: HitKeys::new(ctx)?,
             reorder: GpuReorder::new(ctx)?,
             shadow_rays: ShadowRays::new(ctx)?,
             texture_fetch: TextureFetch::new(ctx)?,
@@ -199,7 +202,8 @@ impl GpuRenderer {
             if let Some(l) = self.scene.layouts[layout_index(layout)].get_mut() {
                 l.any_hit = pass;
             }
-            self.warm_up(layout, &[Order::Static1d])?;
+            // `linear` and `sorted` take the work-group size.
+            self.warm_up(layout, &[Order::Static1d, Order::Hash32])?;
         }
         Ok(())
     }
@@ -231,9 +235,10 @@ impl GpuRenderer {
         self.ctx.check_errors("the BVH upload")?;
         let _ = cell.set(built);
         // The trace passes' entry points: closest_hit and any_hit's linear
-        // (static-1d, shadow rays) and grid_3d (static-3d); the other
-        // passes are shared by the layouts and warm already.
-        self.warm_up(layout, &[Order::Static1d, Order::Static3d])?;
+        // (static-1d, shadow rays), grid_3d (static-3d) and sorted (the
+        // dynamic orders); the other passes are shared by the layouts and
+        // warm already.
+        self.warm_up(layout, &[Order::Static1d, Order::Static3d, Order::Hash32])?;
         cell.get().ok_or_else(|| GpuError::Limits(format!("internal: the {layout} BVH was not kept")))
     }
 

@@ -204,6 +204,7 @@ fn mirrors() -> Vec<Mirror> {
     use rayorder_gpu::passes::bitonic::BitonicParams;
     use rayorder_gpu::passes::effects::TextureParams;
     use rayorder_gpu::passes::frame::{RangeUniform, ShadeUniform};
+    use rayorder_gpu::passes::hit_keys::HaltonUniform;
     use rayorder_gpu::passes::keys::{KeyBatch, KeyEdges};
     use rayorder_gpu::passes::primary::CameraUniform;
     use rayorder_gpu::passes::radix::RadixParams;
@@ -231,6 +232,7 @@ fn mirrors() -> Vec<Mirror> {
         mirror!(ShadeUniform => "ShadeUniform" { background, pixels, materials }),
         mirror!(KeyEdges => "KeyEdges" { cos_theta, phi_cos, phi_sin }),
         mirror!(KeyBatch => "KeyBatch" { count, offset }),
+        mirror!(HaltonUniform => "HaltonTable" { rows }),
         mirror!(RadixParams => "RadixParams" { n, shift, tiles, recount }),
         mirror!(BitonicParams => "BitonicParams" { n, m, k, j }),
         mirror!(ScanParams => "ScanParams" { count, tiles, has_carry, write_total }),
@@ -306,7 +308,7 @@ fn mirrored_structs_have_the_rust_size_and_offsets() {
         }
     }
     assert!(errors.is_empty(), "{}", errors.join("\n"));
-    assert_eq!(mirrors.len(), 25);
+    assert_eq!(mirrors.len(), 26);
 }
 
 /// `Range` (and `RleParams`) are defined once, in `shaders/shared/`.

@@ -152,19 +152,25 @@ fn every_order_sort_and_layout_gives_the_same_ao() {
                         Order::Static1d | Order::Static3d => {
                             assert!(skipped.iter().any(|s| s == "sort") && !has("gather"), "{what}: {skipped:?}")
                         }
+                        // A dynamic order keys from the hit frame and traces
+                        // through the permutation: no ray generation, ray
+                        // AABB, ray keys or gather runs, and the report says so.
                         Order::Hash32 | Order::Hash192 => {
-                            assert!(
-                                has("ray_aabb") && has(&format!("sort_{sort}")) && has("gather"),
-                                "{what}: {passes:?}"
-                            );
+                            assert!(has("hit_aabb") && has(&format!("sort_{sort}")), "{what}: {passes:?}");
                             assert!(f.report.reorder_ms.sort.is_some() && f.report.reorder_ms.keys.is_some());
                         }
                         Order::Csd32 => {
-                            for p in ["csd_compress", &format!("csd_sort_{sort}"), "csd_decompress", "gather"] {
+                            for p in ["hit_aabb", "hit_keys_hash32", "csd_compress", &format!("csd_sort_{sort}")] {
                                 assert!(has(p), "{what}: no {p} in {passes:?}");
                             }
-                            assert!(f.report.reorder_ms.csd_phases.is_some());
+                            assert!(has("csd_decompress") && f.report.reorder_ms.csd_phases.is_some());
                         }
+                    }
+                    if order.is_dynamic() {
+                        for p in ["ao_ray_gen", "ray_aabb", "gather"] {
+                            assert!(!has(p) && skipped.iter().any(|s| s == p), "{what}: {p} in {passes:?}");
+                        }
+                        assert!(f.report.reorder_ms.gather.is_none(), "{what}: a gather time");
                     }
                 }
             }

@@ -21,6 +21,9 @@ use rayorder_core::settings::{FrameSettings, Order, SortKey};
 use rayorder_core::texture::srgb_decode_table;
 use std::time::Instant;
 
+/// What looks at each trace batch's AO rays, in traced order.
+pub(crate) type Inspector<'a> = &'a mut dyn FnMut(&[AoRay]);
+
 /// The reordering state of one ray set (dynamic orders).
 #[derive(Default)]
 struct SortState {
@@ -51,8 +54,9 @@ pub(crate) struct CpuBackend<'r, 'i> {
     basis: CameraBasis,
     params: AoParams,
     halton: Vec<[f32; 2]>,
-    /// Hands each trace batch's AO rays, in traced order, to the caller.
-    inspect: &'i mut dyn FnMut(&[AoRay]),
+    /// Hands each trace batch's AO rays, in traced order, to the caller
+    /// (`None`: nobody looks, and a sorted trace makes no ray records).
+    inspect: Option<Inspector<'i>>,
     rays: Vec<AoRay>,
     hits: Vec<PrimaryHit>,
     hit_of_pixel: Vec<u32>,
@@ -80,7 +84,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
         settings: &FrameSettings,
         basis: CameraBasis,
         radius: f32,
-        inspect: &'i mut dyn FnMut(&[AoRay]),
+        inspect: Option<Inspector<'i>>,
     ) -> Self {
         let params = AoParams { spp: settings.spp, scramble: settings.scramble as u32, radius, hit_count: 0 };
         CpuBackend {
@@ -192,6 +196,39 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                     None => (lo, hi),
                 });
             }
+            Pass::HitAabb => self.ao_set.sort.aabb = Some(passes::hit_aabb(&self.points[..count])),
+            Pass::HitKeys(kind) => {
+                let key = self.settings.key;
+                let order = self.settings.order;
+                let (ao, halton, points) = (&self.params, &self.halton, &self.points);
+                let b = &mut self.ao_set;
+                let (lo, hi) = b.sort.aabb.unwrap_or((Vec3::INFINITY, Vec3::NEG_INFINITY));
+                let params = *b.sort.params.get_or_insert_with(|| KeyParams::from_aabb(lo, hi));
+                match kind {
+                    KeyKind::Hash192 => {
+                        let out = &mut b.sort.keys192[first..first + count];
+                        passes::hit_keys_hash192(&params, first, ao, halton, points, out);
+                    }
+                    KeyKind::Hash64 => {
+                        let mut k64 = vec![0u64; count];
+                        passes::hit_keys_hash64(&params, first, ao, halton, points, &mut k64);
+                        for (w, k) in b.sort.keys192[first..first + count].iter_mut().zip(k64) {
+                            *w = [k as u32, (k >> 32) as u32, 0, 0, 0, 0];
+                        }
+                    }
+                    KeyKind::Hash32 => {
+                        let out = &mut b.sort.keys32[first..first + count];
+                        match key {
+                            SortKey::Split32 { origin_bits, dir_bits } if key != SortKey::SPEC => {
+                                let split = KeySplit::new(origin_bits as u32, dir_bits as u32)
+                                    .map_err(|_| OrderError::Key { order: order.name(), key: key.name() })?;
+                                passes::hit_keys_split32(&params, &split, first, ao, halton, points, out);
+                            }
+                            _ => passes::hit_keys_hash32(&params, first, ao, halton, points, out),
+                        }
+                    }
+                }
+            }
             Pass::Keys(set, kind) => {
                 let key = self.settings.key;
                 let order = self.settings.order;
@@ -257,6 +294,22 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 let b = &mut self.shadow_set;
                 passes::shadow_gather(&params, &r.effects.lights, &self.points, &b.sort.perm, &mut b.rays[..count]);
             }
+            Pass::AnyHit(RaySet::Ao) if self.settings.order.is_dynamic() => {
+                if self.settings.order_digest {
+                    self.digest_traced(RaySet::Ao, first as u32, count as u32);
+                }
+                let b = &mut self.ao_set;
+                if let Some(inspect) = self.inspect.as_mut() {
+                    // Only for an inspecting caller: the batch's rays as
+                    // the trace makes them (the same `ao_ray`).
+                    let mut rays = vec![AoRay::default(); count];
+                    passes::gather_rays(&self.params, first, &self.halton, &self.points, &b.sort.perm, &mut rays);
+                    inspect(&rays);
+                }
+                let (ao, halton, points) = (&self.params, &self.halton, &self.points);
+                let flags = &mut b.flags[..count];
+                passes::any_hit_sorted(bvh, ao, first, halton, points, &b.sort.perm, flags, intersector);
+            }
             Pass::AnyHit(set) => {
                 let rays_in_batch = match (set, self.settings.order) {
                     (RaySet::Ao, Order::Static3d) => self.params.hit_count as usize * count,
@@ -282,14 +335,19 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                     RaySet::Shadow => &mut self.shadow_set,
                 };
                 let rays = &b.rays[..rays_in_batch];
-                if set == RaySet::Ao {
-                    (self.inspect)(rays);
+                if let (RaySet::Ao, Some(inspect)) = (set, self.inspect.as_mut()) {
+                    inspect(rays);
                 }
                 passes::any_hit_with(bvh, rays, &mut b.flags[..rays_in_batch], intersector);
                 b.cast += rays.iter().filter(|ray| ray.is_cast()).count() as u64;
                 if set == RaySet::Shadow && !self.settings.order.is_dynamic() {
                     self.shadow_occluded[first..first + count].copy_from_slice(&b.flags[..count]);
                 }
+            }
+            Pass::AoAccumulate if self.settings.order.is_dynamic() => {
+                let b = &mut self.ao_set;
+                let spp = self.params.spp;
+                b.cast += passes::ao_accumulate_sorted(spp, first, &b.sort.perm, &b.flags[..count], &mut self.visible);
             }
             Pass::AoAccumulate => {
                 let rays_in_batch = match self.settings.order {
@@ -424,6 +482,7 @@ impl Backend for CpuBackend<'_, '_> {
 fn ray_set(schedule: &Schedule, set: RaySet) -> RayBatch {
     let sizes = &schedule.sizes;
     let batch = sizes.items(FrameBuffer::RayBatch(set)) as usize;
+    let flag_batch = sizes.items(FrameBuffer::FlagBatch(set)) as usize;
     let slots = sizes.items(FrameBuffer::SortValues(set)) as usize;
     let wide = schedule.key.is_wide();
     let sort = SortState {
@@ -431,5 +490,5 @@ fn ray_set(schedule: &Schedule, set: RaySet) -> RayBatch {
         keys192: if wide { vec![[0; 6]; slots] } else { Vec::new() },
         ..Default::default()
     };
-    RayBatch { rays: vec![AoRay::default(); batch], flags: vec![1; batch], cast: 0, sort }
+    RayBatch { rays: vec![AoRay::default(); batch], flags: vec![1; flag_batch], cast: 0, sort }
 }

@@ -150,7 +150,7 @@ impl<'a> Renderer<'a> {
     /// Renders one frame as the spec describes, tracing the AO rays in
     /// `settings.order`.
     pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, RenderError> {
-        self.render_inspecting(camera, settings, &mut |_| {})
+        self.render_inspecting(camera, settings, None)
     }
 
     /// The [`LockstepStats`] of the frame's AO rays in `settings.order`
@@ -166,19 +166,19 @@ impl<'a> Renderer<'a> {
         lanes: &[u32],
     ) -> Result<(Vec<LockstepStats>, Frame), RenderError> {
         let mut traced: Vec<AoRay> = Vec::new();
-        let frame = self.render_inspecting(camera, settings, &mut |rays| traced.extend_from_slice(rays))?;
+        let frame = self.render_inspecting(camera, settings, Some(&mut |rays| traced.extend_from_slice(rays)))?;
         let bvh = self.bvh(settings.bvh)?.view();
         let stats = if traced.is_empty() { Vec::new() } else { lockstep_stats(bvh, &traced, lanes) };
         Ok((stats, frame))
     }
 
     /// [`Renderer::render`], handing each trace batch's AO rays, in traced
-    /// order, to `inspect`.
+    /// order, to `inspect` (if any).
     fn render_inspecting(
         &self,
         camera: &Camera,
         settings: &FrameSettings,
-        inspect: &mut dyn FnMut(&[AoRay]),
+        inspect: Option<backend::Inspector<'_>>,
     ) -> Result<Frame, RenderError> {
         settings.validate()?;
         let basis = camera.basis(settings.width, settings.height)?;

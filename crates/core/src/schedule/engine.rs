@@ -189,7 +189,10 @@ fn add_times(log: &mut PassLog, schedule: &Schedule, times: Vec<(usize, f64)>) {
 /// Where a ray set's reordering time went (the report's `reorder_ms`).
 fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTimes {
     let mut t = ReorderTimes::default();
-    let sorted = schedule.runs(Pass::Gather(set));
+    let sorted = schedule
+        .plan
+        .iter()
+        .any(|p| p.run && matches!(p.pass, Pass::Sort(s, Some(_)) | Pass::CsdCompress(s) if s == set));
     if !sorted {
         return t;
     }
@@ -197,8 +200,15 @@ fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTime
         Pass::Sort(s, Some(alg)) | Pass::CsdSort(s, alg) if s == set => Some(alg),
         _ => None,
     });
-    let aabb = log.ms(Pass::RayAabb(set)).unwrap_or(0.0);
-    t.keys = Some(aabb + log.ms(Pass::Keys(set, Some(schedule.key))).unwrap_or(0.0));
+    // The AO set of a dynamic order keys from the hit frame (hit_aabb,
+    // hit_keys); a set that has ray records keys its rays (ray_aabb, keys).
+    let (aabb, key) = (Pass::RayAabb(set), Pass::Keys(set, Some(schedule.key)));
+    let key_passes = match set {
+        RaySet::Ao => vec![Pass::HitAabb, Pass::HitKeys(schedule.key), aabb, key],
+        RaySet::Shadow => vec![aabb, key],
+    };
+    let keys: f64 = key_passes.into_iter().filter_map(|p| log.ms(p)).sum();
+    t.keys = Some(keys);
     if let Some(alg) = sort {
         if schedule.runs(Pass::CsdCompress(set)) {
             let phases = [
@@ -212,6 +222,7 @@ fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTime
             t.sort = log.ms(Pass::Sort(set, Some(alg)));
         }
     }
+    // `None` where the gather is fused into the trace (the AO set).
     t.gather = log.ms(Pass::Gather(set));
     t.total = t.keys.unwrap_or(0.0) + t.sort.unwrap_or(0.0) + t.csd.unwrap_or(0.0) + t.gather.unwrap_or(0.0);
     t

@@ -14,13 +14,18 @@
 //! vello's `Recording`, one recording run by one engine on GPU or CPU
 //! shaders.
 //!
-//! Batching: a ray set (AO or shadow rays) is generated and traced in
-//! batches of at most `max_batch_rays` rays (one storage binding of ray
-//! records on the GPU). The dynamic orders key every slot of the set and
-//! sort the whole set at once (`sort_scope: "frame"`), then regenerate
-//! each batch's rays in sorted order (`gather`), so no whole-set copy of
-//! the rays exists. `static-3d` batches by samples `k` (every hit pixel of
-//! a sample in one batch).
+//! Batching: a ray set (AO or shadow rays) is traced in batches of at most
+//! `max_batch_rays` rays (one storage binding of ray records on the GPU).
+//! The dynamic orders key every slot of the set and sort the whole set at
+//! once (`sort_scope: "frame"`). Their AO rays are never stored: the key
+//! pass (`hit_keys`, after `hit_aabb` over the hit points) and the trace
+//! (`any_hit`'s sorted entry, reading slot `perm[first + i]`) each make
+//! the ray in registers from its hit frame (contract sections 4, 7), and
+//! `ao_accumulate`'s sorted entry reads the trace's codes through the
+//! permutation, so `ao_ray_gen`, `ray_aabb`, `keys` and `gather` are
+//! skipped as fused. The shadow rays are generated per batch, keyed, sorted
+//! and regenerated in sorted order (`gather`). `static-3d` batches by
+//! samples `k` (every hit pixel of a sample in one batch).
 
 pub mod digest;
 pub mod engine;
@@ -244,9 +249,10 @@ impl Schedule {
                 b.skip(pass, reason);
             }
         } else {
-            b.run(Pass::AoRayGen, &format!("{spp} AO rays per hit pixel (spec section 4)"));
+            let dynamic = settings.order.is_dynamic();
             match settings.order {
                 Order::Static1d | Order::Static3d => {
+                    b.run(Pass::AoRayGen, &format!("{spp} AO rays per hit pixel (spec section 4)"));
                     let reason = if settings.order == Order::Static1d {
                         "order static-1d traces the rays in slot order: no reordering"
                     } else {
@@ -262,10 +268,34 @@ impl Schedule {
                         b.skip(pass, reason);
                     }
                 }
-                order => b.plan_sorted(RaySet::Ao, order, settings, key),
+                order => {
+                    b.skip(
+                        Pass::AoRayGen,
+                        &format!(
+                            "fused: order {order} makes each of the {spp} AO rays per hit pixel where it is used, in \
+                             registers from its hit frame (hit_keys for the keys, any_hit for the trace; spec section \
+                             4): no ray records"
+                        ),
+                    );
+                    b.plan_sorted_ao(order, settings, key);
+                }
             }
-            b.run(Pass::AnyHit(RaySet::Ao), &format!("any-hit traversal of the AO rays, {bvh} BVH (spec section 4)"));
-            b.run(Pass::AoAccumulate, "unoccluded samples per hit pixel (spec section 4)");
+            let trace = if dynamic {
+                format!(
+                    "any-hit traversal of the AO rays in sorted order, {bvh} BVH: position i traces slot perm[first + \
+                     i], its ray regenerated in the pass (fused gather; spec sections 4, 7)"
+                )
+            } else {
+                format!("any-hit traversal of the AO rays, {bvh} BVH (spec section 4)")
+            };
+            b.run(Pass::AnyHit(RaySet::Ao), &trace);
+            let accumulate = if dynamic {
+                "unoccluded samples per hit pixel (spec section 4), from the trace's occluded and cast bits and the \
+                 permutation: no ray records"
+            } else {
+                "unoccluded samples per hit pixel (spec section 4)"
+            };
+            b.run(Pass::AoAccumulate, accumulate);
             if hits.is_some() {
                 match settings.order {
                     Order::Static1d => {
@@ -286,7 +316,7 @@ impl Schedule {
                             b.step(Pass::AoAccumulate, span, rays, true);
                         }
                     }
-                    order => b.steps_sorted(RaySet::Ao, order, settings, key, ao_slots, ao_batch),
+                    order => b.steps_sorted_ao(order, settings, key, h, ao_slots, ao_batch),
                 }
             }
         }
@@ -470,9 +500,73 @@ impl Builder {
             RaySet::Ao => "AO ray",
             RaySet::Shadow => "shadow ray",
         };
-        let sort = settings.sort;
         self.run(Pass::RayAabb(set), &format!("AABB of the {rays} origins (spec section 7)"));
         self.run(Pass::Keys(set, Some(key)), &format!("{rays} keys (spec section 7)"));
+        self.plan_sort(set, order, settings);
+        self.run(Pass::Gather(set), &format!("{rays}s into the sorted order"));
+    }
+
+    /// The plan entries of a dynamic order over the AO rays: the keys made
+    /// from the hit frame (`hit_aabb`, `hit_keys`), the sort, and no
+    /// gather (the trace reads through the permutation).
+    fn plan_sorted_ao(&mut self, order: Order, settings: &FrameSettings, key: KeyKind) {
+        self.run(
+            Pass::HitAabb,
+            "AABB of the AO ray origins, from the hit points: an origin depends only on its hit (spec section 7)",
+        );
+        self.skip(
+            Pass::RayAabb(RaySet::Ao),
+            "fused into hit_aabb: one origin per hit pixel instead of one per ray, no ray records",
+        );
+        let keys = Pass::HitKeys(key);
+        self.run(keys, "keys of every AO ray slot, each ray made in registers from its hit frame (spec section 7)");
+        self.skip(Pass::Keys(RaySet::Ao, Some(key)), &format!("fused into {keys}: no ray records written or read"));
+        self.plan_sort(RaySet::Ao, order, settings);
+        self.skip(
+            Pass::Gather(RaySet::Ao),
+            "fused into any_hit: the trace reads slot perm[first + i] and regenerates its ray, no gathered copy",
+        );
+    }
+
+    /// The steps of a dynamic order over the AO rays: the AABB of the
+    /// `hits` hit points' ray origins, the keys of all `slots` slots in one
+    /// step, one sort of the whole set, then per batch the trace through
+    /// the permutation and the accumulation.
+    fn steps_sorted_ao(
+        &mut self,
+        order: Order,
+        settings: &FrameSettings,
+        key: KeyKind,
+        hits: u64,
+        slots: u64,
+        batch: u64,
+    ) {
+        // The key pass needs the AABB on the host: a batch ends here.
+        self.step(Pass::HitAabb, Span { first: 0, count: hits as u32 }, hits, true);
+        let all = Span { first: 0, count: slots as u32 };
+        self.step(Pass::HitKeys(key), all, slots, true);
+        self.steps_sort(RaySet::Ao, order, settings, slots);
+        for span in spans(slots, batch) {
+            self.step(Pass::AnyHit(RaySet::Ao), span, span.count as u64, false);
+            self.step(Pass::AoAccumulate, span, span.count as u64, true);
+        }
+    }
+
+    /// The sort steps of a dynamic order over all `slots` of `set`.
+    fn steps_sort(&mut self, set: RaySet, order: Order, settings: &FrameSettings, slots: u64) {
+        let all = Span { first: 0, count: slots as u32 };
+        if order == Order::Csd32 {
+            self.step(Pass::CsdCompress(set), all, slots, false);
+            self.step(Pass::CsdSort(set, settings.sort), all, slots, false);
+            self.step(Pass::CsdDecompress(set), all, slots, true);
+        } else {
+            self.step(Pass::Sort(set, Some(settings.sort)), all, slots, true);
+        }
+    }
+
+    /// The plan entries of the sort of a dynamic order over `set`.
+    fn plan_sort(&mut self, set: RaySet, order: Order, settings: &FrameSettings) {
+        let sort = settings.sort;
         if order == Order::Csd32 {
             self.run(Pass::CsdCompress(set), "run-length blocks of equal keys (paper 3.3)");
             self.run(Pass::CsdSort(set, sort), "sort of the blocks (paper 3.3)");
@@ -480,7 +574,6 @@ impl Builder {
         } else {
             self.run(Pass::Sort(set, Some(sort)), "stable sort of the keys (spec section 7)");
         }
-        self.run(Pass::Gather(set), &format!("{rays}s into the sorted order"));
     }
 
     /// The steps of a dynamic order over `set`: the origins' AABB over
@@ -512,14 +605,7 @@ impl Builder {
             }
             self.step(Pass::Keys(set, Some(key)), span, span.count as u64, true);
         }
-        let all = Span { first: 0, count: slots as u32 };
-        if order == Order::Csd32 {
-            self.step(Pass::CsdCompress(set), all, slots, false);
-            self.step(Pass::CsdSort(set, settings.sort), all, slots, false);
-            self.step(Pass::CsdDecompress(set), all, slots, true);
-        } else {
-            self.step(Pass::Sort(set, Some(settings.sort)), all, slots, true);
-        }
+        self.steps_sort(set, order, settings, slots);
         let last = match set {
             RaySet::Ao => Pass::AoAccumulate,
             RaySet::Shadow => Pass::ShadowScatter,

@@ -72,6 +72,13 @@ pub enum Pass {
     CsdDecompress(RaySet),
     /// Rays into the traced order, regenerated from their slots.
     Gather(RaySet),
+    /// AABB of the AO ray origins, reduced over the hit points (contract
+    /// section 7): a dynamic order's AO set, fused `ray_aabb`.
+    HitAabb,
+    /// Keys of every AO ray slot, each ray made in registers from its hit
+    /// frame (contract section 7): a dynamic order's AO set, fused
+    /// `ao_ray_gen` + `keys`.
+    HitKeys(KeyKind),
     /// Any-hit traversal (contract section 4).
     AnyHit(RaySet),
     /// Unoccluded samples per hit pixel.
@@ -116,6 +123,10 @@ impl Pass {
             Pass::CsdSort(set, sort) => sorted(set, &format!("csd_sort_{}", sort.name())),
             Pass::CsdDecompress(set) => sorted(set, "csd_decompress"),
             Pass::Gather(set) => sorted(set, "gather"),
+            Pass::HitAabb => "hit_aabb".into(),
+            Pass::HitKeys(KeyKind::Hash32) => "hit_keys_hash32".into(),
+            Pass::HitKeys(KeyKind::Hash64) => "hit_keys_hash64".into(),
+            Pass::HitKeys(KeyKind::Hash192) => "hit_keys_hash192".into(),
             Pass::AnyHit(set) => sorted(set, "any_hit"),
             Pass::AoAccumulate => "ao_accumulate".into(),
             Pass::ShadowRays => "shadow_rays".into(),
@@ -143,5 +154,6 @@ mod tests {
         assert_eq!(Pass::CsdSort(RaySet::Shadow, SortAlgorithm::Bitonic).name(), "shadow_csd_sort_bitonic");
         assert_eq!(Pass::Sort(RaySet::Ao, None).name(), "sort");
         assert_eq!(Pass::Gather(RaySet::Ao).to_string(), "gather");
+        assert_eq!(Pass::HitKeys(KeyKind::Hash192).name(), "hit_keys_hash192");
     }
 }

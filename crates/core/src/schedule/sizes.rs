@@ -189,7 +189,11 @@ impl FrameSizes {
                 continue;
             }
             let batch = batch.min(slots).max(1);
-            add(B::RayBatch(set), batch, RAY, (phase, phase));
+            // A dynamic order's AO rays are made where they are used (the
+            // key pass and the sorted trace): no ray records.
+            if !(set == RaySet::Ao && input.order.is_dynamic()) {
+                add(B::RayBatch(set), batch, RAY, (phase, phase));
+            }
             add(B::FlagBatch(set), batch, 4, (phase, phase));
             if set == RaySet::Shadow {
                 add(B::ShadowOccluded, slots, 4, (Shadows, Shade));
@@ -258,6 +262,8 @@ mod tests {
         let s = FrameSizes::new(&input);
         assert_eq!(s.items(FrameBuffer::SortKeyWord(RaySet::Ao, 5)), 40);
         assert!(s.get(FrameBuffer::ShadowOccluded).is_none());
-        assert_eq!(s.bytes_in(Phase::Ao), 100 * 20 + 10 * (48 + 16 + 4) + 40 * (32 + 4 + 4 + 24 + 32));
+        // No AO ray batch: a dynamic order's AO rays have no records.
+        assert!(s.get(FrameBuffer::RayBatch(RaySet::Ao)).is_none());
+        assert_eq!(s.bytes_in(Phase::Ao), 100 * 20 + 10 * (48 + 16 + 4) + 40 * (4 + 4 + 24 + 32));
     }
 }

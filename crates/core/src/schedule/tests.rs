@@ -56,7 +56,21 @@ fn each_order_plans_its_own_reorder_passes() {
         for sort in SortAlgorithm::ALL {
             let s = FrameSettings { order, sort, ..Default::default() };
             let plan = build(&s, SceneInfo::default(), None);
-            assert_eq!(plan.runs(Pass::Gather(RaySet::Ao)), order.is_dynamic(), "{order}");
+            // A dynamic order keys from the hit frame and traces through
+            // the permutation: no ray generation, ray AABB, ray keys or gather.
+            assert!(!plan.runs(Pass::Gather(RaySet::Ao)), "{order}");
+            assert!(!plan.runs(Pass::RayAabb(RaySet::Ao)) && !plan.runs(Pass::Keys(RaySet::Ao, Some(plan.key))));
+            assert_eq!(plan.runs(Pass::AoRayGen), !order.is_dynamic(), "{order}");
+            assert_eq!(plan.runs(Pass::HitAabb), order.is_dynamic(), "{order}");
+            assert_eq!(plan.runs(Pass::HitKeys(plan.key)), order.is_dynamic(), "{order}");
+            if order.is_dynamic() {
+                // The report says what was fused.
+                for name in ["ao_ray_gen", "ray_aabb", "gather"] {
+                    let skipped = plan.skipped();
+                    let entry = skipped.iter().find(|p| p.name == name);
+                    assert!(entry.is_some_and(|p| p.reason.starts_with("fused")), "{order}: {name} {skipped:?}");
+                }
+            }
             let sorts = plan.runs(Pass::Sort(RaySet::Ao, Some(sort)));
             assert_eq!(sorts, matches!(order, Order::Hash32 | Order::Hash192));
             assert_eq!(plan.runs(Pass::CsdCompress(RaySet::Ao)), order == Order::Csd32);
@@ -118,6 +132,11 @@ fn steps_run_the_planned_passes_in_plan_order_and_cover_every_slot() {
                             }
                             assert!(seen.iter().all(|&c| c == 1), "{what}: {pass} coverage {seen:?}");
                         };
+                        if spp > 0 && order.is_dynamic() {
+                            // The keys cover every slot in one step, the AABB every hit.
+                            check(Pass::HitKeys(sched.key), hits * spp as u64);
+                            check(Pass::HitAabb, hits);
+                        }
                         if spp > 0 {
                             let total = if order == Order::Static3d { spp as u64 } else { hits * spp as u64 };
                             check(Pass::AnyHit(RaySet::Ao), total);

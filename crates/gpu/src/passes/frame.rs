@@ -10,11 +10,13 @@
 //! least one item even when the count is 0 (wgpu's minimum binding size).
 //!
 //! Batching: a frame's AO rays are generated, traced and accumulated in
-//! batches of at most one storage binding's worth of rays. For the sorted
-//! orders the trace batch is built by `gather_rays`, which regenerates the
-//! ray of each sorted slot from the hit points and the Halton table instead
-//! of reading a whole-frame ray buffer (a 1024 x 1024 x 16 frame's ray
-//! records are 537 MB, past lavapipe's 128 MiB binding).
+//! batches of at most one storage binding's worth of rays. The sorted
+//! orders make no ray records: the trace (`any_hit.wgsl:sorted`) makes the
+//! ray of each sorted slot from the hit points and the Halton table, and
+//! `ao_accumulate`'s `sorted` entry reads the trace's codes through the
+//! permutation (a 1024 x 1024 x 16 frame's ray records are 537 MB, past
+//! lavapipe's 128 MiB binding). `gather_rays` regenerates sorted rays as
+//! records, for tests and tools that inspect them.
 
 use crate::bindings::{read, read_write, uniform, KernelDecl};
 use crate::context::{GpuContext, GpuError};
@@ -36,7 +38,9 @@ pub struct RangeUniform {
     pub first: u32,
     /// Items in the batch.
     pub count: u32,
-    /// Padding.
+    /// Padding, always 0 ([`RangeUniform::new`]): `any_hit.wgsl:sorted`
+    /// XORs the ray with it to keep the driver from fusing the ray's
+    /// arithmetic into the traversal's.
     pub _pad0: u32,
     /// Padding.
     pub _pad1: u32,
@@ -138,6 +142,20 @@ pub const AO_ACCUMULATE: KernelDecl = KernelDecl {
     ],
 };
 
+/// `ao_accumulate.wgsl:sorted` (after `any_hit.wgsl:sorted`: no ray records).
+pub const AO_ACCUMULATE_SORTED: KernelDecl = KernelDecl {
+    file: "ao_accumulate.wgsl",
+    entry: "sorted",
+    bindings: &[
+        uniform(0, "range"),
+        read(2, "occluded"),
+        read_write(3, "visible"),
+        read_write(4, "counters"),
+        uniform(5, "ao"),
+        read(6, "perm"),
+    ],
+};
+
 /// `shade.wgsl:main`.
 pub const SHADE: KernelDecl = KernelDecl {
     file: "shade.wgsl",
@@ -163,6 +181,7 @@ pub const KERNELS: &[&KernelDecl] = &[
     &AO_RAY_GEN_K_MAJOR,
     &GATHER_RAYS,
     &AO_ACCUMULATE,
+    &AO_ACCUMULATE_SORTED,
     &SHADE,
 ];
 
@@ -402,6 +421,20 @@ impl GatherRays {
 /// per frame).
 pub struct AoAccumulate {
     kernel: Kernel,
+    sorted: Kernel,
+}
+
+/// The buffers of `ao_accumulate` (entry `sorted`), by binding name.
+pub struct AoAccumulateSorted<'a> {
+    /// `occluded`: the codes `any_hit.wgsl:sorted` wrote (bit 0 occluded,
+    /// bit 1 cast), one per position of the batch.
+    pub occluded: &'a wgpu::Buffer,
+    /// `visible`: the unoccluded count of every hit point.
+    pub visible: &'a wgpu::Buffer,
+    /// `counters`: `counters[0]` counts the cast rays.
+    pub counters: &'a wgpu::Buffer,
+    /// `perm`: the frame's permutation (position to slot).
+    pub perm: &'a wgpu::Buffer,
 }
 
 /// The buffers of `ao_accumulate`, by binding name.
@@ -419,7 +452,7 @@ pub struct AoAccumulateBuffers<'a> {
 impl AoAccumulate {
     /// Compiles the pass.
     pub fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
-        Ok(AoAccumulate { kernel: Kernel::new(ctx, &AO_ACCUMULATE)? })
+        Ok(AoAccumulate { kernel: Kernel::new(ctx, &AO_ACCUMULATE)?, sorted: Kernel::new(ctx, &AO_ACCUMULATE_SORTED)? })
     }
 
     /// Records the clearing of the counts and counters to 0.
@@ -441,6 +474,32 @@ impl AoAccumulate {
             ("counters", counters.into()),
         ];
         defer(ctx, self.kernel.record(ctx, timer, "ao_accumulate", count as u64, WORKGROUP, &args));
+    }
+
+    /// Records entry `sorted` (timer label `ao_accumulate`) for positions
+    /// `first .. first + count` of a sorted frame: position `first + i` is
+    /// slot `perm[first + i]` of hit `slot / N`, `occluded[i]` its code.
+    /// CPU twin: [`rayorder_core::passes::ao_accumulate_sorted`].
+    pub fn record_sorted(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        params: &AoParams,
+        b: AoAccumulateSorted<'_>,
+        first: u32,
+        count: u32,
+    ) {
+        let AoAccumulateSorted { occluded, visible, counters, perm } = b;
+        let range = RangeUniform::new(first, count);
+        let args = [
+            ("range", Arg::uniform(&range)),
+            ("occluded", occluded.into()),
+            ("visible", visible.into()),
+            ("counters", counters.into()),
+            ("ao", Arg::uniform(params)),
+            ("perm", perm.into()),
+        ];
+        defer(ctx, self.sorted.record(ctx, timer, "ao_accumulate", count as u64, WORKGROUP, &args));
     }
 }
 

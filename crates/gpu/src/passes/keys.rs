@@ -1,7 +1,10 @@
 //! `ray_aabb` and `keys`: the ray AABB reduction and the 32-bit and
 //! 192-bit key passes (spec section 7). CPU twins:
 //! [`rayorder_core::keys::ray_aabb`], [`rayorder_core::keys::keys_hash32`],
-//! [`rayorder_core::keys::keys_hash192`].
+//! [`rayorder_core::keys::keys_hash192`]. Their fused forms for a dynamic
+//! order's AO rays, which read the hit frame instead of ray records:
+//! `hit_aabb` and `hit_keys` in [`super::hit_keys`]: the same accumulator,
+//! readback and key buffers, over the whole frame's slots in one dispatch.
 //!
 //! Flow for a frame whose rays come in batches (a ray binding holds at most
 //! 128 MiB = 4M rays):
@@ -70,7 +73,8 @@ pub struct KeyBatch {
     pub count: u32,
     /// The batch's first slot in the frame.
     pub offset: u32,
-    /// Padding.
+    /// Padding, always 0: `hit_keys.wgsl` XORs the ray with `pad0` to keep
+    /// the driver from fusing the ray's arithmetic into the key's.
     pub _pad: [u32; 2],
 }
 
@@ -174,7 +178,7 @@ fn check_rays(ctx: &GpuContext, rays: &wgpu::Buffer, count: u32) -> Result<(), G
     Ok(())
 }
 
-fn check_slots(buffer: &wgpu::Buffer, end: u64, what: &str) -> Result<(), GpuError> {
+pub(crate) fn check_slots(buffer: &wgpu::Buffer, end: u64, what: &str) -> Result<(), GpuError> {
     if end * 4 > buffer.size() {
         return Err(GpuError::Limits(format!("{what}: slots up to {end} do not fit a {}-byte buffer", buffer.size())));
     }
@@ -301,20 +305,53 @@ pub struct Keys {
     edges256: wgpu::Buffer,
     /// `hash_split32` pipelines and their edge buffers by `(origin_bits,
     /// dir_bits)`, compiled on first use (pipeline constants).
-    splits: Mutex<HashMap<(u32, u32), Arc<SplitKernel>>>,
+    splits: SplitCache,
 }
 
 /// A `hash_split32` pipeline and the edge buffer of its bin count.
-type SplitKernel = (Kernel, wgpu::Buffer);
+pub(crate) type SplitKernel = (Kernel, wgpu::Buffer);
 
-fn bad_key(key: SortKey) -> GpuError {
+/// `hash_split32` pipelines of one WGSL file by `(origin_bits, dir_bits)`,
+/// compiled on first use (pipeline constants).
+#[derive(Default)]
+pub(crate) struct SplitCache(Mutex<HashMap<(u32, u32), Arc<SplitKernel>>>);
+
+impl SplitCache {
+    /// The `decl` (a `hash_split32` entry) pipeline of a split, compiled once.
+    pub(crate) fn get(
+        &self,
+        ctx: &GpuContext,
+        decl: &'static KernelDecl,
+        origin_bits: u32,
+        dir_bits: u32,
+    ) -> Result<Arc<SplitKernel>, GpuError> {
+        let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(k) = map.get(&(origin_bits, dir_bits)) {
+            return Ok(k.clone());
+        }
+        // The same bit budget as the CPU's `KeySplit` (checked before any
+        // pipeline is made), and the GPU's edge-loop bound.
+        let key = SortKey::Split32 { origin_bits: origin_bits as u8, dir_bits: dir_bits as u8 };
+        if dir_bits > MAX_KEY_DIR_BITS || KeySplit::new(origin_bits, dir_bits).is_err() {
+            return Err(bad_key(key));
+        }
+        let bins = DirBins::new(1 << dir_bits).map_err(|_| bad_key(key))?;
+        let c = [("ORIGIN_BITS", origin_bits as f64), ("DIR_BITS", dir_bits as f64)];
+        let kernel = Kernel::with_constants(ctx, decl, &c)?;
+        let k = Arc::new((kernel, dir_edge_buffer(ctx, &bins)));
+        map.insert((origin_bits, dir_bits), k.clone());
+        Ok(k)
+    }
+}
+
+pub(crate) fn bad_key(key: SortKey) -> GpuError {
     GpuError::Settings(SettingsError::BadKey(key.name()))
 }
 
 /// The `dir_edges` buffer of `keys.wgsl` for `bins` bins: the theta, phi
 /// cosine and phi sine edges of [`DirBins`], one after the other (at least
 /// one float: a binding cannot be empty).
-fn dir_edge_buffer(ctx: &GpuContext, bins: &DirBins) -> wgpu::Buffer {
+pub(crate) fn dir_edge_buffer(ctx: &GpuContext, bins: &DirBins) -> wgpu::Buffer {
     let (c, s) = bins.phi_edges();
     let mut all: Vec<f32> = bins.cos_theta_edges().iter().chain(c).chain(s).copied().collect();
     if all.is_empty() {
@@ -332,28 +369,8 @@ impl Keys {
             hash64: Kernel::new(ctx, &KEYS_HASH64)?,
             edges: uniform(ctx, "key edges", &KeyEdges::spec()),
             edges256: dir_edge_buffer(ctx, &DirBins::new(256).map_err(|_| bad_key(SortKey::Key64))?),
-            splits: Mutex::new(HashMap::new()),
+            splits: SplitCache::default(),
         })
-    }
-
-    /// The `hash_split32` pipeline of a split (compiled once per split).
-    fn split_kernel(&self, ctx: &GpuContext, origin_bits: u32, dir_bits: u32) -> Result<Arc<SplitKernel>, GpuError> {
-        let mut map = self.splits.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(k) = map.get(&(origin_bits, dir_bits)) {
-            return Ok(k.clone());
-        }
-        // The same bit budget as the CPU's `KeySplit` (checked before any
-        // pipeline is made), and the GPU's edge-loop bound.
-        let key = SortKey::Split32 { origin_bits: origin_bits as u8, dir_bits: dir_bits as u8 };
-        if dir_bits > MAX_KEY_DIR_BITS || KeySplit::new(origin_bits, dir_bits).is_err() {
-            return Err(bad_key(key));
-        }
-        let bins = DirBins::new(1 << dir_bits).map_err(|_| bad_key(key))?;
-        let c = [("ORIGIN_BITS", origin_bits as f64), ("DIR_BITS", dir_bits as f64)];
-        let kernel = Kernel::with_constants(ctx, &KEYS_SPLIT32, &c)?;
-        let k = Arc::new((kernel, dir_edge_buffer(ctx, &bins)));
-        map.insert((origin_bits, dir_bits), k.clone());
-        Ok(k)
     }
 
     /// Records the keys of `key` (a [`SortKey::Split32`]; the spec's split
@@ -380,7 +397,7 @@ impl Keys {
         let end = offset as u64 + count as u64;
         check_slots(keys, end, "keys")?;
         check_slots(values, end, "values")?;
-        let k = self.split_kernel(ctx, origin_bits as u32, dir_bits as u32)?;
+        let k = self.splits.get(ctx, &KEYS_SPLIT32, origin_bits as u32, dir_bits as u32)?;
         if count == 0 {
             return Ok(());
         }
@@ -491,7 +508,7 @@ impl Keys {
 }
 
 /// Words 1..=5 of a 192-bit key by binding name (word 0 is `keys`).
-fn upper_words<'a>(words: &[&'a wgpu::Buffer; 6]) -> [(&'static str, Arg<'a>); 5] {
+pub(crate) fn upper_words<'a>(words: &[&'a wgpu::Buffer; 6]) -> [(&'static str, Arg<'a>); 5] {
     [
         ("word1", words[1].into()),
         ("word2", words[2].into()),

@@ -4,6 +4,7 @@ pub mod bitonic;
 pub mod csd;
 pub mod effects;
 pub mod frame;
+pub mod hit_keys;
 pub mod keys;
 pub mod primary;
 pub mod radix;
@@ -41,6 +42,7 @@ pub fn all_kernels() -> Vec<&'static KernelDecl> {
         csd::KERNELS,
         effects::KERNELS,
         frame::KERNELS,
+        hit_keys::KERNELS,
         keys::KERNELS,
         primary::KERNELS,
         radix::KERNELS,

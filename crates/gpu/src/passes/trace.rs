@@ -28,9 +28,10 @@
 use crate::bindings::{read, read_write, uniform, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage_init, Arg, Kernel, PassTimer, MAX_GROUPS_PER_DIM};
+use crate::passes::frame::RangeUniform;
 use bytemuck::{Pod, Zeroable};
 use rayorder_core::bvh::{CWBVH_STACK_SIZE, STACK_SIZE};
-use rayorder_core::layout::{AoRay, PrimaryHit};
+use rayorder_core::layout::{AoParams, AoRay, PrimaryHit};
 use rayorder_core::settings::{BvhLayout, Intersector};
 
 /// The shared-file swaps that compile a trace pass for `layout`: the
@@ -104,8 +105,27 @@ pub const ANY_HIT_GRID_3D: KernelDecl = KernelDecl {
     bindings: trace_bindings!(read_write(4, "occluded"), read(5, "hit_of_pixel")),
 };
 
+/// `any_hit.wgsl:sorted`: a dynamic order's trace, reading its rays
+/// through the permutation (no `rays` binding).
+pub const ANY_HIT_SORTED: KernelDecl = KernelDecl {
+    file: "any_hit.wgsl",
+    entry: "sorted",
+    bindings: &[
+        read(0, "bvh_nodes"),
+        read(1, "bvh_tris"),
+        uniform(2, "params"),
+        read_write(4, "occluded"),
+        uniform(6, "ao"),
+        uniform(7, "range"),
+        read(8, "halton"),
+        read(9, "points"),
+        read(10, "perm"),
+    ],
+};
+
 /// The kernels of this module.
-pub const KERNELS: &[&KernelDecl] = &[&CLOSEST_HIT, &ANY_HIT_LINEAR, &ANY_HIT_LINEAR_COUNTED, &ANY_HIT_GRID_3D];
+pub const KERNELS: &[&KernelDecl] =
+    &[&CLOSEST_HIT, &ANY_HIT_LINEAR, &ANY_HIT_LINEAR_COUNTED, &ANY_HIT_GRID_3D, &ANY_HIT_SORTED];
 
 /// A BVH on the device: the node and triangle buffers of the trace passes
 /// (bindings 0 and 1), uploaded from a [`rayorder_accel::SceneBvh`] of
@@ -313,6 +333,7 @@ pub struct AnyHit {
     linear: Kernel,
     grid: Kernel,
     counted: Kernel,
+    sorted: Kernel,
     workgroup: u32,
     layout: BvhLayout,
 }
@@ -327,6 +348,22 @@ pub struct AnyHitLinear<'a> {
     pub rays: &'a wgpu::Buffer,
     /// `occluded`: one `u32` per ray written (1 = occluded).
     pub occluded: &'a wgpu::Buffer,
+}
+
+/// The buffers of `any_hit` (entry `sorted`), by binding name.
+pub struct AnyHitSorted<'a> {
+    /// `bvh_nodes`: a [`GpuBvh`]'s nodes.
+    pub bvh_nodes: &'a wgpu::Buffer,
+    /// `bvh_tris`: a [`GpuBvh`]'s triangles.
+    pub bvh_tris: &'a wgpu::Buffer,
+    /// `occluded`: one `u32` code per position written (bit 0 occluded, bit 1 cast).
+    pub occluded: &'a wgpu::Buffer,
+    /// `halton`: the frame's Halton points (`[f32; 2]` per sample).
+    pub halton: &'a wgpu::Buffer,
+    /// `points`: the frame's [`rayorder_core::layout::HitPoint`]s.
+    pub points: &'a wgpu::Buffer,
+    /// `perm`: the frame's permutation (position to slot).
+    pub perm: &'a wgpu::Buffer,
 }
 
 /// The buffers of `any_hit` (entry `linear_counted`), by binding name.
@@ -389,9 +426,50 @@ impl AnyHit {
             linear: Kernel::with_swaps(ctx, &ANY_HIT_LINEAR, &constants, swaps)?,
             grid: Kernel::with_swaps(ctx, &ANY_HIT_GRID_3D, &[], swaps)?,
             counted: Kernel::with_swaps(ctx, &ANY_HIT_LINEAR_COUNTED, &constants, swaps)?,
+            sorted: Kernel::with_swaps(ctx, &ANY_HIT_SORTED, &constants, swaps)?,
             workgroup: size,
             layout,
         })
+    }
+
+    /// Records `sorted` (timer label `"any_hit"`), a dynamic order's trace
+    /// of sorted positions `first .. first + count`: thread `i` traces slot
+    /// `perm[first + i]`, its ray made in registers from `points` and
+    /// `halton` with `ao_ray` (hit `slot / N`, sample `slot % N`; no ray
+    /// record is read), and writes `occluded[i]` = bit 0 occluded (or below
+    /// the surface) | bit 1 cast ([`rayorder_core::passes::OCCLUDED`],
+    /// [`rayorder_core::passes::CAST`]). Twin:
+    /// [`rayorder_core::passes::any_hit_sorted`]. Fails when `occluded` or
+    /// `perm` is too small.
+    pub fn record_sorted(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        b: AnyHitSorted<'_>,
+        (ao, first, count): (&AoParams, u32, u32),
+        intersector: Intersector,
+    ) -> Result<(), GpuError> {
+        let AnyHitSorted { bvh_nodes, bvh_tris, occluded, halton, points, perm } = b;
+        check_len("any_hit: occluded", occluded, count as u64, 4)?;
+        check_len("any_hit: perm", perm, first as u64 + count as u64, 4)?;
+        if count == 0 {
+            timer.pass("any_hit", 0, |_| {});
+            return Ok(());
+        }
+        let params = TraceParams { count, intersector: intersector.shader_id(), ..Default::default() };
+        let range = RangeUniform::new(first, count);
+        let args = [
+            ("bvh_nodes", bvh_nodes.into()),
+            ("bvh_tris", bvh_tris.into()),
+            ("params", Arg::uniform(&params)),
+            ("occluded", occluded.into()),
+            ("ao", Arg::uniform(ao)),
+            ("range", Arg::uniform(&range)),
+            ("halton", halton.into()),
+            ("points", points.into()),
+            ("perm", perm.into()),
+        ];
+        self.sorted.record(ctx, timer, "any_hit", count as u64, self.workgroup, &args)
     }
 
     /// The 1-D work-group size of `linear`.

@@ -1,0 +1,122 @@
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/keys.wgsl shared/key_hash.wgsl
+// Keys of the AO ray slots made from the hit frame (spec section 7), the
+// key pass of a dynamic order's AO rays: slot s = batch.offset + i
+// (i < batch.count) builds its ray in registers with `ao_ray` (hit s / N,
+// sample s % N; the function `ao_ray_gen.wgsl` and the sorted trace use,
+// so the same bits) and writes its key words and values[s] = s. No ray
+// record is written or read: the keys of a whole 1024 x 1024 x 16 frame
+// (4 B a slot a word) fit one binding, where its rays (537 MB) do not.
+// CPU twins: `rayorder_core::passes::hit_keys_hash32`, `hit_keys_split32`,
+// `hit_keys_hash64`, `hit_keys_hash192`, equal to `rayorder_core::keys`'
+// `keys_*` of the `ao_ray_gen` rays of the same slots.
+//
+// The Halton table is a uniform (MAX_SPP = 4096 points as 2048 vec4 rows,
+// 32 KiB) rather than a storage array: the wide entries already bind eight
+// storage buffers (points, values, six key words).
+
+@group(0) @binding(2) var<uniform> batch: KeyBatch;
+@group(0) @binding(3) var<uniform> ao: AoParams;
+@group(0) @binding(4) var<storage, read_write> keys: array<u32>;
+@group(0) @binding(5) var<storage, read_write> values: array<u32>;
+@group(0) @binding(6) var<storage, read_write> word1: array<u32>;
+@group(0) @binding(7) var<storage, read_write> word2: array<u32>;
+@group(0) @binding(8) var<storage, read_write> word3: array<u32>;
+@group(0) @binding(9) var<storage, read_write> word4: array<u32>;
+@group(0) @binding(10) var<storage, read_write> word5: array<u32>;
+@group(0) @binding(12) var<uniform> halton: HaltonTable;
+@group(0) @binding(13) var<storage, read> points: array<HitPoint>;
+
+// `x` unchanged (`batch.pad0` is 0: the host writes it so), through an
+// integer operation the compiler cannot see through. Without it the
+// driver may fuse or reassociate the last operations of `ao_ray` with the
+// first ones of the key (e.g. `(d + 1) * 0.5` of the 192-bit key), so the
+// key would see other bits than a ray read from memory: lavapipe changed
+// 1 in 10 192-bit keys that way. With it, the key of a ray made here has
+// the bits of the key of the same ray written by `ao_ray_gen` and read by
+// `keys.wgsl`.
+fn opaque3(x: vec3<f32>) -> vec3<f32> {
+    return bitcast<vec3<f32>>(bitcast<vec3<u32>>(x) ^ vec3<u32>(batch.pad0));
+}
+
+// The AO ray of slot `slot` (spec section 4), as stored by `ao_ray_gen`.
+fn slot_ray(slot: u32) -> AoRay {
+    let h = slot / ao.spp;
+    let k = slot % ao.spp;
+    let row = halton.rows[k >> 1u];
+    let u = select(row.xy, row.zw, (k & 1u) != 0u);
+    let r = ao_ray(ao, u, points[h], h);
+    return AoRay(opaque3(r.origin), r.t_max, opaque3(r.dir), r.hit);
+}
+
+// Bindings 0..5, 12, 13: params, edges, batch, ao, keys, values, halton, points.
+@compute @workgroup_size(256)
+fn hash32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * 256u + li;
+    if (i >= batch.count) {
+        return;
+    }
+    let slot = batch.offset + i;
+    let r = slot_ray(slot);
+    keys[slot] = key32(r.origin, r.dir);
+    values[slot] = slot;
+}
+
+// Bindings 0..5, 11..13: as `hash32` (edges bound, unused) and dir_edges.
+@compute @workgroup_size(256)
+fn hash_split32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * 256u + li;
+    if (i >= batch.count) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let slot = batch.offset + i;
+    let r = slot_ray(slot);
+    keys[slot] = key_split32(r.origin, r.dir);
+    values[slot] = slot;
+}
+
+// Bindings 0..10, 12, 13: as `hash32` (edges bound, unused; `keys` holds
+// word 0) and word1 .. word5.
+@compute @workgroup_size(256)
+fn hash192(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+           @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * 256u + li;
+    if (i >= batch.count) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let slot = batch.offset + i;
+    let r = slot_ray(slot);
+    let w = key192_words(r.origin, r.dir);
+    keys[slot] = w[0];
+    word1[slot] = w[1];
+    word2[slot] = w[2];
+    word3[slot] = w[3];
+    word4[slot] = w[4];
+    word5[slot] = w[5];
+    values[slot] = slot;
+}
+
+// Bindings 0..13: as `hash192` and dir_edges (256 bins); the 64-bit key
+// as words 0 and 1 of the 192-bit layout, words 2..5 zero.
+@compute @workgroup_size(256)
+fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * 256u + li;
+    if (i >= batch.count) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let slot = batch.offset + i;
+    let r = slot_ray(slot);
+    let w = key64_words(r.origin, r.dir);
+    keys[slot] = w.x;
+    word1[slot] = w.y;
+    word2[slot] = 0u;
+    word3[slot] = 0u;
+    word4[slot] = 0u;
+    word5[slot] = 0u;
+    values[slot] = slot;
+}
