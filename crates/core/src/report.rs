@@ -168,6 +168,14 @@ pub struct FrameReport {
     /// Texels read by `texture_fetch` (4 per bilinear sample).
     #[serde(default)]
     pub texel_fetches: u64,
+    /// Digit passes (8-bit) the frame's radix sorts ran, AO and shadow rays
+    /// together: a sort runs only the digits that vary in its keys (4 for
+    /// 32-bit keys whose every byte varies, fewer when some byte is the same
+    /// in every key; for `csd32`, the digits of the block keys, on the GPU
+    /// with its `0xffffffff` padding). `null` when no radix sort ran
+    /// (static orders, bitonic sort).
+    #[serde(default)]
+    pub sort_passes: Option<u32>,
     /// FNV-1a 64 of the AO ray slots (`h * N + k`) in the order the trace
     /// consumed them, 16 hex digits; `null` unless
     /// `FrameSettings::order_digest` (`--order-digest`) is on and AO rays

@@ -99,6 +99,8 @@ impl<'r> GpuBackend<'r> {
         basis: CameraBasis,
         radius: f32,
     ) -> Self {
+        // This frame's `sort_passes` counts this frame's sorts only.
+        r.k.reorder.radix.clear_passes();
         GpuBackend {
             r,
             trace,
@@ -643,6 +645,8 @@ impl Backend for GpuBackend<'_> {
 
     fn read(&mut self, counter: Counter) -> Result<u64, GpuError> {
         let buffer = match counter {
+            // Read back from the plans the sorts wrote on the GPU.
+            Counter::SortPasses => return Ok(self.r.k.reorder.radix.take_passes(self.ctx)? as u64),
             Counter::HitPixels => &self.hit_total,
             Counter::AoRaysCast => &self.counters,
             Counter::ShadowRaysCast => &self.shadow_counter,

@@ -313,3 +313,39 @@ fn every_study_key_gives_the_same_ao_and_is_reported() {
         }
     }
 }
+
+/// `sort_passes`: the digit passes the radix sorts ran, the digits that
+/// vary in the frame's keys. The hash orders sort the same keys on both
+/// backends, so the counts are equal; 1..=4 per 32-bit sort; none for the
+/// static orders and the bitonic sort.
+#[test]
+fn sort_passes_are_reported_and_equal_on_both_backends() {
+    if test_context().is_none() {
+        return;
+    }
+    for name in ["city", "plane"] {
+        let scene = scene(name);
+        let gpu = gpu(name).unwrap();
+        let cpu = Renderer::new(scene).unwrap();
+        let camera = scene.camera_or_framed();
+        for order in Order::ALL {
+            for sort in SortAlgorithm::ALL {
+                let s = settings(order, sort, true);
+                let (g, c) = (gpu.render(&camera, &s).unwrap(), cpu.render(&camera, &s).unwrap());
+                let what = format!("{name} {order} {sort}");
+                let (gp, cp) = (g.report.sort_passes, c.report.sort_passes);
+                if !order.is_dynamic() || sort == SortAlgorithm::Bitonic {
+                    assert_eq!((gp, cp), (None, None), "{what}");
+                    continue;
+                }
+                let (gp, cp) = (gp.unwrap_or(99), cp.unwrap_or(99));
+                match order {
+                    // The GPU pads the blocks with 0xffffffff keys.
+                    Order::Csd32 => assert!(gp <= 4 && cp <= gp, "{what}: {gp} vs {cp}"),
+                    Order::Hash192 => assert!(gp == cp && gp <= 20, "{what}: {gp} vs {cp}"),
+                    _ => assert!(gp == cp && (1..=4).contains(&gp), "{what}: {gp} vs {cp}"),
+                }
+            }
+        }
+    }
+}

@@ -17,7 +17,8 @@ use rayorder_core::rle::RleBlocks;
 use rayorder_core::schedule::digest::{OrderDigest, TracedLayout};
 use rayorder_core::schedule::engine::{Backend, Counter, Images};
 use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, Schedule, Step};
-use rayorder_core::settings::{FrameSettings, Order, SortKey};
+use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
+use rayorder_core::sort::radix_passes;
 use rayorder_core::texture::srgb_decode_table;
 use std::time::Instant;
 
@@ -64,6 +65,8 @@ pub(crate) struct CpuBackend<'r, 'i> {
     points: Vec<HitPoint>,
     hit_albedo: Vec<[f32; 4]>,
     texel_fetches: u64,
+    /// Digit passes the radix sorts ran (`radix_passes` of what each sorted).
+    sort_passes: u64,
     visible: Vec<u32>,
     ao_set: RayBatch,
     shadow_set: RayBatch,
@@ -102,6 +105,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
             points: Vec::new(),
             hit_albedo: Vec::new(),
             texel_fetches: 0,
+            sort_passes: 0,
             visible: Vec::new(),
             ao_set: RayBatch::default(),
             shadow_set: RayBatch::default(),
@@ -261,6 +265,13 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
             Pass::Sort(set, Some(alg)) => {
                 let wide = schedule.key.is_wide();
                 let b = self.set(set);
+                let passes = match (alg, wide) {
+                    (SortAlgorithm::Bitonic, _) => 0,
+                    (_, true) => radix_passes(&b.sort.keys192),
+                    (_, false) => radix_passes(&b.sort.keys32),
+                };
+                self.sort_passes += passes as u64;
+                let b = self.set(set);
                 b.sort.perm =
                     if wide { hash192_order(&b.sort.keys192, alg) } else { hash32_order(&b.sort.keys32, alg) };
             }
@@ -269,6 +280,11 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 b.sort.blocks = Some(csd_compress(&b.sort.keys32));
             }
             Pass::CsdSort(set, alg) => {
+                let b = self.set(set);
+                if let (SortAlgorithm::Radix, Some(blocks)) = (alg, &b.sort.blocks) {
+                    let passes = radix_passes(&blocks.key);
+                    self.sort_passes += passes as u64;
+                }
                 let b = self.set(set);
                 b.sort.sorted = b.sort.blocks.as_ref().map(|blocks| csd_sort(blocks, alg));
             }
@@ -466,6 +482,7 @@ impl Backend for CpuBackend<'_, '_> {
             Counter::AoRaysCast => self.ao_set.cast,
             Counter::ShadowRaysCast => self.shadow_set.cast,
             Counter::TexelFetches => self.texel_fetches,
+            Counter::SortPasses => self.sort_passes,
         })
     }
 

@@ -9,7 +9,7 @@ use crate::passes;
 use crate::report::{ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes};
 use crate::schedule::digest::OrderDigest;
 use crate::schedule::{shadow_order, Pass, Phase, RaySet, SceneInfo, Schedule, ScheduleError, Step};
-use crate::settings::{BvhLayout, FrameSettings};
+use crate::settings::{BvhLayout, FrameSettings, SortAlgorithm};
 use std::time::Instant;
 
 /// A counter a backend reads back after the steps that write it.
@@ -23,6 +23,9 @@ pub enum Counter {
     ShadowRaysCast,
     /// Texels read by `texture_fetch`.
     TexelFetches,
+    /// Digit passes the radix sorts of the frame ran (after the AO and
+    /// shadow stages): the digits that vary in the keys each sorted.
+    SortPasses,
 }
 
 /// A frame's AO image and linear RGB image, `p = y * width + x`.
@@ -248,6 +251,11 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
     let ao_rays = if ao_runs { backend.read(Counter::AoRaysCast)? } else { 0 };
     let shadow_rays_cast = if shadows_run { backend.read(Counter::ShadowRaysCast)? } else { 0 };
     let texel_fetches = if schedule.runs(Pass::TextureFetch) { backend.read(Counter::TexelFetches)? } else { 0 };
+    let radix = SortAlgorithm::Radix;
+    let radix_runs = [RaySet::Ao, RaySet::Shadow]
+        .into_iter()
+        .any(|set| schedule.runs(Pass::Sort(set, Some(radix))) || schedule.runs(Pass::CsdSort(set, radix)));
+    let sort_passes = if radix_runs { Some(backend.read(Counter::SortPasses)? as u32) } else { None };
     let (ao, rgb) = backend.images()?;
     let [ao_digest, shadow_digest] = backend.order_digests()?;
     let total_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -300,6 +308,7 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         shadow_order: shadow_order(settings, shadows_run),
         textures: settings.textures,
         texel_fetches,
+        sort_passes,
         warnings: info.warnings.clone(),
         order_digest: ao_digest.map(|d| d.hex()),
         shadow_order_digest: shadow_digest.map(|d| d.hex()),

@@ -420,6 +420,13 @@ impl RadixSort {
         RadixPasses { plans }.read(ctx)
     }
 
+    /// Forgets the plans of the sorts recorded so far without reading them
+    /// (a frame starts with this, so a failed frame's sorts do not count in
+    /// the next frame's [`RadixSort::take_passes`]).
+    pub fn clear_passes(&self) {
+        self.log.lock().unwrap_or_else(|e| e.into_inner()).clear();
+    }
+
     /// Grows the scratch buffers to `n` pairs and fills them with noise
     /// (for tests: no pass may rely on zeroed or left-over memory).
     pub fn fill_scratch_noise(&self, ctx: &GpuContext, n: u32, seed: u32) {
