@@ -95,8 +95,19 @@ fn linear_counted(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups)
 @group(0) @binding(6) var<uniform> ao: AoParams;
 @group(0) @binding(7) var<uniform> range: Range;
 @group(0) @binding(8) var<storage, read> halton: array<vec2<f32>>;
-@group(0) @binding(9) var<storage, read> points: array<HitPoint>;
+// The hit points as 16-byte rows (a HitPoint is 3): llvmpipe loads a
+// per-lane address lane by lane, so three row loads are cheaper than one
+// load per struct field.
+@group(0) @binding(9) var<storage, read> points: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read> perm: array<u32>;
+
+// Hit point `h` from its three rows.
+fn load_point(h: u32) -> HitPoint {
+    let r0 = points[3u * h];
+    let r1 = points[3u * h + 1u];
+    let r2 = points[3u * h + 2u];
+    return HitPoint(r0.xyz, bitcast<u32>(r0.w), r1.xyz, bitcast<u32>(r1.w), r2.xyz, r2.w);
+}
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn sorted(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -105,9 +116,9 @@ fn sorted(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: ve
     if (i >= range.count) {
         return;
     }
-    let slot = perm[range.first + i];
-    let h = slot / ao.spp;
-    let made = ao_ray(ao, halton[slot % ao.spp], points[h], h);
+    let hk = slot_hit_sample(perm[range.first + i], ao.spp);
+    let h = hk.x;
+    let made = ao_ray(ao, halton[hk.y], load_point(h), h);
     // The ray as `ao_ray_gen` stores it: `range.pad0` is 0 (the host
     // writes it so), and the XOR keeps the driver from fusing the ray's
     // last operations into the traversal's first ones (see

@@ -62,7 +62,7 @@ fn sorted(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: ve
     if (i < range.count) {
         let code = occluded[i];
         if ((code & 1u) == 0u) {
-            atomicAdd(&visible[perm[range.first + i] / ao.spp], 1u);
+            atomicAdd(&visible[slot_hit_sample(perm[range.first + i], ao.spp).x], 1u);
         }
         if ((code & 2u) != 0u) {
             atomicAdd(&cast_in_group, 1u);

@@ -1,9 +1,13 @@
 // requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/keys.wgsl shared/key_hash.wgsl
 // Keys of the AO ray slots made from the hit frame (spec section 7), the
-// key pass of a dynamic order's AO rays: slot s = batch.offset + i
-// (i < batch.count) builds its ray in registers with `ao_ray` (hit s / N,
-// sample s % N; the function `ao_ray_gen.wgsl` and the sorted trace use,
-// so the same bits) and writes its key words and values[s] = s. No ray
+// key pass of a dynamic order's AO rays: every slot s of batch.offset ..
+// batch.offset + batch.count builds its ray in registers with `ao_ray`
+// (hit s / N, sample s % N; the function `ao_ray_gen.wgsl` and the sorted
+// trace use, so the same bits) and writes its key words and values[s] = s.
+// One invocation per hit point, looping over the hit's slots: the hit
+// point (48 bytes, three row loads) is read once for its N rays
+// (llvmpipe loads a per-lane address lane by lane, so per-slot reads of
+// the same point cost N times as much). No ray
 // record is written or read: the keys of a whole 1024 x 1024 x 16 frame
 // (4 B a slot a word) fit one binding, where its rays (537 MB) do not.
 // CPU twins: `rayorder_core::passes::hit_keys_hash32`, `hit_keys_split32`,
@@ -24,7 +28,27 @@
 @group(0) @binding(9) var<storage, read_write> word4: array<u32>;
 @group(0) @binding(10) var<storage, read_write> word5: array<u32>;
 @group(0) @binding(12) var<uniform> halton: HaltonTable;
-@group(0) @binding(13) var<storage, read> points: array<HitPoint>;
+@group(0) @binding(13) var<storage, read> points: array<vec4<f32>>;
+
+// Hit point `h` from its three 16-byte rows.
+fn load_point(h: u32) -> HitPoint {
+    let r0 = points[3u * h];
+    let r1 = points[3u * h + 1u];
+    let r2 = points[3u * h + 2u];
+    return HitPoint(r0.xyz, bitcast<u32>(r0.w), r1.xyz, bitcast<u32>(r1.w), r2.xyz, r2.w);
+}
+
+// The slots of this invocation's hit: (hit, first slot, end slot), empty
+// (first >= end) past the batch.
+fn hit_slots(wg: vec3<u32>, nwg: vec3<u32>, li: u32) -> vec3<u32> {
+    let h = batch.offset / ao.spp + linear_group(wg, nwg) * 256u + li;
+    let end = batch.offset + batch.count;
+    let base = h * ao.spp;
+    if (base >= end) {
+        return vec3<u32>(h, 1u, 0u);
+    }
+    return vec3<u32>(h, max(batch.offset, base), min(end, base + ao.spp));
+}
 
 // `x` unchanged (`batch.pad0` is 0: the host writes it so), through an
 // integer operation the compiler cannot see through. Without it the
@@ -38,13 +62,13 @@ fn opaque3(x: vec3<f32>) -> vec3<f32> {
     return bitcast<vec3<f32>>(bitcast<vec3<u32>>(x) ^ vec3<u32>(batch.pad0));
 }
 
-// The AO ray of slot `slot` (spec section 4), as stored by `ao_ray_gen`.
-fn slot_ray(slot: u32) -> AoRay {
-    let h = slot / ao.spp;
-    let k = slot % ao.spp;
+// The AO ray of slot `slot` of hit `h` at `point` (spec section 4), as
+// stored by `ao_ray_gen`.
+fn slot_ray(point: HitPoint, h: u32, slot: u32) -> AoRay {
+    let k = slot - h * ao.spp;
     let row = halton.rows[k >> 1u];
     let u = select(row.xy, row.zw, (k & 1u) != 0u);
-    let r = ao_ray(ao, u, points[h], h);
+    let r = ao_ray(ao, u, point, h);
     return AoRay(opaque3(r.origin), r.t_max, opaque3(r.dir), r.hit);
 }
 
@@ -52,29 +76,33 @@ fn slot_ray(slot: u32) -> AoRay {
 @compute @workgroup_size(256)
 fn hash32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
           @builtin(local_invocation_index) li: u32) {
-    let i = linear_group(wg, nwg) * 256u + li;
-    if (i >= batch.count) {
+    let hs = hit_slots(wg, nwg, li);
+    if (hs.y >= hs.z) {
         return;
     }
-    let slot = batch.offset + i;
-    let r = slot_ray(slot);
-    keys[slot] = key32(r.origin, r.dir);
-    values[slot] = slot;
+    let point = load_point(hs.x);
+    for (var slot = hs.y; slot < hs.z; slot++) {
+        let r = slot_ray(point, hs.x, slot);
+        keys[slot] = key32(r.origin, r.dir);
+        values[slot] = slot;
+    }
 }
 
 // Bindings 0..5, 11..13: as `hash32` (edges bound, unused) and dir_edges.
 @compute @workgroup_size(256)
 fn hash_split32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                 @builtin(local_invocation_index) li: u32) {
-    let i = linear_group(wg, nwg) * 256u + li;
-    if (i >= batch.count) {
+    let hs = hit_slots(wg, nwg, li);
+    if (hs.y >= hs.z) {
         return;
     }
     _ = edges.cos_theta[0].x;
-    let slot = batch.offset + i;
-    let r = slot_ray(slot);
-    keys[slot] = key_split32(r.origin, r.dir);
-    values[slot] = slot;
+    let point = load_point(hs.x);
+    for (var slot = hs.y; slot < hs.z; slot++) {
+        let r = slot_ray(point, hs.x, slot);
+        keys[slot] = key_split32(r.origin, r.dir);
+        values[slot] = slot;
+    }
 }
 
 // Bindings 0..10, 12, 13: as `hash32` (edges bound, unused; `keys` holds
@@ -82,21 +110,23 @@ fn hash_split32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) n
 @compute @workgroup_size(256)
 fn hash192(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
            @builtin(local_invocation_index) li: u32) {
-    let i = linear_group(wg, nwg) * 256u + li;
-    if (i >= batch.count) {
+    let hs = hit_slots(wg, nwg, li);
+    if (hs.y >= hs.z) {
         return;
     }
     _ = edges.cos_theta[0].x;
-    let slot = batch.offset + i;
-    let r = slot_ray(slot);
-    let w = key192_words(r.origin, r.dir);
-    keys[slot] = w[0];
-    word1[slot] = w[1];
-    word2[slot] = w[2];
-    word3[slot] = w[3];
-    word4[slot] = w[4];
-    word5[slot] = w[5];
-    values[slot] = slot;
+    let point = load_point(hs.x);
+    for (var slot = hs.y; slot < hs.z; slot++) {
+        let r = slot_ray(point, hs.x, slot);
+        let w = key192_words(r.origin, r.dir);
+        keys[slot] = w[0];
+        word1[slot] = w[1];
+        word2[slot] = w[2];
+        word3[slot] = w[3];
+        word4[slot] = w[4];
+        word5[slot] = w[5];
+        values[slot] = slot;
+    }
 }
 
 // Bindings 0..13: as `hash192` and dir_edges (256 bins); the 64-bit key
@@ -104,19 +134,21 @@ fn hash192(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: v
 @compute @workgroup_size(256)
 fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
           @builtin(local_invocation_index) li: u32) {
-    let i = linear_group(wg, nwg) * 256u + li;
-    if (i >= batch.count) {
+    let hs = hit_slots(wg, nwg, li);
+    if (hs.y >= hs.z) {
         return;
     }
     _ = edges.cos_theta[0].x;
-    let slot = batch.offset + i;
-    let r = slot_ray(slot);
-    let w = key64_words(r.origin, r.dir);
-    keys[slot] = w.x;
-    word1[slot] = w.y;
-    word2[slot] = 0u;
-    word3[slot] = 0u;
-    word4[slot] = 0u;
-    word5[slot] = 0u;
-    values[slot] = slot;
+    let point = load_point(hs.x);
+    for (var slot = hs.y; slot < hs.z; slot++) {
+        let r = slot_ray(point, hs.x, slot);
+        let w = key64_words(r.origin, r.dir);
+        keys[slot] = w.x;
+        word1[slot] = w.y;
+        word2[slot] = 0u;
+        word3[slot] = 0u;
+        word4[slot] = 0u;
+        word5[slot] = 0u;
+        values[slot] = slot;
+    }
 }

@@ -55,3 +55,13 @@ struct AoParams {
 }
 
 const MISS: u32 = 0xffffffffu;
+
+// (slot / spp, slot % spp): the hit and sample of an AO ray slot. A shift
+// and a mask when spp is a power of two (uniform across the dispatch):
+// llvmpipe has no vector integer division and divides lane by lane.
+fn slot_hit_sample(slot: u32, spp: u32) -> vec2<u32> {
+    if ((spp & (spp - 1u)) == 0u) {
+        return vec2<u32>(slot >> countTrailingZeros(spp), slot & (spp - 1u));
+    }
+    return vec2<u32>(slot / spp, slot % spp);
+}

@@ -96,7 +96,7 @@ fn random_perm(n: usize, rng: &mut Rng) -> Vec<u32> {
 }
 
 const WG: usize = 256;
-/// Slots past 65,535 work groups of 256 (a 2-D dispatch).
+/// Items past 65,535 work groups of 256 (a 2-D dispatch).
 const PAST_GROUPS: usize = 65_535 * 256 + 1;
 
 #[test]
@@ -187,7 +187,12 @@ fn hit_keys_match_the_cpu_twins_and_the_keys_of_the_generated_rays() {
         (KeyKind::Hash64, SortKey::Key64),
         (KeyKind::Hash192, SortKey::SPEC),
     ];
-    let sizes = [0usize, 1, kw - 1, kw, kw + 1, 100_003, PAST_GROUPS];
+    // One invocation per hit point: sizes around the work group in hits
+    // (x 16 slots), ragged ends, and 16.7M slots. (A dispatch of hits
+    // cannot pass 65,535 groups of 256: 16.7M hit points are 805 MB, past
+    // any binding of `points`.)
+    let n = spp as usize;
+    let sizes = [0usize, 1, kw - 1, n * (kw - 1), n * kw, n * kw + 1, 100_003, PAST_GROUPS];
     for (case, &slots) in sizes.iter().enumerate() {
         let hits = slots.div_ceil(spp as usize).max(1);
         let points = random_points(hits, case as u64 + 20);
@@ -393,5 +398,87 @@ fn sorted_any_hit_and_accumulation_match_the_cpu_twins_and_the_gathered_trace() 
             assert_eq!(cast[0] as u64, expected_cast, "{name} {layout}: cast rays");
             println!("{name} {layout}: {n} sorted AO rays, {differ} codes differ");
         }
+    }
+}
+
+/// The sorted trace against the gather + linear trace it replaces, on the
+/// same sorted positions and device, alternating (not a check: run with
+/// `cargo test -p rayorder-gpu --test fused_passes -- --ignored --nocapture`,
+/// `RAYORDER_TIMING_SCENE` naming an OBJ, default The City of `../shared`).
+#[test]
+#[ignore]
+fn sorted_trace_timing_against_gather_and_linear() {
+    use rayorder_core::camera::Camera;
+    use rayorder_gpu::passes::frame::{AoAccumulateBuffers, GatherRays, GatherRaysBuffers};
+    use rayorder_gpu::passes::trace::AnyHitLinear;
+    let Some(ctx) = test_context() else { return };
+    let path = std::env::var("RAYORDER_TIMING_SCENE").unwrap_or_else(|_| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/scenes/the-city/the_city.obj").into()
+    });
+    let scene = rayorder_scene::open(&path).unwrap();
+    let bvh = SceneBvh::build(&scene, BvhLayout::Cwbvh).unwrap();
+    let gpu_bvh = GpuBvh::upload(&ctx, &bvh).unwrap();
+    let camera =
+        Camera { eye: Vec3::new(5.0, 6.5, 5.0), target: Vec3::new(-3.0, 0.8, -6.0), up: Vec3::Y, vfov_deg: 50.0 };
+    let mut scene2 = scene.clone();
+    scene2.camera = Some(camera);
+    let points = scene_points(&scene2, &bvh, 1024, 1024);
+    let spp = 16u32;
+    let hits = points.len();
+    let n = hits * spp as usize;
+    let ao = AoParams { spp, scramble: 1, radius: 0.1 * scene.bounds().diagonal(), hit_count: hits as u32 };
+    let halton = halton_table(spp);
+    let mut rays = vec![AoRay::default(); n];
+    passes::ao_ray_gen(&ao, &halton, &points, &mut rays);
+    let params = KeyParams::from_rays(&rays);
+    let mut keys = vec![0u32; n];
+    keys_hash32(&params, &rays, &mut keys);
+    drop(rays);
+    let perm = rayorder_core::order::hash32_order(&keys, rayorder_core::settings::SortAlgorithm::Radix);
+    let (halton_buf, points_buf, perm_buf) =
+        (init(&ctx, "halton", &halton), init(&ctx, "points", &points), init(&ctx, "perm", &perm));
+    let trace = AnyHit::new(&ctx, BvhLayout::Cwbvh).unwrap();
+    let gather = GatherRays::new(&ctx).unwrap();
+    let count = n.min(4 << 20) as u32;
+    let rays = storage(&ctx, "rays", count as u64 * 32);
+    let occ = storage(&ctx, "occluded", count as u64 * 4);
+    let (visible, counters) = (storage(&ctx, "visible", hits as u64 * 4), storage(&ctx, "counters", 16));
+    let (key_buf, values) = (storage(&ctx, "keys", count as u64 * 4), storage(&ctx, "values", count as u64 * 4));
+    let (accumulate, gen) = (AoAccumulate::new(&ctx).unwrap(), AoRayGen::new(&ctx).unwrap());
+    let (keys, hit_keys) = (Keys::new(&ctx).unwrap(), HitKeys::new(&ctx).unwrap());
+    let halton_u = HaltonUniform::buffer(&ctx, &halton).unwrap();
+    for run in 0..3 {
+        let mut t = PassTimer::new(&ctx);
+        let b = GatherRaysBuffers { halton: &halton_buf, points: &points_buf, perm: &perm_buf, rays: &rays };
+        gather.record(&ctx, &mut t, &ao, b, 0, count);
+        let b = AnyHitLinear { bvh_nodes: gpu_bvh.nodes(), bvh_tris: gpu_bvh.triangles(), rays: &rays, occluded: &occ };
+        trace.record_linear(&ctx, &mut t, b, count, Intersector::default()).unwrap();
+        let b = AoAccumulateBuffers { rays: &rays, occluded: &occ, visible: &visible, counters: &counters };
+        accumulate.record(&ctx, &mut t, b, count);
+        // The unfused keys of the same number of slots: rays, then their keys.
+        let b = AoRayGenBuffers { halton: &halton_buf, points: &points_buf, rays: &rays };
+        gen.record_slots(&ctx, &mut t, &ao, b, 0, count);
+        let s = KeySlots { count, offset: 0 };
+        keys.record_hash32(&ctx, &mut t, &params, Keys32 { rays: &rays, keys: &key_buf, values: &values }, s).unwrap();
+        let unfused = t.finish().unwrap();
+        let mut t = PassTimer::new(&ctx);
+        let b = AnyHitSorted {
+            bvh_nodes: gpu_bvh.nodes(),
+            bvh_tris: gpu_bvh.triangles(),
+            occluded: &occ,
+            halton: &halton_buf,
+            points: &points_buf,
+            perm: &perm_buf,
+        };
+        trace.record_sorted(&ctx, &mut t, b, (&ao, 0, count), Intersector::default()).unwrap();
+        let b = AoAccumulateSorted { occluded: &occ, visible: &visible, counters: &counters, perm: &perm_buf };
+        accumulate.record_sorted(&ctx, &mut t, &ao, b, 0, count);
+        let inputs = HitKeyInputs { ao: &ao, halton: &halton_u, points: &points_buf };
+        let s = KeySlots { count, offset: 0 };
+        let (kind, out) = ((KeyKind::Hash32, SortKey::SPEC), KeyWords::One(&key_buf));
+        hit_keys.record(&ctx, &mut t, &params, kind, inputs, out, &values, s).unwrap();
+        let fused = t.finish().unwrap();
+        let ms = |v: &[(String, f64, u64)]| v.iter().map(|e| format!("{} {:.1} ms", e.0, e.1)).collect::<Vec<_>>();
+        println!("run {run}: {count} of {n} rays: unfused {:?}, sorted {:?}", ms(&unfused), ms(&fused));
     }
 }

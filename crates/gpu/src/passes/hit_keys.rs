@@ -287,6 +287,10 @@ impl HitKeys {
             (None, Some(k)) => k,
             (None, None) => return Err(bad_key(key)),
         };
-        kernel.record(ctx, timer, label, count as u64, KEYS_WORKGROUP, &args)
+        // One invocation per hit point of the slots (the shader loops over
+        // each hit's N slots).
+        let spp = inputs.ao.spp as u64;
+        let hits = end.div_ceil(spp) - offset as u64 / spp;
+        kernel.record(ctx, timer, label, hits, KEYS_WORKGROUP, &args)
     }
 }
