@@ -184,6 +184,8 @@ impl<'r> GpuBackend<'r> {
         let pixels = schedule.sizes.items(B::AoImage) as u32;
         let hits = self.params.hit_count;
         let params = self.params;
+        // A dynamic order without a gather traces through the permutation.
+        let fused = self.settings.order.is_dynamic() && !schedule.runs(Pass::Gather(RaySet::Ao));
         let mut timer = self.timer.take().unwrap_or_else(|| PassTimer::new(ctx));
         let t = &mut timer;
         let result = (|| -> Result<Made, GpuError> {
@@ -368,7 +370,7 @@ impl<'r> GpuBackend<'r> {
                         }
                     }
                 }
-                Pass::AnyHit(RaySet::Ao) if self.settings.order.is_dynamic() => {
+                Pass::AnyHit(RaySet::Ao) if fused => {
                     let (halton, perm) = (self.halton.as_ref(), self.ao_sort.perm.as_ref());
                     let (Some(halton), Some(perm)) = (halton, perm) else {
                         return Err(GpuError::Limits("internal: a sorted trace before the sort".into()));
@@ -409,7 +411,7 @@ impl<'r> GpuBackend<'r> {
                         t.encoder().copy_buffer_to_buffer(flags, 0, occluded, first as u64 * 4, count as u64 * 4);
                     }
                 }
-                Pass::AoAccumulate if self.settings.order.is_dynamic() => {
+                Pass::AoAccumulate if fused => {
                     let perm = self
                         .ao_sort
                         .perm

@@ -64,6 +64,8 @@ pub struct GpuRenderer {
     /// The scene's buffers and every compiled pass.
     scene: DeviceScene,
     max_batch_rays: u32,
+    /// A dynamic order's trace reads its AO rays through the permutation.
+    fused_trace: bool,
     /// What the frame schedule needs to know of the scene.
     scene_info: SceneInfo,
     /// The scene's camera, for warm-up frames.
@@ -160,6 +162,7 @@ impl GpuRenderer {
             any_hit_workgroup: AnyHit::WORKGROUP,
             scene: device_scene,
             max_batch_rays: (ctx.max_binding_bytes() / RAY_BYTES).min(u32::MAX as u64) as u32,
+            fused_trace: false,
             scene_info: info,
             warm_camera: scene.camera_or_framed(),
         };
@@ -167,6 +170,25 @@ impl GpuRenderer {
         ctx.check_errors("the scene upload")?;
         renderer.warm_up(layout, &Order::ALL)?;
         Ok(renderer)
+    }
+
+    /// Traces a dynamic order's AO rays through the permutation when `on`
+    /// (`any_hit` and `ao_accumulate`'s sorted entries: no `gather`, no AO
+    /// ray records; see `rayorder_core::schedule::Schedule::build_with`),
+    /// warming those entries up for every uploaded layout. Off by default:
+    /// on lavapipe the gather and the plain trace are faster
+    /// (`docs/BENCHMARKS.md`).
+    pub fn with_fused_trace(mut self, on: bool) -> Result<Self, GpuError> {
+        self.fused_trace = on;
+        for layout in self.built_layouts() {
+            self.warm_up(layout, &[Order::Hash32])?;
+        }
+        Ok(self)
+    }
+
+    /// Whether a dynamic order's trace reads through the permutation.
+    pub fn fused_trace(&self) -> bool {
+        self.fused_trace
     }
 
     /// For tests: traces at most `rays` AO rays per batch (at least 1; a
@@ -357,6 +379,7 @@ impl GpuRenderer {
             radius,
             scene: self.scene_info,
             max_batch_rays: self.max_batch_rays,
+            fused_trace: self.fused_trace,
             info: &info,
         };
         let mut backend = GpuBackend::new(&self.ctx, &self.scene, trace, settings, basis, radius);

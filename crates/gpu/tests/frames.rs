@@ -167,10 +167,10 @@ fn every_order_sort_and_layout_gives_the_same_ao() {
                         }
                     }
                     if order.is_dynamic() {
-                        for p in ["ao_ray_gen", "ray_aabb", "gather"] {
+                        for p in ["ao_ray_gen", "ray_aabb"] {
                             assert!(!has(p) && skipped.iter().any(|s| s == p), "{what}: {p} in {passes:?}");
                         }
-                        assert!(f.report.reorder_ms.gather.is_none(), "{what}: a gather time");
+                        assert!(has("gather") && f.report.reorder_ms.gather.is_some(), "{what}: {passes:?}");
                     }
                 }
             }
@@ -310,6 +310,35 @@ fn every_study_key_gives_the_same_ao_and_is_reported() {
             let f = gpu.render(&camera, &s).unwrap();
             assert_eq!(f.report.ao_checksum, base.report.ao_checksum, "{name} {order} {sort} key {key}");
             assert_eq!(f.report.key, key.name());
+        }
+    }
+}
+
+/// A dynamic order's fused trace (`with_fused_trace`: the trace reads its
+/// AO rays through the permutation, no gather, no AO ray records) gives
+/// the same image, rays cast and traced order as the gathered trace, on
+/// both backends, in one batch and past one batch.
+#[test]
+fn the_fused_trace_gives_the_same_frame_and_order() {
+    let Some(ctx) = test_context() else { return };
+    for name in ["city", "lit-room"] {
+        let scene = scene(name);
+        let camera = scene.camera_or_framed();
+        let fused_gpu = GpuRenderer::new(&ctx, scene).unwrap().with_max_batch_rays(700).with_fused_trace(true).unwrap();
+        let cpu = Renderer::new(scene).unwrap();
+        let fused_cpu = Renderer::new(scene).unwrap().with_max_batch_rays(700).with_fused_trace(true);
+        for order in [Order::Hash32, Order::Hash192, Order::Csd32] {
+            let s = FrameSettings { order_digest: true, ..settings(order, SortAlgorithm::Radix, true) };
+            let base = cpu.render(&camera, &s).unwrap();
+            for f in [fused_gpu.render(&camera, &s).unwrap(), fused_cpu.render(&camera, &s).unwrap()] {
+                let what = format!("{name} {order} {}", f.report.backend);
+                assert_eq!(f.report.ao_checksum, base.report.ao_checksum, "{what}");
+                assert_eq!(f.report.ao_rays, base.report.ao_rays, "{what}: AO rays");
+                assert_eq!(f.report.order_digest, base.report.order_digest, "{what}: traced order");
+                let (passes, skipped) = names(&f);
+                assert!(!passes.iter().any(|p| p == "gather" || p == "ao_ray_gen"), "{what}: {passes:?}");
+                assert!(skipped.iter().any(|p| p == "gather") && f.report.reorder_ms.gather.is_none(), "{what}");
+            }
         }
     }
 }

@@ -151,6 +151,8 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
         let r = self.r;
         let bvh = self.bvh;
         let intersector = self.settings.intersector;
+        // A dynamic order without a gather traces through the permutation.
+        let fused = self.settings.order.is_dynamic() && !schedule.runs(Pass::Gather(RaySet::Ao));
         match step.pass {
             Pass::PrimaryRays => passes::primary_rays(&self.basis, &mut self.rays),
             Pass::ClosestHit => passes::closest_hit_with(bvh, &self.rays, &mut self.hits, intersector),
@@ -294,7 +296,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 let b = &mut self.shadow_set;
                 passes::shadow_gather(&params, &r.effects.lights, &self.points, &b.sort.perm, &mut b.rays[..count]);
             }
-            Pass::AnyHit(RaySet::Ao) if self.settings.order.is_dynamic() => {
+            Pass::AnyHit(RaySet::Ao) if fused => {
                 if self.settings.order_digest {
                     self.digest_traced(RaySet::Ao, first as u32, count as u32);
                 }
@@ -344,7 +346,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                     self.shadow_occluded[first..first + count].copy_from_slice(&b.flags[..count]);
                 }
             }
-            Pass::AoAccumulate if self.settings.order.is_dynamic() => {
+            Pass::AoAccumulate if fused => {
                 let b = &mut self.ao_set;
                 let spp = self.params.spp;
                 b.cast += passes::ao_accumulate_sorted(spp, first, &b.sort.perm, &b.flags[..count], &mut self.visible);

@@ -84,6 +84,8 @@ pub struct Renderer<'a> {
     /// Boxed so that a `Renderer` stays small beside a boxed GPU renderer.
     effects: Box<Effects>,
     max_batch_rays: u32,
+    /// A dynamic order's trace reads its AO rays through the permutation.
+    fused_trace: bool,
 }
 
 /// The scene data of the passes of docs/spec-extensions.md.
@@ -120,7 +122,7 @@ impl<'a> Renderer<'a> {
         let albedo = scene.materials.iter().map(|m| m.base_color).collect();
         let lights = gpu_lights(scene)?;
         let effects = Box::new(Effects { lights, textures: texture_atlas(scene), uvs: triangle_uvs(scene) });
-        Ok(Renderer { scene, bvhs, surface, albedo, effects, max_batch_rays: u32::MAX })
+        Ok(Renderer { scene, bvhs, surface, albedo, effects, max_batch_rays: u32::MAX, fused_trace: false })
     }
 
     /// For tests: traces at most `rays` rays per batch (at least 1), as the
@@ -129,6 +131,15 @@ impl<'a> Renderer<'a> {
     #[doc(hidden)]
     pub fn with_max_batch_rays(mut self, rays: u32) -> Self {
         self.max_batch_rays = rays.max(1);
+        self
+    }
+
+    /// Traces a dynamic order's AO rays through the permutation (`any_hit`
+    /// and `ao_accumulate`'s sorted entries, no `gather`; see
+    /// [`rayorder_core::schedule::Schedule::build_with`]) when `on`; off by
+    /// default, as on the GPU renderer.
+    pub fn with_fused_trace(mut self, on: bool) -> Self {
+        self.fused_trace = on;
         self
     }
 
@@ -207,6 +218,7 @@ impl<'a> Renderer<'a> {
             radius,
             scene: scene_info(self.scene),
             max_batch_rays: self.max_batch_rays,
+            fused_trace: self.fused_trace,
             info: &info,
         };
         let mut backend = CpuBackend::new(self, bvh.view(), settings, basis, radius, inspect);

@@ -118,6 +118,9 @@ pub struct FrameJob<'a> {
     pub scene: SceneInfo,
     /// The most rays per trace batch.
     pub max_batch_rays: u32,
+    /// A dynamic order's trace reads its AO rays through the permutation
+    /// (see [`Schedule::build_with`]).
+    pub fused_trace: bool,
     /// Renderer and scene facts for the report.
     pub info: &'a RendererInfo,
 }
@@ -235,11 +238,11 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
     let settings = job.settings;
     let start = Instant::now();
     let mut log = PassLog::default();
-    let head = Schedule::build(settings, job.scene, None, job.max_batch_rays)?;
+    let head = Schedule::build_with(settings, job.scene, None, job.max_batch_rays, job.fused_trace)?;
     run_phase(backend, &head, Phase::Head, &mut log)?;
     let hits = backend.read(Counter::HitPixels)?;
     // The schedule once the hit pixels are known (contract section 6).
-    let schedule = Schedule::build(settings, job.scene, Some(hits), job.max_batch_rays)?;
+    let schedule = Schedule::build_with(settings, job.scene, Some(hits), job.max_batch_rays, job.fused_trace)?;
     for phase in &Phase::ALL[1..] {
         run_phase(backend, &schedule, *phase, &mut log)?;
     }

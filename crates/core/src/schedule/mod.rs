@@ -17,13 +17,15 @@
 //! Batching: a ray set (AO or shadow rays) is traced in batches of at most
 //! `max_batch_rays` rays (one storage binding of ray records on the GPU).
 //! The dynamic orders key every slot of the set and sort the whole set at
-//! once (`sort_scope: "frame"`). Their AO rays are never stored: the key
-//! pass (`hit_keys`, after `hit_aabb` over the hit points) and the trace
-//! (`any_hit`'s sorted entry, reading slot `perm[first + i]`) each make
-//! the ray in registers from its hit frame (contract sections 4, 7), and
-//! `ao_accumulate`'s sorted entry reads the trace's codes through the
-//! permutation, so `ao_ray_gen`, `ray_aabb`, `keys` and `gather` are
-//! skipped as fused. The shadow rays are generated per batch, keyed, sorted
+//! once (`sort_scope: "frame"`). Their AO rays are made where they are
+//! used, from the hit frame (contract sections 4, 7): the key pass
+//! (`hit_keys`, after `hit_aabb` over the hit points) makes each ray in
+//! registers, and `gather` makes each trace batch's sorted rays, so
+//! `ao_ray_gen`, `ray_aabb` and `keys` are skipped as fused. With
+//! [`Schedule::build_with`]'s `fused_trace` no AO ray record exists at
+//! all: the trace (`any_hit`'s sorted entry, reading slot
+//! `perm[first + i]`) makes its rays and `ao_accumulate`'s sorted entry
+//! reads the trace's codes through the permutation (no `gather`). The shadow rays are generated per batch, keyed, sorted
 //! and regenerated in sorted order (`gather`). `static-3d` batches by
 //! samples `k` (every hit pixel of a sample in one batch).
 
@@ -188,6 +190,25 @@ impl Schedule {
         hits: Option<u64>,
         max_batch_rays: u32,
     ) -> Result<Schedule, ScheduleError> {
+        Self::build_with(settings, scene, hits, max_batch_rays, false)
+    }
+
+    /// [`Schedule::build`], choosing how a dynamic order traces its AO rays.
+    /// `fused_trace`: the trace reads its rays through the permutation
+    /// (`any_hit`'s sorted entry makes each ray, `ao_accumulate`'s sorted
+    /// entry reads its codes; no gather, no AO ray records). Otherwise
+    /// `gather` makes each batch's sorted rays from the hit frame and the
+    /// trace reads them: on lavapipe the faster of the two, since the
+    /// scattered hit-point reads cost more inside the trace, where they
+    /// compete with the BVH for the caches (`docs/BENCHMARKS.md`). Either way
+    /// the keys come from the hit frame (`hit_aabb`, `hit_keys`).
+    pub fn build_with(
+        settings: &FrameSettings,
+        scene: SceneInfo,
+        hits: Option<u64>,
+        max_batch_rays: u32,
+        fused_trace: bool,
+    ) -> Result<Schedule, ScheduleError> {
         let (width, height) = (settings.width, settings.height);
         let pixels = width as u64 * height as u64;
         if pixels > u32::MAX as u64 {
@@ -269,18 +290,18 @@ impl Schedule {
                     }
                 }
                 order => {
+                    let trace = if fused_trace { "any_hit for the trace" } else { "gather for the trace" };
                     b.skip(
                         Pass::AoRayGen,
                         &format!(
-                            "fused: order {order} makes each of the {spp} AO rays per hit pixel where it is used, in \
-                             registers from its hit frame (hit_keys for the keys, any_hit for the trace; spec section \
-                             4): no ray records"
+                            "fused: order {order} makes each of the {spp} AO rays per hit pixel where it is used, from \
+                             its hit frame (hit_keys for the keys, {trace}; spec section 4)"
                         ),
                     );
-                    b.plan_sorted_ao(order, settings, key);
+                    b.plan_sorted_ao(order, settings, key, fused_trace);
                 }
             }
-            let trace = if dynamic {
+            let trace = if dynamic && fused_trace {
                 format!(
                     "any-hit traversal of the AO rays in sorted order, {bvh} BVH: position i traces slot perm[first + \
                      i], its ray regenerated in the pass (fused gather; spec sections 4, 7)"
@@ -289,7 +310,7 @@ impl Schedule {
                 format!("any-hit traversal of the AO rays, {bvh} BVH (spec section 4)")
             };
             b.run(Pass::AnyHit(RaySet::Ao), &trace);
-            let accumulate = if dynamic {
+            let accumulate = if dynamic && fused_trace {
                 "unoccluded samples per hit pixel (spec section 4), from the trace's occluded and cast bits and the \
                  permutation: no ray records"
             } else {
@@ -316,7 +337,7 @@ impl Schedule {
                             b.step(Pass::AoAccumulate, span, rays, true);
                         }
                     }
-                    order => b.steps_sorted_ao(order, settings, key, h, ao_slots, ao_batch),
+                    order => b.steps_sorted_ao(order, settings, key, (h, ao_slots, ao_batch), fused_trace),
                 }
             }
         }
@@ -404,6 +425,7 @@ impl Schedule {
             key,
             ao_batch,
             shadow_batch,
+            ao_ray_records: !(settings.order.is_dynamic() && fused_trace),
         });
         Ok(Schedule { plan: b.plan, steps: b.steps, sizes, key, hits })
     }
@@ -507,9 +529,10 @@ impl Builder {
     }
 
     /// The plan entries of a dynamic order over the AO rays: the keys made
-    /// from the hit frame (`hit_aabb`, `hit_keys`), the sort, and no
-    /// gather (the trace reads through the permutation).
-    fn plan_sorted_ao(&mut self, order: Order, settings: &FrameSettings, key: KeyKind) {
+    /// from the hit frame (`hit_aabb`, `hit_keys`), the sort, and the
+    /// gather (or, with `fused_trace`, none: the trace reads through the
+    /// permutation).
+    fn plan_sorted_ao(&mut self, order: Order, settings: &FrameSettings, key: KeyKind, fused_trace: bool) {
         self.run(
             Pass::HitAabb,
             "AABB of the AO ray origins, from the hit points: an origin depends only on its hit (spec section 7)",
@@ -522,24 +545,30 @@ impl Builder {
         self.run(keys, "keys of every AO ray slot, each ray made in registers from its hit frame (spec section 7)");
         self.skip(Pass::Keys(RaySet::Ao, Some(key)), &format!("fused into {keys}: no ray records written or read"));
         self.plan_sort(RaySet::Ao, order, settings);
-        self.skip(
-            Pass::Gather(RaySet::Ao),
-            "fused into any_hit: the trace reads slot perm[first + i] and regenerates its ray, no gathered copy",
-        );
+        if fused_trace {
+            self.skip(
+                Pass::Gather(RaySet::Ao),
+                "fused into any_hit: the trace reads slot perm[first + i] and regenerates its ray, no gathered copy",
+            );
+        } else {
+            self.run(
+                Pass::Gather(RaySet::Ao),
+                "AO rays of each batch in sorted order, made from the hit frame (the ray generation of this order)",
+            );
+        }
     }
 
-    /// The steps of a dynamic order over the AO rays: the AABB of the
-    /// `hits` hit points' ray origins, the keys of all `slots` slots in one
-    /// step, one sort of the whole set, then per batch the trace through
-    /// the permutation and the accumulation.
+    /// The steps of a dynamic order over the AO rays (`hits`, `slots`,
+    /// `batch`): the AABB of the hit points' ray origins, the keys of all
+    /// slots in one step, one sort of the whole set, then per batch the
+    /// gather (unless `fused_trace`), the trace and the accumulation.
     fn steps_sorted_ao(
         &mut self,
         order: Order,
         settings: &FrameSettings,
         key: KeyKind,
-        hits: u64,
-        slots: u64,
-        batch: u64,
+        (hits, slots, batch): (u64, u64, u64),
+        fused_trace: bool,
     ) {
         // The key pass needs the AABB on the host: a batch ends here.
         self.step(Pass::HitAabb, Span { first: 0, count: hits as u32 }, hits, true);
@@ -547,6 +576,9 @@ impl Builder {
         self.step(Pass::HitKeys(key), all, slots, true);
         self.steps_sort(RaySet::Ao, order, settings, slots);
         for span in spans(slots, batch) {
+            if !fused_trace {
+                self.step(Pass::Gather(RaySet::Ao), span, span.count as u64, false);
+            }
             self.step(Pass::AnyHit(RaySet::Ao), span, span.count as u64, false);
             self.step(Pass::AoAccumulate, span, span.count as u64, true);
         }

@@ -157,6 +157,9 @@ pub struct SizeInput {
     pub ao_batch: u64,
     /// Rays per shadow trace batch.
     pub shadow_batch: u64,
+    /// Whether the AO rays have records (a trace batch of them): false for
+    /// a dynamic order whose trace reads through the permutation.
+    pub ao_ray_records: bool,
 }
 
 const RAY: u64 = std::mem::size_of::<AoRay>() as u64;
@@ -189,9 +192,8 @@ impl FrameSizes {
                 continue;
             }
             let batch = batch.min(slots).max(1);
-            // A dynamic order's AO rays are made where they are used (the
-            // key pass and the sorted trace): no ray records.
-            if !(set == RaySet::Ao && input.order.is_dynamic()) {
+            // A fused trace's AO rays are made where they are used: no ray records.
+            if set == RaySet::Shadow || input.ao_ray_records {
                 add(B::RayBatch(set), batch, RAY, (phase, phase));
             }
             add(B::FlagBatch(set), batch, 4, (phase, phase));
@@ -256,13 +258,14 @@ mod tests {
             key: KeyKind::Hash192,
             ao_batch: 1 << 20,
             shadow_batch: 1 << 20,
+            ao_ray_records: false,
         };
         assert_eq!(FrameSizes::new(&input).bytes_in(Phase::Head), 7600);
         input.hits = Some(10);
         let s = FrameSizes::new(&input);
         assert_eq!(s.items(FrameBuffer::SortKeyWord(RaySet::Ao, 5)), 40);
         assert!(s.get(FrameBuffer::ShadowOccluded).is_none());
-        // No AO ray batch: a dynamic order's AO rays have no records.
+        // No AO ray batch: a fused trace's AO rays have no records.
         assert!(s.get(FrameBuffer::RayBatch(RaySet::Ao)).is_none());
         assert_eq!(s.bytes_in(Phase::Ao), 100 * 20 + 10 * (48 + 16 + 4) + 40 * (4 + 4 + 24 + 32));
     }

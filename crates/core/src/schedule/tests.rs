@@ -56,16 +56,20 @@ fn each_order_plans_its_own_reorder_passes() {
         for sort in SortAlgorithm::ALL {
             let s = FrameSettings { order, sort, ..Default::default() };
             let plan = build(&s, SceneInfo::default(), None);
-            // A dynamic order keys from the hit frame and traces through
-            // the permutation: no ray generation, ray AABB, ray keys or gather.
-            assert!(!plan.runs(Pass::Gather(RaySet::Ao)), "{order}");
+            // A dynamic order keys from the hit frame: no ray generation,
+            // ray AABB or ray keys; it gathers unless the trace is fused.
+            assert_eq!(plan.runs(Pass::Gather(RaySet::Ao)), order.is_dynamic(), "{order}");
+            let fused = Schedule::build_with(&s, SceneInfo::default(), None, 1 << 22, true).unwrap();
+            assert!(!fused.runs(Pass::Gather(RaySet::Ao)), "{order}");
+            let gather = fused.skipped().into_iter().find(|p| p.name == "gather");
+            assert!(gather.is_some_and(|p| p.reason.starts_with("fused")) || !order.is_dynamic(), "{order}");
             assert!(!plan.runs(Pass::RayAabb(RaySet::Ao)) && !plan.runs(Pass::Keys(RaySet::Ao, Some(plan.key))));
             assert_eq!(plan.runs(Pass::AoRayGen), !order.is_dynamic(), "{order}");
             assert_eq!(plan.runs(Pass::HitAabb), order.is_dynamic(), "{order}");
             assert_eq!(plan.runs(Pass::HitKeys(plan.key)), order.is_dynamic(), "{order}");
             if order.is_dynamic() {
                 // The report says what was fused.
-                for name in ["ao_ray_gen", "ray_aabb", "gather"] {
+                for name in ["ao_ray_gen", "ray_aabb"] {
                     let skipped = plan.skipped();
                     let entry = skipped.iter().find(|p| p.name == name);
                     assert!(entry.is_some_and(|p| p.reason.starts_with("fused")), "{order}: {name} {skipped:?}");
@@ -114,13 +118,14 @@ fn steps_run_the_planned_passes_in_plan_order_and_cover_every_slot() {
         for sort in SortAlgorithm::ALL {
             for scene in scenes {
                 for (spp, textures) in [(0, false), (5, false), (5, true)] {
-                    for batch in [1u32, 7, 64, 1 << 22] {
+                    for (batch, fused) in [(1u32, false), (7, true), (64, false), (64, true), (1 << 22, false)] {
                         let s = FrameSettings { order, sort, spp, textures, ..Default::default() };
                         let hits = 13u64;
-                        let sched = Schedule::build(&s, scene, Some(hits), batch).unwrap();
-                        let what = format!("{order} {sort} {scene:?} spp {spp} textures {textures} batch {batch}");
+                        let sched = Schedule::build_with(&s, scene, Some(hits), batch, fused).unwrap();
+                        let what =
+                            format!("{order} {sort} {scene:?} spp {spp} textures {textures} batch {batch} {fused}");
                         assert_eq!(step_names(&sched), names(&sched, true), "{what}");
-                        let before = build(&s, scene, None);
+                        let before = Schedule::build_with(&s, scene, None, 1 << 22, fused).unwrap();
                         assert_eq!(names(&before, true), names(&sched, true), "{what}: plan before and after");
                         // Coverage: every AO and shadow slot once per pass.
                         let check = |pass: Pass, total: u64| {
