@@ -129,8 +129,10 @@ fn hash192(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: v
     }
 }
 
-// Bindings 0..13: as `hash192` and dir_edges (256 bins); the 64-bit key
-// as words 0 and 1 of the 192-bit layout, words 2..5 zero.
+// Bindings 0..6 and 11..13: as `hash192` without words 2..5, and dir_edges
+// (256 bins); the 64-bit key as words 0 and 1 of the 192-bit layout. Words
+// 2..5 are zeroed by the host (`clear_buffer`), which keeps the entry
+// within the WebGPU default of 8 storage buffers.
 @compute @workgroup_size(256)
 fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
           @builtin(local_invocation_index) li: u32) {
@@ -145,10 +147,6 @@ fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: ve
         let w = key64_words(r.origin, r.dir);
         keys[slot] = w.x;
         word1[slot] = w.y;
-        word2[slot] = 0u;
-        word3[slot] = 0u;
-        word4[slot] = 0u;
-        word5[slot] = 0u;
         values[slot] = slot;
     }
 }

@@ -73,8 +73,10 @@ fn hash_split32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) n
 }
 
 // The 64-bit key as words 0 and 1 of the 192-bit layout, words 2..5 zero
-// (so the 192-bit sorts order by it). Bindings 0..11: params, edges
-// (unused), batch, rays, word0, values, word1 .. word5, dir_edges (256 bins).
+// (so the 192-bit sorts order by it). Bindings 0..6 and 11: params,
+// edges (unused), batch, rays, word0, values, word1, dir_edges (256 bins).
+// Words 2..5 are zeroed by the host (`clear_buffer`), which keeps the
+// entry within the WebGPU default of 8 storage buffers.
 @compute @workgroup_size(256)
 fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
           @builtin(local_invocation_index) li: u32) {
@@ -88,9 +90,5 @@ fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: ve
     let slot = batch.offset + i;
     keys[slot] = w.x;
     word1[slot] = w.y;
-    word2[slot] = 0u;
-    word3[slot] = 0u;
-    word4[slot] = 0u;
-    word5[slot] = 0u;
     values[slot] = slot;
 }

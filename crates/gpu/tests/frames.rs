@@ -345,6 +345,10 @@ fn sort_passes_are_reported_and_equal_on_both_backends() {
                     Order::Hash192 => assert!(gp == cp && gp <= 20, "{what}: {gp} vs {cp}"),
                     _ => assert!(gp == cp && (1..=4).contains(&gp), "{what}: {gp} vs {cp}"),
                 }
+            }
+        }
+    }
+}
 
 /// A dynamic order's fused trace (`with_fused_trace`: the trace reads its
 /// AO rays through the permutation, no gather, no AO ray records) gives

@@ -15,8 +15,8 @@
 #[cfg(doc)]
 use super::keys::RayAabb;
 use super::keys::{
-    bad_key, check_slots, dir_edge_buffer, upper_words, KeyBatch, KeyEdges, KeySlots, SplitCache, AABB_TILE,
-    KEYS_WORKGROUP,
+    bad_key, check_slots, clear_upper_words, dir_edge_buffer, upper_words, KeyBatch, KeyEdges, KeySlots, SplitCache,
+    AABB_TILE, KEYS_WORKGROUP,
 };
 use crate::bindings::{read, read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
@@ -78,8 +78,11 @@ pub const HIT_KEYS_HASH192: KernelDecl =
     KernelDecl { file: "hit_keys.wgsl", entry: "hash192", bindings: hit_key_words!() };
 
 /// `hit_keys.wgsl:hash64` (`keys` holds word 0).
-pub const HIT_KEYS_HASH64: KernelDecl =
-    KernelDecl { file: "hit_keys.wgsl", entry: "hash64", bindings: hit_key_words!(read(11, "dir_edges")) };
+pub const HIT_KEYS_HASH64: KernelDecl = KernelDecl {
+    file: "hit_keys.wgsl",
+    entry: "hash64",
+    bindings: hit_key_bindings!(read_write(6, "word1"), read(11, "dir_edges")),
+};
 
 /// The kernels of this module.
 pub const KERNELS: &[&KernelDecl] =
@@ -273,8 +276,13 @@ impl HitKeys {
             ("halton", inputs.halton.into()),
             ("points", inputs.points.into()),
         ];
-        if let KeyWords::Six(w) = words {
-            args.extend(upper_words(&w));
+        match (kind, words) {
+            (KeyKind::Hash64, KeyWords::Six(w)) => {
+                args.push(("word1", w[1].into()));
+                clear_upper_words(timer, &w, offset, count);
+            }
+            (_, KeyWords::Six(w)) => args.extend(upper_words(&w)),
+            _ => {}
         }
         if kind == KeyKind::Hash64 {
             args.push(("dir_edges", (&self.edges256).into()));

@@ -124,14 +124,7 @@ pub const KEYS_HASH192: KernelDecl = KernelDecl {
 pub const KEYS_HASH64: KernelDecl = KernelDecl {
     file: "keys.wgsl",
     entry: "hash64",
-    bindings: key_bindings!(
-        read_write(6, "word1"),
-        read_write(7, "word2"),
-        read_write(8, "word3"),
-        read_write(9, "word4"),
-        read_write(10, "word5"),
-        read(11, "dir_edges")
-    ),
+    bindings: key_bindings!(read_write(6, "word1"), read(11, "dir_edges")),
 };
 
 /// The kernels of this module.
@@ -432,8 +425,9 @@ impl Keys {
         }
         let batch = KeyBatch { count, offset, _pad: [0; 2] };
         let mut args = self.key_args(params, &batch, rays, words[0], values);
-        args.extend(upper_words(&words));
+        args.push(("word1", words[1].into()));
         args.push(("dir_edges", (&self.edges256).into()));
+        clear_upper_words(timer, &words, offset, count);
         self.hash64.record(ctx, timer, "keys_hash64", count as u64, KEYS_WORKGROUP, &args)
     }
 
@@ -508,6 +502,15 @@ impl Keys {
 }
 
 /// Words 1..=5 of a 192-bit key by binding name (word 0 is `keys`).
+/// Zeroes words 2..5 of slots `offset .. offset + count` (the 64-bit key's
+/// upper words), on the host's side of the queue rather than in the
+/// shader, so the `hash64` entries bind at most 8 storage buffers.
+pub(crate) fn clear_upper_words(timer: &mut PassTimer<'_>, words: &[&wgpu::Buffer; 6], offset: u32, count: u32) {
+    for w in &words[2..] {
+        timer.encoder().clear_buffer(w, offset as u64 * 4, Some(count as u64 * 4));
+    }
+}
+
 pub(crate) fn upper_words<'a>(words: &[&'a wgpu::Buffer; 6]) -> [(&'static str, Arg<'a>); 5] {
     [
         ("word1", words[1].into()),
