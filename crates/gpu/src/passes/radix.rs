@@ -113,9 +113,39 @@
 //!     the previous 32-bit ranks in the same session 652 vs 257 (2.54x):
 //!     the same within noise, so the gain is the memory (8 bytes per 4
 //!     items instead of 16). Both at 2.5-2.7x: inside the 3x target.
-//! * Not tried yet: skipping constant digits (random keys have none, so it
-//!   would not show in `sort_speed`), 4-lane work groups with start
-//!   positions in workgroup memory, a subgroup path.
+//! * Issue 12 round (this version; lavapipe, same machine, medians of 5,
+//!   GPU and CPU alternating; the machine was shared, so the same binary
+//!   varied about 25% between runs and only ratios of one run are quoted):
+//!   - Constant digits skipped (`varying_bits` + `plan`, indirect
+//!     dispatch): random keys with a constant low byte sort in 3 passes,
+//!     3.7-4.5x the CPU (666-770 ms); random keys 4.1-4.8x (680-990 ms),
+//!     against 3.7-4.9x (657-927 ms) for the previous version in the same
+//!     session: the same speed. The extra read of the keys costs 12-36 ms.
+//!   - Ranks packed eight to a vec4 (8 items per loop step, two vec4 loads
+//!     of keys and of values), the scalar views dropped so that no kernel
+//!     binds more than 7 storage buffers: no measurable change.
+//!   - Where the time goes (4 passes, 16.7M random pairs, each kernel in
+//!     its own timed pass): upsweep 106-151 ms, scans 3-5, downsweep
+//!     390-478 ms, `varying_bits` 12-36. With keys whose digits take only
+//!     2-16 values (masks 0x0f0f0f0f, 0x03030303, 0x01010101) the
+//!     downsweep of the previous version fell from 570-750 to 270-310 ms:
+//!     about 60% of the downsweep is the memory system absorbing 8 lanes x
+//!     256 digits x 2 arrays of interleaved scattered stores, the rest the
+//!     lane-by-lane cost of one workgroup gather and two scattered stores
+//!     per item.
+//!   - Sizes that stay in cache (measured under load): 262,144 pairs 18 ms
+//!     against 2.4 ms on the CPU (7.6x), 1M 71 ms against 14 ms (5.0x).
+//!     Per item the GPU sort costs 40-70 ns at every size from 262K to
+//!     16.7M pairs, the CPU 9-14 ns. So an MSD-first variant that sorts each bucket in cache (what
+//!     `par_radix_sort_pairs` does on the CPU) would gain little here: the
+//!     gap is lavapipe's per-lane emulation of scattered memory access.
+//!   - Unchecked sweeps (`with_options(.., false)`): within the noise
+//!     again (random32 1337 vs 1774 ms, 1526 vs 1891 in two runs, the
+//!     unchecked one slower), default kept.
+//!   The issue's target (GPU at most 1.5x the CPU radix sort) is not met.
+//! * Not tried yet: 4-lane work groups with start positions in workgroup
+//!   memory, a subgroup path (warp-level multisplit ranking), an
+//!   interleaved (key, value) layout written as one vec2 per item.
 
 use crate::bindings::{read, read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
