@@ -14,23 +14,8 @@ use rayorder_gpu::passes::radix::{RadixSort, SPEC192_WORDS, WG};
 use rayorder_gpu::passes::{SortPairs192, SortPairs32};
 use rayorder_gpu::GpuContext;
 
-/// A small xorshift generator (seeded, reproducible).
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1)
-    }
-    fn next(&mut self) -> u32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 32) as u32
-    }
-    fn below(&mut self, n: u32) -> u32 {
-        ((self.next() as u64 * n as u64) >> 32) as u32
-    }
-}
+mod support;
+use support::Rng;
 
 /// The key distributions of the table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

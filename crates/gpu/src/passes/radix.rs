@@ -142,7 +142,7 @@
 //!   - Unchecked sweeps (`with_options(.., false)`): within the noise
 //!     again (random32 1337 vs 1774 ms, 1526 vs 1891 in two runs, the
 //!     unchecked one slower), default kept.
-//!   The target (GPU at most 1.5x the CPU radix sort) is not met.
+//!   - The target (GPU at most 1.5x the CPU radix sort) is not met.
 //! * Not tried yet: 4-lane work groups with start positions in workgroup
 //!   memory, a subgroup path (warp-level multisplit ranking), an
 //!   interleaved (key, value) layout written as one vec2 per item.
