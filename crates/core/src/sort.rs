@@ -121,7 +121,21 @@ pub fn radix_sort_pairs<K: RadixKey>(keys: &mut [K], values: &mut [u32]) {
 /// is the report's `sort_passes` on the CPU backend.
 pub fn radix_passes<K: RadixKey>(keys: &[K]) -> u32 {
     let Some(first) = keys.first() else { return 0 };
-    (0..K::DIGITS).filter(|&p| keys.iter().any(|k| k.digit(p) != first.digit(p))).count() as u32
+    // One pass over the keys, stopping once every digit has varied.
+    let mut varying = vec![false; K::DIGITS];
+    let mut count = 0;
+    for k in keys {
+        for (p, v) in varying.iter_mut().enumerate() {
+            if !*v && k.digit(p) != first.digit(p) {
+                *v = true;
+                count += 1;
+            }
+        }
+        if count == K::DIGITS {
+            break;
+        }
+    }
+    count as u32
 }
 
 /// Stable LSD radix sort of 32-bit keys with `u32` values (4 passes).

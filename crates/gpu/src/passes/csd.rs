@@ -126,10 +126,8 @@ impl Csd {
         bitonic: &BitonicSort,
     ) -> Result<SortedBlocks, GpuError> {
         let n = blocks.n;
-        // Whole vec4s past `n`, so the radix sort sorts them where they are.
-        let padded = n.div_ceil(4) as u64 * 16;
-        let keys = storage(ctx, "csd sorted block keys", padded);
-        let order = storage(ctx, "csd sorted block order", padded);
+        let keys = storage(ctx, "csd sorted block keys", n as u64 * 4);
+        let order = storage(ctx, "csd sorted block order", n as u64 * 4);
         let label = format!("csd_sort_{}", sort.name());
         if n == 0 {
             return Ok(SortedBlocks { keys, order });

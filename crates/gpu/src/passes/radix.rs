@@ -310,11 +310,6 @@ pub struct RadixPasses {
 }
 
 impl RadixPasses {
-    /// Key words sorted (1 for a 32-bit sort; 0 when fewer than 2 pairs).
-    pub fn words(&self) -> usize {
-        self.plans.len()
-    }
-
     /// Reads the plans back (after the sort's commands were submitted):
     /// the digit passes that ran, summed over the key words (0 to 4 per
     /// word; 0 when every key was equal or fewer than 2 pairs).
