@@ -111,9 +111,9 @@ fn main() -> Res<()> {
             let kb = storage_init(ctx, "keys", &data);
             let vb = storage_init(ctx, "values", &iota);
             let mut timer = PassTimer::new(ctx);
-            radix.sort_pairs32(ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32)?;
+            let passes = radix.sort_pairs32(ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32)?;
             let gpu = timer.finish()?.iter().map(|(_, ms, _)| ms).sum();
-            let passes = radix.take_passes(ctx)?;
+            let passes = passes.read(ctx)?;
             Ok((gpu, read_buffer(ctx, &vb, n)?, passes))
         })
     };
@@ -143,8 +143,7 @@ fn main() -> Res<()> {
             let b = SortPairs192 { words: w, values: &vb };
             let perm = reorder.order_hash192(ctx, &mut timer, b, n as u32, SortAlgorithm::Radix)?;
             let gpu = timer.finish()?.iter().map(|(_, ms, _)| ms).sum();
-            let passes = reorder.radix.take_passes(ctx)?;
-            Ok((gpu, read_buffer(ctx, &perm, n)?, passes))
+            Ok((gpu, read_buffer(ctx, &perm.perm, n)?, perm.passes.read(ctx)?))
         }),
         Box::new(|| {
             let (mut k, mut v) = (k192.clone(), iota.clone());
@@ -162,8 +161,7 @@ fn main() -> Res<()> {
             let b = SortPairs32 { keys: &kb, values: &vb };
             let perm = reorder.order_csd32(ctx, &mut timer, b, n as u32, SortAlgorithm::Radix)?;
             let gpu = timer.finish()?.iter().map(|(_, ms, _)| ms).sum();
-            let passes = reorder.radix.take_passes(ctx)?;
-            Ok((gpu, read_buffer(ctx, &perm, n)?, passes))
+            Ok((gpu, read_buffer(ctx, &perm.perm, n)?, perm.passes.read(ctx)?))
         }),
         Box::new(|| {
             let t = Instant::now();

@@ -19,6 +19,7 @@ use crate::passes::frame::{
 use crate::passes::hit_keys::{HaltonUniform, HitAabbBuffers, HitKeyInputs, KeyWords};
 use crate::passes::keys::{KeySlots, Keys192, Keys32, RayAabb, RayAabbBuffers};
 use crate::passes::primary::PrimaryRaysBuffers;
+use crate::passes::radix::RadixPasses;
 use crate::passes::rle::RleBuffers;
 use crate::passes::scan::ScanBuffers;
 use crate::passes::trace::{AnyHitGrid3d, AnyHitLinear, AnyHitSorted, ClosestHitBuffers, Grid3d};
@@ -55,7 +56,8 @@ struct SortState {
 /// What a step made that later steps read.
 enum Made {
     Nothing,
-    Perm(RaySet, wgpu::Buffer),
+    /// A permutation, with the digit passes of the radix sort that made it.
+    Perm(RaySet, wgpu::Buffer, RadixPasses),
     Blocks(RaySet, RleBuffers),
     Sorted(RaySet, SortedBlocks),
 }
@@ -80,6 +82,8 @@ pub(crate) struct GpuBackend<'r> {
     shadow_counter: wgpu::Buffer,
     ao_sort: SortState,
     shadow_sort: SortState,
+    /// The digit passes of this frame's radix sorts (`sort_passes`).
+    sort_passes: RadixPasses,
     timer: Option<PassTimer<'r>>,
     /// `(step id, first timer entry, end)` of the steps in `timer`.
     recorded: Vec<(usize, usize, usize)>,
@@ -99,8 +103,6 @@ impl<'r> GpuBackend<'r> {
         basis: CameraBasis,
         radius: f32,
     ) -> Self {
-        // This frame's `sort_passes` counts this frame's sorts only.
-        r.k.reorder.radix.clear_passes();
         GpuBackend {
             r,
             trace,
@@ -116,6 +118,7 @@ impl<'r> GpuBackend<'r> {
             texel_counter: storage(ctx, "texel counter", 16),
             shadow_counter: storage(ctx, "shadow ray counter", 16),
             ao_sort: SortState::default(),
+            sort_passes: RadixPasses::default(),
             shadow_sort: SortState::default(),
             timer: None,
             recorded: Vec::new(),
@@ -305,7 +308,7 @@ impl<'r> GpuBackend<'r> {
                 }
                 Pass::Sort(set, Some(alg)) => {
                     let values = self.buf(B::SortValues(set))?;
-                    let perm = match schedule.key {
+                    let ordered = match schedule.key {
                         KeyKind::Hash192 => {
                             let b = SortPairs192 { words: self.words(set)?, values };
                             k.reorder.order_hash192(ctx, t, b, count, alg)?
@@ -319,7 +322,7 @@ impl<'r> GpuBackend<'r> {
                             k.reorder.order_hash32(ctx, t, SortPairs32 { keys, values }, count, alg)?
                         }
                     };
-                    return Ok(Made::Perm(set, perm));
+                    return Ok(Made::Perm(set, ordered.perm, ordered.passes));
                 }
                 Pass::CsdCompress(set) => {
                     let blocks = k.reorder.csd.compress(ctx, t, self.buf(B::SortKeyWord(set, 0))?, count)?;
@@ -344,7 +347,7 @@ impl<'r> GpuBackend<'r> {
                         return Err(GpuError::Limits("internal: c.s.d. decompress before its sort".into()));
                     };
                     let perm = k.reorder.csd.decompress(ctx, t, blocks, sorted)?;
-                    return Ok(Made::Perm(set, perm));
+                    return Ok(Made::Perm(set, perm, RadixPasses::default()));
                 }
                 Pass::Gather(set) => {
                     let state = match set {
@@ -498,9 +501,15 @@ impl<'r> GpuBackend<'r> {
         self.timer = Some(timer);
         match result? {
             Made::Nothing => {}
-            Made::Perm(set, perm) => self.sort_state(set).perm = Some(perm),
+            Made::Perm(set, perm, passes) => {
+                self.sort_passes.merge(passes);
+                self.sort_state(set).perm = Some(perm);
+            }
             Made::Blocks(set, blocks) => self.sort_state(set).blocks = Some(blocks),
-            Made::Sorted(set, sorted) => self.sort_state(set).sorted = Some(sorted),
+            Made::Sorted(set, sorted) => {
+                self.sort_passes.merge(sorted.passes.clone());
+                self.sort_state(set).sorted = Some(sorted);
+            }
         }
         Ok(())
     }
@@ -648,7 +657,7 @@ impl Backend for GpuBackend<'_> {
     fn read(&mut self, counter: Counter) -> Result<u64, GpuError> {
         let buffer = match counter {
             // Read back from the plans the sorts wrote on the GPU.
-            Counter::SortPasses => return Ok(self.r.k.reorder.radix.take_passes(self.ctx)? as u64),
+            Counter::SortPasses => return Ok(self.sort_passes.read(self.ctx)? as u64),
             Counter::HitPixels => &self.hit_total,
             Counter::AoRaysCast => &self.counters,
             Counter::ShadowRaysCast => &self.shadow_counter,

@@ -459,7 +459,8 @@ fn csd_permutation_matches_the_cpu_twin() {
                 let mut timer = PassTimer::new(&ctx);
                 let perm = reorder
                     .order_csd32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32, sort)
-                    .unwrap();
+                    .unwrap()
+                    .perm;
                 let labels: Vec<String> = timer.finish().unwrap().into_iter().map(|(l, _, _)| l).collect();
                 // Each phase's passes under their own kernels' labels (the
                 // frame report names the phases from the schedule's steps).
@@ -494,8 +495,10 @@ fn orders_match_the_cpu_twins() {
             let kb = storage_init(&ctx, "keys", &k32);
             let vb = storage_init(&ctx, "values", &slots);
             let mut timer = PassTimer::new(&ctx);
-            let perm =
-                reorder.order_hash32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32, sort).unwrap();
+            let perm = reorder
+                .order_hash32(&ctx, &mut timer, SortPairs32 { keys: &kb, values: &vb }, n as u32, sort)
+                .unwrap()
+                .perm;
             timer.finish().unwrap();
             assert!(read_buffer::<u32>(&ctx, &perm, n).unwrap() == hash32_order(&k32, sort), "hash32 {n} {sort}");
 
@@ -504,7 +507,8 @@ fn orders_match_the_cpu_twins() {
             let mut timer = PassTimer::new(&ctx);
             let perm = reorder
                 .order_hash192(&ctx, &mut timer, SortPairs192 { words: words6(&words), values: &vb }, n as u32, sort)
-                .unwrap();
+                .unwrap()
+                .perm;
             timer.finish().unwrap();
             assert!(read_buffer::<u32>(&ctx, &perm, n).unwrap() == hash192_order(&k192, sort), "hash192 {n} {sort}");
         }

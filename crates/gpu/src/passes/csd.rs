@@ -25,7 +25,7 @@ use crate::bindings::{read, read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage, uniform, Kernel, PassTimer};
 use crate::passes::bitonic::BitonicSort;
-use crate::passes::radix::RadixSort;
+use crate::passes::radix::{RadixPasses, RadixSort};
 use crate::passes::rle::{Rle, RleBuffers, RleParams, WORKGROUP};
 use crate::passes::scan::{ExclusiveScan, SegmentedScan};
 use crate::passes::SortPairs32;
@@ -38,6 +38,8 @@ pub struct SortedBlocks {
     pub keys: wgpu::Buffer,
     /// Sorted block indices (`n` entries).
     pub order: wgpu::Buffer,
+    /// The digit passes the radix sort of the blocks ran (none for bitonic).
+    pub passes: RadixPasses,
 }
 
 /// `csd.wgsl:gather_sizes`.
@@ -130,7 +132,7 @@ impl Csd {
         let order = storage(ctx, "csd sorted block order", n as u64 * 4);
         let label = format!("csd_sort_{}", sort.name());
         if n == 0 {
-            return Ok(SortedBlocks { keys, order });
+            return Ok(SortedBlocks { keys, order, passes: RadixPasses::default() });
         }
         timer.encoder().copy_buffer_to_buffer(&blocks.keys, 0, &keys, 0, n as u64 * 4);
         let u = uniform(ctx, "csd params", &RleParams { n, _pad: [0; 3] });
@@ -146,15 +148,14 @@ impl Csd {
         timer.pass(&format!("{label}_pad"), n as u64, |pass| {
             self.rle.pad_blocks.dispatch(pass, &pad, n.div_ceil(WORKGROUP))
         });
-        match sort {
-            SortAlgorithm::Radix => {
-                radix.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?;
-            }
+        let passes = match sort {
+            SortAlgorithm::Radix => radix.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?,
             SortAlgorithm::Bitonic => {
-                bitonic.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?
+                bitonic.sort_pairs32(ctx, timer, SortPairs32 { keys: &keys, values: &order }, n)?;
+                RadixPasses::default()
             }
-        }
-        Ok(SortedBlocks { keys, order })
+        };
+        Ok(SortedBlocks { keys, order, passes })
     }
 
     /// Phase 3 (`"csd_decompress"`): the ray permutation (`n` entries,

@@ -18,7 +18,7 @@
 //!    (is one bucket non-empty?) at the cost of a vec4 read, with no
 //!    per-item counter update; the per-tile histograms each pass needs
 //!    are the upsweep's. [`RadixPasses`] reads back how many passes ran
-//!    (the report's `sort_passes`).
+//!    (a frame sums them into the report's `sort_passes`).
 //! 2. Per slot: `upsweep` writes per-tile digit histograms digit-major
 //!    (`hist[d * tiles + tile]`), the [`ExclusiveScan`] of that array gives
 //!    every (digit, tile) its output offset, and `downsweep` scatters each
@@ -310,6 +310,11 @@ pub struct RadixPasses {
 }
 
 impl RadixPasses {
+    /// Adds the plans of `other` (a frame collects its sorts' passes).
+    pub fn merge(&mut self, other: RadixPasses) {
+        self.plans.extend(other.plans);
+    }
+
     /// Reads the plans back (after the sort's commands were submitted):
     /// the digit passes that ran, summed over the key words (0 to 4 per
     /// word; 0 when every key was equal or fewer than 2 pairs).
@@ -377,9 +382,6 @@ pub struct RadixSort {
     scan: ExclusiveScan,
     run: u32,
     scratch: Mutex<Option<Scratch>>,
-    /// The plans of the sorts recorded since the last
-    /// [`RadixSort::take_passes`].
-    log: Mutex<Vec<wgpu::Buffer>>,
 }
 
 impl RadixSort {
@@ -432,24 +434,7 @@ impl RadixSort {
             scan: ExclusiveScan::new(ctx)?,
             run,
             scratch: Mutex::new(None),
-            log: Mutex::new(Vec::new()),
         })
-    }
-
-    /// The digit passes run by every sort recorded since the last call
-    /// (summed over sorts and key words), read back from their GPU-written
-    /// plans: call it after those sorts' commands were submitted. This is
-    /// the frame report's `sort_passes`.
-    pub fn take_passes(&self, ctx: &GpuContext) -> Result<u32, GpuError> {
-        let plans = std::mem::take(&mut *self.log.lock().unwrap_or_else(|e| e.into_inner()));
-        RadixPasses { plans }.read(ctx)
-    }
-
-    /// Forgets the plans of the sorts recorded so far without reading them
-    /// (a frame starts with this, so a failed frame's sorts do not count in
-    /// the next frame's [`RadixSort::take_passes`]).
-    pub fn clear_passes(&self) {
-        self.log.lock().unwrap_or_else(|e| e.into_inner()).clear();
     }
 
     /// Grows the scratch buffers to `n` pairs and fills them with noise
@@ -459,11 +444,6 @@ impl RadixSort {
         for (i, b) in [&s.keys, &s.values, &s.cur, &s.idx, &s.counts].into_iter().enumerate() {
             fill_noise(ctx, b, seed.wrapping_add(i as u32));
         }
-    }
-
-    fn logged(&self, passes: RadixPasses) -> RadixPasses {
-        self.log.lock().unwrap_or_else(|e| e.into_inner()).extend(passes.plans.iter().cloned());
-        passes
     }
 
     /// Pairs per tile (work group).
@@ -650,7 +630,7 @@ impl RadixSort {
             enc.copy_buffer_to_buffer(ak, 0, keys, 0, bytes);
             enc.copy_buffer_to_buffer(av, 0, values, 0, bytes);
         }
-        Ok(self.logged(RadixPasses { plans: vec![plan] }))
+        Ok(RadixPasses { plans: vec![plan] })
     }
 
     /// Sorts the first `n` values stably by the 192-bit keys held in the
@@ -709,6 +689,6 @@ impl RadixSort {
         }
         timer.pass("radix_sort192", n as u64, |pass| dispatch_steps(pass, &steps));
         timer.encoder().copy_buffer_to_buffer(&s.keys, 0, values, 0, n as u64 * 4);
-        Ok(self.logged(RadixPasses { plans }))
+        Ok(RadixPasses { plans })
     }
 }

@@ -21,9 +21,18 @@ use crate::context::{GpuContext, GpuError};
 use crate::kernel::PassTimer;
 use crate::passes::bitonic::BitonicSort;
 use crate::passes::csd::Csd;
-use crate::passes::radix::{RadixSort, SPEC192_WORDS};
+use crate::passes::radix::{RadixPasses, RadixSort, SPEC192_WORDS};
 use crate::passes::{SortPairs192, SortPairs32};
 use rayorder_core::settings::SortAlgorithm;
+
+/// A dynamic order's result: the permutation and the digit passes its radix
+/// sorts ran (none for the bitonic sort), read back after the commands run.
+pub struct Ordered {
+    /// `perm[i]` = the slot traced `i`-th.
+    pub perm: wgpu::Buffer,
+    /// The sorts' digit passes (the report's `sort_passes`).
+    pub passes: RadixPasses,
+}
 
 /// The compiled reordering passes.
 pub struct GpuReorder {
@@ -51,15 +60,16 @@ impl GpuReorder {
         b: SortPairs32<'_>,
         n: u32,
         sort: SortAlgorithm,
-    ) -> Result<wgpu::Buffer, GpuError> {
+    ) -> Result<Ordered, GpuError> {
         let values = b.values;
-        match sort {
-            SortAlgorithm::Radix => {
-                self.radix.sort_pairs32(ctx, timer, b, n)?;
+        let passes = match sort {
+            SortAlgorithm::Radix => self.radix.sort_pairs32(ctx, timer, b, n)?,
+            SortAlgorithm::Bitonic => {
+                self.bitonic.sort_pairs32(ctx, timer, b, n)?;
+                RadixPasses::default()
             }
-            SortAlgorithm::Bitonic => self.bitonic.sort_pairs32(ctx, timer, b, n)?,
-        }
-        Ok(values.clone())
+        };
+        Ok(Ordered { perm: values.clone(), passes })
     }
 
     /// `hash192`: the slots stably sorted by their 192-bit keys (six word
@@ -73,7 +83,7 @@ impl GpuReorder {
         b: SortPairs192<'_>,
         n: u32,
         sort: SortAlgorithm,
-    ) -> Result<wgpu::Buffer, GpuError> {
+    ) -> Result<Ordered, GpuError> {
         self.order_words(ctx, timer, b, n, sort, &SPEC192_WORDS)
     }
 
@@ -88,7 +98,7 @@ impl GpuReorder {
         b: SortPairs192<'_>,
         n: u32,
         sort: SortAlgorithm,
-    ) -> Result<wgpu::Buffer, GpuError> {
+    ) -> Result<Ordered, GpuError> {
         self.order_words(ctx, timer, b, n, sort, &[0, 1])
     }
 
@@ -102,15 +112,16 @@ impl GpuReorder {
         n: u32,
         sort: SortAlgorithm,
         radix_words: &[usize],
-    ) -> Result<wgpu::Buffer, GpuError> {
+    ) -> Result<Ordered, GpuError> {
         let values = b.values;
-        match sort {
-            SortAlgorithm::Radix => {
-                self.radix.sort_pairs192(ctx, timer, b, n, radix_words)?;
+        let passes = match sort {
+            SortAlgorithm::Radix => self.radix.sort_pairs192(ctx, timer, b, n, radix_words)?,
+            SortAlgorithm::Bitonic => {
+                self.bitonic.sort_pairs192(ctx, timer, b, n)?;
+                RadixPasses::default()
             }
-            SortAlgorithm::Bitonic => self.bitonic.sort_pairs192(ctx, timer, b, n)?,
-        }
-        Ok(values.clone())
+        };
+        Ok(Ordered { perm: values.clone(), passes })
     }
 
     /// `csd32`: the 32-bit keys through compress-sort-decompress; returns a
@@ -124,9 +135,10 @@ impl GpuReorder {
         b: SortPairs32<'_>,
         n: u32,
         sort: SortAlgorithm,
-    ) -> Result<wgpu::Buffer, GpuError> {
+    ) -> Result<Ordered, GpuError> {
         let blocks = self.csd.compress(ctx, timer, b.keys, n)?;
         let sorted = self.csd.sort(ctx, timer, &blocks, sort, &self.radix, &self.bitonic)?;
-        self.csd.decompress(ctx, timer, &blocks, &sorted)
+        let perm = self.csd.decompress(ctx, timer, &blocks, &sorted)?;
+        Ok(Ordered { perm, passes: sorted.passes })
     }
 }
