@@ -200,7 +200,7 @@ impl City {
     fn primary_rays(&self, side: u32) -> Vec<AoRay> {
         let basis = self.scene.camera_or_framed().basis(side, side).expect("the city camera makes rays");
         let mut rays = vec![AoRay::default(); (side * side) as usize];
-        passes::primary_rays(&basis, &mut rays);
+        passes::primary_rays(&basis, &rayorder::core::tile::TileRect::whole(side, side), &mut rays);
         rays
     }
 

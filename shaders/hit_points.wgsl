@@ -8,7 +8,8 @@
 // - ns the normalised barycentric blend of the raw corner normals when the
 //   triangle has them (a blend of zero or non-finite length falls back to
 //   ng), else ng; flipped when dot(ns, ng) < 0;
-// - cos_view = max(0, dot(ns, -dir)).
+// - cos_view = max(0, dot(ns, -dir));
+// - pixel = the primary ray's hit field, the frame pixel index.
 
 const F32_MAX: f32 = 3.40282347e38;
 
@@ -29,7 +30,8 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     let p = hit_pixels[i];
     let hit = primary_hits[p];
     let tri = surface[hit.prim];
-    let dir = primary_rays[p].dir;
+    let ray = primary_rays[p];
+    let dir = ray.dir;
     let w = 1.0 - hit.u - hit.v;
     let position = w * tri.v0 + hit.u * tri.v1 + hit.v * tri.v2;
     // normalize and length written out as the CPU twin computes them
@@ -52,5 +54,6 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
     if (dot(ns, ng) < 0.0) {
         ns = -ns;
     }
-    points[i] = HitPoint(position, p, ng, tri.material, ns, max(dot(ns, -dir), 0.0));
+    // The frame pixel index the primary ray carries (extension E6).
+    points[i] = HitPoint(position, ray.hit, ng, tri.material, ns, max(dot(ns, -dir), 0.0));
 }

@@ -27,6 +27,7 @@ mod replay;
 
 use glam::Vec3;
 use rayorder_core::camera::Camera;
+use rayorder_core::schedule::tiles::{plan_tiles, TileLimits};
 use rayorder_core::settings::FrameSettings;
 use rayorder_scene::{Scene, SceneError};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -327,10 +328,12 @@ fn gltf_seeds() -> Vec<Vec<u8>> {
 }
 
 fn cli_seeds() -> Vec<Vec<u8>> {
-    // One case per line: eye, target, up, vfov, width, height, spp, and a
-    // `--light` value.
+    // One case per line: eye, target, up, vfov, width, height, spp, a
+    // `--light` value, then `--tile`, `--tile-rect` and `--memory-budget`.
     vec![
         b"3.4,2.8,3.4\n0.8,0.6,0.8\n0,1,0\n45\n1024\n1024\n16\ndirectional:0.3,-1,0.2:2".to_vec(),
+        b"0,2,5\n0,0,0\n0,1,0\n50\n3840\n2160\n16\n\n\n\n512M".to_vec(),
+        b"0,2,5\n0,0,0\n0,1,0\n50\n640\n480\n4\n\n7x5\n100,50,33,21\n64K".to_vec(),
         b"0,0,5\n0,0,0\n0,1,0\n60\n1\n1\n0\npoint:-5,-5,0:40:1,0.9,0.8:12".to_vec(),
         b"-1e3, 2 ,3\n1,2,3\n0,0,1\n179.9\n16384\n7\n4096\nspot:0,4,0:0,-1,0:30:1,1,1:10,40".to_vec(),
     ]
@@ -700,9 +703,61 @@ fn run_cli(data: &[u8]) -> String {
         height.is_ok(),
         spp.is_ok()
     );
+    // The tile flags, as `--tile`, `--tile-rect` and `--memory-budget` parse them.
+    let tile = (!line(8).is_empty()).then(|| parse::parse_tile_size(line(8)));
+    let region = (!line(9).is_empty()).then(|| parse::parse_tile_rect(line(9)));
+    let budget = (!line(10).is_empty()).then(|| parse::parse_bytes(line(10)));
+    // Only inputs that give a tile flag have the tile words in their shape
+    // (the outcomes recorded before the tile flags keep theirs).
+    let tiled = tile.is_some() || region.is_some() || budget.is_some();
+    if tiled {
+        shape += &format!(
+            " tile {:?} {:?} {:?}",
+            tile.as_ref().map(Result::is_ok),
+            region.as_ref().map(Result::is_ok),
+            budget.as_ref().map(Result::is_ok)
+        );
+    }
     if let (Ok(w), Ok(h), Ok(spp)) = (width, height, spp) {
-        let settings = FrameSettings { width: w, height: h, spp, ..Default::default() };
+        let settings = FrameSettings {
+            width: w,
+            height: h,
+            spp,
+            tile: tile.and_then(Result::ok),
+            region: region.and_then(Result::ok),
+            memory_budget: budget.and_then(Result::ok),
+            ..Default::default()
+        };
         shape += &format!(" settings {}", settings.validate().is_ok());
+        if settings.validate().is_ok() {
+            // The tile plan covers the region exactly, each tile within the
+            // forced size, or it is refused with a message.
+            let limits = TileLimits {
+                max_binding_bytes: 128 << 20,
+                max_batch_rays: 1 << 22,
+                fused_trace: false,
+                device_memory: None,
+            };
+            match plan_tiles(&settings, Default::default(), &limits) {
+                Ok(plan) => {
+                    let covered: u64 = plan.tiles.iter().map(|t| t.pixels()).sum();
+                    assert_eq!(covered, settings.region().pixels(), "tiles do not cover {settings:?}");
+                    for t in &plan.tiles {
+                        assert!(t.inside(w, h) && !t.is_empty(), "tile {t} outside {w}x{h}");
+                        assert!(t.width <= plan.tile.width && t.height <= plan.tile.height);
+                    }
+                    if tiled {
+                        shape += " tiles ok";
+                    }
+                }
+                Err(e) => {
+                    assert!(!e.to_string().is_empty());
+                    if tiled {
+                        shape += " tiles refused";
+                    }
+                }
+            }
+        }
         if let (Ok(eye), Ok(target), Ok(up), Ok(vfov_deg), Ok(())) = (eye, target, up, vfov, settings.validate()) {
             let camera = Camera { eye, target, up, vfov_deg };
             match camera.basis(w, h) {

@@ -16,7 +16,11 @@ mod charts;
 mod parse;
 
 use args::{Backend, CameraArgs};
-use parse::parse_light;
+use parse::{parse_bytes, parse_light, parse_tile_rect, parse_tile_size};
+use rayorder_core::schedule::engine::TileProgress;
+use rayorder_core::schedule::tiles::{plan_tiles, TilePlan};
+use rayorder_core::tile::{TileRect, TileSize};
+use std::io::IsTerminal;
 
 /// Ray-cast ambient occlusion with ray reordering (Costa, Pereira, Jorge).
 #[derive(Parser, Debug)]
@@ -56,6 +60,10 @@ enum Command {
     /// Compare two AO images (one-channel EXRs) pixel by pixel: how many
     /// differ, and whether each differs by exactly 1/N (a float tie, spec 5a).
     CompareAo(CompareArgs),
+    /// Assemble the AO EXRs of `render --tile-rect ... --out-ao` into the
+    /// frame's AO EXR (each tile where its data window says), checking
+    /// that they cover the frame exactly once.
+    MergeTiles(MergeArgs),
 }
 
 #[derive(Args, Debug)]
@@ -135,6 +143,34 @@ struct RenderArgs {
     /// Print the frame's pass plan (what runs and what is skipped, and why) and exit without rendering.
     #[arg(long)]
     plan: bool,
+    /// Tile size `WxH`: the frame is rendered tile by tile, each through
+    /// every stage (default: the whole frame when it fits one storage
+    /// binding and the memory budget, else tiles chosen to fit).
+    #[arg(long, value_parser = parse_tile_size, allow_hyphen_values = true)]
+    tile: Option<TileSize>,
+    /// The memory one tile's frame buffers may use at their peak, worst
+    /// case: bytes, or with K, M, G (powers of 1024), e.g. 512M. Default 1G.
+    #[arg(long, value_parser = parse_bytes, allow_hyphen_values = true)]
+    memory_budget: Option<u64>,
+    /// Render only the rectangle `X,Y,W,H` of the frame (one job of a
+    /// distributed render): the outputs are its size, `--out-ao` an EXR
+    /// whose data window is the rectangle; `rayorder merge-tiles` joins them.
+    #[arg(long, value_parser = parse_tile_rect, allow_hyphen_values = true)]
+    tile_rect: Option<TileRect>,
+    /// No per-tile progress on stderr (it is shown only when stderr is a
+    /// terminal and the frame has more than one tile).
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct MergeArgs {
+    /// The tile EXRs (channel Y, each with its data window in one frame).
+    #[arg(required = true)]
+    tiles: Vec<PathBuf>,
+    /// The merged AO EXR.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -162,6 +198,7 @@ fn main() -> ExitCode {
         Command::Scenes(args) => scenes(args),
         Command::Bench(args) => bench::run(args),
         Command::CompareAo(args) => compare_ao(args),
+        Command::MergeTiles(args) => merge_tiles(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -197,10 +234,24 @@ fn render(args: RenderArgs) -> Result<()> {
         bvh: args.bvh,
         textures: args.textures,
         order_digest: args.order_digest,
+        tile: args.tile,
+        memory_budget: args.memory_budget,
+        region: args.tile_rect,
         ..Default::default()
     };
     settings.validate()?;
     camera.basis(args.width, args.height).context("invalid camera")?;
+    // The tiles, planned before any work, as the renderer will plan them:
+    // a tile that cannot fit is refused here (extension E6).
+    let ctx = match args.backend {
+        Backend::Gpu => Some(GpuContext::new()?),
+        Backend::Cpu => None,
+    };
+    let limits = match &ctx {
+        Some(ctx) => rayorder_gpu::tile_limits(ctx),
+        None => rayorder_render::tile_limits(),
+    };
+    let tiles = plan_tiles(&settings, rayorder_scene::records::scene_info(&scene), &limits)?;
     if args.plan {
         let plan = rayorder_render::plan(&scene, &settings)?;
         println!(
@@ -215,12 +266,23 @@ fn render(args: RenderArgs) -> Result<()> {
             args.backend
         );
         print!("{}", plan.to_text());
+        println!("tiles: {}", describe_tiles(&tiles));
         return Ok(());
     }
-    let frame = match args.backend {
-        Backend::Cpu => Renderer::with_layout(&scene, settings.bvh)?.render(&camera, &settings)?,
-        Backend::Gpu => {
-            let ctx = GpuContext::new()?;
+    eprintln!("tiles: {}", describe_tiles(&tiles));
+    let bar = tile_progress_bar(&tiles, args.quiet);
+    let on_tile = |p: TileProgress| {
+        if let Some(bar) = &bar {
+            bar.set_position(p.done as u64);
+            bar.set_message(format!("tile {} done, {} AO rays so far", p.tile, p.ao_rays));
+        }
+    };
+    let progress: Option<&dyn Fn(TileProgress)> = bar.as_ref().map(|_| &on_tile as &dyn Fn(TileProgress));
+    let frame = match (args.backend, ctx) {
+        (Backend::Cpu, _) | (Backend::Gpu, None) => {
+            Renderer::with_layout(&scene, settings.bvh)?.render_with_progress(&camera, &settings, progress)?
+        }
+        (Backend::Gpu, Some(ctx)) => {
             eprintln!("adapter: {}", ctx.adapter_description());
             let renderer = GpuRenderer::with_layout(&ctx, &scene, settings.bvh)?;
             if std::env::var("RAYORDER_FAULT").is_ok_and(|f| f == "device-lost") {
@@ -228,9 +290,12 @@ fn render(args: RenderArgs) -> Result<()> {
                 // reset between frames looks like to the renderer.
                 ctx.device.destroy();
             }
-            renderer.render(&camera, &settings)?
+            renderer.render_with_progress(&camera, &settings, progress)?
         }
     };
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
     let r = &frame.report;
     eprintln!(
         "{}: {} triangles, {}x{} x {} spp, order {} ({}), intersector {}, {} hit pixels, {} AO rays",
@@ -255,7 +320,7 @@ fn render(args: RenderArgs) -> Result<()> {
         );
     }
     if let Some(path) = &args.out_ao {
-        output::write_exr_y(path, frame.width, frame.height, &frame.ao)?;
+        output::write_exr_y_tile(path, (settings.width, settings.height), frame.region, &frame.ao)?;
     }
     if let Some(path) = &args.out_png {
         output::write_png_rgb8(path, frame.width, frame.height, &frame.rgb8())?;
@@ -264,6 +329,85 @@ fn render(args: RenderArgs) -> Result<()> {
         let json = serde_json::to_vec_pretty(&frame.report)?;
         output::write_bytes(path, &json)?;
     }
+    Ok(())
+}
+
+/// The tile plan in one line.
+fn describe_tiles(tiles: &TilePlan) -> String {
+    format!(
+        "{} of {} over {} ({}; memory budget {} bytes)",
+        tiles.tiles.len(),
+        tiles.tile,
+        tiles.region,
+        tiles.reason,
+        tiles.budget
+    )
+}
+
+/// A per-tile progress bar on stderr, when it is a terminal, the frame has
+/// more than one tile and `--quiet` is not given.
+fn tile_progress_bar(tiles: &TilePlan, quiet: bool) -> Option<indicatif::ProgressBar> {
+    if quiet || tiles.tiles.len() < 2 || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(tiles.tiles.len() as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    let style =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} tiles, eta {eta} {msg}")
+            .map(|s| s.progress_chars("=> "));
+    if let Ok(style) = style {
+        bar.set_style(style);
+    }
+    Some(bar)
+}
+
+fn merge_tiles(args: MergeArgs) -> Result<()> {
+    let mut frame: Option<(u32, u32)> = None;
+    let mut ao: Vec<f32> = Vec::new();
+    let mut covered: Vec<bool> = Vec::new();
+    for path in &args.tiles {
+        let tile = output::read_exr_y_tile(path)?;
+        let (w, h) = *frame.get_or_insert(tile.frame);
+        if tile.frame != (w, h) {
+            bail!("{}: its frame is {}x{}, the first tile's {w}x{h}", path.display(), tile.frame.0, tile.frame.1);
+        }
+        if ao.is_empty() {
+            ao = vec![0.0; w as usize * h as usize];
+            covered = vec![false; w as usize * h as usize];
+        }
+        let whole = TileRect::whole(w, h);
+        let mut mine = vec![false; w as usize * h as usize];
+        tile.rect.copy_into(&vec![true; tile.values.len()], &whole, &mut mine);
+        if mine.iter().zip(&covered).any(|(m, c)| *m && *c) {
+            bail!("{}: its tile {} overlaps a tile given before", path.display(), tile.rect);
+        }
+        tile.rect.copy_into(&tile.values, &whole, &mut ao);
+        for (c, m) in covered.iter_mut().zip(mine) {
+            *c |= m;
+        }
+    }
+    let Some((w, h)) = frame else { bail!("no tiles given") };
+    let missing = covered.iter().filter(|c| !**c).count();
+    if missing > 0 {
+        let first = covered.iter().position(|c| !*c).unwrap_or(0) as u32;
+        bail!(
+            "the tiles leave {missing} of the frame's {} pixels uncovered (the first at ({}, {}))",
+            covered.len(),
+            first % w,
+            first / w
+        );
+    }
+    output::write_exr_y(&args.out, w, h, &ao)?;
+    println!(
+        "merged {} tiles into {}x{}: {}; ao checksum {}",
+        args.tiles.len(),
+        w,
+        h,
+        args.out.display(),
+        rayorder_core::report::ao_checksum(&ao)
+    );
     Ok(())
 }
 

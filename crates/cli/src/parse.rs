@@ -5,6 +5,7 @@
 
 use glam::Vec3;
 use rayorder_core::light::{Light, LightKind};
+use rayorder_core::tile::{TileRect, TileSize};
 
 /// Parses `x,y,z` into a finite vector.
 pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
@@ -20,6 +21,73 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
         }
     }
     Ok(Vec3::from_array(v))
+}
+
+/// Parses one whole number `part` of a `what` value (no sign, no fraction).
+fn parse_count(part: &str, what: &str) -> Result<u32, String> {
+    let part = part.trim();
+    if part.starts_with('-') {
+        return Err(format!("{what}: `{part}` is negative"));
+    }
+    part.parse::<u32>().map_err(|e| format!("{what}: `{part}` is not a whole number: {e}"))
+}
+
+/// Parses `--tile WxH` (both at least 1).
+pub fn parse_tile_size(s: &str) -> Result<TileSize, String> {
+    let Some((w, h)) = s.split_once(['x', 'X']) else {
+        return Err(format!("tile size: expected WxH (e.g. 256x256), got `{s}`"));
+    };
+    let (width, height) = (parse_count(w, "tile size")?, parse_count(h, "tile size")?);
+    if width == 0 || height == 0 {
+        return Err(format!("tile size: {width}x{height} has a zero side; a tile is at least 1x1 pixels"));
+    }
+    Ok(TileSize { width, height })
+}
+
+/// Parses `--tile-rect X,Y,W,H` (W and H at least 1; that it lies inside
+/// the frame is checked with the frame's size).
+pub fn parse_tile_rect(s: &str) -> Result<TileRect, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [x, y, w, h] = parts.as_slice() else {
+        return Err(format!("tile rectangle: expected X,Y,W,H (four whole numbers), got `{s}`"));
+    };
+    let what = "tile rectangle";
+    let rect = TileRect {
+        x: parse_count(x, what)?,
+        y: parse_count(y, what)?,
+        width: parse_count(w, what)?,
+        height: parse_count(h, what)?,
+    };
+    if rect.is_empty() {
+        return Err(format!("tile rectangle: {rect} is empty; it needs at least one pixel"));
+    }
+    Ok(rect)
+}
+
+/// Parses `--memory-budget`: bytes, or a whole number with `K`, `M` or `G`
+/// (powers of 1024; `KiB`, `MiB`, `GiB` and a trailing `B` also read),
+/// at least 1 byte.
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let upper = t.to_ascii_uppercase();
+    let digits = upper.trim_end_matches(|c: char| c.is_ascii_alphabetic());
+    let unit = &upper[digits.len()..];
+    let scale: u64 = match unit {
+        "" | "B" => 1,
+        "K" | "KB" | "KIB" => 1 << 10,
+        "M" | "MB" | "MIB" => 1 << 20,
+        "G" | "GB" | "GIB" => 1 << 30,
+        _ => return Err(format!("memory budget: unknown unit `{unit}` in `{s}` (use bytes, K, M or G)")),
+    };
+    if digits.trim().starts_with('-') {
+        return Err(format!("memory budget: `{s}` is negative"));
+    }
+    let n = digits.trim().parse::<u64>().map_err(|e| format!("memory budget: `{s}` is not a whole number: {e}"))?;
+    let bytes = n.checked_mul(scale).ok_or_else(|| format!("memory budget: `{s}` is too large"))?;
+    if bytes == 0 {
+        return Err("memory budget: 0 bytes holds no tile".to_string());
+    }
+    Ok(bytes)
 }
 
 /// Parses `r,g,b` or a number list of `n` finite values.
@@ -99,4 +167,28 @@ pub fn parse_light(s: &str) -> Result<Light, String> {
     };
     light.validate().map_err(|e| format!("`{s}`: {e}"))?;
     Ok(light)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tile_values_parse_and_bad_ones_are_refused_with_a_reason() {
+        assert_eq!(parse_tile_size("256x128"), Ok(TileSize { width: 256, height: 128 }));
+        assert_eq!(parse_tile_size("1X1"), Ok(TileSize { width: 1, height: 1 }));
+        for bad in ["0x4", "4x0", "-3x4", "4", "ax4", "4x4x4"] {
+            assert!(parse_tile_size(bad).is_err(), "{bad}");
+        }
+        assert_eq!(parse_tile_rect("1,2,3,4"), Ok(TileRect { x: 1, y: 2, width: 3, height: 4 }));
+        for bad in ["1,2,0,4", "-1,2,3,4", "1,2,3", "1,2,3,4,5", "a,2,3,4"] {
+            assert!(parse_tile_rect(bad).is_err(), "{bad}");
+        }
+        assert_eq!(parse_bytes("512M"), Ok(512 << 20));
+        assert_eq!(parse_bytes("2GiB"), Ok(2 << 30));
+        assert_eq!(parse_bytes("65536"), Ok(65536));
+        for bad in ["0", "0M", "-1G", "12Q", "G", "99999999999999999999G"] {
+            assert!(parse_bytes(bad).is_err(), "{bad}");
+        }
+    }
 }

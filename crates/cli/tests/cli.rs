@@ -318,17 +318,98 @@ fn a_lost_device_exits_3_and_writes_nothing() {
 }
 
 #[test]
-fn a_frame_larger_than_the_device_memory_is_refused_with_its_numbers() {
+fn a_frame_larger_than_the_device_memory_is_tiled_to_fit_it() {
     if !has_gpu() {
         return;
     }
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("r.json");
     let out = rayorder()
         .env("RAYORDER_GPU_MEMORY_MB", "4")
-        .args(["render", "--scene", "builtin:corner", "--width", "1024", "--height", "1024", "--spp", "1"])
+        .args(["render", "--scene", "builtin:corner", "--width", "512", "--height", "512", "--spp", "1", "--report"])
+        .arg(&report)
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    // 1024 x 1024 pixels x 76 bytes, against 4 MiB.
-    assert!(stderr.contains("79691776") && stderr.contains("4194304"), "{stderr}");
+    assert!(out.status.success(), "{stderr}");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let tiling = &json["tiling"];
+    assert!(tiling["tiles"].as_u64().unwrap() > 1, "{tiling}");
+    assert!(tiling["peak_frame_bytes"].as_u64().unwrap() <= 4 << 20, "{tiling}");
+    assert!(tiling["reason"].as_str().unwrap().contains("device memory"), "{tiling}");
+    assert_eq!(json["sort_scope"], "tile");
+}
+
+#[test]
+fn bad_tile_settings_are_refused_before_any_work() {
+    let frame = ["render", "--scene", "builtin:corner", "--width", "32", "--height", "24", "--backend", "cpu"];
+    let with = |extra: &[&'static str]| -> Vec<&'static str> { frame.iter().chain(extra).copied().collect() };
+    fails_with(&with(&["--tile", "0x4"]), "zero side");
+    fails_with(&with(&["--tile", "-3x4"]), "negative");
+    fails_with(&with(&["--tile", "8"]), "WxH");
+    fails_with(&with(&["--tile-rect", "30,0,5,5"]), "inside the 32x24 frame");
+    fails_with(&with(&["--tile-rect", "0,0,0,5"]), "empty");
+    fails_with(&with(&["--memory-budget", "0"]), "0 bytes");
+    fails_with(&with(&["--memory-budget", "1K"]), "below the smallest tile");
+    fails_with(&with(&["--tile", "32x24", "--memory-budget", "4K"]), "does not fit");
+}
+
+/// Renders `args` (a small frame) and returns its report.
+fn render_report(args: &[&str], out_ao: &Path) -> serde_json::Value {
+    let report = out_ao.with_extension("json");
+    let out = rayorder().args(args).arg("--out-ao").arg(out_ao).arg("--report").arg(&report).output().unwrap();
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap()
+}
+
+#[test]
+fn tile_rect_renders_merged_equal_the_whole_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let backend = if has_gpu() { "gpu" } else { "cpu" };
+    let frame = [
+        "render",
+        "--scene",
+        "builtin:lit-room",
+        "--width",
+        "30",
+        "--height",
+        "20",
+        "--spp",
+        "4",
+        "--scramble",
+        "--order",
+        "hash32",
+        "--textures",
+        "--backend",
+        backend,
+    ];
+    let whole_path = dir.path().join("whole.exr");
+    let whole = render_report(&frame, &whole_path);
+    let rects = ["0,0,13,20", "13,0,17,7", "13,7,17,13"];
+    let mut tiles = Vec::new();
+    for (i, rect) in rects.iter().enumerate() {
+        let path = dir.path().join(format!("tile{i}.exr"));
+        let args: Vec<&str> = frame.iter().copied().chain(["--tile-rect", rect, "--tile", "5x4"]).collect();
+        let r = render_report(&args, &path);
+        assert_eq!(r["sort_scope"], "tile");
+        let tile = rayorder_render::output::read_exr_y_tile(&path).unwrap();
+        assert_eq!(tile.frame, (30, 20));
+        tiles.push(path);
+    }
+    let merged = dir.path().join("merged.exr");
+    let out = rayorder().arg("merge-tiles").arg("--out").arg(&merged).args(&tiles).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let checksum = whole["ao_checksum"].as_str().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains(checksum), "{}", String::from_utf8_lossy(&out.stdout));
+    let (a, b) = (
+        rayorder_render::output::read_exr_y(&merged).unwrap(),
+        rayorder_render::output::read_exr_y(&whole_path).unwrap(),
+    );
+    assert_eq!(a, b);
+    // Missing and overlapping tiles are refused.
+    let out = rayorder().arg("merge-tiles").arg("--out").arg(&merged).args(&tiles[..2]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("uncovered"), "{}", String::from_utf8_lossy(&out.stderr));
+    let twice = [&tiles[..], &tiles[..1]].concat();
+    let out = rayorder().arg("merge-tiles").arg("--out").arg(&merged).args(&twice).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("overlaps"), "{}", String::from_utf8_lossy(&out.stderr));
 }

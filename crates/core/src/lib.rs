@@ -31,5 +31,6 @@ pub mod settings;
 pub mod shade;
 pub mod sort;
 pub mod texture;
+pub mod tile;
 
 pub use glam::{Vec2, Vec3};

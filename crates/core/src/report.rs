@@ -105,8 +105,11 @@ pub struct FrameReport {
     /// The GPU adapter (`gpu` backend only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub adapter: Option<AdapterReport>,
-    /// What the sort ran over: `frame` (every AO ray of the frame at once).
+    /// What a dynamic order sorted at once: `frame` (every AO ray of the
+    /// frame) or `tile` (the rays of one tile; see `tiling`).
     pub sort_scope: String,
+    /// How the frame was cut into tiles (extension E6).
+    pub tiling: TilingReport,
     /// Camera used.
     pub camera: Camera,
     /// Primary rays cast (one per pixel).
@@ -193,6 +196,25 @@ pub struct FrameReport {
     /// (extension E5). Its skipped entries are `skipped_passes`.
     #[serde(default)]
     pub plan: Vec<PlannedPass>,
+}
+
+/// How a frame was cut into pixel tiles (the report's `tiling`).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct TilingReport {
+    /// The rectangle rendered, `[x, y, width, height]`: the frame, or `--tile-rect`'s.
+    pub region: [u32; 4],
+    /// The tile size, `[width, height]` (edge tiles are cut at the region's edge).
+    pub tile: [u32; 2],
+    /// Tiles rendered.
+    pub tiles: u32,
+    /// Whether `--tile` set the size.
+    pub forced: bool,
+    /// The memory budget of one tile's frame buffers, in bytes.
+    pub memory_budget: u64,
+    /// The peak bytes of one tile's frame buffers, worst case (every pixel hit).
+    pub peak_frame_bytes: u64,
+    /// Why this tile size.
+    pub reason: String,
 }
 
 /// FNV-1a 64 over the little-endian bytes of `values`: the `ao_checksum`

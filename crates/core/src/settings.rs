@@ -1,6 +1,7 @@
 //! Frame settings shared by every backend: image size, samples, radius,
 //! scrambling and the ray order (spec sections 4 and 7).
 
+use crate::tile::{TileRect, TileSize};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -9,6 +10,13 @@ use std::str::FromStr;
 pub const MAX_IMAGE_SIDE: u32 = 16_384;
 /// The most AO samples per pixel this project accepts.
 pub const MAX_SPP: u32 = 4_096;
+
+/// The default of [`FrameSettings::memory_budget`]: 1 GiB of frame
+/// buffers per tile. A 1024 x 1024 frame at 16 spp fits it whole (its
+/// worst case, every pixel hit, peaks near 0.8 GB); larger frames are
+/// tiled. Bounded, so that peak memory does not grow with the frame beyond
+/// the output images; a GPU with more memory may raise it.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 1 << 30;
 
 /// The ray orders of spec section 7.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -368,6 +376,21 @@ pub struct FrameSettings {
     /// the GPU it reads the sorted permutation back.
     #[serde(default)]
     pub order_digest: bool,
+    /// The tile size (`--tile WxH`): `None` lets the renderer choose it
+    /// from the device's per-binding limit and [`FrameSettings::memory_budget`]
+    /// (extension E6, docs/spec-extensions.md).
+    #[serde(default)]
+    pub tile: Option<TileSize>,
+    /// The bytes one tile's frame buffers may use at their peak
+    /// (`--memory-budget`); `None` is [`DEFAULT_MEMORY_BUDGET`]. The
+    /// scene's buffers (BVH, triangles, textures) are not in it.
+    #[serde(default)]
+    pub memory_budget: Option<u64>,
+    /// Render only this rectangle of the `width x height` frame
+    /// (`--tile-rect`): the images are its size, its pixels those of the
+    /// whole frame. `None` renders the whole frame.
+    #[serde(default)]
+    pub region: Option<TileRect>,
 }
 
 impl Default for FrameSettings {
@@ -386,6 +409,9 @@ impl Default for FrameSettings {
             bvh: BvhLayout::Cwbvh,
             textures: false,
             order_digest: false,
+            tile: None,
+            memory_budget: None,
+            region: None,
         }
     }
 }
@@ -420,6 +446,22 @@ pub enum SettingsError {
     /// A sort key outside the bit budget (see [`SortKey::validate`]).
     #[error("sort key {0} does not fit: 32-bit keys need 3 x origin + 2 x direction bits <= 32, at most 10 bits per axis and 8 per angle")]
     BadKey(String),
+    /// A tile size with a zero side.
+    #[error("tile size {0} must be at least 1x1 pixels")]
+    ZeroTile(TileSize),
+    /// A region (`--tile-rect`) that is empty or reaches outside the frame.
+    #[error("tile rectangle {rect} must be non-empty and inside the {width}x{height} frame")]
+    BadRegion {
+        /// The region.
+        rect: TileRect,
+        /// Frame width.
+        width: u32,
+        /// Frame height.
+        height: u32,
+    },
+    /// A memory budget of 0 bytes.
+    #[error("a memory budget of 0 bytes holds no tile")]
+    ZeroBudget,
     /// The 64-bit key with an order other than `hash32`.
     #[error("the 64-bit key sorts only the hash32 order (csd32 compresses 32-bit keys), not {0}")]
     KeyOrder(String),
@@ -443,6 +485,15 @@ impl FrameSettings {
             return Err(SettingsError::BadBackground);
         }
         self.key.validate()?;
+        if let Some(tile) = self.tile.filter(|t| t.width == 0 || t.height == 0) {
+            return Err(SettingsError::ZeroTile(tile));
+        }
+        if let Some(rect) = self.region.filter(|r| r.is_empty() || !r.inside(self.width, self.height)) {
+            return Err(SettingsError::BadRegion { rect, width: self.width, height: self.height });
+        }
+        if self.memory_budget == Some(0) {
+            return Err(SettingsError::ZeroBudget);
+        }
         if self.key == SortKey::Key64 && self.order == Order::Csd32 {
             return Err(SettingsError::KeyOrder(self.order.name().to_string()));
         }
@@ -453,5 +504,16 @@ impl FrameSettings {
     /// spec's default `0.1 * diag` (section 4).
     pub fn radius_for(&self, diag: f32) -> f32 {
         self.radius.unwrap_or(0.1 * diag)
+    }
+
+    /// The rectangle of the frame rendered: [`FrameSettings::region`] or
+    /// the whole frame.
+    pub fn region(&self) -> TileRect {
+        self.region.unwrap_or(TileRect::whole(self.width, self.height))
+    }
+
+    /// The memory budget of one tile's frame buffers in bytes.
+    pub fn memory_budget(&self) -> u64 {
+        self.memory_budget.unwrap_or(DEFAULT_MEMORY_BUDGET)
     }
 }

@@ -155,7 +155,7 @@ fn ao_rays(scene: &Scene, camera: &Camera, bvh: &SceneBvh, size: (u32, u32, u32)
     let basis = camera.basis(width, height).expect("a valid camera");
     let pixels = (width * height) as usize;
     let mut prim = vec![AoRay::default(); pixels];
-    passes::primary_rays(&basis, &mut prim);
+    passes::primary_rays(&basis, &rayorder_core::tile::TileRect::whole(basis.width, basis.height), &mut prim);
     let mut hits = vec![PrimaryHit::NONE; pixels];
     passes::closest_hit(bvh.view(), &prim, &mut hits);
     let mut hit_of_pixel = vec![0u32; pixels];

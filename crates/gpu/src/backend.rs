@@ -35,6 +35,7 @@ use rayorder_core::schedule::engine::{Backend, Counter, Images};
 use rayorder_core::schedule::sizes::BufferSize;
 use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, Schedule, ScheduleError, Step};
 use rayorder_core::settings::{FrameSettings, Order};
+use rayorder_core::tile::TileRect;
 use std::collections::HashMap;
 
 impl From<ScheduleError> for GpuError {
@@ -70,6 +71,8 @@ pub(crate) struct GpuBackend<'r> {
     ctx: &'r GpuContext,
     settings: FrameSettings,
     basis: CameraBasis,
+    /// The tile the steps render (frame coordinates).
+    tile: TileRect,
     params: AoParams,
     buffers: HashMap<FrameBuffer, wgpu::Buffer>,
     halton: Option<wgpu::Buffer>,
@@ -109,6 +112,7 @@ impl<'r> GpuBackend<'r> {
             ctx,
             settings: *settings,
             basis,
+            tile: settings.region(),
             params: AoParams { spp: settings.spp, scramble: settings.scramble as u32, radius, hit_count: 0 },
             buffers: HashMap::new(),
             halton: None,
@@ -196,7 +200,8 @@ impl<'r> GpuBackend<'r> {
         let result = (|| -> Result<Made, GpuError> {
             match step.pass {
                 Pass::PrimaryRays => {
-                    k.primary.record(ctx, t, &self.basis, PrimaryRaysBuffers { rays: self.buf(B::PrimaryRays)? })
+                    let rays = self.buf(B::PrimaryRays)?;
+                    k.primary.record(ctx, t, (&self.basis, &self.tile), PrimaryRaysBuffers { rays })
                 }
                 Pass::ClosestHit => {
                     let (rays, hits) = (self.buf(B::PrimaryRays)?, self.buf(B::PrimaryHits)?);
@@ -387,9 +392,10 @@ impl<'r> GpuBackend<'r> {
                 Pass::AnyHit(RaySet::Ao) => {
                     let (rays, occluded) = (self.buf(B::RayBatch(RaySet::Ao))?, self.buf(B::FlagBatch(RaySet::Ao))?);
                     if self.settings.order == Order::Static3d {
+                        // The work-group grid covers the tile (extension E6).
                         let grid = Grid3d {
-                            width: self.settings.width,
-                            height: self.settings.height,
+                            width: self.tile.width,
+                            height: self.tile.height,
                             hit_count: hits,
                             k0: first,
                             k_count: count,
@@ -536,7 +542,7 @@ impl<'r> GpuBackend<'r> {
                 self.buf(FrameBuffer::HitOfPixel)?,
                 schedule.sizes.items(FrameBuffer::HitOfPixel) as usize,
             )?;
-            let (w, h) = (self.settings.width, self.settings.height);
+            let (w, h) = (self.tile.width, self.tile.height);
             let grid = static_3d_order(w, h, 1, &map).map_err(|e| GpuError::Limits(format!("internal: {e}")))?;
             self.grid = Some(grid);
         }
@@ -560,6 +566,22 @@ impl<'r> GpuBackend<'r> {
 
 impl Backend for GpuBackend<'_> {
     type Error = GpuError;
+
+    fn begin_tile(&mut self, tile: &TileRect) -> Result<(), GpuError> {
+        // Everything of the last tile goes but the order digests; the
+        // counters are cleared by the passes that write them.
+        self.tile = *tile;
+        self.buffers.clear();
+        self.halton = None;
+        self.halton_uniform = None;
+        self.ao_sort = SortState::default();
+        self.shadow_sort = SortState::default();
+        self.sort_passes = RadixPasses::default();
+        self.perms = [None, None];
+        self.grid = None;
+        self.params.hit_count = 0;
+        Ok(())
+    }
 
     fn prepare(&mut self, phase: Phase, schedule: &Schedule) -> Result<(), GpuError> {
         let sizes = &schedule.sizes;
@@ -671,7 +693,7 @@ impl Backend for GpuBackend<'_> {
     }
 
     fn images(&mut self) -> Result<Images, GpuError> {
-        let pixels = self.settings.width as usize * self.settings.height as usize;
+        let pixels = self.tile.pixels() as usize;
         let ao = read_buffer(self.ctx, self.buf(FrameBuffer::AoImage)?, pixels)?;
         let rgb = read_buffer(self.ctx, self.buf(FrameBuffer::RgbImage)?, pixels)?;
         Ok((ao, rgb))

@@ -18,4 +18,4 @@ pub mod shader;
 
 pub use context::{GpuContext, GpuError, GpuFeatures};
 pub use rayorder_core::schedule::engine::Frame;
-pub use renderer::GpuRenderer;
+pub use renderer::{tile_limits, GpuRenderer};

@@ -38,7 +38,8 @@ use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoRay, SurfaceTriangle};
 use rayorder_core::light::GpuLight;
 use rayorder_core::report::AdapterReport;
-use rayorder_core::schedule::engine::{execute, Frame, FrameJob, RendererInfo};
+use rayorder_core::schedule::engine::{execute, Frame, FrameJob, RendererInfo, TileProgress};
+use rayorder_core::schedule::tiles::TileLimits;
 use rayorder_core::schedule::SceneInfo;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder_core::texture::srgb_decode_table;
@@ -64,6 +65,9 @@ pub struct GpuRenderer {
     /// The scene's buffers and every compiled pass.
     scene: DeviceScene,
     max_batch_rays: u32,
+    /// The largest storage binding a tile's buffers may each need (the
+    /// device's, or a test's smaller one).
+    max_binding_bytes: u64,
     /// A dynamic order's trace reads its AO rays through the permutation.
     fused_trace: bool,
     /// What the frame schedule needs to know of the scene.
@@ -161,7 +165,8 @@ impl GpuRenderer {
             positions,
             any_hit_workgroup: AnyHit::WORKGROUP,
             scene: device_scene,
-            max_batch_rays: (ctx.max_binding_bytes() / RAY_BYTES).min(u32::MAX as u64) as u32,
+            max_batch_rays: tile_limits(ctx).max_batch_rays,
+            max_binding_bytes: tile_limits(ctx).max_binding_bytes,
             fused_trace: false,
             scene_info: info,
             warm_camera: scene.camera_or_framed(),
@@ -197,6 +202,16 @@ impl GpuRenderer {
     #[doc(hidden)]
     pub fn with_max_batch_rays(mut self, rays: u32) -> Self {
         self.max_batch_rays = rays.max(1);
+        self
+    }
+
+    /// For tests: plans tiles as if one storage binding held at most
+    /// `bytes` (and traces at most `bytes / 32` rays per batch), so that a
+    /// small frame is "past one binding" and runs the tiled path.
+    #[doc(hidden)]
+    pub fn with_max_binding_bytes(mut self, bytes: u64) -> Self {
+        self.max_binding_bytes = bytes.clamp(RAY_BYTES, self.ctx.max_binding_bytes());
+        self.max_batch_rays = self.max_batch_rays.min((self.max_binding_bytes / RAY_BYTES) as u32).max(1);
         self
     }
 
@@ -327,6 +342,20 @@ impl GpuRenderer {
     /// [`GpuError::Accel`] or [`GpuError::Limits`] from there is this
     /// frame's error).
     pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, GpuError> {
+        self.render_with_progress(camera, settings, None)
+    }
+
+    /// [`GpuRenderer::render`], calling `progress` after each tile (a frame
+    /// larger than one binding or the memory budget is rendered in tiles;
+    /// extension E6). A tile plan that cannot be met (a forced
+    /// `FrameSettings::tile` too large, a budget below the smallest tile)
+    /// is [`GpuError::Limits`] before any pass runs.
+    pub fn render_with_progress(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        progress: Option<&dyn Fn(TileProgress)>,
+    ) -> Result<Frame, GpuError> {
         settings.validate()?;
         let device = &self.ctx.device;
         // A poll runs pending callbacks, the device-lost one among them.
@@ -335,7 +364,7 @@ impl GpuRenderer {
         let trace = self.device_bvh(settings.bvh)?;
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.render_frame(camera, settings, trace);
+        let result = self.render_frame(camera, settings, trace, progress);
         let v = pollster::block_on(validation.pop());
         let o = pollster::block_on(oom.pop());
         // A lost device explains every other error of the frame.
@@ -349,7 +378,13 @@ impl GpuRenderer {
         result
     }
 
-    fn render_frame(&self, camera: &Camera, settings: &FrameSettings, trace: &DeviceBvh) -> Result<Frame, GpuError> {
+    fn render_frame(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        trace: &DeviceBvh,
+        progress: Option<&dyn Fn(TileProgress)>,
+    ) -> Result<Frame, GpuError> {
         settings.validate()?;
         let basis = camera.basis(settings.width, settings.height)?;
         let radius = settings.radius_for(self.diagonal);
@@ -379,12 +414,30 @@ impl GpuRenderer {
             radius,
             scene: self.scene_info,
             max_batch_rays: self.max_batch_rays,
+            max_binding_bytes: self.max_binding_bytes,
+            // What the device has left once the scene's buffers are made.
+            device_memory: ctx.memory_budget().map(|(b, _)| b.saturating_sub(self.scene.resident_bytes())),
+            progress,
             fused_trace: self.fused_trace,
             info: &info,
         };
         let mut backend = GpuBackend::new(&self.ctx, &self.scene, trace, settings, basis, radius);
         execute(&mut backend, &job)
     }
+}
+
+/// What bounds a tile on `ctx`'s device, as a [`GpuRenderer`] made on it
+/// plans its frames' tiles (one storage binding per buffer, a trace batch
+/// of one binding of rays): for planning a frame before the renderer
+/// exists (`rayorder render` refuses a tile that cannot fit before any
+/// work). The device memory is the context's budget
+/// ([`GpuContext::memory_budget`]); a renderer subtracts its scene's
+/// buffers from it.
+pub fn tile_limits(ctx: &GpuContext) -> TileLimits {
+    let max_binding_bytes = ctx.max_binding_bytes();
+    let max_batch_rays = (max_binding_bytes / RAY_BYTES).clamp(1, u32::MAX as u64) as u32;
+    let device_memory = ctx.memory_budget().map(|(bytes, _)| bytes);
+    TileLimits { max_binding_bytes, max_batch_rays, fused_trace: false, device_memory }
 }
 
 /// `positions`' BVH in `layout`, uploaded (refused before allocation when

@@ -227,7 +227,9 @@ fn mirrors() -> Vec<Mirror> {
         mirror!(BvhNode => "BvhNode" { lo0, child0, hi0, count0, lo1, child1, hi1, count1 }),
         mirror!(BvhTriangle => "BvhTriangle" { v0, prim, v1, v2 }),
         mirror!(TraceParams => "TraceParams" { count, width, height, hit_count, k0, k_count, intersector }),
-        mirror!(CameraUniform => "CameraUniform" { eye, width, forward, height, right, tan_half_fov, up, aspect }),
+        mirror!(CameraUniform => "CameraUniform" {
+            eye, width, forward, height, right, tan_half_fov, up, aspect, tile_x, tile_y, tile_width, tile_height
+        }),
         mirror!(RangeUniform => "Range" { first, count }),
         mirror!(ShadeUniform => "ShadeUniform" { background, pixels, materials }),
         mirror!(KeyEdges => "KeyEdges" { cos_theta, phi_cos, phi_sin }),

@@ -46,7 +46,8 @@ fn passes_and_readbacks_on_a_lost_device_return_errors() {
     let basis = scene.camera_or_framed().basis(8, 8).unwrap();
     if let Ok(primary) = PrimaryRays::new(&ctx) {
         let mut timer = PassTimer::new(&ctx);
-        primary.record(&ctx, &mut timer, &basis, PrimaryRaysBuffers { rays: &rays });
+        let tile = rayorder_core::tile::TileRect::whole(8, 8);
+        primary.record(&ctx, &mut timer, (&basis, &tile), PrimaryRaysBuffers { rays: &rays });
         let _ = timer.finish();
     }
     let err = read_buffer::<u32>(&ctx, &data, 3).expect_err("a readback on a lost device");
@@ -54,24 +55,33 @@ fn passes_and_readbacks_on_a_lost_device_return_errors() {
 }
 
 #[test]
-fn a_frame_past_the_memory_budget_is_refused_before_allocation() {
+fn a_frame_past_the_memory_budget_is_tiled_to_fit_and_a_budget_below_one_tile_is_refused() {
     let Some(ctx) = test_context() else { return };
-    let ctx = ctx.with_memory_budget(8 << 20, "the test's 8 MiB");
     let scene = rayorder_scene::builtin::build("corner").unwrap();
-    let gpu = GpuRenderer::new(&ctx, &scene).unwrap();
     let camera = scene.camera_or_framed();
-    // 512 x 512 pixels need 512 * 512 * 76 bytes in stage 1.
     let s = FrameSettings { width: 512, height: 512, spp: 4, ..Default::default() };
-    let err = gpu.render(&camera, &s).expect_err("past the budget");
+    let whole = GpuRenderer::new(&ctx, &scene).unwrap().render(&camera, &s).unwrap();
+    assert_eq!(whole.report.tiling.tiles, 1);
+    // 512 x 512 pixels need 512 * 512 * 76 bytes in stage 1 alone: past an
+    // 8 MiB device, so the frame is tiled to fit what the scene leaves.
+    let small = ctx.clone().with_memory_budget(8 << 20, "the test's 8 MiB");
+    let gpu = GpuRenderer::new(&small, &scene).unwrap();
+    let tiled = gpu.render(&camera, &s).unwrap();
+    let t = &tiled.report.tiling;
+    assert!(t.tiles > 1 && t.peak_frame_bytes <= 8 << 20 && t.memory_budget < 8 << 20, "{t:?}");
+    assert!(t.reason.contains("device memory"), "{}", t.reason);
+    assert_eq!(tiled.report.ao_checksum, whole.report.ao_checksum);
+    // A dynamic order with many samples: 512 AO slots of 96 bytes a pixel
+    // even in a 16 x 16 tile (12.6 MB), refused with the numbers.
+    let many = FrameSettings { width: 128, height: 96, spp: 512, order: rayorder_core::settings::Order::Hash192, ..s };
+    let Err(err) = gpu.render(&camera, &many) else { panic!("no tile fits the 8 MiB device") };
+    assert!(err.to_string().contains("below the smallest tile") && err.to_string().contains("12605440"), "{err}");
+    // A device with less than a 16 x 16 tile's need once the scene is in:
+    // refused before any pass, with the numbers.
+    let tiny = ctx.with_memory_budget(16 << 10, "the test's 16 KiB");
+    let gpu = GpuRenderer::new(&tiny, &scene).unwrap();
+    let Err(err) = gpu.render(&camera, &s) else { panic!("a 16 x 16 tile needs more than 16 KiB") };
     let msg = err.to_string();
     assert!(matches!(err, GpuError::Limits(_)) && !err.is_device_fault(), "{msg}");
-    assert!(msg.contains(&(512u64 * 512 * 76).to_string()) && msg.contains(&(8u64 << 20).to_string()), "{msg}");
-    // A frame that fits still renders, stage 3 checked with the real hit count.
-    let small = FrameSettings { width: 64, height: 48, spp: 4, ..Default::default() };
-    assert!(gpu.render(&camera, &small).is_ok());
-    // The AO stage of a dynamic order with many samples is refused too.
-    let many =
-        FrameSettings { width: 128, height: 96, spp: 512, order: rayorder_core::settings::Order::Hash192, ..small };
-    let err = gpu.render(&camera, &many).expect_err("AO stage past the budget");
-    assert!(err.to_string().contains("the AO stage"), "{err}");
+    assert!(msg.contains("below the smallest tile"), "{msg}");
 }

@@ -11,7 +11,7 @@
 
 use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 use rayorder_gpu::context::test_context;
-use rayorder_gpu::{GpuError, GpuRenderer};
+use rayorder_gpu::GpuRenderer;
 use rayorder_render::{Frame, Renderer};
 use rayorder_scene::Scene;
 use std::collections::HashMap;
@@ -234,26 +234,6 @@ fn a_frame_past_one_storage_binding_of_rays_is_batched() {
         let f = gpu.render(&camera, &FrameSettings { order, ..s }).unwrap();
         assert_eq!(f.report.ao_checksum, base.report.ao_checksum, "{order}");
     }
-}
-
-#[test]
-fn a_frame_past_the_binding_limit_is_refused_with_the_buffer_named() {
-    if test_context().is_none() {
-        return;
-    }
-    let gpu = gpu("plane").unwrap();
-    let camera = scene("plane").camera_or_framed();
-    // 16384 x 16384 primary rays are 8 GiB.
-    let s = FrameSettings { width: 16384, height: 16384, ..settings(Order::Static1d, SortAlgorithm::Radix, false) };
-    match gpu.render(&camera, &s) {
-        Err(GpuError::Limits(msg)) => {
-            assert!(msg.contains("primary rays") && msg.contains("8589934592"), "{msg}");
-        }
-        other => panic!("expected a Limits error, got {:?}", other.map(|f| f.report)),
-    }
-    // Invalid settings are errors, not panics.
-    let bad = FrameSettings { width: 0, ..s };
-    assert!(gpu.render(&camera, &bad).is_err());
 }
 
 /// Timings of a 1024 x 1024 x 16 `city` frame per order (not a check; run

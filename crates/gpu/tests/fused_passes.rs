@@ -288,7 +288,7 @@ fn scene_points(scene: &rayorder_scene::Scene, bvh: &SceneBvh, width: u32, heigh
     let basis = scene.camera_or_framed().basis(width, height).unwrap();
     let pixels = (width * height) as usize;
     let mut rays = vec![AoRay::default(); pixels];
-    passes::primary_rays(&basis, &mut rays);
+    passes::primary_rays(&basis, &rayorder_core::tile::TileRect::whole(basis.width, basis.height), &mut rays);
     let mut hits = vec![PrimaryHit::NONE; pixels];
     passes::closest_hit(bvh.view(), &rays, &mut hits);
     let (mut hit_of_pixel, mut hit_pixels) = (vec![0u32; pixels], Vec::new());

@@ -100,7 +100,7 @@ fn cpu_frame(scene: &Scene, bvh: &SceneBvh, width: u32, height: u32, spp: u32) -
     let basis = scene.camera_or_framed().basis(width, height).unwrap();
     let pixels = (width * height) as usize;
     let mut rays = vec![AoRay::default(); pixels];
-    passes::primary_rays(&basis, &mut rays);
+    passes::primary_rays(&basis, &rayorder_core::tile::TileRect::whole(basis.width, basis.height), &mut rays);
     let mut hits = vec![PrimaryHit::NONE; pixels];
     passes::closest_hit(bvh.view(), &rays, &mut hits);
     let mut hit_of_pixel = vec![0u32; pixels];
@@ -258,7 +258,11 @@ fn closest_hit_matches_the_cpu_twin() {
                 // Real primary rays: a 97 x 61 image (not a multiple of the work group).
                 let basis = s.scene.camera_or_framed().basis(97, 61).unwrap();
                 let mut rays = vec![AoRay::default(); 97 * 61];
-                passes::primary_rays(&basis, &mut rays);
+                passes::primary_rays(
+                    &basis,
+                    &rayorder_core::tile::TileRect::whole(basis.width, basis.height),
+                    &mut rays,
+                );
                 let gpu = gpu_closest(&ctx, &pass, &s, &rays, 99, wt);
                 let mut cpu = vec![PrimaryHit::NONE; rays.len()];
                 passes::closest_hit_with(s.bvh.view(), &rays, &mut cpu, wt);

@@ -20,6 +20,7 @@ use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, S
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
 use rayorder_core::sort::radix_passes;
 use rayorder_core::texture::srgb_decode_table;
+use rayorder_core::tile::TileRect;
 use std::time::Instant;
 
 /// What looks at each trace batch's AO rays, in traced order.
@@ -53,6 +54,8 @@ pub(crate) struct CpuBackend<'r, 'i> {
     bvh: BvhRef<'r>,
     settings: FrameSettings,
     basis: CameraBasis,
+    /// The tile the steps render (frame coordinates).
+    tile: TileRect,
     params: AoParams,
     halton: Vec<[f32; 2]>,
     /// Hands each trace batch's AO rays, in traced order, to the caller
@@ -95,6 +98,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
             bvh,
             settings: *settings,
             basis,
+            tile: settings.region(),
             params,
             halton: Vec::new(),
             inspect,
@@ -158,7 +162,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
         // A dynamic order without a gather traces through the permutation.
         let fused = self.settings.order.is_dynamic() && !schedule.runs(Pass::Gather(RaySet::Ao));
         match step.pass {
-            Pass::PrimaryRays => passes::primary_rays(&self.basis, &mut self.rays),
+            Pass::PrimaryRays => passes::primary_rays(&self.basis, &self.tile, &mut self.rays),
             Pass::ClosestHit => passes::closest_hit_with(bvh, &self.rays, &mut self.hits, intersector),
             Pass::CompactHits => {
                 self.params.hit_count = passes::compact_hits(&self.hits, &mut self.hit_of_pixel, &mut self.hit_pixels);
@@ -428,6 +432,17 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
 impl Backend for CpuBackend<'_, '_> {
     type Error = RenderError;
 
+    fn begin_tile(&mut self, tile: &TileRect) -> Result<(), RenderError> {
+        // A fresh frame state for the tile, keeping the inspector and the
+        // order digests (they go on over the tiles).
+        let inspect = self.inspect.take();
+        let digests = self.digests;
+        *self = CpuBackend::new(self.r, self.bvh, &self.settings, self.basis, self.params.radius, inspect);
+        self.tile = *tile;
+        self.digests = digests;
+        Ok(())
+    }
+
     fn prepare(&mut self, phase: Phase, schedule: &Schedule) -> Result<(), RenderError> {
         let sizes = &schedule.sizes;
         let n = |b: FrameBuffer| sizes.items(b) as usize;
@@ -451,7 +466,8 @@ impl Backend for CpuBackend<'_, '_> {
                 self.halton = rayorder_core::sampling::halton_table(self.settings.spp);
                 if self.settings.order == Order::Static3d {
                     let hits = self.hit_count();
-                    let (w, h) = (self.settings.width, self.settings.height);
+                    // The work-group grid covers the tile (extension E6).
+                    let (w, h) = (self.tile.width, self.tile.height);
                     self.grid = static_3d_order(w, h, 1, &self.hit_of_pixel)?;
                     debug_assert_eq!(self.grid.len(), hits as usize);
                 }

@@ -31,7 +31,8 @@ use rayorder_core::camera::{Camera, CameraError};
 use rayorder_core::coherence::{lockstep_stats, LockstepStats};
 use rayorder_core::layout::{AoRay, SurfaceTriangle};
 use rayorder_core::light::{GpuLight, LightError};
-use rayorder_core::schedule::engine::{execute, FrameJob, RendererInfo};
+use rayorder_core::schedule::engine::{execute, FrameJob, RendererInfo, TileProgress};
+use rayorder_core::schedule::tiles::TileLimits;
 use rayorder_core::schedule::{Schedule, ScheduleError};
 use rayorder_core::settings::{BvhLayout, FrameSettings, SettingsError};
 use rayorder_core::texture::TriangleUv;
@@ -43,6 +44,23 @@ pub use rayorder_core::report;
 pub use rayorder_core::schedule::engine::Frame;
 /// The scene records both renderers read (moved to `rayorder_scene::records`).
 pub use rayorder_scene::records;
+
+/// The most rays per trace batch by default: one 128 MiB binding of
+/// 32-byte rays, the GPU pipeline's batch on lavapipe and WebGPU's limits,
+/// so that both renderers plan the same tiles and batches for a frame.
+pub const DEFAULT_BATCH_RAYS: u32 = (128 << 20) / 32;
+
+/// What bounds a tile of the CPU renderer (its default batch, no binding
+/// limit; the memory budget is the settings'): for planning a frame's
+/// tiles before the renderer exists.
+pub fn tile_limits() -> TileLimits {
+    TileLimits {
+        max_binding_bytes: u64::MAX,
+        max_batch_rays: DEFAULT_BATCH_RAYS,
+        fused_trace: false,
+        device_memory: None,
+    }
+}
 
 /// Why a frame could not be rendered.
 #[derive(Debug, thiserror::Error)]
@@ -122,7 +140,7 @@ impl<'a> Renderer<'a> {
         let albedo = scene.materials.iter().map(|m| m.base_color).collect();
         let lights = gpu_lights(scene)?;
         let effects = Box::new(Effects { lights, textures: texture_atlas(scene), uvs: triangle_uvs(scene) });
-        Ok(Renderer { scene, bvhs, surface, albedo, effects, max_batch_rays: u32::MAX, fused_trace: false })
+        Ok(Renderer { scene, bvhs, surface, albedo, effects, max_batch_rays: DEFAULT_BATCH_RAYS, fused_trace: false })
     }
 
     /// For tests: traces at most `rays` rays per batch (at least 1), as the
@@ -161,7 +179,19 @@ impl<'a> Renderer<'a> {
     /// Renders one frame as the spec describes, tracing the AO rays in
     /// `settings.order`.
     pub fn render(&self, camera: &Camera, settings: &FrameSettings) -> Result<Frame, RenderError> {
-        self.render_inspecting(camera, settings, None)
+        self.render_inspecting(camera, settings, None, None)
+    }
+
+    /// [`Renderer::render`], calling `progress` after each tile (a frame
+    /// larger than the memory budget is rendered in tiles; contract
+    /// section 9).
+    pub fn render_with_progress(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        progress: Option<&dyn Fn(TileProgress)>,
+    ) -> Result<Frame, RenderError> {
+        self.render_inspecting(camera, settings, None, progress)
     }
 
     /// The [`LockstepStats`] of the frame's AO rays in `settings.order`
@@ -177,7 +207,7 @@ impl<'a> Renderer<'a> {
         lanes: &[u32],
     ) -> Result<(Vec<LockstepStats>, Frame), RenderError> {
         let mut traced: Vec<AoRay> = Vec::new();
-        let frame = self.render_inspecting(camera, settings, Some(&mut |rays| traced.extend_from_slice(rays)))?;
+        let frame = self.render_inspecting(camera, settings, Some(&mut |rays| traced.extend_from_slice(rays)), None)?;
         let bvh = self.bvh(settings.bvh)?.view();
         let stats = if traced.is_empty() { Vec::new() } else { lockstep_stats(bvh, &traced, lanes) };
         Ok((stats, frame))
@@ -190,6 +220,7 @@ impl<'a> Renderer<'a> {
         camera: &Camera,
         settings: &FrameSettings,
         inspect: Option<backend::Inspector<'_>>,
+        progress: Option<&dyn Fn(TileProgress)>,
     ) -> Result<Frame, RenderError> {
         settings.validate()?;
         let basis = camera.basis(settings.width, settings.height)?;
@@ -218,6 +249,10 @@ impl<'a> Renderer<'a> {
             radius,
             scene: scene_info(self.scene),
             max_batch_rays: self.max_batch_rays,
+            // Host memory has no binding limit; the budget bounds the tiles.
+            max_binding_bytes: u64::MAX,
+            device_memory: None,
+            progress,
             fused_trace: self.fused_trace,
             info: &info,
         };

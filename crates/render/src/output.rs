@@ -3,6 +3,7 @@
 //! half-written file (issue: "outputs are written to a temporary file and
 //! renamed").
 
+use rayorder_core::tile::TileRect;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -80,28 +81,59 @@ fn check_size(path: &Path, width: u32, height: u32, len: usize, per_pixel: usize
 /// Writes the AO image as a 32-bit float EXR with the single channel `Y`
 /// (spec section 5), row 0 at the top.
 pub fn write_exr_y(path: &Path, width: u32, height: u32, ao: &[f32]) -> Result<(), OutputError> {
+    write_exr_y_tile(path, (width, height), TileRect::whole(width, height), ao)
+}
+
+/// Writes the AO values of `rect` of a `frame` = `(width, height)` frame
+/// as a one-channel (`Y`) float EXR whose display window is the frame and
+/// whose data window is `rect` (EXR's pixel space: `y` grows downwards),
+/// so that [`read_exr_y_tile`] and `rayorder merge-tiles` put it back
+/// where it belongs (extension E6).
+pub fn write_exr_y_tile(path: &Path, frame: (u32, u32), rect: TileRect, ao: &[f32]) -> Result<(), OutputError> {
     use exr::prelude::*;
-    check_size(path, width, height, ao.len(), 1)?;
+    check_size(path, rect.width, rect.height, ao.len(), 1)?;
     write_atomic(path, |tmp| {
         let channel = AnyChannel::new("Y", FlatSamples::F32(ao.to_vec()));
+        let attributes =
+            LayerAttributes { layer_position: Vec2(rect.x as i32, rect.y as i32), ..LayerAttributes::default() };
         let layer = Layer::new(
-            (width as usize, height as usize),
-            LayerAttributes::default(),
+            (rect.width as usize, rect.height as usize),
+            attributes,
             Encoding::SMALL_LOSSLESS,
             AnyChannels::sort(SmallVec::from_vec(vec![channel])),
         );
-        Image::from_layer(layer)
+        let display = IntegerBounds::new((0, 0), (frame.0 as usize, frame.1 as usize));
+        Image::new(ImageAttributes::new(display), layer)
             .write()
             .to_file(tmp)
             .map_err(|e| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() })
     })
 }
 
+/// The `Y` channel of an EXR, with where it lies in its frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExrTile {
+    /// The frame's size (the display window).
+    pub frame: (u32, u32),
+    /// The pixels it holds (the data window).
+    pub rect: TileRect,
+    /// Its `Y` values, row-major within `rect`.
+    pub values: Vec<f32>,
+}
+
 /// Reads the `Y` channel of an EXR written by [`write_exr_y`] (for tests
 /// and comparisons): `(width, height, values)`.
 pub fn read_exr_y(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputError> {
+    let tile = read_exr_y_tile(path)?;
+    Ok((tile.rect.width, tile.rect.height, tile.values))
+}
+
+/// Reads the `Y` channel of an EXR with its data and display windows
+/// ([`write_exr_y_tile`]'s files, or any one-layer EXR with a `Y`
+/// channel inside a display window at the origin).
+pub fn read_exr_y_tile(path: &Path) -> Result<ExrTile, OutputError> {
     use exr::prelude::*;
-    let enc = |e: exr::error::Error| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() };
+    let bad = |message: String| OutputError::Encode { path: path.to_path_buf(), message };
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -109,24 +141,27 @@ pub fn read_exr_y(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputError> {
         .all_layers()
         .all_attributes()
         .from_file(path)
-        .map_err(enc)?;
-    let layer = image
-        .layer_data
-        .first()
-        .ok_or_else(|| OutputError::Encode { path: path.to_path_buf(), message: "no layer".into() })?;
+        .map_err(|e| bad(e.to_string()))?;
+    let layer = image.layer_data.first().ok_or_else(|| bad("no layer".into()))?;
     let size = layer.size;
-    let channel = layer
-        .channel_data
-        .list
-        .iter()
-        .find(|c| c.name.eq("Y"))
-        .ok_or_else(|| OutputError::Encode { path: path.to_path_buf(), message: "no Y channel".into() })?;
+    let channel = layer.channel_data.list.iter().find(|c| c.name.eq("Y")).ok_or_else(|| bad("no Y channel".into()))?;
     let values = match &channel.sample_data {
         FlatSamples::F32(v) => v.clone(),
         FlatSamples::F16(v) => v.iter().map(|h| h.to_f32()).collect(),
         FlatSamples::U32(v) => v.iter().map(|&u| u as f32).collect(),
     };
-    Ok((size.0 as u32, size.1 as u32, values))
+    let display = image.attributes.display_window;
+    let pos = layer.attributes.layer_position;
+    let (x, y) = (pos.0 - display.position.0, pos.1 - display.position.1);
+    let (Ok(x), Ok(y)) = (u32::try_from(x), u32::try_from(y)) else {
+        return Err(bad(format!("data window at ({x}, {y}) starts outside the display window")));
+    };
+    let rect = TileRect { x, y, width: size.0 as u32, height: size.1 as u32 };
+    let frame = (display.size.0 as u32, display.size.1 as u32);
+    if !rect.inside(frame.0, frame.1) {
+        return Err(bad(format!("data window {rect} reaches outside the {}x{} display window", frame.0, frame.1)));
+    }
+    Ok(ExrTile { frame, rect, values })
 }
 
 /// Writes 8-bit sRGB RGB bytes as a PNG (spec section 5).

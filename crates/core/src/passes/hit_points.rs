@@ -8,7 +8,9 @@ use crate::frame::hit_point;
 use crate::layout::{AoRay, HitPoint, PrimaryHit, SurfaceTriangle};
 use rayon::prelude::*;
 
-/// `hit_points`: the frame of every hit pixel (spec section 3).
+/// `hit_points`: the frame of every hit pixel (spec section 3). The
+/// point's `pixel` is the frame pixel index its primary ray carries
+/// (`hit`; extension E6), so a tile samples as the whole frame does.
 pub fn hit_points(
     surface: &[SurfaceTriangle],
     primary_hits: &[PrimaryHit],
@@ -20,7 +22,8 @@ pub fn hit_points(
         for (point, &p) in points.iter_mut().zip(pixels) {
             let hit = &primary_hits[p as usize];
             let tri = &surface[hit.prim as usize];
-            *point = hit_point(tri, hit, primary_rays[p as usize].dir(), p);
+            let ray = &primary_rays[p as usize];
+            *point = hit_point(tri, hit, ray.dir(), ray.hit);
         }
     });
 }

@@ -6,21 +6,26 @@
 use super::CHUNK;
 use crate::camera::CameraBasis;
 use crate::layout::AoRay;
+use crate::tile::TileRect;
 use rayon::prelude::*;
 
-/// `primary_rays`: one ray per pixel through its centre (spec section 2),
-/// `rays[p]` for `p = y * width + x`, with `t_max = inf` and `hit = p`.
-pub fn primary_rays(camera: &CameraBasis, rays: &mut [AoRay]) {
-    let width = camera.width.max(1) as usize;
+/// `primary_rays`: one ray per pixel of `tile` through its centre (spec
+/// section 2), `rays[p]` for the tile's pixel `p = ty * tile.width + tx`,
+/// frame pixel `(x, y) = (tile.x + tx, tile.y + ty)`, with `t_max = inf`
+/// and `hit` = the frame pixel index `y * width + x` (extension E6:
+/// a tile's pixels keep their frame coordinates, and the hit point carries
+/// the frame index to the sampling of section 4).
+pub fn primary_rays(camera: &CameraBasis, tile: &TileRect, rays: &mut [AoRay]) {
+    let tile_width = tile.width.max(1) as usize;
     rays.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
         for (i, ray) in chunk.iter_mut().enumerate() {
             let p = c * CHUNK + i;
-            let (x, y) = ((p % width) as u32, (p / width) as u32);
+            let (x, y) = (tile.x + (p % tile_width) as u32, tile.y + (p / tile_width) as u32);
             *ray = AoRay {
                 origin: camera.eye.to_array(),
                 t_max: f32::INFINITY,
                 dir: camera.primary_dir(x, y).to_array(),
-                hit: p as u32,
+                hit: y * camera.width + x,
             };
         }
     });

@@ -6,10 +6,12 @@
 
 use crate::camera::Camera;
 use crate::passes;
-use crate::report::{ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes};
+use crate::report::{ao_checksum, AdapterReport, FrameReport, PassReport, ReorderTimes, TilingReport};
 use crate::schedule::digest::OrderDigest;
+use crate::schedule::tiles::{plan_tiles, TileLimits};
 use crate::schedule::{shadow_order, Pass, Phase, RaySet, SceneInfo, Schedule, ScheduleError, Step};
 use crate::settings::{BvhLayout, FrameSettings, SortAlgorithm};
+use crate::tile::TileRect;
 use std::time::Instant;
 
 /// A counter a backend reads back after the steps that write it.
@@ -37,6 +39,12 @@ pub trait Backend {
     /// The backend's error; schedule errors convert into it.
     type Error: From<ScheduleError>;
 
+    /// Starts `tile` (frame coordinates): drops every buffer and all
+    /// state of the previous tile, except the order digests, which go on
+    /// over the tiles in the order they run. The steps that follow render
+    /// the tile's pixels alone.
+    fn begin_tile(&mut self, tile: &TileRect) -> Result<(), Self::Error>;
+
     /// Enters `phase`: frees the buffers no longer live and makes those
     /// that start in it, as `schedule.sizes` lists them (refusing what
     /// exceeds the device's limits before any is made).
@@ -52,7 +60,8 @@ pub trait Backend {
     /// Reads a counter (after [`Backend::submit`]).
     fn read(&mut self, counter: Counter) -> Result<u64, Self::Error>;
 
-    /// The AO image and the linear RGB image, `p = y * width + x`.
+    /// The current tile's AO image and linear RGB image, `p = y * width + x`
+    /// within the tile.
     fn images(&mut self) -> Result<Images, Self::Error>;
 
     /// The digests of the order the trace steps consumed, AO rays then
@@ -64,10 +73,13 @@ pub trait Backend {
 /// A rendered frame: the AO image, the shaded image and the report.
 #[derive(Clone, Debug)]
 pub struct Frame {
-    /// Image width.
+    /// Image width: the frame's, or its region's (`--tile-rect`).
     pub width: u32,
-    /// Image height.
+    /// Image height: the frame's, or its region's.
     pub height: u32,
+    /// The rectangle of the frame the images hold (the whole frame unless
+    /// `FrameSettings::region` is set).
+    pub region: TileRect,
     /// The AO term per pixel, `p = y * width + x` (contract section 4).
     pub ao: Vec<f32>,
     /// Shaded colour per pixel, linear RGB (contract section 5).
@@ -109,7 +121,7 @@ pub struct RendererInfo {
 }
 
 /// One frame to run: settings, camera, scene facts, batch size.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct FrameJob<'a> {
     /// The settings (already validated by the renderer).
     pub settings: &'a FrameSettings,
@@ -121,11 +133,32 @@ pub struct FrameJob<'a> {
     pub scene: SceneInfo,
     /// The most rays per trace batch.
     pub max_batch_rays: u32,
+    /// The largest storage binding of the renderer in bytes (`u64::MAX`
+    /// where there is none): a tile's buffers must each fit one.
+    pub max_binding_bytes: u64,
+    /// The device memory left for frame buffers, where known (the tiles
+    /// fit the smaller of it and the settings' budget).
+    pub device_memory: Option<u64>,
+    /// Called after each tile (per-tile progress; `None`: nobody asks).
+    pub progress: Option<&'a dyn Fn(TileProgress)>,
     /// A dynamic order's trace reads its AO rays through the permutation
     /// (see [`Schedule::build_with`]).
     pub fused_trace: bool,
     /// Renderer and scene facts for the report.
     pub info: &'a RendererInfo,
+}
+
+/// A tile done, for a progress display.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TileProgress {
+    /// Tiles done so far.
+    pub done: usize,
+    /// Tiles of the frame.
+    pub total: usize,
+    /// The tile just done.
+    pub tile: TileRect,
+    /// AO rays cast so far.
+    pub ao_rays: u64,
 }
 
 /// The passes that ran, with per-name sums, in the order they first ran.
@@ -234,43 +267,109 @@ fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTime
     t
 }
 
-/// Runs one frame on `backend`: the head of the schedule, the hit-pixel
-/// count, the schedule of the rest, every phase, the counters and the
-/// images; then the report.
-pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame, B::Error> {
+/// What a frame's counters add up to over its tiles.
+#[derive(Default)]
+struct Totals {
+    hits: u64,
+    ao_rays: u64,
+    shadow_rays_cast: u64,
+    texel_fetches: u64,
+    sort_passes: Option<u64>,
+}
+
+/// Runs one tile on `backend`: the head of its schedule, its hit-pixel
+/// count, the schedule of the rest, every phase and its counters; returns
+/// the tile's AO and RGB images.
+fn run_tile<B: Backend>(
+    backend: &mut B,
+    job: &FrameJob<'_>,
+    tile: TileRect,
+    log: &mut PassLog,
+    totals: &mut Totals,
+) -> Result<Images, B::Error> {
     let settings = job.settings;
-    let start = Instant::now();
-    let mut log = PassLog::default();
-    let head = Schedule::build_with(settings, job.scene, None, job.max_batch_rays, job.fused_trace)?;
-    run_phase(backend, &head, Phase::Head, &mut log)?;
+    backend.begin_tile(&tile)?;
+    let head = Schedule::build_tile(settings, tile, job.scene, None, job.max_batch_rays, job.fused_trace)?;
+    run_phase(backend, &head, Phase::Head, log)?;
     let hits = backend.read(Counter::HitPixels)?;
     // The schedule once the hit pixels are known (contract section 6).
-    let schedule = Schedule::build_with(settings, job.scene, Some(hits), job.max_batch_rays, job.fused_trace)?;
+    let schedule = Schedule::build_tile(settings, tile, job.scene, Some(hits), job.max_batch_rays, job.fused_trace)?;
     for phase in &Phase::ALL[1..] {
-        run_phase(backend, &schedule, *phase, &mut log)?;
+        run_phase(backend, &schedule, *phase, log)?;
     }
-    let ao_runs = schedule.runs(Pass::AnyHit(RaySet::Ao));
-    let shadows_run = schedule.runs(Pass::ShadowRays);
-    let ao_rays = if ao_runs { backend.read(Counter::AoRaysCast)? } else { 0 };
-    let shadow_rays_cast = if shadows_run { backend.read(Counter::ShadowRaysCast)? } else { 0 };
-    let texel_fetches = if schedule.runs(Pass::TextureFetch) { backend.read(Counter::TexelFetches)? } else { 0 };
+    totals.hits += hits;
+    if schedule.runs(Pass::AnyHit(RaySet::Ao)) {
+        totals.ao_rays += backend.read(Counter::AoRaysCast)?;
+    }
+    if schedule.runs(Pass::ShadowRays) {
+        totals.shadow_rays_cast += backend.read(Counter::ShadowRaysCast)?;
+    }
+    if schedule.runs(Pass::TextureFetch) {
+        totals.texel_fetches += backend.read(Counter::TexelFetches)?;
+    }
     let radix = SortAlgorithm::Radix;
     let radix_runs = [RaySet::Ao, RaySet::Shadow]
         .into_iter()
         .any(|set| schedule.runs(Pass::Sort(set, Some(radix))) || schedule.runs(Pass::CsdSort(set, radix)));
-    let sort_passes = if radix_runs { Some(backend.read(Counter::SortPasses)? as u32) } else { None };
-    let (ao, rgb) = backend.images()?;
+    if radix_runs {
+        *totals.sort_passes.get_or_insert(0) += backend.read(Counter::SortPasses)?;
+    }
+    backend.images()
+}
+
+/// Runs one frame on `backend`: plans its tiles (one, the whole frame,
+/// when it fits; extension E6), runs each tile through every stage
+/// and places its pixels in the frame's images; then the
+/// report.
+pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame, B::Error> {
+    let settings = job.settings;
+    let start = Instant::now();
+    let limits = TileLimits {
+        max_binding_bytes: job.max_binding_bytes,
+        device_memory: job.device_memory,
+        max_batch_rays: job.max_batch_rays,
+        fused_trace: job.fused_trace,
+    };
+    let tiles = plan_tiles(settings, job.scene, &limits)?;
+    let region = tiles.region;
+    let mut log = PassLog::default();
+    let mut totals = Totals::default();
+    let mut ao = vec![0.0f32; region.pixels() as usize];
+    let mut rgb = vec![[0.0f32; 3]; region.pixels() as usize];
+    for (i, &tile) in tiles.tiles.iter().enumerate() {
+        let (tile_ao, tile_rgb) = run_tile(backend, job, tile, &mut log, &mut totals)?;
+        tile.copy_into(&tile_ao, &region, &mut ao);
+        tile.copy_into(&tile_rgb, &region, &mut rgb);
+        if let Some(progress) = job.progress {
+            progress(TileProgress { done: i + 1, total: tiles.tiles.len(), tile, ao_rays: totals.ao_rays });
+        }
+    }
     let [ao_digest, shadow_digest] = backend.order_digests()?;
     let total_ms = start.elapsed().as_secs_f64() * 1e3;
-
+    // The plan of the report: what ran in any tile (a pass is skipped for
+    // hits only where no tile had a hit pixel).
+    let hits = totals.hits;
+    let schedule = Schedule::build_tile(settings, region, job.scene, Some(hits.min(1)), 1, job.fused_trace)?;
+    let ao_runs = schedule.runs(Pass::AnyHit(RaySet::Ao));
+    let shadows_run = schedule.runs(Pass::ShadowRays);
+    let ao_rays = totals.ao_rays;
     log.set_items(Pass::AnyHit(RaySet::Ao), ao_rays);
-    log.set_items(Pass::AnyHit(RaySet::Shadow), shadow_rays_cast);
+    log.set_items(Pass::AnyHit(RaySet::Shadow), totals.shadow_rays_cast);
     let trace_ms = log.ms(Pass::AnyHit(RaySet::Ao)).unwrap_or(0.0);
     let (width, height) = (settings.width, settings.height);
-    let pixels = width as u64 * height as u64;
+    let pixels = region.pixels();
     let slots = if ao_runs { hits * settings.spp as u64 } else { 0 };
     let ao_mean = if pixels == 0 { 0.0 } else { ao.iter().map(|&a| a as f64).sum::<f64>() / pixels as f64 };
     let info = job.info;
+    let tiling = TilingReport {
+        region: [region.x, region.y, region.width, region.height],
+        tile: [tiles.tile.width, tiles.tile.height],
+        tiles: tiles.tiles.len() as u32,
+        forced: tiles.forced,
+        memory_budget: tiles.budget,
+        peak_frame_bytes: tiles.peak_bytes,
+        reason: tiles.reason.clone(),
+    };
     let report = FrameReport {
         scene: info.scene.clone(),
         triangles: info.triangles,
@@ -286,7 +385,8 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         key: settings.key.name(),
         backend: info.backend.to_string(),
         adapter: info.adapter.clone(),
-        sort_scope: "frame".to_string(),
+        sort_scope: tiles.scope(settings).to_string(),
+        tiling,
         camera: *job.camera,
         primary_rays: pixels,
         ao_rays,
@@ -307,15 +407,15 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         ao_checksum: ao_checksum(&ao),
         lights: job.scene.lights,
         shadow_rays: if shadows_run { hits * job.scene.lights as u64 } else { 0 },
-        shadow_rays_cast,
+        shadow_rays_cast: totals.shadow_rays_cast,
         shadow_order: shadow_order(settings, shadows_run),
         textures: settings.textures,
-        texel_fetches,
-        sort_passes,
+        texel_fetches: totals.texel_fetches,
+        sort_passes: totals.sort_passes.map(|p| p.min(u32::MAX as u64) as u32),
         warnings: info.warnings.clone(),
         order_digest: ao_digest.map(|d| d.hex()),
         shadow_order_digest: shadow_digest.map(|d| d.hex()),
         plan: schedule.planned(),
     };
-    Ok(Frame { width, height, ao, rgb, report })
+    Ok(Frame { width: region.width, height: region.height, region, ao, rgb, report })
 }

@@ -33,6 +33,7 @@ pub mod digest;
 pub mod engine;
 pub mod pass;
 pub mod sizes;
+pub mod tiles;
 
 pub use pass::{KeyKind, Pass, RaySet};
 pub use sizes::{FrameBuffer, FrameSizes, Phase, SizeInput};
@@ -40,6 +41,7 @@ pub use sizes::{FrameBuffer, FrameSizes, Phase, SizeInput};
 use crate::light::ShadowParams;
 use crate::report::{PlannedPass, SkippedPass};
 use crate::settings::{FrameSettings, Order, SortKey};
+use crate::tile::TileRect;
 
 /// The span of items a step covers: slots `first .. first + count` of its
 /// ray set (samples `first .. first + count` for `static-3d`'s AO batches),
@@ -103,6 +105,9 @@ pub struct Schedule {
     pub key: KeyKind,
     /// Hit pixels (`None` before compaction).
     pub hits: Option<u64>,
+    /// The pixels it renders: the whole frame, or one tile of it (frame
+    /// coordinates; extension E6).
+    pub tile: TileRect,
 }
 
 /// A frame the schedule cannot index.
@@ -128,6 +133,11 @@ pub enum ScheduleError {
         /// Image height.
         height: u32,
     },
+    /// A tile larger than the limits: a forced tile (`--tile`) whose
+    /// buffers exceed the budget or one binding, or a budget that holds no
+    /// tile of the smallest size the renderer chooses.
+    #[error("{0}")]
+    Tile(String),
 }
 
 /// Why a frame with `spp` samples and `hit_pixels` hit pixels runs no AO
@@ -209,8 +219,22 @@ impl Schedule {
         max_batch_rays: u32,
         fused_trace: bool,
     ) -> Result<Schedule, ScheduleError> {
-        let (width, height) = (settings.width, settings.height);
-        let pixels = width as u64 * height as u64;
+        Self::build_tile(settings, settings.region(), scene, hits, max_batch_rays, fused_trace)
+    }
+
+    /// [`Schedule::build_with`] for the pixels of `tile` alone (frame
+    /// coordinates): every buffer holds the tile's pixels, hits and rays,
+    /// and a dynamic order sorts the tile's rays (`sort_scope: "tile"`).
+    pub fn build_tile(
+        settings: &FrameSettings,
+        tile: TileRect,
+        scene: SceneInfo,
+        hits: Option<u64>,
+        max_batch_rays: u32,
+        fused_trace: bool,
+    ) -> Result<Schedule, ScheduleError> {
+        let (width, height) = (tile.width, tile.height);
+        let pixels = tile.pixels();
         if pixels > u32::MAX as u64 {
             return Err(ScheduleError::TooManyPixels { width, height });
         }
@@ -427,7 +451,7 @@ impl Schedule {
             shadow_batch,
             ao_ray_records: !(settings.order.is_dynamic() && fused_trace),
         });
-        Ok(Schedule { plan: b.plan, steps: b.steps, sizes, key, hits })
+        Ok(Schedule { plan: b.plan, steps: b.steps, sizes, key, hits, tile })
     }
 
     /// Whether the plan runs `pass`.

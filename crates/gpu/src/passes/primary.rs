@@ -6,6 +6,7 @@ use crate::context::{GpuContext, GpuError};
 use crate::kernel::{defer, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 use rayorder_core::camera::CameraBasis;
+use rayorder_core::tile::TileRect;
 
 /// The camera uniform, mirrored by `CameraUniform` in `shaders/primary_rays.wgsl`
 /// (size and offsets checked by `crates/gpu/tests/bindings_reflection.rs`).
@@ -28,11 +29,20 @@ pub struct CameraUniform {
     pub up: [f32; 3],
     /// `width / height`.
     pub aspect: f32,
+    /// First column of the tile.
+    pub tile_x: u32,
+    /// First row of the tile.
+    pub tile_y: u32,
+    /// Columns of the tile.
+    pub tile_width: u32,
+    /// Rows of the tile.
+    pub tile_height: u32,
 }
-const _: () = assert!(std::mem::size_of::<CameraUniform>() == 64);
+const _: () = assert!(std::mem::size_of::<CameraUniform>() == 80);
 
-impl From<&CameraBasis> for CameraUniform {
-    fn from(b: &CameraBasis) -> Self {
+impl CameraUniform {
+    /// The uniform of the frame `b` frames, for the pixels of `tile`.
+    pub fn new(b: &CameraBasis, tile: &TileRect) -> Self {
         CameraUniform {
             eye: b.eye.to_array(),
             width: b.width,
@@ -42,6 +52,10 @@ impl From<&CameraBasis> for CameraUniform {
             tan_half_fov: b.tan_half_fov,
             up: b.up.to_array(),
             aspect: b.aspect,
+            tile_x: tile.x,
+            tile_y: tile.y,
+            tile_width: tile.width,
+            tile_height: tile.height,
         }
     }
 }
@@ -73,11 +87,18 @@ impl PrimaryRays {
         Ok(PrimaryRays { kernel: Kernel::new(ctx, &PRIMARY_RAYS)? })
     }
 
-    /// Records the pass: writes `width * height` [`rayorder_core::layout::AoRay`]s into `rays`.
-    pub fn record(&self, ctx: &GpuContext, timer: &mut PassTimer<'_>, camera: &CameraBasis, b: PrimaryRaysBuffers<'_>) {
+    /// Records the pass: writes one [`rayorder_core::layout::AoRay`] per
+    /// pixel of `tile` (frame coordinates) into `rays`.
+    pub fn record(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        (camera, tile): (&CameraBasis, &TileRect),
+        b: PrimaryRaysBuffers<'_>,
+    ) {
         let PrimaryRaysBuffers { rays } = b;
-        let cam = CameraUniform::from(camera);
-        let pixels = camera.width as u64 * camera.height as u64;
+        let cam = CameraUniform::new(camera, tile);
+        let pixels = tile.pixels();
         let args = [("camera", Arg::uniform(&cam)), ("rays", rays.into())];
         defer(ctx, self.kernel.record(ctx, timer, "primary_rays", pixels, Self::WORKGROUP, &args));
     }
