@@ -269,10 +269,13 @@ fn render(args: RenderArgs) -> Result<()> {
         println!("tiles: {}", describe_tiles(&tiles));
         return Ok(());
     }
+    // The renderer plans again with what its scene leaves of the device's
+    // memory: the report's `tiling` is what ran.
     eprintln!("tiles: {}", describe_tiles(&tiles));
     let bar = tile_progress_bar(&tiles, args.quiet);
     let on_tile = |p: TileProgress| {
         if let Some(bar) = &bar {
+            bar.set_length(p.total as u64);
             bar.set_position(p.done as u64);
             bar.set_message(format!("tile {} done, {} AO rays so far", p.tile, p.ao_rays));
         }
