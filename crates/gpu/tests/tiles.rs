@@ -49,7 +49,6 @@ fn gpu_renderer(scene: &Scene) -> Option<GpuRenderer> {
 #[test]
 fn tiled_frames_equal_untiled_frames_on_every_builtin_order_and_scramble() {
     let Some(_) = test_context() else { return };
-    let mut shape = 0;
     for &name in rayorder_scene::builtin::NAMES {
         let scene = rayorder_scene::builtin::build(name).unwrap();
         let camera = scene.camera_or_framed();
@@ -61,22 +60,21 @@ fn tiled_frames_equal_untiled_frames_on_every_builtin_order_and_scramble() {
                 let s = settings(order, scramble, textures);
                 let whole = gpu.render(&camera, &s).unwrap();
                 assert_eq!((whole.report.tiling.tiles, whole.report.sort_scope.as_str()), (1, "frame"));
-                // Each shape in turn, so every shape meets every order.
-                let tile = SHAPES[shape % SHAPES.len()];
-                shape += 1;
-                let tiled_settings = FrameSettings { tile: Some(tile), ..s };
-                let what = format!("{name} {order} scramble {scramble} tile {tile}");
-                let g = gpu.render(&camera, &tiled_settings).unwrap();
-                same_frame(&g, &whole, &format!("gpu {what}"));
-                assert_eq!(g.report.tiling.tile, [tile.width, tile.height]);
-                assert_eq!(g.report.tiling.tiles as usize, TileRect::whole(W, H).split(tile).len());
-                let c = cpu.render(&camera, &tiled_settings).unwrap();
                 let c_whole = cpu.render(&camera, &s).unwrap();
-                same_frame(&c, &c_whole, &format!("cpu {what}"));
-                // Both renderers tile alike and trace each tile in the
-                // same order.
-                assert_eq!(g.report.order_digest, c.report.order_digest, "{what}: order digests");
-                assert_eq!(g.report.shadow_order_digest, c.report.shadow_order_digest, "{what}");
+                for tile in SHAPES {
+                    let tiled_settings = FrameSettings { tile: Some(tile), ..s };
+                    let what = format!("{name} {order} scramble {scramble} tile {tile}");
+                    let g = gpu.render(&camera, &tiled_settings).unwrap();
+                    same_frame(&g, &whole, &format!("gpu {what}"));
+                    assert_eq!(g.report.tiling.tile, [tile.width, tile.height]);
+                    assert_eq!(g.report.tiling.tiles as usize, TileRect::whole(W, H).split(tile).len());
+                    let c = cpu.render(&camera, &tiled_settings).unwrap();
+                    same_frame(&c, &c_whole, &format!("cpu {what}"));
+                    // Both renderers tile alike and trace each tile in the
+                    // same order.
+                    assert_eq!(g.report.order_digest, c.report.order_digest, "{what}: order digests");
+                    assert_eq!(g.report.shadow_order_digest, c.report.shadow_order_digest, "{what}");
+                }
             }
         }
     }
