@@ -380,16 +380,17 @@ fn merge_tiles(args: MergeArgs) -> Result<()> {
             ao = vec![0.0; w as usize * h as usize];
             covered = vec![false; w as usize * h as usize];
         }
-        let whole = TileRect::whole(w, h);
-        let mut mine = vec![false; w as usize * h as usize];
-        tile.rect.copy_into(&vec![true; tile.values.len()], &whole, &mut mine);
-        if mine.iter().zip(&covered).any(|(m, c)| *m && *c) {
+        // The rectangle's rows of the coverage map (it lies inside the
+        // frame: `read_exr_y_tile` checks it).
+        let (x, width, stride) = (tile.rect.x as usize, tile.rect.width as usize, w as usize);
+        let rows = tile.rect.y as usize..(tile.rect.y + tile.rect.height) as usize;
+        if rows.clone().any(|y| covered[y * stride + x..][..width].contains(&true)) {
             bail!("{}: its tile {} overlaps a tile given before", path.display(), tile.rect);
         }
-        tile.rect.copy_into(&tile.values, &whole, &mut ao);
-        for (c, m) in covered.iter_mut().zip(mine) {
-            *c |= m;
+        for y in rows {
+            covered[y * stride + x..][..width].fill(true);
         }
+        tile.rect.copy_into(&tile.values, &TileRect::whole(w, h), &mut ao);
     }
     let Some((w, h)) = frame else { bail!("no tiles given") };
     let missing = covered.iter().filter(|c| !**c).count();

@@ -155,6 +155,7 @@ impl GpuRenderer {
             texture_counts,
             k,
         };
+        let limits = tile_limits(ctx);
         let renderer = GpuRenderer {
             ctx: ctx.clone(),
             scene_name: scene.name.clone(),
@@ -165,8 +166,8 @@ impl GpuRenderer {
             positions,
             any_hit_workgroup: AnyHit::WORKGROUP,
             scene: device_scene,
-            max_batch_rays: tile_limits(ctx).max_batch_rays,
-            max_binding_bytes: tile_limits(ctx).max_binding_bytes,
+            max_batch_rays: limits.max_batch_rays,
+            max_binding_bytes: limits.max_binding_bytes,
             fused_trace: false,
             scene_info: info,
             warm_camera: scene.camera_or_framed(),
