@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/keys.wgsl shared/key_hash.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/keys.wgsl shared/key_hash.wgsl shared/key_zoo.wgsl
 // Keys of the AO ray slots made from the hit frame (spec section 7), the
 // key pass of a dynamic order's AO rays: every slot s of batch.offset ..
 // batch.offset + batch.count builds its ray in registers with `ao_ray`
@@ -11,7 +11,8 @@
 // record is written or read: the keys of a whole 1024 x 1024 x 16 frame
 // (4 B a slot a word) fit one binding, where its rays (537 MB) do not.
 // CPU twins: `rayorder_core::passes::hit_keys_hash32`, `hit_keys_split32`,
-// `hit_keys_hash64`, `hit_keys_hash192`, equal to `rayorder_core::keys`'
+// `hit_keys_hash64`, `hit_keys_hash192`, `hit_keys_zoo32`,
+// `hit_keys_zoo64` (extension E7's families), equal to `rayorder_core::keys`'
 // `keys_*` of the `ao_ray_gen` rays of the same slots.
 //
 // The Halton table is a uniform (MAX_SPP = 4096 points as 2048 vec4 rows,
@@ -145,6 +146,45 @@ fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: ve
     for (var slot = hs.y; slot < hs.z; slot++) {
         let r = slot_ray(point, hs.x, slot);
         let w = key64_words(r.origin, r.dir);
+        keys[slot] = w.x;
+        word1[slot] = w.y;
+        values[slot] = slot;
+    }
+}
+
+// Bindings 0..5, 12, 13: as `hash32` (edges bound, unused); the 32-bit
+// key of family KEY_FAMILY (`shared/key_zoo.wgsl`, extension E7).
+@compute @workgroup_size(256)
+fn zoo32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) li: u32) {
+    let hs = hit_slots(wg, nwg, li);
+    if (hs.y >= hs.z) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let point = load_point(hs.x);
+    for (var slot = hs.y; slot < hs.z; slot++) {
+        let r = slot_ray(point, hs.x, slot);
+        keys[slot] = zoo_key32(r.origin, r.dir, r.t_max, batch.pad0);
+        values[slot] = slot;
+    }
+}
+
+// Bindings 0..6, 12, 13: as `zoo32` and word1; the 64-bit key of family
+// KEY_FAMILY as words 0 and 1 of the 192-bit layout (words 2..5 zeroed by
+// the host, as for `hash64`).
+@compute @workgroup_size(256)
+fn zoo64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) li: u32) {
+    let hs = hit_slots(wg, nwg, li);
+    if (hs.y >= hs.z) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let point = load_point(hs.x);
+    for (var slot = hs.y; slot < hs.z; slot++) {
+        let r = slot_ray(point, hs.x, slot);
+        let w = zoo_key64(r.origin, r.dir, r.t_max, batch.pad0);
         keys[slot] = w.x;
         word1[slot] = w.y;
         values[slot] = slot;

@@ -1,10 +1,10 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/keys.wgsl shared/key_hash.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/keys.wgsl shared/key_hash.wgsl shared/key_zoo.wgsl
 // Ray keys (spec section 7): the 32-bit key (`hash32`) and the 192-bit key
 // (`hash192`, six word arrays, word 0 least significant) of every ray of a
 // batch of ray records, written to the frame's slots `batch.offset + i`,
 // with the slot ids `values[offset + i] = offset + i`. CPU twins:
 // `rayorder_core::keys::keys_hash32`, `keys_hash192`, `keys_split32`,
-// `keys_hash64`; the key functions are `shared/key_hash.wgsl`'s. A dynamic
+// `keys_hash64`, `rayorder_core::key_zoo::keys_zoo32`, `keys_zoo64`; the key functions are `shared/key_hash.wgsl`'s. A dynamic
 // order's AO rays are keyed by `hit_keys.wgsl` (no ray records); this pass
 // keys the shadow rays.
 
@@ -87,6 +87,40 @@ fn hash64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: ve
     _ = edges.cos_theta[0].x;
     let r = rays[i];
     let w = key64_words(r.origin, r.dir);
+    let slot = batch.offset + i;
+    keys[slot] = w.x;
+    word1[slot] = w.y;
+    values[slot] = slot;
+}
+
+// Bindings 0..5: as `hash32` (edges bound, unused); the 32-bit key of
+// family KEY_FAMILY (`shared/key_zoo.wgsl`, extension E7).
+@compute @workgroup_size(256)
+fn zoo32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * 256u + li;
+    if (i >= batch.count) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let r = rays[i];
+    let slot = batch.offset + i;
+    keys[slot] = zoo_key32(r.origin, r.dir, r.t_max, batch.pad0);
+    values[slot] = slot;
+}
+
+// Bindings 0..6: as `zoo32` and word1; the 64-bit key of family
+// KEY_FAMILY as words 0 and 1 (words 2..5 zeroed by the host).
+@compute @workgroup_size(256)
+fn zoo64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) li: u32) {
+    let i = linear_group(wg, nwg) * 256u + li;
+    if (i >= batch.count) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    let r = rays[i];
+    let w = zoo_key64(r.origin, r.dir, r.t_max, batch.pad0);
     let slot = batch.offset + i;
     keys[slot] = w.x;
     word1[slot] = w.y;

@@ -277,7 +277,7 @@ fn armadillo_matches_the_spec_on_sampled_pixels() {
     compare("armadillo", 48, 48, 16, true, 31);
 }
 
-/// Real scenes from the project's shared folder, when it is there (never
+/// Real scenes from an optional local scene folder, when it is there (never
 /// in CI's tree): `cargo test --release --test independent_spec -- --ignored`.
 #[test]
 #[ignore]
@@ -285,7 +285,7 @@ fn real_scenes_match_the_spec_on_sampled_pixels() {
     use glam::Vec3;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenes");
     if !root.exists() {
-        eprintln!("no ../shared/scenes: skipped");
+        eprintln!("no local scene folder: skipped");
         return;
     }
     let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);

@@ -1,6 +1,7 @@
 //! The PNG charts of `rayorder bench` (drawn with `plotters` into a
 //! buffer, written with the project's atomic PNG writer): the paper's
-//! Figures 3, 4 and 6, and the two accuracy studies.
+//! Figures 3, 4 and 6, the two accuracy studies, and the reorder cost
+//! against trace gain of every key and order (a labelled scatter).
 //!
 //! Text uses DejaVu Sans embedded from `assets/fonts` (its licence is next
 //! to it), so the charts need no system font library.
@@ -258,6 +259,81 @@ pub fn bars(path: &Path, spec: &Bars<'_>) -> Result<()> {
     })
 }
 
+/// A labelled point of a [`Scatter`]: `(x, y, label)`.
+pub type LabelledPoint = (f64, f64, String);
+
+/// A labelled scatter chart: one series of `(x, y, label)` points each,
+/// every point drawn with its label beside it, and an optional horizontal
+/// reference line (e.g. "no gain" at 1.0).
+pub struct Scatter<'a> {
+    /// Title above the chart.
+    pub title: &'a str,
+    /// X axis description.
+    pub x_desc: &'a str,
+    /// Y axis description.
+    pub y_desc: &'a str,
+    /// `y` of a dashed reference line, if any.
+    pub reference_y: Option<f64>,
+    /// The series.
+    pub series: Vec<(String, Vec<LabelledPoint>)>,
+}
+
+/// Writes a labelled scatter chart.
+pub fn scatter(path: &Path, spec: &Scatter<'_>) -> Result<()> {
+    render_png(path, |root| {
+        let xs = || spec.series.iter().flat_map(|(_, p)| p.iter().map(|q| q.0));
+        let ys = || spec.series.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).chain(spec.reference_y);
+        let (x0, x1) = range(xs(), false);
+        let (mut y0, mut y1) = range(ys(), false);
+        // Gains sit near 1: a range from 0 would flatten them.
+        if let Some(r) = spec.reference_y {
+            let lo = ys().filter(|v| v.is_finite()).fold(r, f64::min);
+            let hi = ys().filter(|v| v.is_finite()).fold(r, f64::max);
+            let pad = ((hi - lo) * 0.12).max(0.02);
+            (y0, y1) = (lo - pad, hi + pad);
+        }
+        let mut chart = ChartBuilder::on(root)
+            .caption(spec.title, (FAMILY, 19))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(72)
+            .build_cartesian_2d(x0..x1 * 1.12, y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(spec.x_desc)
+            .y_desc(spec.y_desc)
+            .label_style((FAMILY, 14))
+            .axis_desc_style((FAMILY, 16))
+            .draw()
+            .map_err(err)?;
+        if let Some(r) = spec.reference_y {
+            let line = DashedLineSeries::new([(x0, r), (x1 * 1.12, r)], 6, 4, BLACK.mix(0.6).stroke_width(1));
+            chart.draw_series(line).map_err(err)?;
+        }
+        for (i, (label, points)) in spec.series.iter().enumerate() {
+            let c = color(i);
+            let finite = || points.iter().filter(|p| p.0.is_finite() && p.1.is_finite());
+            chart
+                .draw_series(finite().map(|p| Circle::new((p.0, p.1), 5, c.filled())))
+                .map_err(err)?
+                .label(label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 8, y), 5, c.filled()));
+            let text = (FAMILY, 12).into_font().color(&c);
+            chart.draw_series(finite().map(|p| Text::new(p.2.clone(), (p.0, p.1), text.clone()))).map_err(err)?;
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FAMILY, 14))
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,7 +368,19 @@ mod tests {
             },
         )
         .unwrap();
-        for p in [line, bar] {
+        let dots = dir.path().join("s.png");
+        scatter(
+            &dots,
+            &Scatter {
+                title: "t",
+                x_desc: "reorder ms",
+                y_desc: "trace gain",
+                reference_y: Some(1.0),
+                series: vec![("a".into(), vec![(0.0, 1.0, "static".into()), (5.0, 1.2, "k".into())])],
+            },
+        )
+        .unwrap();
+        for p in [line, bar, dots] {
             let img = image::open(&p).unwrap();
             assert_eq!((img.width(), img.height()), SIZE);
         }

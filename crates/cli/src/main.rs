@@ -6,8 +6,9 @@ use clap::{Args, Parser, Subcommand};
 use rayorder_core::light::Light;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Intersector, Order, SortAlgorithm, SortKey};
 use rayorder_gpu::{GpuContext, GpuError, GpuRenderer};
-use rayorder_render::{output, Renderer};
-use std::path::PathBuf;
+use rayorder_render::output::{self, OutputTarget};
+use rayorder_render::Renderer;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod args;
@@ -88,7 +89,7 @@ struct RenderArgs {
     /// Cranley-Patterson rotation of the Halton points per pixel.
     #[arg(long)]
     scramble: bool,
-    /// Ray order: static-1d, static-3d, hash32, hash192, csd32.
+    /// Ray order: static-1d, static-3d, hash32, hash192, csd32, tile-sort (extension E8).
     #[arg(long, default_value = "static-1d")]
     order: Order,
     /// Sort of the dynamic orders: radix or bitonic.
@@ -100,7 +101,9 @@ struct RenderArgs {
     #[arg(long, default_value = "watertight")]
     intersector: Intersector,
     /// Key of hash32 and csd32: the spec's `24+8` (origin + direction bits), another 32-bit
-    /// split `O+D` (O a multiple of 3, D even, at most 8 bits per angle), or `64` (hash32 only).
+    /// split `O+D` (O a multiple of 3, D even, at most 8 bits per angle), `64` (hash32 only), or
+    /// a key family (docs/spec-extensions.md E7): origin-32, origin-64, octant-32, octahedral-32,
+    /// origin-dir-32, origin-dir-64, two-point-32, two-point-64 (the -64 forms hash32 only).
     #[arg(long, default_value = "24+8")]
     key: SortKey,
     /// BVH layout both trace passes traverse: cwbvh (compressed wide BVH,
@@ -111,13 +114,14 @@ struct RenderArgs {
     /// Where the frame runs.
     #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
-    /// Write the AO term as a one-channel (Y) float EXR.
+    /// Write the AO term as a one-channel (Y) float EXR (`-`: standard output).
     #[arg(long)]
     out_ao: Option<PathBuf>,
-    /// Write the shaded image as an 8-bit sRGB PNG.
+    /// Write the shaded image as an 8-bit sRGB PNG (`-`: standard output).
     #[arg(long)]
     out_png: Option<PathBuf>,
-    /// Write the run report as JSON.
+    /// Write the run report as JSON (`-`: standard output, which then holds
+    /// the JSON alone: every other message goes to stderr).
     #[arg(long)]
     report: Option<PathBuf>,
     /// Add a light (repeatable; added to the scene's own glTF lights):
@@ -140,7 +144,8 @@ struct RenderArgs {
     /// its permutation back for it).
     #[arg(long)]
     order_digest: bool,
-    /// Print the frame's pass plan (what runs and what is skipped, and why) and exit without rendering.
+    /// Print the frame's pass plan (what runs and what is skipped, and why) on standard output and exit
+    /// without rendering (no output file is written; the output paths are still checked).
     #[arg(long)]
     plan: bool,
     /// Tile size `WxH`: the frame is rendered tile by tile, each through
@@ -168,7 +173,7 @@ struct MergeArgs {
     /// The tile EXRs (channel Y, each with its data window in one frame).
     #[arg(required = true)]
     tiles: Vec<PathBuf>,
-    /// The merged AO EXR.
+    /// The merged AO EXR (`-`: standard output; the summary line then goes to stderr).
     #[arg(long)]
     out: PathBuf,
 }
@@ -210,7 +215,44 @@ fn main() -> ExitCode {
     }
 }
 
+/// Checks every output a command will write, before any work (loading,
+/// rendering), so that a path that cannot be written fails the run at once
+/// with a message naming the flag and the path: each must be writable
+/// ([`output::check_writable`]), at most one may be standard output, and
+/// no two may be the same regular file (the second would replace the
+/// first). Returns each output's target, in order.
+fn check_outputs(outputs: &[(&str, Option<&Path>)]) -> Result<Vec<Option<OutputTarget>>> {
+    let mut targets: Vec<Option<OutputTarget>> = Vec::new();
+    for (i, &(flag, path)) in outputs.iter().enumerate() {
+        let Some(path) = path else {
+            targets.push(None);
+            continue;
+        };
+        let target = output::check_writable(path).with_context(|| flag.to_string())?;
+        let earlier = targets.iter().position(|t| {
+            t.as_ref().is_some_and(|t| {
+                matches!((t, &target), (OutputTarget::Stdout, OutputTarget::Stdout))
+                    || matches!((t, &target), (OutputTarget::Regular { final_path: a }, OutputTarget::Regular { final_path: b }) if a == b)
+            })
+        });
+        if let Some(j) = earlier {
+            let what = match &target {
+                OutputTarget::Regular { final_path } => final_path.display().to_string(),
+                _ => "standard output".to_string(),
+            };
+            bail!("{} and {} both write {what}", outputs[j].0, outputs[i].0);
+        }
+        targets.push(Some(target));
+    }
+    Ok(targets)
+}
+
 fn render(args: RenderArgs) -> Result<()> {
+    check_outputs(&[
+        ("--out-ao", args.out_ao.as_deref()),
+        ("--out-png", args.out_png.as_deref()),
+        ("--report", args.report.as_deref()),
+    ])?;
     let options = rayorder_scene::LoadOptions { allow_outside_paths: args.allow_outside_paths };
     let mut scene =
         rayorder_scene::open_with(&args.scene, &options).with_context(|| format!("loading scene {}", args.scene))?;
@@ -367,6 +409,7 @@ fn tile_progress_bar(tiles: &TilePlan, quiet: bool) -> Option<indicatif::Progres
 }
 
 fn merge_tiles(args: MergeArgs) -> Result<()> {
+    let to_stdout = check_outputs(&[("--out", Some(&args.out))])?.first() == Some(&Some(OutputTarget::Stdout));
     let mut frame: Option<(u32, u32)> = None;
     let mut ao: Vec<f32> = Vec::new();
     let mut covered: Vec<bool> = Vec::new();
@@ -404,7 +447,7 @@ fn merge_tiles(args: MergeArgs) -> Result<()> {
         );
     }
     output::write_exr_y(&args.out, w, h, &ao)?;
-    println!(
+    let summary = format!(
         "merged {} tiles into {}x{}: {}; ao checksum {}",
         args.tiles.len(),
         w,
@@ -412,6 +455,12 @@ fn merge_tiles(args: MergeArgs) -> Result<()> {
         args.out.display(),
         rayorder_core::report::ao_checksum(&ao)
     );
+    // Standard output holds the EXR alone when it is the output.
+    if to_stdout {
+        eprintln!("{summary}");
+    } else {
+        println!("{summary}");
+    }
     Ok(())
 }
 
@@ -445,6 +494,7 @@ fn compare_ao(args: CompareArgs) -> Result<()> {
 fn scenes(args: ScenesArgs) -> Result<()> {
     if let Some(export) = args.export {
         let [name, file] = export.as_slice() else { bail!("--export takes NAME FILE") };
+        check_outputs(&[("--export", Some(Path::new(file)))])?;
         let scene = rayorder_scene::builtin::build(name)?;
         let mut bytes = Vec::new();
         rayorder_scene::export::write_obj(&scene, &mut bytes)?;

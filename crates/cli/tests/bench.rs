@@ -9,7 +9,7 @@ use std::process::Command;
 
 const SCENES: [&str; 2] = ["builtin:corner", "builtin:plane"];
 const LABELS: [&str; 2] = ["corner", "plane"];
-const CELLS: [(&str, &str); 8] = [
+const CELLS: [(&str, &str); 9] = [
     ("static-1d", "none"),
     ("static-3d", "none"),
     ("hash32", "radix"),
@@ -18,12 +18,19 @@ const CELLS: [(&str, &str); 8] = [
     ("hash192", "bitonic"),
     ("csd32", "radix"),
     ("csd32", "bitonic"),
+    ("tile-sort", "tile"),
 ];
 
 /// The orders of the trace table, each with its cell's sort: the cells of
 /// the second layout.
-const TRACE_CELLS: [(&str, &str); 5] =
-    [("static-1d", "none"), ("static-3d", "none"), ("hash32", "radix"), ("hash192", "radix"), ("csd32", "radix")];
+const TRACE_CELLS: [(&str, &str); 6] = [
+    ("static-1d", "none"),
+    ("static-3d", "none"),
+    ("hash32", "radix"),
+    ("hash192", "radix"),
+    ("csd32", "radix"),
+    ("tile-sort", "tile"),
+];
 const LAYOUTS: [&str; 2] = ["cwbvh", "bvh2"];
 
 fn run_bench(backend: &str, out: &Path) -> String {
@@ -82,8 +89,14 @@ fn check(backend: &str) {
     ] {
         assert!(dir.path().join(file).is_file(), "{file} missing");
     }
-    let mut charts =
-        vec!["fig4_csd_phases.png", "fig6_times.png", "keys_times.png", "keys_lanes.png", "samples_error.png"];
+    let mut charts = vec![
+        "fig4_csd_phases.png",
+        "fig6_times.png",
+        "keys_times.png",
+        "keys_lanes.png",
+        "keys_pareto.png",
+        "samples_error.png",
+    ];
     if backend == "gpu" {
         charts.push("fig3_workgroup.png");
     }
@@ -156,11 +169,33 @@ fn check(backend: &str) {
         }
     }
     for scene in scenes {
-        // Key precision: the static orders, 5 keys with hash32, hash192;
-        // each with lockstep statistics for every subgroup width.
+        // Key precision: the static orders, 5 keys and the 8 family keys
+        // of extension E7 with hash32, hash192, tile-sort; each with
+        // lockstep statistics for every subgroup width.
         let keys = scene["keys"].as_array().unwrap();
         let names: Vec<&str> = keys.iter().map(|k| k["key"].as_str().unwrap()).collect();
-        assert_eq!(names, ["none", "none", "30+2", "27+4", "24+8", "18+14", "64", "192"]);
+        let families = [
+            "origin-32",
+            "origin-64",
+            "octant-32",
+            "octahedral-32",
+            "origin-dir-32",
+            "origin-dir-64",
+            "two-point-32",
+            "two-point-64",
+        ];
+        let mut want = vec!["none", "none", "30+2", "27+4", "24+8", "18+14", "64"];
+        want.extend(families);
+        want.extend(["192", "none"]);
+        assert_eq!(names, want);
+        assert_eq!(keys.last().unwrap()["order"], "tile-sort");
+        // The Pareto table has one row per key-study row.
+        let label = scene["label"].as_str().unwrap_or_else(|| scene["scene"].as_str().unwrap());
+        let head = format!("**Reorder cost against trace gain, {label}**");
+        let at = accuracy.find(&head).unwrap_or_else(|| panic!("no Pareto table for {label}"));
+        let rows = accuracy[at..].lines().skip(4).take_while(|l| l.starts_with("| ")).count();
+        assert_eq!(rows, keys.len(), "Pareto rows of {label}");
+        assert!(accuracy[at..].lines().skip(4).take(rows).any(|l| l.ends_with("| yes |")), "{label}: no front");
         let lanes = scene["lanes"].as_array().unwrap();
         assert!(!lanes.is_empty());
         for k in keys {
@@ -244,6 +279,7 @@ fn check(backend: &str) {
         let (order, sort) = match spec.split_once(" (") {
             Some((o, s)) => (o, s.trim_end_matches(')')),
             None if spec.starts_with("static") => (spec, "none"),
+            None if spec == "tile-sort" => (spec, "tile"),
             None => (spec, "radix"),
         };
         for (scene, shown) in scenes.iter().zip(values) {
@@ -255,7 +291,7 @@ fn check(backend: &str) {
             checked += 1;
         }
     }
-    assert_eq!(checked, (4 + 7) * scenes.len(), "expected 4 render-only and 7 reorder + render speedup rows");
+    assert_eq!(checked, (5 + 8) * scenes.len(), "expected 5 render-only and 8 reorder + render speedup rows");
 }
 
 #[test]

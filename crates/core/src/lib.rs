@@ -1,6 +1,6 @@
 //! # rayorder-core
 //!
-//! The render contract (`ao-spec.md`, version 1) as plain Rust: camera and
+//! The render contract (`docs/render-contract.md`, version 1.1) as plain Rust: camera and
 //! primary rays, the hit-point frame, Halton sampling, the Duff orthonormal
 //! basis, cosine mapping, the Wächter-Binder offset, the 32-bit and 192-bit
 //! ray keys, scans, run-length encoding, stable radix and bitonic sorts,
@@ -17,6 +17,7 @@ pub mod camera;
 pub mod coherence;
 pub mod csd;
 pub mod frame;
+pub mod key_zoo;
 pub mod keys;
 pub mod layout;
 pub mod light;

@@ -1,4 +1,4 @@
-//! The five ray orders of spec section 7 as permutations of ray slots
+//! The five ray orders of spec section 7, and extension E8's `tile-sort`, as permutations of ray slots
 //! (paper section 3).
 //!
 //! Slots: the AO ray of hit `h` (index into the compacted list of hit
@@ -15,14 +15,17 @@
 //! | `hash32` | stable sort of the slots by the 32-bit key ([`hash32_order`]) |
 //! | `hash192` | stable sort by the 192-bit key ([`hash192_order`]) |
 //! | `csd32` | 32-bit keys through compress-sort-decompress ([`csd_order`]) |
+//! | `tile-sort` | each tile of 2,048 slots in the stable order of its 4-bit direction bins ([`crate::passes::tile_sort`], extension E8) |
 //!
 //! The dynamic orders are stable: equal keys keep their `static-1d` order,
 //! with the radix sort and with the bitonic sort (which compares `(key,
 //! slot)`), so both algorithms give the same permutation.
 
 use crate::csd::compress_sort_decompress_timed;
+use crate::key_zoo::{keys_zoo32, keys_zoo64, KeyFamily};
 use crate::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
 use crate::layout::AoRay;
+use crate::passes::tile_sort;
 use crate::settings::{Order, SortAlgorithm, SortKey};
 use crate::sort::{sort_pairs192, sort_pairs32};
 use rayon::prelude::*;
@@ -239,7 +242,9 @@ pub fn order_rays(
 /// [`SortKey`]; [`order_rays`] uses the spec's key). Other 32-bit splits
 /// key through [`KeySplit`]; the 64-bit key ([`keys_hash64`]) sorts as the
 /// two low words of a 192-bit key with the others zero (the same
-/// permutation as a 64-bit stable sort, and the GPU's layout).
+/// permutation as a 64-bit stable sort, and the GPU's layout); the family
+/// keys of extension E7 ([`SortKey::Family`]) key through
+/// [`crate::key_zoo`], their 64-bit forms as the 64-bit key.
 #[allow(clippy::too_many_arguments)]
 pub fn order_rays_keyed(
     order: Order,
@@ -253,7 +258,7 @@ pub fn order_rays_keyed(
 ) -> Result<OrderedRays, OrderError> {
     let start = Instant::now();
     let key_error = || OrderError::Key { order: order.name(), key: key.name() };
-    if key.validate().is_err() || (key == SortKey::Key64 && order == Order::Csd32) {
+    if key.validate().is_err() || (key.is_wide() && order == Order::Csd32) {
         return Err(key_error());
     }
     let hits = hit_count(width, height, hit_of_pixel)?;
@@ -273,11 +278,14 @@ pub fn order_rays_keyed(
     let perm = match order {
         Order::Static1d => static_1d_order(n),
         Order::Static3d => static_3d_order(width, height, spp, hit_of_pixel)?,
-        Order::Hash32 if key == SortKey::Key64 => {
+        Order::Hash32 if key.is_wide() => {
             let params = keyed(&mut t);
             let t0 = Instant::now();
             let mut k64 = vec![0u64; n];
-            keys_hash64(&params, rays, &mut k64);
+            match key {
+                SortKey::Family { family, .. } => keys_zoo64(&params, family, rays, &mut k64),
+                _ => keys_hash64(&params, rays, &mut k64),
+            }
             let keys: Vec<[u32; 6]> = k64.iter().map(|&k| [k as u32, (k >> 32) as u32, 0, 0, 0, 0]).collect();
             t.keys_ms = ms(t0);
             let t0 = Instant::now();
@@ -294,6 +302,7 @@ pub fn order_rays_keyed(
                     let split = KeySplit::new(origin_bits as u32, dir_bits as u32).map_err(|_| key_error())?;
                     keys_split32(&params, &split, rays, &mut keys);
                 }
+                SortKey::Family { family, .. } => keys_zoo32(&params, family, rays, &mut keys),
                 _ => keys_hash32(&params, rays, &mut keys),
             }
             t.keys_ms = ms(t0);
@@ -309,6 +318,18 @@ pub fn order_rays_keyed(
                 t.decompress_ms = c.decompress_ms;
                 perm
             }
+        }
+        Order::TileSort => {
+            let params = keyed(&mut t);
+            let t0 = Instant::now();
+            let mut keys = vec![0u32; n];
+            keys_zoo32(&params, KeyFamily::Octahedral, rays, &mut keys);
+            t.keys_ms = ms(t0);
+            let t0 = Instant::now();
+            let mut perm = vec![0u32; n];
+            tile_sort(&keys, &mut perm);
+            t.sort_ms = ms(t0);
+            perm
         }
         Order::Hash192 => {
             let params = keyed(&mut t);

@@ -1,6 +1,7 @@
 //! Frame settings shared by every backend: image size, samples, radius,
 //! scrambling and the ray order (spec sections 4 and 7).
 
+use crate::key_zoo::KeyFamily;
 use crate::tile::{TileRect, TileSize};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -36,11 +37,17 @@ pub enum Order {
     /// 32-bit keys through compress-sort-decompress.
     #[serde(rename = "csd32")]
     Csd32,
+    /// A counting sort of each tile of consecutive slots by a 4-bit
+    /// direction bin, in work-group memory, with no global sort
+    /// (extension E8; issue 13).
+    #[serde(rename = "tile-sort")]
+    TileSort,
 }
 
 impl Order {
     /// Every order, in the spec's table order.
-    pub const ALL: [Order; 5] = [Order::Static1d, Order::Static3d, Order::Hash32, Order::Hash192, Order::Csd32];
+    pub const ALL: [Order; 6] =
+        [Order::Static1d, Order::Static3d, Order::Hash32, Order::Hash192, Order::Csd32, Order::TileSort];
 
     /// The order's name as the spec and the CLI write it.
     pub fn name(self) -> &'static str {
@@ -50,12 +57,19 @@ impl Order {
             Order::Hash32 => "hash32",
             Order::Hash192 => "hash192",
             Order::Csd32 => "csd32",
+            Order::TileSort => "tile-sort",
         }
+    }
+
+    /// Whether `--sort` (radix or bitonic) applies: the paper's dynamic
+    /// orders; `tile-sort` has its own counting sort.
+    pub fn uses_sort_setting(self) -> bool {
+        matches!(self, Order::Hash32 | Order::Hash192 | Order::Csd32)
     }
 
     /// Whether the order sorts rays (the dynamic orders of the paper, section 3.2).
     pub fn is_dynamic(self) -> bool {
-        matches!(self, Order::Hash32 | Order::Hash192 | Order::Csd32)
+        matches!(self, Order::Hash32 | Order::Hash192 | Order::Csd32 | Order::TileSort)
     }
 }
 
@@ -83,7 +97,7 @@ impl FromStr for Order {
         Order::ALL.into_iter().find(|o| o.name() == s).ok_or_else(|| UnknownName {
             kind: "order",
             given: s.to_string(),
-            expected: "static-1d, static-3d, hash32, hash192, csd32",
+            expected: "static-1d, static-3d, hash32, hash192, csd32, tile-sort",
         })
     }
 }
@@ -219,6 +233,16 @@ pub enum SortKey {
     /// axis, 8 per angle, written `64`), sorted as two words. `hash32` only:
     /// compress-sort-decompress is a 32-bit technique (paper section 3.3).
     Key64,
+    /// A key of extension E7's families
+    /// ([`crate::key_zoo::KeyFamily`]): 32 bits, or 64 (`wide`, sorted as
+    /// two words like [`SortKey::Key64`]) for the families that have a
+    /// 64-bit form. Written `FAMILY-32` or `FAMILY-64`.
+    Family {
+        /// The family.
+        family: KeyFamily,
+        /// The 64-bit form.
+        wide: bool,
+    },
 }
 
 impl SortKey {
@@ -236,22 +260,64 @@ impl SortKey {
         SortKey::Key64,
     ];
 
-    /// The name the CLI writes: `O+D` (total origin and direction bits) or `64`.
+    /// The key `tile-sort` bins by (extension E8): the octahedral key,
+    /// whose top 4 bits are a 4 x 4 grid over the octahedral map.
+    pub const TILE_SORT: SortKey = SortKey::Family { family: KeyFamily::Octahedral, wide: false };
+
+    /// The keys of extension E7's families, every family at 32 bits and
+    /// those with a 64-bit form at 64 (issue 13's key zoo).
+    pub const FAMILIES: [SortKey; 8] = [
+        SortKey::Family { family: KeyFamily::Origin, wide: false },
+        SortKey::Family { family: KeyFamily::Origin, wide: true },
+        SortKey::Family { family: KeyFamily::Octant, wide: false },
+        SortKey::Family { family: KeyFamily::Octahedral, wide: false },
+        SortKey::Family { family: KeyFamily::OriginDir, wide: false },
+        SortKey::Family { family: KeyFamily::OriginDir, wide: true },
+        SortKey::Family { family: KeyFamily::TwoPoint, wide: false },
+        SortKey::Family { family: KeyFamily::TwoPoint, wide: true },
+    ];
+
+    /// The name the CLI writes: `O+D` (total origin and direction bits),
+    /// `64`, or `FAMILY-32` / `FAMILY-64`.
     pub fn name(self) -> String {
         match self {
             SortKey::Split32 { origin_bits, dir_bits } => format!("{}+{}", 3 * origin_bits as u32, 2 * dir_bits as u32),
             SortKey::Key64 => "64".to_string(),
+            SortKey::Family { family, wide } => format!("{}-{}", family.name(), if wide { 64 } else { 32 }),
         }
+    }
+
+    /// The key's bits as the key-precision study counts them (`O + D` of a
+    /// split; 64; a family's 32 or 64, the octant's 3).
+    pub fn bits(self) -> u32 {
+        match self {
+            SortKey::Split32 { origin_bits, dir_bits } => 3 * origin_bits as u32 + 2 * dir_bits as u32,
+            SortKey::Key64 | SortKey::Family { wide: true, .. } => 64,
+            SortKey::Family { family: KeyFamily::Octant, .. } => 3,
+            SortKey::Family { .. } => 32,
+        }
+    }
+
+    /// Whether the key is sorted as two words (the 64-bit keys): `hash32`
+    /// only, compress-sort-decompress is a 32-bit technique.
+    pub fn is_wide(self) -> bool {
+        matches!(self, SortKey::Key64 | SortKey::Family { wide: true, .. })
     }
 
     /// Checks the bit budget: `3 * origin_bits + 2 * dir_bits <= 32`,
     /// `origin_bits <= 10`, `dir_bits <=` [`MAX_KEY_DIR_BITS`].
     pub fn validate(self) -> Result<(), SettingsError> {
-        if let SortKey::Split32 { origin_bits, dir_bits } = self {
-            let (o, d) = (origin_bits as u32, dir_bits as u32);
-            if o > 10 || d > MAX_KEY_DIR_BITS || 3 * o + 2 * d > 32 {
+        match self {
+            SortKey::Split32 { origin_bits, dir_bits } => {
+                let (o, d) = (origin_bits as u32, dir_bits as u32);
+                if o > 10 || d > MAX_KEY_DIR_BITS || 3 * o + 2 * d > 32 {
+                    return Err(SettingsError::BadKey(self.name()));
+                }
+            }
+            SortKey::Family { family, wide: true } if !family.has_wide() => {
                 return Err(SettingsError::BadKey(self.name()));
             }
+            _ => {}
         }
         Ok(())
     }
@@ -272,13 +338,28 @@ impl fmt::Display for SortKey {
 impl FromStr for SortKey {
     type Err = UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let bad = || UnknownName {
+        let bad = || {
+            UnknownName {
             kind: "key",
             given: s.to_string(),
-            expected: "64 or O+D with O a multiple of 3 and D even, 3 O/3 + D <= 32 (e.g. 24+8, 30+2, 18+14)",
+            expected: "64, O+D with O a multiple of 3 and D even, 3 O/3 + D <= 32 (e.g. 24+8, 30+2, 18+14), or a family \
+                       key: origin-32, origin-64, octant-32, octahedral-32, origin-dir-32, origin-dir-64, two-point-32, \
+                       two-point-64",
+        }
         };
         if s == "64" {
             return Ok(SortKey::Key64);
+        }
+        if let Some((family, bits)) = s.rsplit_once('-') {
+            if let Ok(family) = family.parse::<KeyFamily>() {
+                let key = match bits {
+                    "32" => SortKey::Family { family, wide: false },
+                    "64" => SortKey::Family { family, wide: true },
+                    _ => return Err(bad()),
+                };
+                key.validate().map_err(|_| bad())?;
+                return Ok(key);
+            }
         }
         let (o, d) = s.split_once('+').ok_or_else(bad)?;
         let o: u8 = o.trim().parse().map_err(|_| bad())?;
@@ -494,10 +575,19 @@ impl FrameSettings {
         if self.memory_budget == Some(0) {
             return Err(SettingsError::ZeroBudget);
         }
-        if self.key == SortKey::Key64 && self.order == Order::Csd32 {
+        if self.key.is_wide() && self.order == Order::Csd32 {
             return Err(SettingsError::KeyOrder(self.order.name().to_string()));
         }
         Ok(())
+    }
+
+    /// The key the frame's keys are made with: [`SortKey::TILE_SORT`] for
+    /// `tile-sort` (its bins are fixed, extension E8), else `key`.
+    pub fn sort_key(&self) -> SortKey {
+        match self.order {
+            Order::TileSort => SortKey::TILE_SORT,
+            _ => self.key,
+        }
     }
 
     /// The AO radius for a scene of diagonal `diag`: the given one, or the

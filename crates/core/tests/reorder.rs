@@ -5,6 +5,7 @@
 //! Table-driven sizes, seeded random inputs, exact equality for integers.
 
 use rayorder_core::csd::{compress_sort_decompress, csd_compress, csd_decompress, csd_sort};
+use rayorder_core::key_zoo::{keys_zoo32, keys_zoo64, KeyFamily};
 use rayorder_core::keys::*;
 use rayorder_core::layout::AoRay;
 use rayorder_core::order::*;
@@ -552,6 +553,14 @@ fn order_rays_gives_permutations_and_agrees_across_sorts() {
                 Order::Static3d => static_3d_order(w, h, spp, &map).unwrap(),
                 Order::Hash32 | Order::Csd32 => stable_perm32(&k32),
                 Order::Hash192 => stable_perm192(&k192),
+                Order::TileSort => {
+                    // Stable by (tile of 2,048 slots, top 4 bits of the octahedral key).
+                    let mut oct = vec![0u32; n];
+                    keys_zoo32(&params, KeyFamily::Octahedral, &rays, &mut oct);
+                    let mut perm: Vec<u32> = (0..n as u32).collect();
+                    perm.sort_by_key(|&s| (s / 2048, oct[s as usize] >> 28));
+                    perm
+                }
             };
             assert_eq!(perms[0], expect, "{order}");
         }
@@ -1039,8 +1048,20 @@ fn study_keys_order_by_their_key_with_both_sorts() {
         let (map, rays) = fake_frame(&mut rng, w, h, spp);
         let n = rays.len();
         let params = KeyParams::from_rays(&rays);
-        for key in SortKey::STUDY {
+        for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES) {
             let expect = match key {
+                SortKey::Family { family, wide: true } => {
+                    let mut k = vec![0u64; n];
+                    keys_zoo64(&params, family, &rays, &mut k);
+                    let mut perm: Vec<u32> = (0..n as u32).collect();
+                    perm.sort_by_key(|&i| k[i as usize]);
+                    perm
+                }
+                SortKey::Family { family, wide: false } => {
+                    let mut k = vec![0u32; n];
+                    keys_zoo32(&params, family, &rays, &mut k);
+                    stable_perm32(&k)
+                }
                 SortKey::Key64 => {
                     let mut k = vec![0u64; n];
                     keys_hash64(&params, &rays, &mut k);
@@ -1059,9 +1080,10 @@ fn study_keys_order_by_their_key_with_both_sorts() {
                 let r = order_rays_keyed(Order::Hash32, alg, key, &rays, w, h, spp, &map).unwrap();
                 assert_eq!(r.perm, expect, "hash32 {alg} key {key}");
                 let csd = order_rays_keyed(Order::Csd32, alg, key, &rays, w, h, spp, &map);
-                match key {
-                    SortKey::Key64 => assert!(csd.is_err(), "csd32 must refuse the 64-bit key"),
-                    _ => assert_eq!(csd.unwrap().perm, expect, "csd32 {alg} key {key}"),
+                if key.is_wide() {
+                    assert!(csd.is_err(), "csd32 must refuse the 64-bit key {key}");
+                } else {
+                    assert_eq!(csd.unwrap().perm, expect, "csd32 {alg} key {key}");
                 }
             }
         }
@@ -1071,11 +1093,14 @@ fn study_keys_order_by_their_key_with_both_sorts() {
 #[test]
 fn sort_key_names_round_trip_and_bad_splits_are_refused() {
     use rayorder_core::settings::SortKey;
-    for key in SortKey::STUDY {
+    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES) {
         assert_eq!(key.name().parse::<SortKey>().unwrap(), key);
     }
     assert_eq!(SortKey::SPEC.name(), "24+8");
-    for bad in ["", "24", "25+8", "24+7", "33+0", "12+20", "30+4", "x+y", "64+0"] {
+    assert_eq!(SortKey::FAMILIES[7].name(), "two-point-64");
+    let bad_names = ["", "24", "25+8", "24+7", "33+0", "12+20", "30+4", "x+y", "64+0"];
+    let bad_families = ["octant-64", "octahedral-64", "two-point-16", "two-point", "origin-", "-32", "leaf-32"];
+    for bad in bad_names.into_iter().chain(bad_families) {
         assert!(bad.parse::<SortKey>().is_err(), "{bad} must be refused");
     }
 }

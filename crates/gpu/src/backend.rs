@@ -22,6 +22,7 @@ use crate::passes::primary::PrimaryRaysBuffers;
 use crate::passes::radix::RadixPasses;
 use crate::passes::rle::RleBuffers;
 use crate::passes::scan::ScanBuffers;
+use crate::passes::tile_sort::TileSortBuffers;
 use crate::passes::trace::{AnyHitGrid3d, AnyHitLinear, AnyHitSorted, ClosestHitBuffers, Grid3d};
 use crate::passes::{SortPairs192, SortPairs32};
 use rayorder_core::camera::CameraBasis;
@@ -34,7 +35,7 @@ use rayorder_core::schedule::digest::{OrderDigest, TracedLayout};
 use rayorder_core::schedule::engine::{Backend, Counter, Images};
 use rayorder_core::schedule::sizes::BufferSize;
 use rayorder_core::schedule::{self, FrameBuffer, KeyKind, Pass, Phase, RaySet, Schedule, ScheduleError, Step};
-use rayorder_core::settings::{FrameSettings, Order};
+use rayorder_core::settings::{FrameSettings, Order, SortKey};
 use rayorder_core::tile::TileRect;
 use std::collections::HashMap;
 
@@ -285,7 +286,7 @@ impl<'r> GpuBackend<'r> {
                     };
                     let values = self.buf(B::SortValues(RaySet::Ao))?;
                     let slots = KeySlots { count, offset: first };
-                    k.hit_keys.record(ctx, t, &kp, (kind, self.settings.key), inputs, words, values, slots)?;
+                    k.hit_keys.record(ctx, t, &kp, (kind, self.settings.sort_key()), inputs, words, values, slots)?;
                 }
                 Pass::Keys(set, kind) => {
                     let state = match set {
@@ -298,7 +299,10 @@ impl<'r> GpuBackend<'r> {
                     match kind {
                         Some(KeyKind::Hash192) | Some(KeyKind::Hash64) => {
                             let w = self.words(set)?;
-                            if kind == Some(KeyKind::Hash64) {
+                            let key = self.settings.sort_key();
+                            if kind == Some(KeyKind::Hash64) && matches!(key, SortKey::Family { .. }) {
+                                k.keys.record_zoo64(ctx, t, &kp, key, Keys192 { rays, words: w, values }, slots)?;
+                            } else if kind == Some(KeyKind::Hash64) {
                                 k.keys.record_hash64(ctx, t, &kp, Keys192 { rays, words: w, values }, slots)?;
                             } else {
                                 k.keys.record_hash192(ctx, t, &kp, Keys192 { rays, words: w, values }, slots)?;
@@ -307,7 +311,10 @@ impl<'r> GpuBackend<'r> {
                         _ => {
                             let keys = self.buf(B::SortKeyWord(set, 0))?;
                             let b = Keys32 { rays, keys, values };
-                            k.keys.record_split32(ctx, t, &kp, self.settings.key, b, slots)?;
+                            match self.settings.sort_key() {
+                                key @ SortKey::Family { .. } => k.keys.record_zoo32(ctx, t, &kp, key, b, slots)?,
+                                key => k.keys.record_split32(ctx, t, &kp, key, b, slots)?,
+                            }
                         }
                     }
                 }
@@ -328,6 +335,11 @@ impl<'r> GpuBackend<'r> {
                         }
                     };
                     return Ok(Made::Perm(set, ordered.perm, ordered.passes));
+                }
+                Pass::TileSort(set) => {
+                    let (keys, values) = (self.buf(B::SortKeyWord(set, 0))?, self.buf(B::SortValues(set))?);
+                    k.tile_sort.record(ctx, t, TileSortBuffers { keys, values }, count)?;
+                    return Ok(Made::Perm(set, values.clone(), RadixPasses::default()));
                 }
                 Pass::CsdCompress(set) => {
                     let blocks = k.reorder.csd.compress(ctx, t, self.buf(B::SortKeyWord(set, 0))?, count)?;

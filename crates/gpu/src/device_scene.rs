@@ -12,6 +12,7 @@ use crate::passes::keys::{Keys, RayAabb};
 use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
 use crate::passes::scan::ExclusiveScan;
+use crate::passes::tile_sort::TileSort;
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use rayorder_accel::BvhStats;
 use rayorder_core::settings::BvhLayout;
@@ -33,6 +34,7 @@ pub(crate) struct Kernels {
     pub(crate) keys: Keys,
     pub(crate) hit_keys: HitKeys,
     pub(crate) reorder: GpuReorder,
+    pub(crate) tile_sort: TileSort,
     pub(crate) shadow_rays: ShadowRays,
     pub(crate) texture_fetch: TextureFetch,
     pub(crate) shade_lit: ShadeLit,

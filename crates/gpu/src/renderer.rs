@@ -31,6 +31,7 @@ use crate::passes::keys::{Keys, RayAabb};
 use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
 use crate::passes::scan::ExclusiveScan;
+use crate::passes::tile_sort::TileSort;
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use glam::Vec3;
 use rayorder_accel::{Builder, SceneBvh};
@@ -122,6 +123,7 @@ impl GpuRenderer {
             keys: Keys::new(ctx)?,
             hit_keys: HitKeys::new(ctx)?,
             reorder: GpuReorder::new(ctx)?,
+            tile_sort: TileSort::new(ctx)?,
             shadow_rays: ShadowRays::new(ctx)?,
             texture_fetch: TextureFetch::new(ctx)?,
             shade_lit: ShadeLit::new(ctx)?,

@@ -210,6 +210,7 @@ fn mirrors() -> Vec<Mirror> {
     use rayorder_gpu::passes::radix::{RadixParams, RadixPlan};
     use rayorder_gpu::passes::rle::RleParams;
     use rayorder_gpu::passes::scan::ScanParams;
+    use rayorder_gpu::passes::tile_sort::TileSortParams;
     use rayorder_gpu::passes::trace::TraceParams;
     vec![
         mirror!(AoRay => "AoRay" { origin, t_max, dir, hit }),
@@ -240,6 +241,7 @@ fn mirrors() -> Vec<Mirror> {
         mirror!(RadixPlan => "RadixPlanAtomic" { or_keys, or_not_keys, passes, varying_mask, shifts, sweep, copy }),
         mirror!(BitonicParams => "BitonicParams" { n, m, k, j }),
         mirror!(ScanParams => "ScanParams" { count, tiles, has_carry, write_total }),
+        mirror!(TileSortParams => "TileSortParams" { count }),
         mirror!(RleParams => "RleParams" { n }),
         mirror!(TextureParams => "TextureParams" { count, materials, textures }),
     ]
@@ -312,7 +314,7 @@ fn mirrored_structs_have_the_rust_size_and_offsets() {
         }
     }
     assert!(errors.is_empty(), "{}", errors.join("\n"));
-    assert_eq!(mirrors.len(), 28);
+    assert_eq!(mirrors.len(), 29);
 }
 
 /// `Range` (and `RleParams`) are defined once, in `shaders/shared/`.

@@ -430,11 +430,11 @@ fn texture_fetch_matches_the_cpu_twin() {
     }
 }
 
-/// Lit, textured real scenes of `../shared/scenes` (when present), GPU
+/// Lit, textured real scenes of an optional local scene folder (when present), GPU
 /// against CPU with the tolerances above; the files declare no lights, so
 /// two are added as `--light` would. Run with `--ignored`.
 #[test]
-#[ignore = "needs the shared scene folder; run with --ignored"]
+#[ignore = "needs a local folder of real scenes; run with --ignored"]
 fn real_textured_scenes_lit_match_the_cpu_renderer() {
     let Some(ctx) = test_context() else { return };
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes");

@@ -165,6 +165,13 @@ fn every_order_sort_and_layout_gives_the_same_ao() {
                             }
                             assert!(has("csd_decompress") && f.report.reorder_ms.csd_phases.is_some());
                         }
+                        // Extension E8: the octahedral keys, one tile sort,
+                        // no global sort whatever the sort setting.
+                        Order::TileSort => {
+                            assert!(has("hit_keys_hash32") && has("tile_sort"), "{what}: {passes:?}");
+                            assert!(!passes.iter().any(|p| p.starts_with("sort_")), "{what}: {passes:?}");
+                            assert!(f.report.reorder_ms.sort.is_some() && f.report.sort_passes.is_none());
+                        }
                     }
                     if order.is_dynamic() {
                         for p in ["ao_ray_gen", "ray_aabb"] {
@@ -276,14 +283,15 @@ fn every_study_key_gives_the_same_ao_and_is_reported() {
     let gpu = gpu(name).unwrap();
     let camera = scene.camera_or_framed();
     let base = gpu.render(&camera, &settings(Order::Static1d, SortAlgorithm::Radix, true)).unwrap();
-    for key in SortKey::STUDY {
+    // The study's splits and extension E7's family keys.
+    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES) {
         for (order, sort) in [
             (Order::Hash32, SortAlgorithm::Radix),
             (Order::Hash32, SortAlgorithm::Bitonic),
             (Order::Csd32, SortAlgorithm::Radix),
         ] {
             let s = FrameSettings { key, ..settings(order, sort, true) };
-            if key == SortKey::Key64 && order == Order::Csd32 {
+            if key.is_wide() && order == Order::Csd32 {
                 assert!(gpu.render(&camera, &s).is_err(), "csd32 must refuse the 64-bit key");
                 continue;
             }
@@ -314,7 +322,7 @@ fn sort_passes_are_reported_and_equal_on_both_backends() {
                 let (g, c) = (gpu.render(&camera, &s).unwrap(), cpu.render(&camera, &s).unwrap());
                 let what = format!("{name} {order} {sort}");
                 let (gp, cp) = (g.report.sort_passes, c.report.sort_passes);
-                if !order.is_dynamic() || sort == SortAlgorithm::Bitonic {
+                if !order.is_dynamic() || sort == SortAlgorithm::Bitonic || order == Order::TileSort {
                     assert_eq!((gp, cp), (None, None), "{what}");
                     continue;
                 }

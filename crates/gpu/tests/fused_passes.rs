@@ -10,6 +10,7 @@
 
 use glam::Vec3;
 use rayorder_accel::SceneBvh;
+use rayorder_core::key_zoo::{keys_zoo32, keys_zoo64, KeyFamily};
 use rayorder_core::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::passes;
@@ -135,6 +136,26 @@ fn assert_keys_close<T: PartialEq>(gpu: &[T], cpu: &[T], what: &str) {
     assert!(differ <= cpu.len().div_ceil(20_000), "{what}: {differ} of {} keys differ", cpu.len());
 }
 
+/// Compares octahedral keys (extension E7, 16 bits a coordinate): the
+/// GPU's AO directions differ from the CPU's in a last bit (see
+/// [`assert_keys_close`]), which moves a 16-bit coordinate by one step
+/// in about 1 of 3,500 rays here (28 of 100,003 measured). So at most 1 in
+/// 1,000 keys may differ, each by at most one step in each coordinate.
+/// (Bit for bit, the key function is held to its twin on the same rays by
+/// `reorder_passes.rs`.)
+fn assert_octahedral_close(gpu: &[u32], cpu: &[u32], what: &str) {
+    let unspread = |k: u32, s: u32| (0..16).fold(0i64, |v, b| v | ((((k >> (2 * b + s)) & 1) as i64) << b));
+    let mut differ = 0;
+    for (&g, &c) in gpu.iter().zip(cpu) {
+        if g != c {
+            differ += 1;
+            let (du, dv) = (unspread(g, 0) - unspread(c, 0), unspread(g, 1) - unspread(c, 1));
+            assert!(du.abs() <= 1 && dv.abs() <= 1, "{what}: key {g:#x} vs {c:#x} differ by ({du}, {dv}) steps");
+        }
+    }
+    assert!(differ <= cpu.len().div_ceil(1000), "{what}: {differ} of {} octahedral keys differ", cpu.len());
+}
+
 /// The unfused GPU path of the same slots: `ao_ray_gen` rays, then the
 /// `keys.wgsl` entry of `(kind, key)`; the key words, one `Vec` per word.
 fn gpu_unfused_keys(
@@ -156,12 +177,18 @@ fn gpu_unfused_keys(
     match kind {
         KeyKind::Hash32 => {
             let b = Keys32 { rays: &rays, keys: &words[0], values: &values };
-            keys.record_split32(ctx, &mut timer, params, key, b, s).unwrap();
+            if matches!(key, SortKey::Family { .. }) {
+                keys.record_zoo32(ctx, &mut timer, params, key, b, s).unwrap();
+            } else {
+                keys.record_split32(ctx, &mut timer, params, key, b, s).unwrap();
+            }
         }
         _ => {
             let w = [&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]];
             let b = Keys192 { rays: &rays, words: w, values: &values };
-            if kind == KeyKind::Hash64 {
+            if kind == KeyKind::Hash64 && matches!(key, SortKey::Family { .. }) {
+                keys.record_zoo64(ctx, &mut timer, params, key, b, s).unwrap();
+            } else if kind == KeyKind::Hash64 {
                 keys.record_hash64(ctx, &mut timer, params, b, s).unwrap();
             } else {
                 keys.record_hash192(ctx, &mut timer, params, b, s).unwrap();
@@ -181,12 +208,14 @@ fn hit_keys_match_the_cpu_twins_and_the_keys_of_the_generated_rays() {
     let spp = 16u32;
     let halton = halton_table(spp);
     let halton_buf = HaltonUniform::buffer(&ctx, &halton).unwrap();
-    let kinds = [
+    let mut kinds = vec![
         (KeyKind::Hash32, SortKey::SPEC),
         (KeyKind::Hash32, SortKey::Split32 { origin_bits: 6, dir_bits: 7 }),
         (KeyKind::Hash64, SortKey::Key64),
         (KeyKind::Hash192, SortKey::SPEC),
     ];
+    // Extension E7's family keys, each at its width.
+    kinds.extend(SortKey::FAMILIES.map(|k| (if k.is_wide() { KeyKind::Hash64 } else { KeyKind::Hash32 }, k)));
     // One invocation per hit point: sizes around the work group in hits
     // (x 16 slots), ragged ends, and 16.7M slots. (A dispatch of hits
     // cannot pass 65,535 groups of 256: 16.7M hit points are 805 MB, past
@@ -202,7 +231,7 @@ fn hit_keys_match_the_cpu_twins_and_the_keys_of_the_generated_rays() {
         passes::ao_ray_gen(&ao, &halton, &points, &mut rays);
         let params = KeyParams::from_rays(&rays);
         let rays = &rays[..slots];
-        for (kind, key) in kinds {
+        for &(kind, key) in &kinds {
             // Past 65,535 groups only the spec's key (the others share the dispatch).
             if slots == PAST_GROUPS && key != SortKey::SPEC {
                 continue;
@@ -239,6 +268,31 @@ fn hit_keys_match_the_cpu_twins_and_the_keys_of_the_generated_rays() {
                 assert!(unfused == gw, "{what}: fused and unfused GPU keys differ");
             }
             match kind {
+                KeyKind::Hash32 if matches!(key, SortKey::Family { .. }) => {
+                    let SortKey::Family { family, .. } = key else { unreachable!() };
+                    let (mut twin, mut unfused) = (vec![0u32; slots], vec![1u32; slots]);
+                    passes::hit_keys_zoo32(&params, family, 0, &ao, &halton, &points, &mut twin);
+                    keys_zoo32(&params, family, rays, &mut unfused);
+                    assert_eq!(twin, unfused, "{what}: twin vs keys of ao_ray_gen");
+                    if family == KeyFamily::Octahedral {
+                        assert_octahedral_close(&gw[0], &twin, &what);
+                    } else {
+                        // Origins have the CPU's bits, and these families
+                        // quantize directions to 5 bits or fewer (or to
+                        // the end point's): exact on the frames tested.
+                        assert_eq!(gw[0], twin, "{what}: GPU vs CPU twin");
+                    }
+                }
+                KeyKind::Hash64 if matches!(key, SortKey::Family { .. }) => {
+                    let SortKey::Family { family, .. } = key else { unreachable!() };
+                    let (mut twin, mut unfused) = (vec![0u64; slots], vec![1u64; slots]);
+                    passes::hit_keys_zoo64(&params, family, 0, &ao, &halton, &points, &mut twin);
+                    keys_zoo64(&params, family, rays, &mut unfused);
+                    assert_eq!(twin, unfused, "{what}: twin vs keys of ao_ray_gen");
+                    let g: Vec<u64> = (0..slots).map(|i| gw[0][i] as u64 | (gw[1][i] as u64) << 32).collect();
+                    assert!((0..slots).all(|i| (2..6).all(|w| gw[w][i] == 0)), "{what}: words 2..5 zero");
+                    assert_eq!(g, twin, "{what}: GPU vs CPU twin");
+                }
                 KeyKind::Hash32 => {
                     let (mut twin, mut unfused) = (vec![0u32; slots], vec![1u32; slots]);
                     if key == SortKey::SPEC {
@@ -404,7 +458,7 @@ fn sorted_any_hit_and_accumulation_match_the_cpu_twins_and_the_gathered_trace() 
 /// The sorted trace against the gather + linear trace it replaces, on the
 /// same sorted positions and device, alternating (not a check: run with
 /// `cargo test -p rayorder-gpu --test fused_passes -- --ignored --nocapture`,
-/// `RAYORDER_TIMING_SCENE` naming an OBJ, default The City of `../shared`).
+/// `RAYORDER_TIMING_SCENE` naming an OBJ, default The City in an optional local scene folder).
 #[test]
 #[ignore]
 fn sorted_trace_timing_against_gather_and_linear() {

@@ -4,6 +4,7 @@
 //! output must equal the twin's.
 
 use rayorder_core::csd::compress_sort_decompress;
+use rayorder_core::key_zoo::{keys_zoo32, keys_zoo64};
 use rayorder_core::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
 use rayorder_core::layout::AoRay;
 use rayorder_core::order::{hash192_order, hash32_order};
@@ -292,9 +293,77 @@ fn split_and_64_bit_keys_match_the_cpu_twins() {
                     let gpu: Vec<u32> = read_buffer(&ctx, &keys, n).unwrap();
                     gpu.iter().zip(&cpu).filter(|(g, c)| g != c).count()
                 }
+                SortKey::Family { .. } => unreachable!("the study's split keys hold no family key"),
             };
             assert!(differ <= allowed_differences(n), "{differ} of {n} keys {key} differ");
         }
+    }
+}
+
+/// Extension E7's family keys (`keys.wgsl:zoo32`, `zoo64`) against
+/// `rayorder_core::key_zoo`, exactly: they use integer and exactly rounded
+/// float operations only. Rays on the box faces, axis and signed-zero
+/// directions (`test_rays`), and end points inside and outside the box.
+#[test]
+fn family_keys_match_the_cpu_twins_exactly() {
+    let Some(ctx) = test_context() else { return };
+    let pass = Keys::new(&ctx).unwrap();
+    let wg = KEYS_WORKGROUP as usize;
+    for (case, &n) in [0usize, 1, wg - 1, wg, wg + 1, 100_003].iter().enumerate() {
+        let mut rays = test_rays(n, case as u64 + 190);
+        for (i, r) in rays.iter_mut().enumerate() {
+            if i % 3 == 1 {
+                r.t_max = 0.37 * (i % 11) as f32;
+            }
+        }
+        let params = KeyParams::from_rays(&rays);
+        for key in SortKey::FAMILIES {
+            let SortKey::Family { family, wide } = key else { unreachable!() };
+            let keys = storage(&ctx, "keys", n as u64 * 4);
+            let values = storage(&ctx, "values", n as u64 * 4);
+            let words: Vec<wgpu::Buffer> = (0..6).map(|_| storage(&ctx, "word", n as u64 * 4)).collect();
+            for (i, b) in [&keys, &values].into_iter().chain(&words).enumerate() {
+                fill_noise(&ctx, b, (n + i) as u32 + 77);
+            }
+            let mut timer = PassTimer::new(&ctx);
+            let w = [&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]];
+            let third = n / 3;
+            for (s, e) in [(0, third), (third, n)] {
+                let sub = upload_rays(&ctx, &rays[s..e]);
+                let slots = KeySlots { count: (e - s) as u32, offset: s as u32 };
+                if wide {
+                    let b = Keys192 { rays: &sub, words: w, values: &values };
+                    pass.record_zoo64(&ctx, &mut timer, &params, key, b, slots).unwrap();
+                } else {
+                    let b = Keys32 { rays: &sub, keys: &keys, values: &values };
+                    pass.record_zoo32(&ctx, &mut timer, &params, key, b, slots).unwrap();
+                }
+            }
+            timer.finish().unwrap();
+            let slots: Vec<u32> = (0..n as u32).collect();
+            assert_eq!(read_buffer::<u32>(&ctx, &values, n).unwrap(), slots, "values of {n}, key {key}");
+            if wide {
+                let mut cpu = vec![0u64; n];
+                keys_zoo64(&params, family, &rays, &mut cpu);
+                let gw: Vec<Vec<u32>> = words.iter().map(|w| read_buffer(&ctx, w, n).unwrap()).collect();
+                for (wi, word) in gw.iter().enumerate().skip(2) {
+                    assert!(word.iter().all(|&x| x == 0), "word {wi} of key {key} must be zero");
+                }
+                let gpu: Vec<u64> = (0..n).map(|i| gw[0][i] as u64 | (gw[1][i] as u64) << 32).collect();
+                assert_eq!(gpu, cpu, "{n} rays, key {key}");
+            } else {
+                let mut cpu = vec![0u32; n];
+                keys_zoo32(&params, family, &rays, &mut cpu);
+                assert_eq!(read_buffer::<u32>(&ctx, &keys, n).unwrap(), cpu, "{n} rays, key {key}");
+            }
+        }
+        // The wrong width for an entry is refused, not run.
+        let (keys, values) = (storage(&ctx, "keys", 4), storage(&ctx, "values", 4));
+        let sub = upload_rays(&ctx, &rays[..n.min(1)]);
+        let mut timer = PassTimer::new(&ctx);
+        let wide = SortKey::FAMILIES[1];
+        let b = Keys32 { rays: &sub, keys: &keys, values: &values };
+        assert!(pass.record_zoo32(&ctx, &mut timer, &params, wide, b, KeySlots { count: 0, offset: 0 }).is_err());
     }
 }
 
@@ -513,4 +582,38 @@ fn orders_match_the_cpu_twins() {
             assert!(read_buffer::<u32>(&ctx, &perm, n).unwrap() == hash192_order(&k192, sort), "hash192 {n} {sort}");
         }
     }
+}
+
+/// `tile_sort.wgsl` (extension E8) against its CPU twin, bit for bit: a
+/// tile of one slot, odd and ragged tiles, one full tile (2,048) and one
+/// past it, and 2,049 tiles of a frame's worth of keys; random keys and
+/// keys of one bin (every tile already in order), over a noisy output.
+#[test]
+fn tile_sort_matches_the_cpu_twin() {
+    use rayorder_core::passes::{tile_sort, TILE_SORT_SLOTS};
+    use rayorder_gpu::passes::tile_sort::{TileSort, TileSortBuffers};
+    let Some(ctx) = test_context() else { return };
+    let pass = TileSort::new(&ctx).unwrap();
+    let t = TILE_SORT_SLOTS;
+    for (case, &n) in [0usize, 1, 7, t - 1, t, t + 1, 100_003, 2049 * t + 3].iter().enumerate() {
+        for kind in [0usize, 1] {
+            let keys: Vec<u32> = match kind {
+                0 => test_keys(n, case as u64 + 400, 0),
+                _ => vec![5 << 28; n],
+            };
+            let key_buf = storage_init(&ctx, "keys", &keys);
+            let values = storage(&ctx, "values", n.max(1) as u64 * 4);
+            fill_noise(&ctx, &values, case as u32 + 3);
+            let mut timer = PassTimer::new(&ctx);
+            pass.record(&ctx, &mut timer, TileSortBuffers { keys: &key_buf, values: &values }, n as u32).unwrap();
+            timer.finish().unwrap();
+            let mut cpu = vec![0u32; n];
+            tile_sort(&keys, &mut cpu);
+            assert_eq!(read_buffer::<u32>(&ctx, &values, n).unwrap(), cpu, "{n} keys, kind {kind}");
+        }
+    }
+    // A count past the buffers is refused.
+    let small = storage(&ctx, "small", 16);
+    let mut timer = PassTimer::new(&ctx);
+    assert!(pass.record(&ctx, &mut timer, TileSortBuffers { keys: &small, values: &small }, 5).is_err());
 }

@@ -8,6 +8,7 @@ use glam::Vec3;
 use rayorder_core::bvh::BvhRef;
 use rayorder_core::camera::CameraBasis;
 use rayorder_core::csd::{csd_compress, csd_decompress, csd_sort, SortedBlocks};
+use rayorder_core::key_zoo::{keys_zoo32, keys_zoo64};
 use rayorder_core::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
@@ -208,7 +209,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
             }
             Pass::HitAabb => self.ao_set.sort.aabb = Some(passes::hit_aabb(&self.points[..count])),
             Pass::HitKeys(kind) => {
-                let key = self.settings.key;
+                let key = self.settings.sort_key();
                 let order = self.settings.order;
                 let (ao, halton, points) = (&self.params, &self.halton, &self.points);
                 let b = &mut self.ao_set;
@@ -221,7 +222,12 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                     }
                     KeyKind::Hash64 => {
                         let mut k64 = vec![0u64; count];
-                        passes::hit_keys_hash64(&params, first, ao, halton, points, &mut k64);
+                        match key {
+                            SortKey::Family { family, .. } => {
+                                passes::hit_keys_zoo64(&params, family, first, ao, halton, points, &mut k64)
+                            }
+                            _ => passes::hit_keys_hash64(&params, first, ao, halton, points, &mut k64),
+                        }
                         for (w, k) in b.sort.keys192[first..first + count].iter_mut().zip(k64) {
                             *w = [k as u32, (k >> 32) as u32, 0, 0, 0, 0];
                         }
@@ -234,13 +240,16 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                                     .map_err(|_| OrderError::Key { order: order.name(), key: key.name() })?;
                                 passes::hit_keys_split32(&params, &split, first, ao, halton, points, out);
                             }
+                            SortKey::Family { family, .. } => {
+                                passes::hit_keys_zoo32(&params, family, first, ao, halton, points, out)
+                            }
                             _ => passes::hit_keys_hash32(&params, first, ao, halton, points, out),
                         }
                     }
                 }
             }
             Pass::Keys(set, kind) => {
-                let key = self.settings.key;
+                let key = self.settings.sort_key();
                 let order = self.settings.order;
                 let b = self.set(set);
                 let (lo, hi) = b.sort.aabb.unwrap_or((Vec3::INFINITY, Vec3::NEG_INFINITY));
@@ -250,7 +259,10 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                     Some(KeyKind::Hash192) => keys_hash192(&params, rays, &mut b.sort.keys192[first..first + count]),
                     Some(KeyKind::Hash64) => {
                         let mut k64 = vec![0u64; count];
-                        keys_hash64(&params, rays, &mut k64);
+                        match key {
+                            SortKey::Family { family, .. } => keys_zoo64(&params, family, rays, &mut k64),
+                            _ => keys_hash64(&params, rays, &mut k64),
+                        }
                         for (w, k) in b.sort.keys192[first..first + count].iter_mut().zip(k64) {
                             *w = [k as u32, (k >> 32) as u32, 0, 0, 0, 0];
                         }
@@ -263,6 +275,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                                     .map_err(|_| OrderError::Key { order: order.name(), key: key.name() })?;
                                 keys_split32(&params, &split, rays, out);
                             }
+                            SortKey::Family { family, .. } => keys_zoo32(&params, family, rays, out),
                             _ => keys_hash32(&params, rays, out),
                         }
                     }
@@ -280,6 +293,12 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 let b = self.set(set);
                 b.sort.perm =
                     if wide { hash192_order(&b.sort.keys192, alg) } else { hash32_order(&b.sort.keys32, alg) };
+            }
+            Pass::TileSort(set) => {
+                let b = self.set(set);
+                let mut perm = vec![0u32; b.sort.keys32.len()];
+                passes::tile_sort(&b.sort.keys32, &mut perm);
+                b.sort.perm = perm;
             }
             Pass::CsdCompress(set) => {
                 let b = self.set(set);

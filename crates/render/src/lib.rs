@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 mod backend;
+mod destination;
 pub mod output;
 
 use backend::CpuBackend;
@@ -183,8 +184,8 @@ impl<'a> Renderer<'a> {
     }
 
     /// [`Renderer::render`], calling `progress` after each tile (a frame
-    /// larger than the memory budget is rendered in tiles; contract
-    /// section 9).
+    /// larger than the memory budget is rendered in tiles; extension
+    /// E6).
     pub fn render_with_progress(
         &self,
         camera: &Camera,

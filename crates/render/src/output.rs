@@ -1,73 +1,21 @@
-//! Image and report outputs, each written to a temporary file beside the
-//! target and renamed over it, so that a failed run never leaves a
-//! half-written file (issue: "outputs are written to a temporary file and
-//! renamed").
+//! Image and report outputs (spec section 5; issue 14 item 6): the AO
+//! image as a float EXR (whole, or one tile of a frame), the shaded image
+//! as a PNG, and bytes such as a JSON report, and the readers of those
+//! EXRs. Each writer encodes, and leaves where and how the result is
+//! written to [`write_with`] of the `destination` module (standard output, a
+//! temporary file renamed over a regular one, a special file written in
+//! place), so that every output honours the same rules whatever its
+//! format. The destination API is re-exported here, so that callers need
+//! only `rayorder_render::output`.
 
 use rayorder_core::tile::TileRect;
-use std::fs;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// Why an output could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum OutputError {
-    /// Creating, writing or renaming the file failed.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The target file.
-        path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
-    },
-    /// The encoder failed.
-    #[error("{}: cannot encode: {message}", path.display())]
-    Encode {
-        /// The target file.
-        path: PathBuf,
-        /// What the encoder said.
-        message: String,
-    },
-    /// The buffer does not match the stated size.
-    #[error("{}: image buffer holds {len} values, {width}x{height} needs {expected}", path.display())]
-    Size {
-        /// The target file.
-        path: PathBuf,
-        /// Width.
-        width: u32,
-        /// Height.
-        height: u32,
-        /// Values given.
-        len: usize,
-        /// Values needed.
-        expected: usize,
-    },
-}
+pub use crate::destination::{check_writable, prepare_folder, write_with, OutputError, OutputTarget, WriteSeek};
 
-/// A temporary path in the target's folder: `.NAME.tmp-PID`.
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
-
-/// Writes `bytes` produced by `fill` to `path` through a temporary file.
-pub fn write_atomic(path: &Path, fill: impl FnOnce(&Path) -> Result<(), OutputError>) -> Result<(), OutputError> {
-    let tmp = temp_path(path);
-    let result = fill(&tmp)
-        .and_then(|()| fs::rename(&tmp, path).map_err(|source| OutputError::Io { path: path.to_path_buf(), source }));
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
-}
-
-/// Writes `bytes` to `path` atomically.
+/// Writes `bytes` to `path` ([`write_with`]).
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    write_atomic(path, |tmp| {
-        let io = |source| OutputError::Io { path: path.to_path_buf(), source };
-        let mut f = fs::File::create(tmp).map_err(io)?;
-        f.write_all(bytes).map_err(io)?;
-        f.sync_all().map_err(io)
-    })
+    write_with(path, |w| w.write_all(bytes).map_err(|source| OutputError::Io { path: path.to_path_buf(), source }))
 }
 
 fn check_size(path: &Path, width: u32, height: u32, len: usize, per_pixel: usize) -> Result<(), OutputError> {
@@ -92,7 +40,7 @@ pub fn write_exr_y(path: &Path, width: u32, height: u32, ao: &[f32]) -> Result<(
 pub fn write_exr_y_tile(path: &Path, frame: (u32, u32), rect: TileRect, ao: &[f32]) -> Result<(), OutputError> {
     use exr::prelude::*;
     check_size(path, rect.width, rect.height, ao.len(), 1)?;
-    write_atomic(path, |tmp| {
+    write_with(path, |w| {
         let channel = AnyChannel::new("Y", FlatSamples::F32(ao.to_vec()));
         let attributes =
             LayerAttributes { layer_position: Vec2(rect.x as i32, rect.y as i32), ..LayerAttributes::default() };
@@ -105,7 +53,7 @@ pub fn write_exr_y_tile(path: &Path, frame: (u32, u32), rect: TileRect, ao: &[f3
         let display = IntegerBounds::new((0, 0), (frame.0 as usize, frame.1 as usize));
         Image::new(ImageAttributes::new(display), layer)
             .write()
-            .to_file(tmp)
+            .to_buffered(w)
             .map_err(|e| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() })
     })
 }
@@ -167,9 +115,9 @@ pub fn read_exr_y_tile(path: &Path) -> Result<ExrTile, OutputError> {
 /// Writes 8-bit sRGB RGB bytes as a PNG (spec section 5).
 pub fn write_png_rgb8(path: &Path, width: u32, height: u32, rgb8: &[u8]) -> Result<(), OutputError> {
     check_size(path, width, height, rgb8.len(), 3)?;
-    write_atomic(path, |tmp| {
-        image::save_buffer_with_format(
-            tmp,
+    write_with(path, |mut w| {
+        image::write_buffer_with_format(
+            &mut w,
             rgb8,
             width,
             height,
@@ -178,4 +126,42 @@ pub fn write_png_rgb8(path: &Path, width: u32, height: u32, rgb8: &[u8]) -> Resu
         )
         .map_err(|e| OutputError::Encode { path: path.to_path_buf(), message: e.to_string() })
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::destination::test_support::{null_device, TestDir};
+    use std::fs;
+    use std::os::unix::fs::{symlink, FileTypeExt};
+
+    #[test]
+    fn an_exr_written_through_a_link_reads_back() {
+        let dir = TestDir::new("exr");
+        symlink("ao.exr", dir.join("link.exr")).unwrap();
+        write_exr_y(&dir.join("link.exr"), 2, 1, &[0.25, 0.75]).unwrap();
+        assert_eq!(read_exr_y(&dir.join("ao.exr")).unwrap(), (2, 1, vec![0.25, 0.75]));
+        assert!(fs::symlink_metadata(dir.join("link.exr")).unwrap().file_type().is_symlink());
+    }
+
+    #[test]
+    fn a_refused_image_size_creates_nothing() {
+        let dir = TestDir::new("size");
+        assert!(matches!(write_png_rgb8(&dir.join("i.png"), 2, 2, &[0; 3]), Err(OutputError::Size { .. })));
+        assert!(matches!(write_exr_y(&dir.join("ao.exr"), 2, 2, &[0.0; 3]), Err(OutputError::Size { .. })));
+        assert!(dir.names().is_empty(), "{:?}", dir.names());
+    }
+
+    #[test]
+    fn every_writer_writes_a_device_in_place() {
+        // A null device of the test's own as root (see `null_device`).
+        let dir = TestDir::new("device");
+        if let Some(null) = null_device(&dir.0) {
+            write_bytes(&null, b"{}").unwrap();
+            write_exr_y(&null, 2, 1, &[0.5, 1.0]).unwrap();
+            write_png_rgb8(&null, 1, 1, &[1, 2, 3]).unwrap();
+            assert!(fs::symlink_metadata(&null).unwrap().file_type().is_char_device(), "{}", null.display());
+        }
+        assert!(fs::symlink_metadata("/dev/null").unwrap().file_type().is_char_device());
+    }
 }

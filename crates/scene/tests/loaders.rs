@@ -1,7 +1,7 @@
 //! Loader tests on small files generated into a temporary folder: good
 //! OBJ + MTL, ASCII and binary PLY, `.gltf` with data: URIs and `.glb`, the
 //! degenerate-triangle rule of spec section 1, and one test per error kind.
-//! The real scenes of `../shared/scenes` are checked by an ignored test.
+//! Real scenes from an optional local scene folder are checked by an ignored test.
 
 use glam::{Vec2, Vec3};
 use rayorder_scene::{load_scene, LightKind, LoadOptions, SceneError};
@@ -618,10 +618,10 @@ fn malformed_inputs_never_panic() {
 
 // ---------------------------------------------------------------- real scenes
 
-/// Loads the scenes of `../shared/scenes` (when present) and checks the
-/// triangle counts its README gives. Run with `--ignored`.
+/// Loads the real scenes of an optional local scene folder (when present) and
+/// checks the triangle counts its README gives. Run with `--ignored`.
 #[test]
-#[ignore = "needs the shared scene folder; run with --ignored"]
+#[ignore = "needs a local folder of real scenes; run with --ignored"]
 fn real_scenes_load() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes");
     if !root.join("README.md").is_file() {

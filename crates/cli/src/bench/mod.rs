@@ -22,6 +22,7 @@
 mod backends;
 mod format;
 mod outputs;
+mod pareto;
 mod results;
 mod scene_spec;
 mod stats;
@@ -338,7 +339,13 @@ impl Bench<'_> {
 
 pub fn run(args: BenchArgs) -> Result<()> {
     let plan = Plan::new(&args)?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    // The folder and every file the run will write are checked before any
+    // frame is measured, so that a bad --out fails at once, not after the
+    // benchmark (issue 14 item 6).
+    output::prepare_folder(&args.out).context("--out")?;
+    for name in outputs::file_names(&plan.labels, plan.studies) {
+        output::check_writable(&args.out.join(name)).context("--out")?;
+    }
     let ctx = match args.backend {
         Backend::Gpu => Some(GpuContext::new()?),
         Backend::Cpu => None,

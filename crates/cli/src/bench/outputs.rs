@@ -8,17 +8,48 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::format::{csv_field, fmt_ms, timed_runs};
+use super::pareto;
 use super::results::{cell, layout_cell, BenchResults, CellResult, SceneResult};
 use super::studies::{KeyRow, SamplesStudy};
 use super::table1::{csv, table1};
 use crate::charts::{self, Bars, Lines};
+
+/// The names of every file a run writes to its output folder (the charts
+/// whether or not their data turns up), for checking them before it
+/// measures anything: the scenes' images (`labels`), and the studies'
+/// files when `studies`.
+pub(super) fn file_names(labels: &[String], studies: bool) -> Vec<String> {
+    let mut names: Vec<String> = ["table1.md", "results.json", "results.csv", "summary.md"].map(String::from).into();
+    if studies {
+        names.extend(
+            ["accuracy.md", "keys.csv", "samples.csv", "workgroups.csv", "effects.csv", "effects.md"].map(String::from),
+        );
+    }
+    names.extend(CHARTS.map(String::from));
+    for label in labels {
+        names.push(format!("{label}-ao.exr"));
+        names.push(format!("{label}.png"));
+    }
+    names
+}
+
+/// Every chart [`write_charts`] may write.
+const CHARTS: [&str; 7] = [
+    "fig6_times.png",
+    "fig4_csd_phases.png",
+    "fig3_workgroup.png",
+    "keys_times.png",
+    "keys_lanes.png",
+    "keys_pareto.png",
+    "samples_error.png",
+];
 
 /// Writes every result file of `bench` to `out` (the studies' files when
 /// `studies`), prints Table 1 (and the accuracy tables) on stdout, and
 /// says on stderr what it wrote.
 pub(super) fn write_results(bench: &BenchResults, out: &Path, studies: bool) -> Result<()> {
     let table = table1(bench);
-    let accuracy = accuracy_md(bench) + &effects_md(bench);
+    let accuracy = accuracy_md(bench) + &pareto::pareto_md(bench) + &effects_md(bench);
     output::write_bytes(&out.join("table1.md"), table.as_bytes())?;
     output::write_bytes(&out.join("results.json"), &serde_json::to_vec_pretty(bench)?)?;
     output::write_bytes(&out.join("results.csv"), csv(bench).as_bytes())?;
@@ -63,8 +94,14 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
     let size = format!("{}x{}, {} spp", st.width, st.height, st.spp);
 
     // Figure 6: render and reorder time per order and scene.
-    let orders =
-        [("static-1d", "none"), ("static-3d", "none"), ("hash32", "radix"), ("hash192", "radix"), ("csd32", "radix")];
+    let orders = [
+        ("static-1d", "none"),
+        ("static-3d", "none"),
+        ("hash32", "radix"),
+        ("hash192", "radix"),
+        ("csd32", "radix"),
+        ("tile-sort", "tile"),
+    ];
     let values = scenes
         .iter()
         .map(|sc| {
@@ -155,7 +192,7 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
         let names: Vec<String> = scenes
             .iter()
             .find(|sc| !sc.keys.is_empty())
-            .map(|sc| sc.keys.iter().map(key_label).collect())
+            .map(|sc| sc.keys.iter().map(KeyRow::label).collect())
             .unwrap_or_default();
         let values = scenes
             .iter()
@@ -199,6 +236,9 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
             },
         )?;
         written.push("keys_lanes.png".to_string());
+        if pareto::write_chart(bench, out, &size)? {
+            written.push("keys_pareto.png".to_string());
+        }
     }
 
     // Samples against error, and error against time.
@@ -252,7 +292,11 @@ fn summary_md(bench: &BenchResults) -> String {
         for c in sc.cells.iter().filter(|c| c.order != "static-1d" && c.bvh == sc.bvh) {
             let r = base.render_ms.median / c.render_ms.median;
             let b = (base.render_ms.median + base.reorder_ms.median) / (c.render_ms.median + c.reorder_ms.median);
-            let what = if c.sort == "none" { c.order.clone() } else { format!("{} ({})", c.order, c.sort) };
+            let what = if c.sort == "none" || c.sort == "tile" {
+                c.order.clone()
+            } else {
+                format!("{} ({})", c.order, c.sort)
+            };
             if r.is_finite() && best_render.as_ref().is_none_or(|x| r > x.0) {
                 best_render = Some((r, what.clone(), sc.label.clone()));
             }
@@ -332,16 +376,6 @@ fn layouts_line(bench: &BenchResults) -> String {
         return String::new();
     }
     format!(" BVH layouts, static-1d trace (the same image from each): {}.", parts.join("; "))
-}
-
-/// A key row's name in charts and tables: the order for the static rows,
-/// the key otherwise.
-fn key_label(k: &KeyRow) -> String {
-    if k.key == "none" {
-        k.order.clone()
-    } else {
-        format!("key {}", k.key)
-    }
 }
 
 /// The accuracy tables as Markdown: key precision and samples, per scene.

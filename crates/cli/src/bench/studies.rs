@@ -91,8 +91,20 @@ pub(super) struct KeyRow {
     pub(super) lockstep: Vec<LockstepStats>,
 }
 
+impl KeyRow {
+    /// The row's name in charts and tables: the order for the static rows
+    /// and `tile-sort`, the key otherwise.
+    pub(super) fn label(&self) -> String {
+        if self.key == "none" {
+            self.order.clone()
+        } else {
+            format!("key {}", self.key)
+        }
+    }
+}
+
 /// The key-precision study rows of a scene: the static orders, every
-/// [`SortKey::STUDY`] key with `hash32`, and `hash192`, all sorted by
+/// [`SortKey::STUDY`] and [`SortKey::FAMILIES`] key with `hash32`, and `hash192`, all sorted by
 /// radix. Times from `renderer`; lockstep statistics from the CPU twin
 /// traversal of the same ordered rays (`cpu`), for `lanes`.
 #[allow(clippy::too_many_arguments)]
@@ -109,14 +121,13 @@ pub(super) fn key_study(
     let mut rows = Vec::new();
     let mut configs: Vec<(String, Order, SortKey, u32)> =
         vec![("none".into(), Order::Static1d, SortKey::SPEC, 0), ("none".into(), Order::Static3d, SortKey::SPEC, 0)];
-    for key in SortKey::STUDY {
-        let bits = match key {
-            SortKey::Split32 { origin_bits, dir_bits } => 3 * origin_bits as u32 + 2 * dir_bits as u32,
-            SortKey::Key64 => 64,
-        };
-        configs.push((key.name(), Order::Hash32, key, bits));
+    // The paper's splits, then extension E7's key families (issue 13).
+    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES) {
+        configs.push((key.name(), Order::Hash32, key, key.bits()));
     }
     configs.push(("192".into(), Order::Hash192, SortKey::SPEC, 192));
+    // Extension E8: 4-bit direction bins, sorted within tiles of slots.
+    configs.push(("none".into(), Order::TileSort, SortKey::TILE_SORT, 4));
     for (name, order, key, bits) in configs {
         bar.set_message(format!("key precision: {} ({name})", order.name()));
         let settings = FrameSettings { order, key, sort: SortAlgorithm::Radix, ..*base };
@@ -149,7 +160,7 @@ pub(super) fn key_study(
 /// Frames the key study renders per scene (for the progress bar): its
 /// configurations times the runs plus a warm-up, plus one CPU frame each.
 pub(super) fn key_study_frames(runs: u32) -> u64 {
-    (SortKey::STUDY.len() as u64 + 3) * (runs as u64 + 2)
+    ((SortKey::STUDY.len() + SortKey::FAMILIES.len()) as u64 + 4) * (runs as u64 + 2)
 }
 
 /// One point of the samples study.

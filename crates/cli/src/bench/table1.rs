@@ -21,7 +21,8 @@ use super::stats::{pass_medians, render_ms, shade_ms, Samples};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct CellKey {
     order: Order,
-    /// `None` for the static orders, which sort nothing.
+    /// `None` for the static orders, which sort nothing, and `tile-sort`,
+    /// which has its own sort.
     sort: Option<SortAlgorithm>,
     bvh: BvhLayout,
 }
@@ -34,7 +35,7 @@ impl CellKey {
         let mut cells = Vec::new();
         for (i, &bvh) in layouts.iter().enumerate() {
             for order in Order::ALL {
-                if !order.is_dynamic() {
+                if !order.uses_sort_setting() {
                     cells.push(CellKey { order, sort: None, bvh });
                 } else if i == 0 {
                     for sort in [SortAlgorithm::Radix, SortAlgorithm::Bitonic] {
@@ -49,7 +50,11 @@ impl CellKey {
     }
 
     pub(super) fn sort_name(self) -> &'static str {
-        self.sort.map_or("none", SortAlgorithm::name)
+        match (self.order, self.sort) {
+            // Its own counting sort in work-group memory (extension E8).
+            (Order::TileSort, _) => "tile",
+            (_, sort) => sort.map_or("none", SortAlgorithm::name),
+        }
     }
 }
 
@@ -179,6 +184,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         ("hash32", "radix", "dynamic 32-bit (hash32)"),
         ("hash192", "radix", "dynamic 192-bit (hash192)"),
         ("csd32", "radix", "c.s.d. 32-bit (csd32)"),
+        ("tile-sort", "tile", "tile sort (tile-sort, E8)"),
     ];
     for (order, sort, label) in renders {
         row(label, &|sc| fmt_ms(get(sc, order, sort, render)));
@@ -189,6 +195,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
             row(&format!("{label}, {sort}"), &|sc| fmt_ms(get(sc, order, sort, reorder)));
         }
     }
+    row("tile sort, 4-bit bins", &|sc| fmt_ms(get(sc, "tile-sort", "tile", reorder)));
     row("**speedup vs static-1d, render only**", &|_| String::new());
     for (order, sort, _) in &renders[1..] {
         row(&format!("render: {order}"), &|sc| {
@@ -201,8 +208,9 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         combos.push((order, "radix"));
         combos.push((order, "bitonic"));
     }
+    combos.push(("tile-sort", "tile"));
     for (order, sort) in combos {
-        let label = if sort == "none" {
+        let label = if sort == "none" || sort == "tile" {
             format!("reorder + render: {order}")
         } else {
             format!("reorder + render: {order} ({sort})")
@@ -214,7 +222,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         s,
         "\nTable 1. Median of {} timed runs (after 1 warm-up run), {} x {} pixels, {} spp{}, {} BVH, backend {} on {}. \
          Render time = trace (any_hit) + ao_accumulate + shade, without reordering; \
-         reorder time = keys + sort or c.s.d. + gather.\n",
+         reorder time = keys + sort, c.s.d. or tile sort + gather.\n",
         st.runs,
         st.width,
         st.height,
@@ -229,8 +237,14 @@ pub(super) fn table1(bench: &BenchResults) -> String {
 }
 
 /// The orders of the trace table, each with the sort of its cell.
-const TRACE_ORDERS: [(&str, &str); 5] =
-    [("static-1d", "none"), ("static-3d", "none"), ("hash32", "radix"), ("hash192", "radix"), ("csd32", "radix")];
+const TRACE_ORDERS: [(&str, &str); 6] = [
+    ("static-1d", "none"),
+    ("static-3d", "none"),
+    ("hash32", "radix"),
+    ("hash192", "radix"),
+    ("csd32", "radix"),
+    ("tile-sort", "tile"),
+];
 
 /// AO rays traced per second (millions, at the median trace time) per
 /// order and BVH layout: one row per scene and layout, with the layout's

@@ -12,6 +12,7 @@
 //! slot a word) instead of generating 48-byte rays batch by batch.
 
 use super::{ao_ray, CHUNK};
+use crate::key_zoo::{zoo_key32, zoo_key64, KeyFamily};
 use crate::keys::{key192, key32, key64_with, DirBins, KeyParams, KeySplit};
 use crate::layout::{AoParams, AoRay, HitPoint};
 use rayon::prelude::*;
@@ -88,6 +89,40 @@ pub fn hit_keys_hash64(
     for_each_slot(ao, first, halton, points, keys, |r, k| *k = key64_with(params, &bins, r.origin(), r.dir()));
 }
 
+/// `hit_keys` (entry `zoo32`): the 32-bit key of `family` ([`zoo_key32`],
+/// extension E7) of the AO ray of slot `first + i`.
+///
+/// # Panics
+/// As [`hit_keys_hash32`].
+pub fn hit_keys_zoo32(
+    params: &KeyParams,
+    family: KeyFamily,
+    first: usize,
+    ao: &AoParams,
+    halton: &[[f32; 2]],
+    points: &[HitPoint],
+    keys: &mut [u32],
+) {
+    for_each_slot(ao, first, halton, points, keys, |r, k| *k = zoo_key32(params, family, r.origin(), r.dir(), r.t_max));
+}
+
+/// `hit_keys` (entry `zoo64`): the 64-bit key of `family` ([`zoo_key64`],
+/// extension E7) of the AO ray of slot `first + i`.
+///
+/// # Panics
+/// As [`hit_keys_hash32`].
+pub fn hit_keys_zoo64(
+    params: &KeyParams,
+    family: KeyFamily,
+    first: usize,
+    ao: &AoParams,
+    halton: &[[f32; 2]],
+    points: &[HitPoint],
+    keys: &mut [u64],
+) {
+    for_each_slot(ao, first, halton, points, keys, |r, k| *k = zoo_key64(params, family, r.origin(), r.dir(), r.t_max));
+}
+
 /// `hit_keys` (entry `hash192`): the 192-bit key ([`key192`]) of the AO
 /// ray of slot `first + i`, word 0 least significant.
 ///
@@ -107,6 +142,7 @@ pub fn hit_keys_hash192(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::key_zoo::{keys_zoo32, keys_zoo64};
     use crate::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32};
     use crate::passes::{ao_ray_gen, tests_support::random_points};
     use crate::sampling::halton_table;
@@ -141,6 +177,16 @@ mod tests {
                     keys_hash192(&params, rays, &mut a);
                     hit_keys_hash192(&params, first, &ao, &halton, &points, &mut b);
                     assert_eq!(a, b, "hash192 {what}");
+                    for family in KeyFamily::ALL {
+                        let (mut a, mut b) = (vec![0u32; rays.len()], vec![1u32; rays.len()]);
+                        keys_zoo32(&params, family, rays, &mut a);
+                        hit_keys_zoo32(&params, family, first, &ao, &halton, &points, &mut b);
+                        assert_eq!(a, b, "{family}-32 {what}");
+                        let (mut a, mut b) = (vec![0u64; rays.len()], vec![1u64; rays.len()]);
+                        keys_zoo64(&params, family, rays, &mut a);
+                        hit_keys_zoo64(&params, family, first, &ao, &halton, &points, &mut b);
+                        assert_eq!(a, b, "{family}-64 {what}");
+                    }
                 }
             }
         }

@@ -39,6 +39,7 @@ mod shade;
 mod shade_lit;
 mod shadow_rays;
 mod texture_fetch;
+mod tile_sort;
 
 /// Items per rayon task: large enough to amortise scheduling.
 const CHUNK: usize = 4096;
@@ -50,13 +51,16 @@ pub use closest_hit::{closest_hit, closest_hit_with};
 pub use compact_hits::compact_hits;
 pub use gather_rays::gather_rays;
 pub use hit_aabb::{hit_aabb, hit_origin};
-pub use hit_keys::{hit_keys_hash192, hit_keys_hash32, hit_keys_hash64, hit_keys_split32};
+pub use hit_keys::{
+    hit_keys_hash192, hit_keys_hash32, hit_keys_hash64, hit_keys_split32, hit_keys_zoo32, hit_keys_zoo64,
+};
 pub use hit_points::hit_points;
 pub use primary_rays::primary_rays;
 pub use shade::{encode_rgb8, shade};
 pub use shade_lit::shade_lit;
 pub use shadow_rays::{shadow_gather, shadow_rays, shadow_scatter};
 pub use texture_fetch::texture_fetch;
+pub use tile_sort::{tile_sort, TILE_SORT_BINS, TILE_SORT_SHIFT, TILE_SORT_SLOTS};
 
 /// Seeded inputs for the twins' own tests.
 #[cfg(test)]

@@ -228,10 +228,9 @@ fn add_times(log: &mut PassLog, schedule: &Schedule, times: Vec<(usize, f64)>) {
 /// Where a ray set's reordering time went (the report's `reorder_ms`).
 fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTimes {
     let mut t = ReorderTimes::default();
-    let sorted = schedule
-        .plan
-        .iter()
-        .any(|p| p.run && matches!(p.pass, Pass::Sort(s, Some(_)) | Pass::CsdCompress(s) if s == set));
+    let sorted = schedule.plan.iter().any(|p| {
+        p.run && matches!(p.pass, Pass::Sort(s, Some(_)) | Pass::CsdCompress(s) | Pass::TileSort(s) if s == set)
+    });
     if !sorted {
         return t;
     }
@@ -248,6 +247,10 @@ fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTime
     };
     let keys: f64 = key_passes.into_iter().filter_map(|p| log.ms(p)).sum();
     t.keys = Some(keys);
+    if schedule.runs(Pass::TileSort(set)) {
+        // The tile sort is the order's sort (extension E8).
+        t.sort = log.ms(Pass::TileSort(set));
+    }
     if let Some(alg) = sort {
         if schedule.runs(Pass::CsdCompress(set)) {
             let phases = [

@@ -40,7 +40,7 @@ pub use sizes::{FrameBuffer, FrameSizes, Phase, SizeInput};
 
 use crate::light::ShadowParams;
 use crate::report::{PlannedPass, SkippedPass};
-use crate::settings::{FrameSettings, Order, SortKey};
+use crate::settings::{FrameSettings, Order};
 use crate::tile::TileRect;
 
 /// The span of items a step covers: slots `first .. first + count` of its
@@ -184,7 +184,8 @@ pub fn shadow_params(settings: &FrameSettings, hits: u32, lights: u32, first: u3
 pub fn key_kind(settings: &FrameSettings) -> KeyKind {
     match (settings.order, settings.key) {
         (Order::Hash192, _) => KeyKind::Hash192,
-        (Order::Hash32, SortKey::Key64) => KeyKind::Hash64,
+        (Order::Hash32, key) if key.is_wide() => KeyKind::Hash64,
+        // `tile-sort` bins by the 32-bit octahedral key (`sort_key`).
         _ => KeyKind::Hash32,
     }
 }
@@ -611,7 +612,9 @@ impl Builder {
     /// The sort steps of a dynamic order over all `slots` of `set`.
     fn steps_sort(&mut self, set: RaySet, order: Order, settings: &FrameSettings, slots: u64) {
         let all = Span { first: 0, count: slots as u32 };
-        if order == Order::Csd32 {
+        if order == Order::TileSort {
+            self.step(Pass::TileSort(set), all, slots, true);
+        } else if order == Order::Csd32 {
             self.step(Pass::CsdCompress(set), all, slots, false);
             self.step(Pass::CsdSort(set, settings.sort), all, slots, false);
             self.step(Pass::CsdDecompress(set), all, slots, true);
@@ -623,7 +626,13 @@ impl Builder {
     /// The plan entries of the sort of a dynamic order over `set`.
     fn plan_sort(&mut self, set: RaySet, order: Order, settings: &FrameSettings) {
         let sort = settings.sort;
-        if order == Order::Csd32 {
+        if order == Order::TileSort {
+            self.run(
+                Pass::TileSort(set),
+                "counting sort of each tile of 2,048 slots by a 4-bit direction bin in work-group memory: no global \
+                 sort (extension E8)",
+            );
+        } else if order == Order::Csd32 {
             self.run(Pass::CsdCompress(set), "run-length blocks of equal keys (paper 3.3)");
             self.run(Pass::CsdSort(set, sort), "sort of the blocks (paper 3.3)");
             self.run(Pass::CsdDecompress(set), "blocks back to rays (paper 3.3)");

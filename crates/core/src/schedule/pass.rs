@@ -70,6 +70,9 @@ pub enum Pass {
     CsdSort(RaySet, SortAlgorithm),
     /// Compress-sort-decompress: blocks back to rays.
     CsdDecompress(RaySet),
+    /// `tile-sort`: a counting sort of each tile of slots by a 4-bit
+    /// direction bin (extension E8), the permutation in one dispatch.
+    TileSort(RaySet),
     /// Rays into the traced order, regenerated from their slots.
     Gather(RaySet),
     /// AABB of the AO ray origins, reduced over the hit points (contract
@@ -122,6 +125,7 @@ impl Pass {
             Pass::CsdCompress(set) => sorted(set, "csd_compress"),
             Pass::CsdSort(set, sort) => sorted(set, &format!("csd_sort_{}", sort.name())),
             Pass::CsdDecompress(set) => sorted(set, "csd_decompress"),
+            Pass::TileSort(set) => sorted(set, "tile_sort"),
             Pass::Gather(set) => sorted(set, "gather"),
             Pass::HitAabb => "hit_aabb".into(),
             Pass::HitKeys(KeyKind::Hash32) => "hit_keys_hash32".into(),

@@ -15,8 +15,8 @@
 #[cfg(doc)]
 use super::keys::RayAabb;
 use super::keys::{
-    bad_key, check_slots, clear_upper_words, dir_edge_buffer, upper_words, KeyBatch, KeyEdges, KeySlots, SplitCache,
-    AABB_TILE, KEYS_WORKGROUP,
+    bad_key, check_slots, clear_upper_words, dir_edge_buffer, upper_words, FamilyCache, KeyBatch, KeyEdges, KeySlots,
+    SplitCache, AABB_TILE, KEYS_WORKGROUP,
 };
 use crate::bindings::{read, read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
@@ -84,9 +84,24 @@ pub const HIT_KEYS_HASH64: KernelDecl = KernelDecl {
     bindings: hit_key_bindings!(read_write(6, "word1"), read(11, "dir_edges")),
 };
 
+/// `hit_keys.wgsl:zoo32` (extension E7's family keys, one pipeline per family).
+pub const HIT_KEYS_ZOO32: KernelDecl =
+    KernelDecl { file: "hit_keys.wgsl", entry: "zoo32", bindings: hit_key_bindings!() };
+
+/// `hit_keys.wgsl:zoo64` (`keys` holds word 0).
+pub const HIT_KEYS_ZOO64: KernelDecl =
+    KernelDecl { file: "hit_keys.wgsl", entry: "zoo64", bindings: hit_key_bindings!(read_write(6, "word1")) };
+
 /// The kernels of this module.
-pub const KERNELS: &[&KernelDecl] =
-    &[&HIT_AABB, &HIT_KEYS_HASH32, &HIT_KEYS_SPLIT32, &HIT_KEYS_HASH192, &HIT_KEYS_HASH64];
+pub const KERNELS: &[&KernelDecl] = &[
+    &HIT_AABB,
+    &HIT_KEYS_HASH32,
+    &HIT_KEYS_SPLIT32,
+    &HIT_KEYS_HASH192,
+    &HIT_KEYS_HASH64,
+    &HIT_KEYS_ZOO32,
+    &HIT_KEYS_ZOO64,
+];
 
 /// Rows of [`HaltonUniform`]: two points a row, [`MAX_SPP`] points.
 pub const HALTON_ROWS: usize = MAX_SPP as usize / 2;
@@ -201,6 +216,8 @@ pub struct HitKeys {
     edges256: wgpu::Buffer,
     /// `hash_split32` pipelines, compiled on first use.
     splits: SplitCache,
+    /// `zoo32` and `zoo64` pipelines by family, compiled on first use.
+    families: FamilyCache,
 }
 
 impl HitKeys {
@@ -213,6 +230,7 @@ impl HitKeys {
             edges: uniform(ctx, "key edges", &KeyEdges::spec()),
             edges256: dir_edge_buffer(ctx, &DirBins::new(256).map_err(|_| bad_key(SortKey::Key64))?),
             splits: SplitCache::default(),
+            families: FamilyCache::default(),
         })
     }
 
@@ -221,10 +239,11 @@ impl HitKeys {
     /// `words` and `values[s] = s`: for [`KeyKind::Hash32`] one word, the
     /// spec's key or the split `key` ([`SortKey::Split32`]); for
     /// [`KeyKind::Hash64`] (words 0 and 1, the rest zero) and
-    /// [`KeyKind::Hash192`] six words. Timer label `hit_keys_hash32`,
+    /// [`KeyKind::Hash192`] six words; a [`SortKey::Family`] key (extension
+    /// E7) as one word (32 bits) or words 0 and 1 (64). Timer label `hit_keys_hash32`,
     /// `_hash64` or `_hash192`. CPU twins:
     /// [`rayorder_core::passes::hit_keys_hash32`], `hit_keys_split32`,
-    /// `hit_keys_hash64`, `hit_keys_hash192`.
+    /// `hit_keys_hash64`, `hit_keys_hash192`, `hit_keys_zoo32`, `hit_keys_zoo64`.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -251,8 +270,19 @@ impl HitKeys {
         {
             return Err(GpuError::Limits(format!("hit_keys: slots up to {end} need more hit points than bound")));
         }
-        // A split's pipeline is compiled (and its bits checked) even for no slots.
+        // A split's or family's pipeline is compiled (and its bits
+        // checked) even for no slots.
+        let family_kernel;
         let (kernel, split, label) = match (kind, words, key) {
+            (KeyKind::Hash32, KeyWords::One(_), SortKey::Family { family, wide: false }) => {
+                family_kernel = self.families.get(ctx, &HIT_KEYS_ZOO32, family)?;
+                (Some(&*family_kernel), None, "hit_keys_hash32")
+            }
+            (KeyKind::Hash64, KeyWords::Six(_), SortKey::Family { family, wide: true }) => {
+                family_kernel = self.families.get(ctx, &HIT_KEYS_ZOO64, family)?;
+                (Some(&*family_kernel), None, "hit_keys_hash64")
+            }
+            (_, _, SortKey::Family { .. }) => return Err(bad_key(key)),
             (KeyKind::Hash32, KeyWords::One(_), SortKey::Split32 { origin_bits, dir_bits }) if key != SortKey::SPEC => {
                 let k = self.splits.get(ctx, &HIT_KEYS_SPLIT32, origin_bits as u32, dir_bits as u32)?;
                 (None, Some(k), "hit_keys_hash32")
@@ -284,7 +314,7 @@ impl HitKeys {
             (_, KeyWords::Six(w)) => args.extend(upper_words(&w)),
             _ => {}
         }
-        if kind == KeyKind::Hash64 {
+        if kind == KeyKind::Hash64 && !matches!(key, SortKey::Family { .. }) {
             args.push(("dir_edges", (&self.edges256).into()));
         }
         if let Some(k) = &split {

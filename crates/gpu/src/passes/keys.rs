@@ -29,6 +29,7 @@ use crate::context::{GpuContext, GpuError};
 use crate::kernel::{read_buffer, storage_init, uniform, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
+use rayorder_core::key_zoo::KeyFamily;
 use rayorder_core::keys::{DirBins, KeyParams, KeySplit, COS_THETA_EDGES, PHI_EDGE_COS, PHI_EDGE_SIN};
 use rayorder_core::layout::AoRay;
 use rayorder_core::settings::{SettingsError, SortKey, MAX_KEY_DIR_BITS};
@@ -127,8 +128,16 @@ pub const KEYS_HASH64: KernelDecl = KernelDecl {
     bindings: key_bindings!(read_write(6, "word1"), read(11, "dir_edges")),
 };
 
+/// `keys.wgsl:zoo32` (extension E7's family keys, one pipeline per family).
+pub const KEYS_ZOO32: KernelDecl = KernelDecl { file: "keys.wgsl", entry: "zoo32", bindings: key_bindings!() };
+
+/// `keys.wgsl:zoo64` (`keys` holds word 0).
+pub const KEYS_ZOO64: KernelDecl =
+    KernelDecl { file: "keys.wgsl", entry: "zoo64", bindings: key_bindings!(read_write(6, "word1")) };
+
 /// The kernels of this module.
-pub const KERNELS: &[&KernelDecl] = &[&RAY_AABB, &KEYS_HASH32, &KEYS_SPLIT32, &KEYS_HASH192, &KEYS_HASH64];
+pub const KERNELS: &[&KernelDecl] =
+    &[&RAY_AABB, &KEYS_HASH32, &KEYS_SPLIT32, &KEYS_HASH192, &KEYS_HASH64, &KEYS_ZOO32, &KEYS_ZOO64];
 
 /// Rays per work group of `ray_aabb.wgsl` (256 threads x 16 rays).
 pub const AABB_TILE: u32 = 256 * 16;
@@ -299,6 +308,8 @@ pub struct Keys {
     /// `hash_split32` pipelines and their edge buffers by `(origin_bits,
     /// dir_bits)`, compiled on first use (pipeline constants).
     splits: SplitCache,
+    /// `zoo32` and `zoo64` pipelines by family.
+    families: FamilyCache,
 }
 
 /// A `hash_split32` pipeline and the edge buffer of its bin count.
@@ -337,6 +348,31 @@ impl SplitCache {
     }
 }
 
+/// Pipelines of extension E7's family keys by `(entry, family)`, compiled
+/// on first use (the `KEY_FAMILY` pipeline constant), so a frame compiles
+/// only the family it sorts by.
+#[derive(Default)]
+pub(crate) struct FamilyCache(Mutex<HashMap<(&'static str, u32), Arc<Kernel>>>);
+
+impl FamilyCache {
+    /// The `decl` (a `zoo32` or `zoo64` entry) pipeline of `family`, compiled once.
+    pub(crate) fn get(
+        &self,
+        ctx: &GpuContext,
+        decl: &'static KernelDecl,
+        family: KeyFamily,
+    ) -> Result<Arc<Kernel>, GpuError> {
+        let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let id = (decl.entry, family.index());
+        if let Some(k) = map.get(&id) {
+            return Ok(k.clone());
+        }
+        let kernel = Arc::new(Kernel::with_constants(ctx, decl, &[("KEY_FAMILY", family.index() as f64)])?);
+        map.insert(id, kernel.clone());
+        Ok(kernel)
+    }
+}
+
 pub(crate) fn bad_key(key: SortKey) -> GpuError {
     GpuError::Settings(SettingsError::BadKey(key.name()))
 }
@@ -363,7 +399,73 @@ impl Keys {
             edges: uniform(ctx, "key edges", &KeyEdges::spec()),
             edges256: dir_edge_buffer(ctx, &DirBins::new(256).map_err(|_| bad_key(SortKey::Key64))?),
             splits: SplitCache::default(),
+            families: FamilyCache::default(),
         })
+    }
+
+    /// Records the 32-bit keys of a family key (`key`, a
+    /// [`SortKey::Family`] without `wide`) for `rays[0..count]`:
+    /// `keys[offset + i]`, `values[offset + i] = offset + i`. Timer label
+    /// `keys_hash32`. CPU twin: [`rayorder_core::key_zoo::keys_zoo32`].
+    pub fn record_zoo32(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        params: &KeyParams,
+        key: SortKey,
+        b: Keys32<'_>,
+        slots: KeySlots,
+    ) -> Result<(), GpuError> {
+        let SortKey::Family { family, wide: false } = key else {
+            return Err(bad_key(key));
+        };
+        let (Keys32 { rays, keys, values }, KeySlots { count, offset }) = (b, slots);
+        check_rays(ctx, rays, count)?;
+        let end = offset as u64 + count as u64;
+        check_slots(keys, end, "keys")?;
+        check_slots(values, end, "values")?;
+        let kernel = self.families.get(ctx, &KEYS_ZOO32, family)?;
+        if count == 0 {
+            return Ok(());
+        }
+        let batch = KeyBatch { count, offset, _pad: [0; 2] };
+        let args = self.key_args(params, &batch, rays, keys, values);
+        kernel.record(ctx, timer, "keys_hash32", count as u64, KEYS_WORKGROUP, &args)
+    }
+
+    /// Records the 64-bit keys of a family key (`key`, a wide
+    /// [`SortKey::Family`]) for `rays[0..count]` as words 0 (low) and 1
+    /// (high) of the 192-bit layout, words 2..5 zeroed, and `values[offset
+    /// + i] = offset + i`. Timer label `keys_hash64`. CPU twin:
+    /// [`rayorder_core::key_zoo::keys_zoo64`].
+    pub fn record_zoo64(
+        &self,
+        ctx: &GpuContext,
+        timer: &mut PassTimer<'_>,
+        params: &KeyParams,
+        key: SortKey,
+        b: Keys192<'_>,
+        slots: KeySlots,
+    ) -> Result<(), GpuError> {
+        let SortKey::Family { family, wide: true } = key else {
+            return Err(bad_key(key));
+        };
+        let (Keys192 { rays, words, values }, KeySlots { count, offset }) = (b, slots);
+        check_rays(ctx, rays, count)?;
+        let end = offset as u64 + count as u64;
+        for w in words {
+            check_slots(w, end, "key words")?;
+        }
+        check_slots(values, end, "values")?;
+        let kernel = self.families.get(ctx, &KEYS_ZOO64, family)?;
+        if count == 0 {
+            return Ok(());
+        }
+        let batch = KeyBatch { count, offset, _pad: [0; 2] };
+        let mut args = self.key_args(params, &batch, rays, words[0], values);
+        args.push(("word1", words[1].into()));
+        clear_upper_words(timer, &words, offset, count);
+        kernel.record(ctx, timer, "keys_hash64", count as u64, KEYS_WORKGROUP, &args)
     }
 
     /// Records the keys of `key` (a [`SortKey::Split32`]; the spec's split

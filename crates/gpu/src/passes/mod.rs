@@ -11,6 +11,7 @@ pub mod radix;
 pub mod reorder;
 pub mod rle;
 pub mod scan;
+pub mod tile_sort;
 pub mod trace;
 
 use crate::bindings::KernelDecl;
@@ -48,6 +49,7 @@ pub fn all_kernels() -> Vec<&'static KernelDecl> {
         radix::KERNELS,
         rle::KERNELS,
         scan::KERNELS,
+        tile_sort::KERNELS,
         trace::KERNELS,
     ]
     .into_iter()

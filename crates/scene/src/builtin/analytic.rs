@@ -1,5 +1,5 @@
 //! Small analytic scenes whose AO is known in closed form, for checking a
-//! renderer against the spec (`ao-spec.md` section 4) rather than against
+//! renderer against the spec (`docs/render-contract.md` section 4) rather than against
 //! another renderer.
 //!
 //! - `plane`: an open, flat square and nothing else. Every AO ray leaves

@@ -1,0 +1,128 @@
+// Needs shared/keys.wgsl and shared/key_hash.wgsl before it in the requires line.
+// The key families of extension E7 (docs/spec-extensions.md; issue 13's
+// key zoo), shared by `keys.wgsl` (keys of ray records) and
+// `hit_keys.wgsl` (keys of rays made in registers). CPU twins in
+// `rayorder_core::key_zoo`: `spread6`, `spread3`, `octant`,
+// `octahedral16`, `zoo_key32`, `zoo_key64`, line by line. Integer and
+// exactly rounded f32 operations only (no division of floats), so both
+// sides give the same bits.
+
+// The family (`KeyFamily::index`): 0 origin, 1 octant, 2 octahedral,
+// 3 origin-dir, 4 two-point. A pipeline constant: one pipeline per family.
+override KEY_FAMILY: u32 = 0u;
+
+// Bit b < bits of v moved to bit c + 6 b of a 64-bit word pair (x low).
+fn zoo_spread6(v: u32, c: u32, bits: u32) -> vec2<u32> {
+    var w = vec2<u32>(0u);
+    for (var b = 0u; b < bits; b++) {
+        let g = c + 6u * b;
+        let bit = ((v >> b) & 1u) << (g & 31u);
+        if (g < 32u) {
+            w.x |= bit;
+        } else {
+            w.y |= bit;
+        }
+    }
+    return w;
+}
+
+// Bit b < bits of v moved to bit c + 3 b of a 64-bit word pair (x low).
+fn zoo_spread3(v: u32, c: u32, bits: u32) -> vec2<u32> {
+    var w = vec2<u32>(0u);
+    for (var b = 0u; b < bits; b++) {
+        let g = c + 3u * b;
+        let bit = ((v >> b) & 1u) << (g & 31u);
+        if (g < 32u) {
+            w.x |= bit;
+        } else {
+            w.y |= bit;
+        }
+    }
+    return w;
+}
+
+fn zoo_sign_bit(x: f32) -> u32 {
+    return bitcast<u32>(x) >> 31u;
+}
+
+fn zoo_octant(d: vec3<f32>) -> u32 {
+    return zoo_sign_bit(d.x) | (zoo_sign_bit(d.y) << 1u) | (zoo_sign_bit(d.z) << 2u);
+}
+
+// The octahedral map in 16-bit fixed point and integer division.
+fn zoo_octahedral16(d: vec3<f32>) -> vec2<u32> {
+    let x = u32(abs(d.x) * 65536.0);
+    let y = u32(abs(d.y) * 65536.0);
+    let z = u32(abs(d.z) * 65536.0);
+    let s = x + y + z;
+    if (s == 0u) {
+        return vec2<u32>(0u);
+    }
+    let a = (x << 15u) / s;
+    let b = (y << 15u) / s;
+    var uv = vec2<u32>(a, b);
+    if (zoo_sign_bit(d.z) != 0u) {
+        uv = vec2<u32>(32768u - b, 32768u - a);
+    }
+    let u = select(min(32768u + uv.x, 65535u), 32768u - uv.x, zoo_sign_bit(d.x) == 1u);
+    let v = select(min(32768u + uv.y, 65535u), 32768u - uv.y, zoo_sign_bit(d.y) == 1u);
+    return vec2<u32>(u, v);
+}
+
+// The 6-D Morton code of the origin and the second point (two-point: the
+// end point o + (t_max d); origin-dir: (d + 1) / 2), `bits` a component.
+// `salt` is 0 (the host writes it so): the product passes through an
+// integer operation the compiler cannot see through, so it is never fused
+// with the sum into an FMA (the CPU twin rounds both).
+fn zoo_morton6(o: vec3<f32>, d: vec3<f32>, t_max: f32, bits: u32, salt: u32) -> vec2<u32> {
+    let t = translate(o);
+    var second: vec3<f32>;
+    if (KEY_FAMILY == 4u) {
+        let step = bitcast<vec3<f32>>(bitcast<vec3<u32>>(d * t_max) ^ vec3<u32>(salt));
+        second = translate(o + step);
+    } else {
+        second = (d + vec3<f32>(1.0)) * 0.5;
+    }
+    return zoo_spread6(quantize(t.x, bits), 0u, bits) | zoo_spread6(quantize(t.y, bits), 1u, bits)
+        | zoo_spread6(quantize(t.z, bits), 2u, bits) | zoo_spread6(quantize(second.x, bits), 3u, bits)
+        | zoo_spread6(quantize(second.y, bits), 4u, bits) | zoo_spread6(quantize(second.z, bits), 5u, bits);
+}
+
+// The 32-bit key of family KEY_FAMILY of the ray (o, d, t_max).
+fn zoo_key32(o: vec3<f32>, d: vec3<f32>, t_max: f32, salt: u32) -> u32 {
+    switch KEY_FAMILY {
+        case 0u: {
+            let t = translate(o);
+            return (zoo_spread3(quantize(t.x, 10u), 0u, 10u) | zoo_spread3(quantize(t.y, 10u), 1u, 10u)
+                | zoo_spread3(quantize(t.z, 10u), 2u, 10u)).x;
+        }
+        case 1u: {
+            return zoo_octant(d);
+        }
+        case 2u: {
+            let uv = zoo_octahedral16(d);
+            return part1by1(uv.x) | (part1by1(uv.y) << 1u);
+        }
+        default: {
+            return zoo_morton6(o, d, t_max, 5u, salt).x;
+        }
+    }
+}
+
+// The 64-bit key of family KEY_FAMILY as (low word, high word); the
+// 32-bit key zero-extended for the direction-only families.
+fn zoo_key64(o: vec3<f32>, d: vec3<f32>, t_max: f32, salt: u32) -> vec2<u32> {
+    switch KEY_FAMILY {
+        case 0u: {
+            let t = translate(o);
+            return zoo_spread3(quantize(t.x, 21u), 0u, 21u) | zoo_spread3(quantize(t.y, 21u), 1u, 21u)
+                | zoo_spread3(quantize(t.z, 21u), 2u, 21u);
+        }
+        case 3u, 4u: {
+            return zoo_morton6(o, d, t_max, 10u, salt);
+        }
+        default: {
+            return vec2<u32>(zoo_key32(o, d, t_max, salt), 0u);
+        }
+    }
+}
