@@ -198,12 +198,13 @@ fn key_split32(o: vec3<f32>, d: vec3<f32>) -> u32 {
     return origin | (dir << (3u * ob));
 }
 
-// Bit b of the 16-bit `v` moved to global bit a + 3 b of a 64-bit word
-// pair (x: bits 0..32, y: bits 32..64): `part1by2_u64(v) << a`.
-fn spread3_64(v: u32, a: u32) -> vec2<u32> {
+// Bit b < bits of v moved to global bit c + stride b of a 64-bit word
+// pair (x: bits 0..32, y: bits 32..64): component c of a Morton code of
+// `stride` components (CPU twin: `rayorder_core::key_zoo::spread`).
+fn spread_bits(v: u32, c: u32, bits: u32, stride: u32) -> vec2<u32> {
     var w = vec2<u32>(0u);
-    for (var b = 0u; b < 16u; b++) {
-        let g = a + 3u * b;
+    for (var b = 0u; b < bits; b++) {
+        let g = c + stride * b;
         let bit = ((v >> b) & 1u) << (g & 31u);
         if (g < 32u) {
             w.x |= bit;
@@ -212,6 +213,12 @@ fn spread3_64(v: u32, a: u32) -> vec2<u32> {
         }
     }
     return w;
+}
+
+// Bit b of the 16-bit `v` moved to global bit a + 3 b of a 64-bit word
+// pair: `part1by2_u64(v) << a`.
+fn spread3_64(v: u32, a: u32) -> vec2<u32> {
+    return spread_bits(v, a, 16u, 3u);
 }
 
 // The 64-bit key of (o, d) as (low word, high word): 16 bits per origin

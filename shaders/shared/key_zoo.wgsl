@@ -2,7 +2,7 @@
 // The key families of extension E7 (docs/spec-extensions.md; issue 13's
 // key zoo), shared by `keys.wgsl` (keys of ray records) and
 // `hit_keys.wgsl` (keys of rays made in registers). CPU twins in
-// `rayorder_core::key_zoo`: `spread6`, `spread3`, `octant`,
+// `rayorder_core::key_zoo`: `spread` (`spread_bits` of `key_hash.wgsl`), `octant`,
 // `octahedral16`, `zoo_key32`, `zoo_key64`, line by line. Integer and
 // exactly rounded f32 operations only (no division of floats), so both
 // sides give the same bits.
@@ -10,36 +10,6 @@
 // The family (`KeyFamily::index`): 0 origin, 1 octant, 2 octahedral,
 // 3 origin-dir, 4 two-point. A pipeline constant: one pipeline per family.
 override KEY_FAMILY: u32 = 0u;
-
-// Bit b < bits of v moved to bit c + 6 b of a 64-bit word pair (x low).
-fn zoo_spread6(v: u32, c: u32, bits: u32) -> vec2<u32> {
-    var w = vec2<u32>(0u);
-    for (var b = 0u; b < bits; b++) {
-        let g = c + 6u * b;
-        let bit = ((v >> b) & 1u) << (g & 31u);
-        if (g < 32u) {
-            w.x |= bit;
-        } else {
-            w.y |= bit;
-        }
-    }
-    return w;
-}
-
-// Bit b < bits of v moved to bit c + 3 b of a 64-bit word pair (x low).
-fn zoo_spread3(v: u32, c: u32, bits: u32) -> vec2<u32> {
-    var w = vec2<u32>(0u);
-    for (var b = 0u; b < bits; b++) {
-        let g = c + 3u * b;
-        let bit = ((v >> b) & 1u) << (g & 31u);
-        if (g < 32u) {
-            w.x |= bit;
-        } else {
-            w.y |= bit;
-        }
-    }
-    return w;
-}
 
 fn zoo_sign_bit(x: f32) -> u32 {
     return bitcast<u32>(x) >> 31u;
@@ -83,9 +53,9 @@ fn zoo_morton6(o: vec3<f32>, d: vec3<f32>, t_max: f32, bits: u32, salt: u32) -> 
     } else {
         second = (d + vec3<f32>(1.0)) * 0.5;
     }
-    return zoo_spread6(quantize(t.x, bits), 0u, bits) | zoo_spread6(quantize(t.y, bits), 1u, bits)
-        | zoo_spread6(quantize(t.z, bits), 2u, bits) | zoo_spread6(quantize(second.x, bits), 3u, bits)
-        | zoo_spread6(quantize(second.y, bits), 4u, bits) | zoo_spread6(quantize(second.z, bits), 5u, bits);
+    return spread_bits(quantize(t.x, bits), 0u, bits, 6u) | spread_bits(quantize(t.y, bits), 1u, bits, 6u)
+        | spread_bits(quantize(t.z, bits), 2u, bits, 6u) | spread_bits(quantize(second.x, bits), 3u, bits, 6u)
+        | spread_bits(quantize(second.y, bits), 4u, bits, 6u) | spread_bits(quantize(second.z, bits), 5u, bits, 6u);
 }
 
 // The 32-bit key of family KEY_FAMILY of the ray (o, d, t_max).
@@ -93,8 +63,8 @@ fn zoo_key32(o: vec3<f32>, d: vec3<f32>, t_max: f32, salt: u32) -> u32 {
     switch KEY_FAMILY {
         case 0u: {
             let t = translate(o);
-            return (zoo_spread3(quantize(t.x, 10u), 0u, 10u) | zoo_spread3(quantize(t.y, 10u), 1u, 10u)
-                | zoo_spread3(quantize(t.z, 10u), 2u, 10u)).x;
+            return (spread_bits(quantize(t.x, 10u), 0u, 10u, 3u) | spread_bits(quantize(t.y, 10u), 1u, 10u, 3u)
+                | spread_bits(quantize(t.z, 10u), 2u, 10u, 3u)).x;
         }
         case 1u: {
             return zoo_octant(d);
@@ -115,8 +85,8 @@ fn zoo_key64(o: vec3<f32>, d: vec3<f32>, t_max: f32, salt: u32) -> vec2<u32> {
     switch KEY_FAMILY {
         case 0u: {
             let t = translate(o);
-            return zoo_spread3(quantize(t.x, 21u), 0u, 21u) | zoo_spread3(quantize(t.y, 21u), 1u, 21u)
-                | zoo_spread3(quantize(t.z, 21u), 2u, 21u);
+            return spread_bits(quantize(t.x, 21u), 0u, 21u, 3u) | spread_bits(quantize(t.y, 21u), 1u, 21u, 3u)
+                | spread_bits(quantize(t.z, 21u), 2u, 21u, 3u);
         }
         case 3u, 4u: {
             return zoo_morton6(o, d, t_max, 10u, salt);

@@ -107,24 +107,15 @@ impl FromStr for KeyFamily {
     }
 }
 
-/// Bit `b` of `v` (for `b < bits`) moved to bit `c + 6 b`: component `c`
-/// of a 6-D Morton code (component 0 lowest). `c + 6 (bits - 1) < 64`.
+/// Bit `b` of `v` (for `b < bits`) moved to bit `c + stride b`:
+/// component `c` of a Morton code of `stride` components, component 0
+/// lowest (`spread_bits` of `shaders/shared/key_hash.wgsl`). `c + stride
+/// (bits - 1) < 64`.
 #[inline]
-pub fn spread6(v: u32, c: u32, bits: u32) -> u64 {
+pub fn spread(v: u32, c: u32, bits: u32, stride: u32) -> u64 {
     let mut w = 0u64;
     for b in 0..bits {
-        w |= (((v >> b) & 1) as u64) << (c + 6 * b);
-    }
-    w
-}
-
-/// Bit `b` of `v` (for `b < bits`) moved to bit `c + 3 b`: component `c`
-/// of a 3-D Morton code. `c + 3 (bits - 1) < 64`.
-#[inline]
-pub fn spread3(v: u32, c: u32, bits: u32) -> u64 {
-    let mut w = 0u64;
-    for b in 0..bits {
-        w |= (((v >> b) & 1) as u64) << (c + 3 * b);
+        w |= (((v >> b) & 1) as u64) << (c + stride * b);
     }
     w
 }
@@ -182,7 +173,7 @@ fn components6(params: &KeyParams, family: KeyFamily, o: Vec3, d: Vec3, t_max: f
 
 /// The 6-D Morton code of six `bits`-bit components, component 0 lowest.
 fn morton6(c: &[u32; 6], bits: u32) -> u64 {
-    (0..6).fold(0u64, |w, i| w | spread6(c[i], i as u32, bits))
+    (0..6).fold(0u64, |w, i| w | spread(c[i], i as u32, bits, 6))
 }
 
 /// The 32-bit key of family `family` of a ray `(o, d, t_max)` (extension
@@ -191,7 +182,7 @@ pub fn zoo_key32(params: &KeyParams, family: KeyFamily, o: Vec3, d: Vec3, t_max:
     match family {
         KeyFamily::Origin => {
             let t = translate(params, o);
-            (0..3).fold(0u64, |w, a| w | spread3(quantize(t[a], 10), a as u32, 10)) as u32
+            (0..3).fold(0u64, |w, a| w | spread(quantize(t[a], 10), a as u32, 10, 3)) as u32
         }
         KeyFamily::Octant => octant(d),
         KeyFamily::Octahedral => {
@@ -210,7 +201,7 @@ pub fn zoo_key64(params: &KeyParams, family: KeyFamily, o: Vec3, d: Vec3, t_max:
     match family {
         KeyFamily::Origin => {
             let t = translate(params, o);
-            (0..3).fold(0u64, |w, a| w | spread3(quantize(t[a], 21), a as u32, 21))
+            (0..3).fold(0u64, |w, a| w | spread(quantize(t[a], 21), a as u32, 21, 3))
         }
         KeyFamily::OriginDir | KeyFamily::TwoPoint => morton6(&components6(params, family, o, d, t_max, 10), 10),
         KeyFamily::Octant | KeyFamily::Octahedral => zoo_key32(params, family, o, d, t_max) as u64,
@@ -359,9 +350,13 @@ mod tests {
 
     #[test]
     fn spreads_place_every_bit() {
-        assert_eq!(spread6(0b1011, 2, 4), (1 << 2) | (1 << 8) | (1 << 20));
-        assert_eq!(spread3(1 << 20, 2, 21), 1 << 62);
-        assert_eq!(spread6(u32::MAX, 5, 10), (0..10).fold(0, |w, b| w | (1u64 << (5 + 6 * b))));
+        assert_eq!(spread(0b1011, 2, 4, 6), (1 << 2) | (1 << 8) | (1 << 20));
+        assert_eq!(spread(1 << 20, 2, 21, 3), 1 << 62);
+        assert_eq!(spread(u32::MAX, 5, 10, 6), (0..10).fold(0, |w, b| w | (1u64 << (5 + 6 * b))));
+        // The 64-bit key's origin spread (`part1by2_u64`), shifted.
+        for v in [0u32, 1, 0xffff, 0x1234] {
+            assert_eq!(spread(v, 1, 16, 3), crate::keys::part1by2_u64(v as u64) << 1);
+        }
     }
 
     #[test]

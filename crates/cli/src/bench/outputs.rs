@@ -11,7 +11,7 @@ use super::format::{csv_field, fmt_ms, timed_runs};
 use super::pareto;
 use super::results::{cell, layout_cell, BenchResults, CellResult, SceneResult};
 use super::studies::{KeyRow, SamplesStudy};
-use super::table1::{csv, table1};
+use super::table1::{csv, table1, TRACE_ORDERS};
 use crate::charts::{self, Bars, Lines};
 
 /// The names of every file a run writes to its output folder (the charts
@@ -94,14 +94,7 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
     let size = format!("{}x{}, {} spp", st.width, st.height, st.spp);
 
     // Figure 6: render and reorder time per order and scene.
-    let orders = [
-        ("static-1d", "none"),
-        ("static-3d", "none"),
-        ("hash32", "radix"),
-        ("hash192", "radix"),
-        ("csd32", "radix"),
-        ("tile-sort", "tile"),
-    ];
+    let orders = TRACE_ORDERS;
     let values = scenes
         .iter()
         .map(|sc| {

@@ -236,8 +236,9 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     s
 }
 
-/// The orders of the trace table, each with the sort of its cell.
-const TRACE_ORDERS: [(&str, &str); 6] = [
+/// The orders of the trace table and of Figure 6, each with the sort of
+/// its cell.
+pub(super) const TRACE_ORDERS: [(&str, &str); 6] = [
     ("static-1d", "none"),
     ("static-3d", "none"),
     ("hash32", "radix"),

@@ -10,7 +10,7 @@
 //! The passes of the effects a scene may call for (`docs/spec-extensions.md`)
 //! are here too: [`shadow_rays`] (traced by [`any_hit`]), [`texture_fetch`]
 //! and [`shade_lit`]; which passes a frame runs is its
-//! [`crate::plan::PassPlan`].
+//! [`crate::schedule::Schedule`].
 //!
 //! A dynamic order's AO set runs the fused passes: [`hit_aabb`] and the
 //! `hit_keys_*` keys (the rays made in registers from the hit frame),
