@@ -17,7 +17,13 @@ fn collect(dir: &Path, prefix: &str, out: &mut Vec<(String, PathBuf)>) {
 
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap_or_default());
-    let shaders = manifest.join("../../shaders");
+    // The workspace's `shaders/`; in a packaged crate (where `../../` is
+    // not the workspace) the copy that `cargo package` makes of the
+    // `shaders` link beside this file. Either way every WGSL file is
+    // embedded: a crate without its shaders would fail at the first pass.
+    let Some(shaders) = ["../../shaders", "shaders"].into_iter().map(|p| manifest.join(p)).find(|p| p.is_dir()) else {
+        panic!("no shaders/ folder at {} or beside it", manifest.join("../../shaders").display());
+    };
     println!("cargo:rerun-if-changed={}", shaders.display());
     let mut files = Vec::new();
     collect(&shaders, "", &mut files);
