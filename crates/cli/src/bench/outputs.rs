@@ -19,11 +19,9 @@ use crate::charts::{self, Bars, Lines};
 /// measures anything: the scenes' images (`labels`), and the studies'
 /// files when `studies`.
 pub(super) fn file_names(labels: &[String], studies: bool) -> Vec<String> {
-    let mut names: Vec<String> = ["table1.md", "results.json", "results.csv", "summary.md"].map(String::from).into();
+    let mut names: Vec<String> = TABLE_FILES.map(String::from).into();
     if studies {
-        names.extend(
-            ["accuracy.md", "keys.csv", "samples.csv", "workgroups.csv", "effects.csv", "effects.md"].map(String::from),
-        );
+        names.extend(STUDY_FILES.map(String::from));
     }
     names.extend(CHARTS.map(String::from));
     for label in labels {
@@ -32,6 +30,12 @@ pub(super) fn file_names(labels: &[String], studies: bool) -> Vec<String> {
     }
     names
 }
+
+/// The files every run writes ([`write_results`]).
+const TABLE_FILES: [&str; 4] = ["table1.md", "results.json", "results.csv", "summary.md"];
+/// The files a run with the studies writes besides.
+const STUDY_FILES: [&str; 6] =
+    ["accuracy.md", "keys.csv", "samples.csv", "workgroups.csv", "effects.csv", "effects.md"];
 
 /// Every chart [`write_charts`] may write.
 const CHARTS: [&str; 7] = [
@@ -50,31 +54,36 @@ const CHARTS: [&str; 7] = [
 pub(super) fn write_results(bench: &BenchResults, out: &Path, studies: bool) -> Result<()> {
     let table = table1(bench);
     let accuracy = accuracy_md(bench) + &pareto::pareto_md(bench) + &effects_md(bench);
-    output::write_bytes(&out.join("table1.md"), table.as_bytes())?;
-    output::write_bytes(&out.join("results.json"), &serde_json::to_vec_pretty(bench)?)?;
-    output::write_bytes(&out.join("results.csv"), csv(bench).as_bytes())?;
-    if studies {
-        output::write_bytes(&out.join("accuracy.md"), accuracy.as_bytes())?;
-        output::write_bytes(&out.join("keys.csv"), keys_csv(bench).as_bytes())?;
-        output::write_bytes(&out.join("samples.csv"), samples_csv(bench).as_bytes())?;
-        output::write_bytes(&out.join("workgroups.csv"), workgroups_csv(bench).as_bytes())?;
-        output::write_bytes(&out.join("effects.csv"), effects_csv(bench).as_bytes())?;
-        output::write_bytes(&out.join("effects.md"), effects_md(bench).as_bytes())?;
+    let tables = [table.clone().into_bytes(), serde_json::to_vec_pretty(bench)?, csv(bench).into_bytes()];
+    for (name, bytes) in TABLE_FILES.iter().zip(&tables) {
+        output::write_bytes(&out.join(name), bytes)?;
     }
-    let written = write_charts(bench, out)?;
-    output::write_bytes(&out.join("summary.md"), summary_md(bench).as_bytes())?;
+    let mut written: Vec<&str> = TABLE_FILES[..tables.len()].to_vec();
+    if studies {
+        let files = [
+            accuracy.clone().into_bytes(),
+            keys_csv(bench).into_bytes(),
+            samples_csv(bench).into_bytes(),
+            workgroups_csv(bench).into_bytes(),
+            effects_csv(bench).into_bytes(),
+            effects_md(bench).into_bytes(),
+        ];
+        for (name, bytes) in STUDY_FILES.iter().zip(&files) {
+            output::write_bytes(&out.join(name), bytes)?;
+        }
+        written.extend(STUDY_FILES);
+    }
+    let charts = write_charts(bench, out)?;
+    output::write_bytes(&out.join(TABLE_FILES[3]), summary_md(bench).as_bytes())?;
+    written.push(TABLE_FILES[3]);
     print!("{table}");
     if studies {
         print!("\n{accuracy}");
     }
     eprintln!(
-        "wrote table1.md, results.json, results.csv{}, the charts ({}) and the scene images to {}",
-        if studies {
-            ", accuracy.md, keys.csv, samples.csv, workgroups.csv, effects.md, effects.csv, summary.md"
-        } else {
-            ", summary.md"
-        },
+        "wrote {}, the charts ({}) and the scene images to {}",
         written.join(", "),
+        charts.join(", "),
         out.display()
     );
     Ok(())
