@@ -5,7 +5,8 @@
 // pass and stays as it is.
 //
 // Per pixel p: background as shade.wgsl; hit pixel h with albedo a
-// (hit_albedo[h] when shade.textured, else the material's, 0.8 grey past
+// (albedo[h], texture_fetch's output, when shade.textured, else the
+// material's albedo[m], 0.8 grey past
 // the table), ao = visible[h] / N (1 when N = 0):
 // - no lights: a * (cos_view * ao), the spec's dot-normal shading;
 // - lights: a * (sum_l e_l max(0, dot(ns, wi_l)) V_l / pi + ambient * ao),
@@ -28,15 +29,17 @@ const INV_PI: f32 = 0.318309886183790671538;
 @group(0) @binding(0) var<uniform> params: AoParams;
 @group(0) @binding(1) var<uniform> shade: ShadeLitParams;
 @group(0) @binding(2) var<uniform> shadow: ShadowParams;
+// `albedo` is per hit pixel (texture_fetch's output) when shade.textured,
+// else per material: one binding for both keeps the pass at eight storage
+// bindings, the WebGPU default per stage.
 @group(0) @binding(3) var<storage, read> albedo: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read> hit_albedo: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read> lights: array<GpuLight>;
-@group(0) @binding(6) var<storage, read> points: array<HitPoint>;
-@group(0) @binding(7) var<storage, read> visible: array<u32>;
-@group(0) @binding(8) var<storage, read> shadow_occluded: array<u32>;
-@group(0) @binding(9) var<storage, read> hit_of_pixel: array<u32>;
-@group(0) @binding(10) var<storage, read_write> ao_image: array<f32>;
-@group(0) @binding(11) var<storage, read_write> rgb: array<f32>;
+@group(0) @binding(4) var<storage, read> lights: array<GpuLight>;
+@group(0) @binding(5) var<storage, read> points: array<HitPoint>;
+@group(0) @binding(6) var<storage, read> visible: array<u32>;
+@group(0) @binding(7) var<storage, read> shadow_occluded: array<u32>;
+@group(0) @binding(8) var<storage, read> hit_of_pixel: array<u32>;
+@group(0) @binding(9) var<storage, read_write> ao_image: array<f32>;
+@group(0) @binding(10) var<storage, read_write> rgb: array<f32>;
 
 @compute @workgroup_size(256)
 fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -55,7 +58,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         }
         var a = vec3<f32>(0.8, 0.8, 0.8);
         if (shade.textured != 0u) {
-            a = hit_albedo[h].xyz;
+            a = albedo[h].xyz;
         } else if (point.material < shade.materials) {
             a = albedo[point.material].xyz;
         }

@@ -10,6 +10,12 @@
 // table. Texels live in one atlas of packed RGBA8 words
 // (r | g << 8 | b << 16 | a << 24). 4 texels per sample are added to
 // counters[0] (one atomic per group), for the report's texel_fetches.
+//
+// Eight storage bindings, the WebGPU default per stage: the 1 KiB sRGB
+// table is a uniform (every lane reads the same few entries), and the
+// material and texture tables share one binding of 16-byte rows,
+// `tables`: rows 0..params.materials are TexMaterials, the next
+// params.textures rows TextureInfos.
 
 // Mirrors `crates/gpu/src/passes/effects.rs` (TextureParams); this struct
 // and the three below have their sizes and offsets checked by
@@ -43,16 +49,15 @@ struct TriangleUv {
 }
 
 @group(0) @binding(0) var<uniform> params: TextureParams;
-@group(0) @binding(1) var<storage, read> materials: array<TexMaterial>;
-@group(0) @binding(2) var<storage, read> textures: array<TextureInfo>;
+@group(0) @binding(1) var<uniform> lut: array<vec4<f32>, 64>;
+@group(0) @binding(2) var<storage, read> tables: array<vec4<u32>>;
 @group(0) @binding(3) var<storage, read> texels: array<u32>;
-@group(0) @binding(4) var<storage, read> lut: array<f32>;
-@group(0) @binding(5) var<storage, read> uvs: array<TriangleUv>;
-@group(0) @binding(6) var<storage, read> primary_hits: array<PrimaryHit>;
-@group(0) @binding(7) var<storage, read> hit_pixels: array<u32>;
-@group(0) @binding(8) var<storage, read> points: array<HitPoint>;
-@group(0) @binding(9) var<storage, read_write> albedo: array<vec4<f32>>;
-@group(0) @binding(10) var<storage, read_write> counters: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read> uvs: array<TriangleUv>;
+@group(0) @binding(5) var<storage, read> primary_hits: array<PrimaryHit>;
+@group(0) @binding(6) var<storage, read> hit_pixels: array<u32>;
+@group(0) @binding(7) var<storage, read> points: array<HitPoint>;
+@group(0) @binding(8) var<storage, read_write> albedo: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read_write> counters: array<atomic<u32>>;
 
 var<workgroup> fetched_in_group: atomic<u32>;
 
@@ -67,9 +72,26 @@ fn sane(x: f32) -> f32 {
     return select(0.0, x, abs(x) < 1.0e7);
 }
 
+// Material m of `tables`.
+fn material(m: u32) -> TexMaterial {
+    let row = tables[m];
+    return TexMaterial(bitcast<vec3<f32>>(row.xyz), row.w);
+}
+
+// Texture i of `tables` (after the materials).
+fn texture_info(i: u32) -> TextureInfo {
+    let row = tables[params.materials + i];
+    return TextureInfo(row.x, row.y, row.z, row.w);
+}
+
+// Entry i < 256 of the sRGB decode table.
+fn decode(i: u32) -> f32 {
+    return lut[i >> 2u][i & 3u];
+}
+
 fn texel(tex: TextureInfo, x: u32, y: u32) -> vec3<f32> {
     let t = texels[tex.offset + y * tex.width + x];
-    return vec3<f32>(lut[t & 255u], lut[(t >> 8u) & 255u], lut[(t >> 16u) & 255u]);
+    return vec3<f32>(decode(t & 255u), decode((t >> 8u) & 255u), decode((t >> 16u) & 255u));
 }
 
 // `texture::sample_bilinear`.
@@ -107,7 +129,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
         let point = points[h];
         var out = vec4<f32>(0.8, 0.8, 0.8, 0.0);
         if (point.material < params.materials) {
-            let m = materials[point.material];
+            let m = material(point.material);
             let hit = primary_hits[hit_pixels[h]];
             let tri = uvs[hit.prim];
             out = vec4<f32>(m.base_color, 0.0);
@@ -115,7 +137,7 @@ fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3
                 let w0 = 1.0 - hit.u - hit.v;
                 let uv = vec2<f32>(w0 * tri.uv0.x + hit.u * tri.uv1.x + hit.v * tri.uv2.x,
                                    w0 * tri.uv0.y + hit.u * tri.uv1.y + hit.v * tri.uv2.y);
-                let t = sample_bilinear(textures[m.texture], uv);
+                let t = sample_bilinear(texture_info(m.texture), uv);
                 out = vec4<f32>(m.base_color * t, 0.0);
                 atomicAdd(&fetched_in_group, 4u);
             }

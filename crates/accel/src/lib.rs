@@ -25,6 +25,19 @@
 //! - `bvh2.rs`: the binary layout, [`Bvh`];
 //! - `cwbvh.rs`: the compressed wide layout, [`Cwbvh`];
 //! - `scene_bvh.rs`: [`SceneBvh`], either one.
+//!
+//! # Example
+//!
+//! ```
+//! use rayorder_accel::SceneBvh;
+//! use rayorder_core::settings::BvhLayout;
+//!
+//! let scene = rayorder_scene::open("builtin:corner").unwrap();
+//! let bvh = SceneBvh::build(&scene, BvhLayout::Cwbvh).unwrap();
+//! assert_eq!(bvh.stats().triangles, scene.triangles.len());
+//! // Every triangle once, in leaf order, as the trace passes read them.
+//! assert_eq!(bvh.triangles().len(), scene.triangles.len());
+//! ```
 
 #![warn(missing_docs)]
 

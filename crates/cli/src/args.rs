@@ -5,6 +5,7 @@
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use rayorder_core::camera::Camera;
+use rayorder_gpu::{DeviceLimits, GpuContext};
 
 use crate::parse::parse_vec3;
 
@@ -14,6 +15,45 @@ pub enum Backend {
     Gpu,
     /// The CPU reference renderer.
     Cpu,
+}
+
+/// The device limits `--limits` requests.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Limits {
+    /// The adapter's own limits.
+    Adapter,
+    /// wgpu's defaults, the WebGPU defaults (8 storage buffers per stage,
+    /// 16 KiB of work-group memory, 256 invocations, 128 MiB bindings).
+    Webgpu,
+}
+
+/// The GPU context for `backend` (`None` on the CPU backend), with the
+/// limits `--limits` names, else those `RAYORDER_LIMITS` names, else the
+/// adapter's.
+pub fn open_gpu(backend: Backend, limits: Option<Limits>) -> anyhow::Result<Option<GpuContext>> {
+    if backend == Backend::Cpu {
+        return Ok(None);
+    }
+    let limits = match limits {
+        Some(Limits::Adapter) => DeviceLimits::Adapter,
+        Some(Limits::Webgpu) => DeviceLimits::Webgpu,
+        None => DeviceLimits::from_env()?,
+    };
+    Ok(Some(GpuContext::with_limits(limits)?))
+}
+
+/// The limits a run's device has, for its log line: the ones WebGPU's
+/// defaults bound.
+pub fn describe_limits(ctx: &GpuContext) -> String {
+    let l = &ctx.limits;
+    format!(
+        "{} storage buffers per stage, {} KiB of work-group memory, {} invocations per work group, {} MiB per \
+         storage binding",
+        l.max_storage_buffers_per_shader_stage,
+        l.max_compute_workgroup_storage_size >> 10,
+        l.max_compute_invocations_per_workgroup,
+        l.max_storage_buffer_binding_size >> 20
+    )
 }
 
 // Kept without a struct doc comment, as before the move: clap may take one

@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use rayorder_core::light::Light;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Intersector, Order, SortAlgorithm, SortKey};
-use rayorder_gpu::{GpuContext, GpuError, GpuRenderer};
+use rayorder_gpu::{GpuError, GpuRenderer};
 use rayorder_render::output::{self, OutputTarget};
 use rayorder_render::Renderer;
 use std::path::{Path, PathBuf};
@@ -16,7 +16,7 @@ mod bench;
 mod charts;
 mod parse;
 
-use args::{Backend, CameraArgs};
+use args::{open_gpu, Backend, CameraArgs, Limits};
 use parse::{parse_bytes, parse_light, parse_tile_rect, parse_tile_size};
 use rayorder_core::schedule::engine::TileProgress;
 use rayorder_core::schedule::tiles::{plan_tiles, TilePlan};
@@ -114,6 +114,10 @@ struct RenderArgs {
     /// Where the frame runs.
     #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
+    /// Device limits to request: adapter (its own) or webgpu (the WebGPU
+    /// defaults, as a browser gives). Default: RAYORDER_LIMITS, else adapter.
+    #[arg(long, value_enum)]
+    limits: Option<Limits>,
     /// Write the AO term as a one-channel (Y) float EXR (`-`: standard output).
     #[arg(long)]
     out_ao: Option<PathBuf>,
@@ -285,10 +289,7 @@ fn render(args: RenderArgs) -> Result<()> {
     camera.basis(args.width, args.height).context("invalid camera")?;
     // The tiles, planned before any work, as the renderer will plan them:
     // a tile that cannot fit is refused here (extension E6).
-    let ctx = match args.backend {
-        Backend::Gpu => Some(GpuContext::new()?),
-        Backend::Cpu => None,
-    };
+    let ctx = open_gpu(args.backend, args.limits)?;
     let limits = match &ctx {
         Some(ctx) => rayorder_gpu::tile_limits(ctx),
         None => rayorder_render::tile_limits(),
@@ -329,6 +330,7 @@ fn render(args: RenderArgs) -> Result<()> {
         }
         (Backend::Gpu, Some(ctx)) => {
             eprintln!("adapter: {}", ctx.adapter_description());
+            eprintln!("limits: {}", args::describe_limits(&ctx));
             let renderer = GpuRenderer::with_layout(&ctx, &scene, settings.bvh)?;
             if std::env::var("RAYORDER_FAULT").is_ok_and(|f| f == "device-lost") {
                 // Fault injection for the exit-status test: what a driver

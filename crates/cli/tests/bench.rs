@@ -1,11 +1,14 @@
 //! `rayorder bench` end to end: every output file (tables, CSVs, charts,
 //! images), every cell of results.json (Table 1's in the first BVH layout,
 //! one per order in the other), the studies' entries, Table 1's speedups
-//! and the trace table's Mrays/s recomputed from the stored numbers.
+//! and the trace table's Mrays/s recomputed from the stored numbers, and
+//! index.html in headless Chromium (`support::page`).
 
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
+
+mod support;
 
 const SCENES: [&str; 2] = ["builtin:corner", "builtin:plane"];
 const LABELS: [&str; 2] = ["corner", "plane"];
@@ -292,6 +295,10 @@ fn check(backend: &str) {
         }
     }
     assert_eq!(checked, (5 + 8) * scenes.len(), "expected 5 render-only and 8 reorder + render speedup rows");
+
+    // The page of the same run: every chart, every table row.
+    assert_eq!(json["complete"], true);
+    support::page::check(dir.path());
 }
 
 #[test]
@@ -319,4 +326,29 @@ fn bench_on_the_gpu_writes_every_result_and_consistent_speedups() {
         return;
     }
     check("gpu");
+}
+
+/// `--open`: the page's path is the last line of stdout (after the
+/// tables); without a display nothing is opened, and stderr says so.
+#[test]
+fn bench_open_prints_the_page_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_rayorder"))
+        .args(["bench", "--quick", "--table-only", "--open", "--scene", SCENES[0], "--bvh", "cwbvh"])
+        .args(["--width", "32", "--height", "24", "--spp", "2", "--runs", "1", "--backend", "cpu", "--out"])
+        .arg(dir.path())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let page = dir.path().join("index.html").canonicalize().unwrap();
+    assert_eq!(stdout.lines().last(), Some(page.to_str().unwrap()), "{stdout}");
+    let table = std::fs::read_to_string(dir.path().join("table1.md")).unwrap();
+    assert_eq!(stdout, format!("{table}{}\n", page.display()));
+    if !cfg!(target_os = "macos") {
+        assert!(stderr.contains("no display to open it on"), "{stderr}");
+    }
 }

@@ -296,6 +296,36 @@ fn intersector_flag_is_reported_and_checked() {
 }
 
 #[test]
+fn limits_webgpu_renders_the_same_frame_under_webgpu_default_limits() {
+    if !has_gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let common = ["render", "--scene", "builtin:lit-room", "--width", "48", "--height", "36", "--spp", "4"];
+    let mut checksums = Vec::new();
+    for limits in ["adapter", "webgpu"] {
+        let report = dir.path().join(format!("{limits}.json"));
+        let out = rayorder()
+            .args(common)
+            .args(["--order", "hash32", "--textures", "--limits", limits, "--report"])
+            .arg(&report)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{limits}: {stderr}");
+        if limits == "webgpu" {
+            assert!(stderr.contains("limits: 8 storage buffers per stage, 16 KiB of work-group memory"), "{stderr}");
+        }
+        let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+        assert!(json["texel_fetches"].as_u64().unwrap() > 0, "{limits}: texture_fetch ran");
+        checksums.push(json["ao_checksum"].as_str().unwrap().to_string());
+    }
+    assert_eq!(checksums[0], checksums[1]);
+    let out = rayorder().args(common).args(["--limits", "browser", "--plan"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "a bad value is a command-line error");
+}
+
+#[test]
 fn a_lost_device_exits_3_and_writes_nothing() {
     if !has_gpu() {
         return;

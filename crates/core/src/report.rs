@@ -143,9 +143,11 @@ pub struct FrameReport {
     pub total_ms: f64,
     /// AO rays per second during `trace_ms`, in millions.
     pub ao_mrays_per_s: f64,
-    /// Mean of the AO image.
+    /// Mean of the AO image (NaN, written `null`, when the AO stayed on
+    /// the device: `GpuRenderer::render_to_buffer`).
     pub ao_mean: f64,
-    /// FNV-1a 64-bit hash of the AO image's little-endian f32 bytes, as 16 hex digits.
+    /// FNV-1a 64-bit hash of the AO image's little-endian f32 bytes, as 16
+    /// hex digits (`on-device` when the AO stayed on the device).
     pub ao_checksum: String,
     /// Lights the scene declares (extension E1).
     #[serde(default)]

@@ -6,6 +6,7 @@
 //! per-binding limit have been checked against the same sizes.
 
 use crate::context::{GpuContext, GpuError};
+use crate::device_image;
 use crate::device_scene::{check_binding, DeviceBvh, DeviceScene};
 use crate::kernel::{read_buffer, storage, storage_init, PassTimer};
 use crate::passes::csd::SortedBlocks;
@@ -96,6 +97,9 @@ pub(crate) struct GpuBackend<'r> {
     digests: [Option<OrderDigest>; 2],
     perms: [Option<Vec<u32>>; 2],
     grid: Option<Vec<u32>>,
+    /// The host's buffer the AO is copied into instead of read back
+    /// (`GpuRenderer::render_to_buffer`).
+    ao_target: Option<&'r wgpu::Buffer>,
 }
 
 impl<'r> GpuBackend<'r> {
@@ -106,6 +110,7 @@ impl<'r> GpuBackend<'r> {
         settings: &FrameSettings,
         basis: CameraBasis,
         radius: f32,
+        ao_target: Option<&'r wgpu::Buffer>,
     ) -> Self {
         GpuBackend {
             r,
@@ -130,6 +135,7 @@ impl<'r> GpuBackend<'r> {
             digests: [None, None],
             perms: [None, None],
             grid: None,
+            ao_target,
         }
     }
 
@@ -146,7 +152,7 @@ impl<'r> GpuBackend<'r> {
     }
 
     fn shadow_params(&self, first: u32, count: u32) -> ShadowParams {
-        schedule::shadow_params(&self.settings, self.params.hit_count, self.r.light_count, first, count)
+        schedule::shadow_params(&self.settings, self.params.hit_count, self.r.data.light_count, first, count)
     }
 
     fn sort_state(&mut self, set: RaySet) -> &mut SortState {
@@ -221,16 +227,17 @@ impl<'r> GpuBackend<'r> {
                 Pass::HitPoints => {
                     let (primary_hits, primary_rays) = (self.buf(B::PrimaryHits)?, self.buf(B::PrimaryRays)?);
                     let (hit_pixels, points) = (self.buf(B::HitPixels)?, self.buf(B::HitPoints)?);
-                    let b = HitPointsBuffers { surface: &r.surface, primary_hits, primary_rays, hit_pixels, points };
+                    let b =
+                        HitPointsBuffers { surface: &r.data.surface, primary_hits, primary_rays, hit_pixels, points };
                     k.hit_points.record(ctx, t, b, hits);
                 }
                 Pass::TextureFetch => {
                     t.encoder().clear_buffer(&self.texel_counter, 0, None);
-                    let (materials, textures) = r.texture_counts;
+                    let (materials, textures) = r.data.texture_counts;
                     let tp = TextureParams { count: hits, materials, textures, _pad: 0 };
                     let (primary_hits, hit_pixels) = (self.buf(B::PrimaryHits)?, self.buf(B::HitPixels)?);
                     let (points, albedo) = (self.buf(B::HitPoints)?, self.buf(B::HitAlbedo)?);
-                    let (tex, counters) = (&r.textures, &self.texel_counter);
+                    let (tex, counters) = (&r.data.textures, &self.texel_counter);
                     let b = TextureFetchBuffers { tex, primary_hits, hit_pixels, points, albedo, counters };
                     k.texture_fetch.record(ctx, t, &tp, b);
                 }
@@ -251,7 +258,7 @@ impl<'r> GpuBackend<'r> {
                     }
                     let sp = self.shadow_params(first, count);
                     let (points, rays) = (self.buf(B::HitPoints)?, self.buf(B::RayBatch(RaySet::Shadow))?);
-                    let b = ShadowRaysBuffers { lights: &r.lights, points, rays, counters: &self.shadow_counter };
+                    let b = ShadowRaysBuffers { lights: &r.data.lights, points, rays, counters: &self.shadow_counter };
                     k.shadow_rays.record(ctx, t, &sp, b);
                 }
                 Pass::RayAabb(set) => {
@@ -387,7 +394,7 @@ impl<'r> GpuBackend<'r> {
                         }
                         RaySet::Shadow => {
                             let sp = self.shadow_params(first, count);
-                            let b = ShadowGather { lights: &r.lights, points, rays, perm };
+                            let b = ShadowGather { lights: &r.data.lights, points, rays, perm };
                             k.shadow_rays.record_gather(ctx, t, &sp, b);
                         }
                     }
@@ -469,11 +476,15 @@ impl<'r> GpuBackend<'r> {
                     k.shadow_rays.record_scatter(ctx, t, b, count);
                 }
                 Pass::Shade => {
-                    let inputs =
-                        ShadeInputs { params, background: self.settings.background, materials: r.materials, pixels };
+                    let inputs = ShadeInputs {
+                        params,
+                        background: self.settings.background,
+                        materials: r.data.materials,
+                        pixels,
+                    };
                     let (points, visible) = (self.buf(B::HitPoints)?, self.buf(B::Visible)?);
                     let (hit_of_pixel, ao_image) = (self.buf(B::HitOfPixel)?, self.buf(B::AoImage)?);
-                    let (albedo, rgb) = (&r.albedo, self.buf(B::RgbImage)?);
+                    let (albedo, rgb) = (&r.data.albedo, self.buf(B::RgbImage)?);
                     let b = ShadeBuffers { albedo, points, visible, hit_of_pixel, ao_image, rgb };
                     k.shade.record(ctx, t, &inputs, b);
                 }
@@ -481,7 +492,7 @@ impl<'r> GpuBackend<'r> {
                     let shade = ShadeLitParams {
                         background: self.settings.background,
                         pixels,
-                        materials: r.materials,
+                        materials: r.data.materials,
                         textured: schedule.runs(Pass::TextureFetch) as u32,
                         ambient: AMBIENT,
                         _pad: 0,
@@ -498,10 +509,11 @@ impl<'r> GpuBackend<'r> {
                             &no_shadows
                         }
                     };
+                    // One `albedo` binding: per hit pixel when textured, else per material.
+                    let albedo = if shade.textured != 0 { self.buf(B::HitAlbedo)? } else { &r.data.albedo };
                     let buffers = ShadeLitBuffers {
-                        albedo: &r.albedo,
-                        hit_albedo: self.buf(B::HitAlbedo)?,
-                        lights: &r.lights,
+                        albedo,
+                        lights: &r.data.lights,
                         points: self.buf(B::HitPoints)?,
                         visible: self.buf(B::Visible)?,
                         shadow_occluded,
@@ -561,7 +573,7 @@ impl<'r> GpuBackend<'r> {
         let layout = TracedLayout {
             order: self.settings.order,
             hits: self.params.hit_count,
-            per_hit: if set == RaySet::Ao { self.params.spp } else { self.r.light_count },
+            per_hit: if set == RaySet::Ao { self.params.spp } else { self.r.data.light_count },
             perm: self.perms[set as usize].as_deref().unwrap_or_default(),
             grid: self.grid.as_deref().unwrap_or_default(),
         };
@@ -705,6 +717,11 @@ impl Backend for GpuBackend<'_> {
     }
 
     fn images(&mut self) -> Result<Images, GpuError> {
+        if let Some(target) = self.ao_target {
+            let region = self.settings.region();
+            device_image::copy_tile(self.ctx, self.buf(FrameBuffer::AoImage)?, &self.tile, &region, target);
+            return Ok((Vec::new(), Vec::new()));
+        }
         let pixels = self.tile.pixels() as usize;
         let ao = read_buffer(self.ctx, self.buf(FrameBuffer::AoImage)?, pixels)?;
         let rgb = read_buffer(self.ctx, self.buf(FrameBuffer::RgbImage)?, pixels)?;

@@ -69,6 +69,10 @@ pub enum GpuError {
     /// a declared one out (`crate::bindings`).
     #[error("binding error: {0}")]
     Binding(String),
+    /// The host's buffer for the AO (`GpuRenderer::render_to_buffer`)
+    /// is too small or cannot be copied into.
+    #[error("{0}")]
+    Target(String),
     /// The frame settings are outside the stated limits.
     #[error(transparent)]
     Settings(#[from] rayorder_core::settings::SettingsError),
@@ -130,6 +134,28 @@ pub struct GpuContext {
     memory_budget: Option<(u64, String)>,
     /// How long [`GpuContext::wait`] waits.
     timeout: Duration,
+    /// The instance, where this context made it ([`GpuContext::new`]):
+    /// for [`GpuContext::live_objects`].
+    instance: Option<wgpu::Instance>,
+}
+
+/// The wgpu objects alive on a context's instance, as wgpu's hub counts
+/// them (`Instance::generate_report`): what a long-running host checks
+/// to see that frames leave nothing behind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LiveObjects {
+    /// Buffers.
+    pub buffers: usize,
+    /// Textures.
+    pub textures: usize,
+    /// Bind groups.
+    pub bind_groups: usize,
+    /// Compute pipelines.
+    pub compute_pipelines: usize,
+    /// Shader modules.
+    pub shader_modules: usize,
+    /// Query sets (timestamps).
+    pub query_sets: usize,
 }
 
 impl std::fmt::Debug for GpuContext {
@@ -138,14 +164,55 @@ impl std::fmt::Debug for GpuContext {
     }
 }
 
-/// The limits [`GpuContext::new`] requests: the adapter's, or with
-/// `RAYORDER_LIMITS=webgpu` wgpu's defaults (the WebGPU defaults).
-fn requested_limits(adapter: &wgpu::Adapter) -> Result<wgpu::Limits, GpuError> {
-    match std::env::var("RAYORDER_LIMITS").ok().as_deref().map(str::trim) {
-        None | Some("") | Some("adapter") => Ok(adapter.limits()),
-        Some("webgpu") => Ok(wgpu::Limits::default()),
-        Some(other) => {
-            Err(GpuError::Limits(format!("RAYORDER_LIMITS={other}: expected `adapter` (the default) or `webgpu`")))
+/// Which limits a device is requested with.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DeviceLimits {
+    /// The adapter's own limits (past wgpu's 256 MiB default buffer cap).
+    #[default]
+    Adapter,
+    /// wgpu's default limits, the WebGPU defaults: 8 storage buffers per
+    /// shader stage, 128 MiB per storage binding, 256 MiB per buffer, 16 KiB
+    /// of work-group memory, 256 invocations per work group, 65,535 work
+    /// groups per dimension. What a browser or a default-limits host
+    /// device gives; every pass fits them (docs/ROBUSTNESS.md section 4).
+    Webgpu,
+}
+
+impl DeviceLimits {
+    /// The names `--limits` and `RAYORDER_LIMITS` accept.
+    pub const NAMES: [&'static str; 2] = ["adapter", "webgpu"];
+
+    /// `adapter` or `webgpu`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DeviceLimits::Adapter => "adapter",
+            DeviceLimits::Webgpu => "webgpu",
+        }
+    }
+
+    /// Parses `adapter` or `webgpu` (surrounding blanks ignored).
+    pub fn parse(text: &str) -> Result<Self, GpuError> {
+        match text.trim() {
+            "adapter" => Ok(DeviceLimits::Adapter),
+            "webgpu" => Ok(DeviceLimits::Webgpu),
+            other => Err(GpuError::Limits(format!("limits `{other}`: expected `adapter` or `webgpu`"))),
+        }
+    }
+
+    /// `RAYORDER_LIMITS` when set and not empty, else [`DeviceLimits::Adapter`].
+    pub fn from_env() -> Result<Self, GpuError> {
+        match std::env::var("RAYORDER_LIMITS").ok().as_deref().map(str::trim) {
+            None | Some("") => Ok(DeviceLimits::Adapter),
+            Some(text) => Self::parse(text)
+                .map_err(|_| GpuError::Limits(format!("RAYORDER_LIMITS={text}: expected `adapter` or `webgpu`"))),
+        }
+    }
+
+    /// The limits to request of `adapter`.
+    fn request(self, adapter: &wgpu::Adapter) -> wgpu::Limits {
+        match self {
+            DeviceLimits::Adapter => adapter.limits(),
+            DeviceLimits::Webgpu => wgpu::Limits::default(),
         }
     }
 }
@@ -155,18 +222,21 @@ impl GpuContext {
     /// (`WGPU_BACKEND` picks others, OpenGL included, at the user's risk:
     /// the sort passes are wrong on llvmpipe's GL; the related environment
     /// variables are honoured too),
-    /// requesting its own limits (past wgpu's 256 MiB default buffer cap)
-    /// and the optional features it has. With `RAYORDER_LIMITS=webgpu` it
-    /// requests wgpu's default limits instead, the WebGPU defaults (8
-    /// storage buffers per shader stage, 128 MiB per storage binding, 256
-    /// MiB per buffer, 16 KiB of workgroup memory, 256 invocations per work
-    /// group, 65,535 work groups per dimension), so a run shows that every
-    /// pass fits a browser's or a default-limits device.
+    /// requesting the limits `RAYORDER_LIMITS` names ([`DeviceLimits::from_env`]:
+    /// the adapter's own unless it says `webgpu`) and the optional features
+    /// the adapter has.
     pub fn new() -> Result<Self, GpuError> {
-        pollster::block_on(Self::new_async())
+        Self::with_limits(DeviceLimits::from_env()?)
     }
 
-    async fn new_async() -> Result<Self, GpuError> {
+    /// [`GpuContext::new`] with the limits given (what `--limits` picks):
+    /// [`DeviceLimits::Webgpu`] shows that every pass fits a browser's or
+    /// a default-limits device.
+    pub fn with_limits(limits: DeviceLimits) -> Result<Self, GpuError> {
+        pollster::block_on(Self::new_async(limits))
+    }
+
+    async fn new_async(limits: DeviceLimits) -> Result<Self, GpuError> {
         let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         // Vulkan, Metal and DX12 only unless `WGPU_BACKEND` names a backend:
         // on a machine with no Vulkan driver, wgpu's default of every
@@ -190,7 +260,7 @@ impl GpuContext {
         let wanted =
             wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES | wgpu::Features::SUBGROUP;
         let required_features = adapter.features() & wanted;
-        let required_limits = requested_limits(&adapter)?;
+        let required_limits = limits.request(&adapter);
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("rayorder"),
@@ -201,12 +271,50 @@ impl GpuContext {
                 trace: wgpu::Trace::Off,
             })
             .await?;
-        Ok(Self::from_device(device, queue, adapter.get_info()))
+        Ok(Self::from_device(device, queue, adapter.get_info()).with_instance(instance))
+    }
+
+    /// This context with the `instance` its device came from, so that
+    /// [`GpuContext::live_objects`] can count (a host that made its own
+    /// device passes its instance here).
+    pub fn with_instance(mut self, instance: wgpu::Instance) -> Self {
+        self.instance = Some(instance);
+        self
+    }
+
+    /// The wgpu objects alive on this context's instance (every device of
+    /// it, the host's included), or `None` when the context has no
+    /// instance ([`GpuContext::from_device`] without
+    /// [`GpuContext::with_instance`]) or the backend keeps no report.
+    pub fn live_objects(&self) -> Option<LiveObjects> {
+        let report = self.instance.as_ref()?.generate_report()?;
+        let hub = report.hub_report();
+        Some(LiveObjects {
+            buffers: hub.buffers.num_kept_from_user,
+            textures: hub.textures.num_kept_from_user,
+            bind_groups: hub.bind_groups.num_kept_from_user,
+            compute_pipelines: hub.compute_pipelines.num_kept_from_user,
+            shader_modules: hub.shader_modules.num_kept_from_user,
+            query_sets: hub.query_sets.num_kept_from_user,
+        })
     }
 
     /// Wraps a device that a host application already has. The features
     /// and limits are read from the device, so passes use only what it
-    /// enabled.
+    /// enabled. `examples/host_device.rs` renders AO into the host's own
+    /// buffer this way (`GpuRenderer::render_to_buffer`).
+    ///
+    /// ```no_run
+    /// # async fn host() -> Result<(), Box<dyn std::error::Error>> {
+    /// let instance = wgpu::Instance::default();
+    /// let adapter = instance.request_adapter(&wgpu::RequestAdapterOptions::default()).await?;
+    /// let (device, queue) = adapter.request_device(&wgpu::DeviceDescriptor::default()).await?;
+    /// // The host keeps its handles; rayorder gets clones of them.
+    /// let ctx = rayorder_gpu::GpuContext::from_device(device.clone(), queue.clone(), adapter.get_info())
+    ///     .with_instance(instance);
+    /// assert!(ctx.live_objects().is_some());
+    /// # Ok(()) }
+    /// ```
     ///
     /// This installs the device's lost callback (replacing any the host
     /// set): a lost device makes every later frame fail with
@@ -258,6 +366,7 @@ impl GpuContext {
             uncaptured,
             memory_budget,
             timeout,
+            instance: None,
         }
     }
 

@@ -5,7 +5,8 @@
 //! backend borrows it.
 
 use crate::context::{GpuContext, GpuError};
-use crate::passes::effects::{ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
+use crate::kernel::{storage_init, uniform};
+use crate::passes::effects::{texture_tables, ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
 use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
 use crate::passes::hit_keys::{HitAabb, HitKeys};
 use crate::passes::keys::{Keys, RayAabb};
@@ -16,6 +17,9 @@ use crate::passes::tile_sort::TileSort;
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use rayorder_accel::BvhStats;
 use rayorder_core::settings::BvhLayout;
+use rayorder_core::texture::srgb_decode_table;
+use rayorder_scene::records::{gpu_lights, surface_triangles, texture_atlas, triangle_uvs};
+use rayorder_scene::Scene;
 use std::sync::OnceLock;
 
 /// Every compiled pass of a frame but the trace passes, which are
@@ -54,6 +58,14 @@ pub(crate) struct DeviceScene {
     /// One entry per layout, in [`BvhLayout::ALL`] order: set once a
     /// frame (or the renderer's constructor) has asked for the layout.
     pub(crate) layouts: [OnceLock<DeviceBvh>; 2],
+    /// The scene's triangles, materials, lights and textures.
+    pub(crate) data: SceneData,
+    pub(crate) k: Kernels,
+}
+
+/// A scene's buffers besides its BVHs: what
+/// [`GpuRenderer::set_scene`](crate::GpuRenderer::set_scene) replaces.
+pub(crate) struct SceneData {
     pub(crate) surface: wgpu::Buffer,
     pub(crate) albedo: wgpu::Buffer,
     /// Entries of `albedo` that are real materials.
@@ -66,7 +78,78 @@ pub(crate) struct DeviceScene {
     pub(crate) textures: TextureBuffers,
     /// Material and texture table sizes of `textures`.
     pub(crate) texture_counts: (u32, u32),
-    pub(crate) k: Kernels,
+}
+
+impl Kernels {
+    /// Compiles every pass but the trace passes.
+    pub(crate) fn new(ctx: &GpuContext) -> Result<Self, GpuError> {
+        Ok(Kernels {
+            primary: PrimaryRays::new(ctx)?,
+            compact: CompactHits::new(ctx)?,
+            scan: ExclusiveScan::new(ctx)?,
+            hit_points: HitPoints::new(ctx)?,
+            ray_gen: AoRayGen::new(ctx)?,
+            gather: GatherRays::new(ctx)?,
+            accumulate: AoAccumulate::new(ctx)?,
+            shade: Shade::new(ctx)?,
+            aabb: RayAabb::new(ctx)?,
+            hit_aabb: HitAabb::new(ctx)?,
+            keys: Keys::new(ctx)?,
+            hit_keys: HitKeys::new(ctx)?,
+            reorder: GpuReorder::new(ctx)?,
+            tile_sort: TileSort::new(ctx)?,
+            shadow_rays: ShadowRays::new(ctx)?,
+            texture_fetch: TextureFetch::new(ctx)?,
+            shade_lit: ShadeLit::new(ctx)?,
+        })
+    }
+}
+
+impl SceneData {
+    /// Uploads `scene`'s triangles, materials, lights and textures, each
+    /// checked against one storage binding first; every bound array holds
+    /// at least one record (wgpu's minimum binding size).
+    pub(crate) fn upload(ctx: &GpuContext, scene: &Scene) -> Result<Self, GpuError> {
+        let surface = surface_triangles(scene);
+        // Texturing is off (spec section 5): the base colour is the albedo.
+        let albedo: Vec<[f32; 4]> =
+            scene.materials.iter().map(|m| [m.base_color[0], m.base_color[1], m.base_color[2], 0.0]).collect();
+        let materials = albedo.len() as u32;
+        let albedo = if albedo.is_empty() { vec![[0.8, 0.8, 0.8, 0.0]] } else { albedo };
+        check_binding(ctx, "surface triangles", surface.len() as u64 * 96)?;
+        let lights = gpu_lights(scene)?;
+        let light_count = scene.lights.len() as u32;
+        let atlas = texture_atlas(scene);
+        check_binding(ctx, "texture atlas", atlas.texels.len() as u64 * 4)?;
+        let texture_counts = (atlas.materials.len() as u32, atlas.textures.len() as u32);
+        let uvs = triangle_uvs(scene);
+        check_binding(ctx, "triangle UVs", uvs.len() as u64 * 32)?;
+        let tables = texture_tables(&atlas.materials, &atlas.textures);
+        check_binding(ctx, "texture tables", tables.len() as u64 * 16)?;
+        let textures = TextureBuffers {
+            lut: uniform(ctx, "sRGB decode table", &srgb_decode_table()),
+            tables: storage_init(ctx, "texture tables", &at_least_one(tables)),
+            texels: storage_init(ctx, "texture atlas", &at_least_one(atlas.texels)),
+            uvs: storage_init(ctx, "triangle UVs", &at_least_one(uvs)),
+        };
+        Ok(SceneData {
+            surface: storage_init(ctx, "surface", &at_least_one(surface)),
+            albedo: storage_init(ctx, "albedo", &albedo),
+            materials,
+            lights: storage_init(ctx, "lights", &at_least_one(lights)),
+            light_count,
+            textures,
+            texture_counts,
+        })
+    }
+}
+
+/// `v`, or one default record when it is empty.
+pub(crate) fn at_least_one<T: Default>(mut v: Vec<T>) -> Vec<T> {
+    if v.is_empty() {
+        v.push(T::default());
+    }
+    v
 }
 
 impl DeviceScene {
@@ -79,7 +162,7 @@ impl DeviceScene {
             .filter_map(OnceLock::get)
             .map(|l| l.bvh.nodes().size() + l.bvh.triangles().size())
             .sum();
-        bvhs + self.surface.size() + self.albedo.size()
+        bvhs + self.data.surface.size() + self.data.albedo.size()
     }
 
     /// The device BVH of `layout`, if it has been uploaded.

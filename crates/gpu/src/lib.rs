@@ -10,12 +10,15 @@
 mod backend;
 pub mod bindings;
 pub mod context;
+mod device_image;
 mod device_scene;
 pub mod kernel;
 pub mod passes;
 pub mod renderer;
 pub mod shader;
 
-pub use context::{GpuContext, GpuError, GpuFeatures};
+pub use context::{DeviceLimits, GpuContext, GpuError, GpuFeatures, LiveObjects};
+pub use device_image::AO_VALUE_BYTES;
 pub use rayorder_core::schedule::engine::Frame;
+pub use rayorder_core::schedule::engine::AO_ON_DEVICE;
 pub use renderer::{tile_limits, GpuRenderer};

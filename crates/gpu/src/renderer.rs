@@ -22,35 +22,40 @@
 
 use crate::backend::GpuBackend;
 use crate::context::{GpuContext, GpuError};
-use crate::device_scene::{check_binding, layout_index, DeviceBvh, DeviceScene, Kernels};
-use crate::kernel::storage_init;
-use crate::passes::effects::{ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
-use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
-use crate::passes::hit_keys::{HitAabb, HitKeys};
-use crate::passes::keys::{Keys, RayAabb};
-use crate::passes::primary::PrimaryRays;
-use crate::passes::reorder::GpuReorder;
-use crate::passes::scan::ExclusiveScan;
-use crate::passes::tile_sort::TileSort;
+use crate::device_scene::{layout_index, DeviceBvh, DeviceScene, Kernels, SceneData};
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use glam::Vec3;
 use rayorder_accel::{Builder, SceneBvh};
 use rayorder_core::camera::Camera;
-use rayorder_core::layout::{AoRay, SurfaceTriangle};
-use rayorder_core::light::GpuLight;
-use rayorder_core::report::AdapterReport;
+use rayorder_core::layout::AoRay;
+use rayorder_core::report::{AdapterReport, FrameReport};
 use rayorder_core::schedule::engine::{execute, Frame, FrameJob, RendererInfo, TileProgress};
 use rayorder_core::schedule::tiles::TileLimits;
 use rayorder_core::schedule::SceneInfo;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
-use rayorder_core::texture::srgb_decode_table;
-use rayorder_scene::records::{gpu_lights, scene_info, surface_triangles, texture_atlas, triangle_uvs};
+use rayorder_scene::records::scene_info;
 use rayorder_scene::Scene;
-use std::sync::OnceLock;
 
 const RAY_BYTES: u64 = std::mem::size_of::<AoRay>() as u64;
 
 /// A scene on the GPU, ready to render frames with every stage on the device.
+///
+/// ```no_run
+/// use rayorder_core::settings::{FrameSettings, Order};
+/// use rayorder_gpu::{GpuContext, GpuRenderer};
+///
+/// let ctx = GpuContext::new()?;
+/// let scene = rayorder_scene::open("builtin:city")?;
+/// let mut renderer = GpuRenderer::new(&ctx, &scene)?;
+/// let settings = FrameSettings { width: 256, height: 256, spp: 16, order: Order::Hash32, ..Default::default() };
+/// let frame = renderer.render(&scene.camera_or_framed(), &settings)?;
+/// println!("{} AO rays, {:.1} AO Mrays/s", frame.report.ao_rays, frame.report.ao_mrays_per_s);
+/// // Another scene, the same compiled passes.
+/// let forest = rayorder_scene::open("builtin:forest")?;
+/// renderer.set_scene(&forest)?;
+/// let frame = renderer.render(&forest.camera_or_framed(), &settings)?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct GpuRenderer {
     ctx: GpuContext,
     scene_name: String,
@@ -97,66 +102,10 @@ impl GpuRenderer {
     pub fn with_layout(ctx: &GpuContext, scene: &Scene, layout: BvhLayout) -> Result<Self, GpuError> {
         let positions: Vec<[Vec3; 3]> = scene.triangles.iter().map(|t| t.positions).collect();
         let first = build_layout(ctx, &positions, layout, AnyHit::WORKGROUP)?;
-        let surface = surface_triangles(scene);
-        // Texturing is off (spec section 5): the base colour is the albedo.
-        let albedo: Vec<[f32; 4]> =
-            scene.materials.iter().map(|m| [m.base_color[0], m.base_color[1], m.base_color[2], 0.0]).collect();
-        let materials = albedo.len() as u32;
-        let albedo = if albedo.is_empty() { vec![[0.8, 0.8, 0.8, 0.0]] } else { albedo };
-        let surface_buf = if surface.is_empty() {
-            storage_init(ctx, "surface", &[SurfaceTriangle::default()])
-        } else {
-            check_binding(ctx, "surface triangles", surface.len() as u64 * 96)?;
-            storage_init(ctx, "surface", &surface)
-        };
-        let k = Kernels {
-            primary: PrimaryRays::new(ctx)?,
-            compact: CompactHits::new(ctx)?,
-            scan: ExclusiveScan::new(ctx)?,
-            hit_points: HitPoints::new(ctx)?,
-            ray_gen: AoRayGen::new(ctx)?,
-            gather: GatherRays::new(ctx)?,
-            accumulate: AoAccumulate::new(ctx)?,
-            shade: Shade::new(ctx)?,
-            aabb: RayAabb::new(ctx)?,
-            hit_aabb: HitAabb::new(ctx)?,
-            keys: Keys::new(ctx)?,
-            hit_keys: HitKeys::new(ctx)?,
-            reorder: GpuReorder::new(ctx)?,
-            tile_sort: TileSort::new(ctx)?,
-            shadow_rays: ShadowRays::new(ctx)?,
-            texture_fetch: TextureFetch::new(ctx)?,
-            shade_lit: ShadeLit::new(ctx)?,
-        };
-        let lights = gpu_lights(scene)?;
-        let lights = if lights.is_empty() { vec![GpuLight::default()] } else { lights };
-        let atlas = texture_atlas(scene);
-        check_binding(ctx, "texture atlas", atlas.texels.len() as u64 * 4)?;
-        let texture_counts = (atlas.materials.len() as u32, atlas.textures.len() as u32);
-        let uvs = triangle_uvs(scene);
-        check_binding(ctx, "triangle UVs", uvs.len() as u64 * 32)?;
-        // Every bound array holds at least one record (wgpu's minimum binding size).
-        let textures = TextureBuffers {
-            materials: storage_init(ctx, "texture materials", &at_least_one(atlas.materials)),
-            textures: storage_init(ctx, "texture table", &at_least_one(atlas.textures)),
-            texels: storage_init(ctx, "texture atlas", &at_least_one(atlas.texels)),
-            lut: storage_init(ctx, "sRGB decode table", &srgb_decode_table()),
-            uvs: storage_init(ctx, "triangle UVs", &at_least_one(uvs)),
-        };
+        let data = SceneData::upload(ctx, scene)?;
+        let device_scene = DeviceScene { layouts: Default::default(), data, k: Kernels::new(ctx)? };
+        let _ = device_scene.layouts[layout_index(layout)].set(first);
         let info = scene_info(scene);
-        let layouts: [OnceLock<DeviceBvh>; 2] = Default::default();
-        let _ = layouts[layout_index(layout)].set(first);
-        let device_scene = DeviceScene {
-            layouts,
-            surface: surface_buf,
-            albedo: storage_init(ctx, "albedo", &albedo),
-            materials,
-            lights: storage_init(ctx, "lights", &lights),
-            light_count: info.lights,
-            textures,
-            texture_counts,
-            k,
-        };
         let limits = tile_limits(ctx);
         let renderer = GpuRenderer {
             ctx: ctx.clone(),
@@ -178,6 +127,42 @@ impl GpuRenderer {
         ctx.check_errors("the scene upload")?;
         renderer.warm_up(layout, &Order::ALL)?;
         Ok(renderer)
+    }
+
+    /// Replaces the renderer's scene with `scene`, keeping every compiled
+    /// pass (no shader compiles again, no warm-up frame runs) and the
+    /// settings of the `with_*` and `set_*` methods: the BVH of every
+    /// layout uploaded so far is built for `scene` and uploaded with its
+    /// triangles, materials, lights and textures, and the old scene's
+    /// buffers are dropped (wgpu frees them once submitted work is done
+    /// with them). The next frames render `scene`. Errors as
+    /// [`GpuRenderer::with_layout`]; on an error the renderer keeps its
+    /// old scene.
+    pub fn set_scene(&mut self, scene: &Scene) -> Result<(), GpuError> {
+        let positions: Vec<[Vec3; 3]> = scene.triangles.iter().map(|t| t.positions).collect();
+        let mut bvhs = Vec::new();
+        for layout in self.built_layouts() {
+            let bvh = SceneBvh::build_from_positions(&positions, Builder::Ploc, layout)?;
+            bvhs.push((layout, GpuBvh::upload(&self.ctx, &bvh)?, *bvh.stats()));
+        }
+        let data = SceneData::upload(&self.ctx, scene)?;
+        self.ctx.check_errors("the scene upload")?;
+        for (layout, bvh, stats) in bvhs {
+            if let Some(l) = self.scene.layouts[layout_index(layout)].get_mut() {
+                l.bvh = bvh;
+                l.stats = stats;
+            }
+        }
+        self.scene.data = data;
+        self.scene_name = scene.name.clone();
+        self.warnings = scene.report.warnings.clone();
+        self.triangles = scene.triangles.len() as u64;
+        self.dropped_triangles = scene.report.dropped_triangles as u64;
+        self.diagonal = scene.bounds().diagonal();
+        self.positions = positions;
+        self.scene_info = scene_info(scene);
+        self.warm_camera = scene.camera_or_framed();
+        Ok(())
     }
 
     /// Traces a dynamic order's AO rays through the permutation when `on`
@@ -348,6 +333,33 @@ impl GpuRenderer {
         self.render_with_progress(camera, settings, None)
     }
 
+    /// Renders one frame as [`GpuRenderer::render`] does, but leaves its
+    /// AO on the device: the AO term of every pixel of the frame's region
+    /// (`settings.region`, else the whole frame) is copied into `ao`, one
+    /// `f32` per pixel, row-major from byte 0 (`p = y * width + x`), and
+    /// nothing is read back. `ao` is the host's buffer on this renderer's
+    /// device ([`GpuContext::from_device`]) with at least
+    /// `BufferUsages::COPY_DST` (add `STORAGE` to read it in a compute
+    /// pass) and [`AO_VALUE_BYTES`](crate::AO_VALUE_BYTES) bytes a pixel.
+    /// The copy is submitted on the renderer's queue before this returns,
+    /// so the host's next submission on that queue sees the AO.
+    ///
+    /// Returns the frame's report; it has no AO mean or checksum, since
+    /// no image was read (`ao_mean` NaN, `ao_checksum`
+    /// [`AO_ON_DEVICE`](crate::AO_ON_DEVICE)); the shaded image is not
+    /// kept. Errors as [`GpuRenderer::render`], and [`GpuError::Target`]
+    /// for a buffer too small or without `COPY_DST`, before any pass runs.
+    pub fn render_to_buffer(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        ao: &wgpu::Buffer,
+    ) -> Result<FrameReport, GpuError> {
+        settings.validate()?;
+        crate::device_image::check_target(ao, &settings.region())?;
+        Ok(self.render_checked(camera, settings, None, Some(ao))?.report)
+    }
+
     /// [`GpuRenderer::render`], calling `progress` after each tile (a frame
     /// larger than one binding or the memory budget is rendered in tiles;
     /// extension E6). A tile plan that cannot be met (a forced
@@ -359,6 +371,18 @@ impl GpuRenderer {
         settings: &FrameSettings,
         progress: Option<&dyn Fn(TileProgress)>,
     ) -> Result<Frame, GpuError> {
+        self.render_checked(camera, settings, progress, None)
+    }
+
+    /// A frame inside error scopes, its AO read back or, with `ao_target`,
+    /// copied there on the device.
+    fn render_checked(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        progress: Option<&dyn Fn(TileProgress)>,
+        ao_target: Option<&wgpu::Buffer>,
+    ) -> Result<Frame, GpuError> {
         settings.validate()?;
         let device = &self.ctx.device;
         // A poll runs pending callbacks, the device-lost one among them.
@@ -367,7 +391,7 @@ impl GpuRenderer {
         let trace = self.device_bvh(settings.bvh)?;
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.render_frame(camera, settings, trace, progress);
+        let result = self.render_frame(camera, settings, trace, progress, ao_target);
         let v = pollster::block_on(validation.pop());
         let o = pollster::block_on(oom.pop());
         // A lost device explains every other error of the frame.
@@ -387,6 +411,7 @@ impl GpuRenderer {
         settings: &FrameSettings,
         trace: &DeviceBvh,
         progress: Option<&dyn Fn(TileProgress)>,
+        ao_target: Option<&wgpu::Buffer>,
     ) -> Result<Frame, GpuError> {
         settings.validate()?;
         let basis = camera.basis(settings.width, settings.height)?;
@@ -423,8 +448,9 @@ impl GpuRenderer {
             progress,
             fused_trace: self.fused_trace,
             info: &info,
+            images_on_device: ao_target.is_some(),
         };
-        let mut backend = GpuBackend::new(&self.ctx, &self.scene, trace, settings, basis, radius);
+        let mut backend = GpuBackend::new(&self.ctx, &self.scene, trace, settings, basis, radius, ao_target);
         execute(&mut backend, &job)
     }
 }
@@ -460,12 +486,4 @@ fn build_layout(
         any_hit: AnyHit::with_workgroup_size(ctx, workgroup, layout)?,
         stats: *bvh.stats(),
     })
-}
-
-/// `v`, or one default record when it is empty.
-fn at_least_one<T: Default>(mut v: Vec<T>) -> Vec<T> {
-    if v.is_empty() {
-        v.push(T::default());
-    }
-    v
 }

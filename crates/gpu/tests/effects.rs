@@ -17,7 +17,7 @@ use rayorder_core::layout::{AoRay, HitPoint};
 use rayorder_core::light::{GpuLight, Light, ShadowParams};
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm};
 use rayorder_gpu::context::test_context;
-use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
+use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, uniform, PassTimer};
 use rayorder_gpu::passes::effects::{ShadowGather, ShadowRays, ShadowRaysBuffers, ShadowScatter, TextureFetchBuffers};
 use rayorder_gpu::GpuRenderer;
 use rayorder_render::{Frame, Renderer};
@@ -336,7 +336,7 @@ fn at_least_one<T: Clone + Default>(v: &[T]) -> Vec<T> {
 fn texture_fetch_matches_the_cpu_twin() {
     use rayorder_core::layout::PrimaryHit;
     use rayorder_core::texture::{srgb_decode_table, TexMaterial, TextureInfo, TriangleUv, NO_TEXTURE};
-    use rayorder_gpu::passes::effects::{TextureBuffers, TextureFetch, TextureParams};
+    use rayorder_gpu::passes::effects::{texture_tables, TextureBuffers, TextureFetch, TextureParams};
     let Some(ctx) = test_context() else { return };
     let pass = TextureFetch::new(&ctx).unwrap();
     let mut s = 0x9e37_79b9_7f4a_7c15u64;
@@ -376,10 +376,9 @@ fn texture_fetch_matches_the_cpu_twin() {
         let pts: Vec<HitPoint> =
             (0..count).map(|i| HitPoint { material: next() % 4, pixel: i as u32, ..Default::default() }).collect();
         let buffers = TextureBuffers {
-            materials: storage_init(&ctx, "materials", &materials),
-            textures: storage_init(&ctx, "textures", &textures),
+            lut: uniform(&ctx, "lut", &lut),
+            tables: storage_init(&ctx, "tables", &texture_tables(&materials, &textures)),
             texels: storage_init(&ctx, "texels", &texels),
-            lut: storage_init(&ctx, "lut", &lut),
             uvs: storage_init(&ctx, "uvs", &uvs),
         };
         let params = TextureParams { count: count as u32, materials: 3, textures: 2, _pad: 0 };
@@ -410,10 +409,10 @@ fn texture_fetch_matches_the_cpu_twin() {
         let gpu: Vec<[f32; 4]> = read_buffer(&ctx, &albedo, count).unwrap();
         let mut cpu = vec![[0f32; 4]; count];
         let fetched = rayorder_core::passes::texture_fetch(
+            &lut,
             &materials,
             &textures,
             &texels,
-            &lut,
             &uvs,
             &hits,
             &hit_pixels,

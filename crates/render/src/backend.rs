@@ -174,10 +174,10 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
             Pass::TextureFetch => {
                 let t = &r.effects.textures;
                 self.texel_fetches = passes::texture_fetch(
+                    &srgb_decode_table(),
                     &t.materials,
                     &t.textures,
                     &t.texels,
-                    &srgb_decode_table(),
                     &r.effects.uvs,
                     &self.hits,
                     &self.hit_pixels,

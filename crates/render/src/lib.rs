@@ -256,6 +256,7 @@ impl<'a> Renderer<'a> {
             progress,
             fused_trace: self.fused_trace,
             info: &info,
+            images_on_device: false,
         };
         let mut backend = CpuBackend::new(self, bvh.view(), settings, basis, radius, inspect);
         execute(&mut backend, &job)

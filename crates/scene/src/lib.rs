@@ -254,6 +254,15 @@ pub fn frame_bounds(bounds: Bounds) -> Camera {
 }
 
 /// Loads `builtin:NAME` or a file path.
+///
+/// ```
+/// let scene = rayorder_scene::open("builtin:corner").unwrap();
+/// assert!(!scene.triangles.is_empty());
+/// let camera = scene.camera_or_framed();
+/// assert!(camera.basis(64, 48).is_ok());
+/// // A missing file is an error, not a panic.
+/// assert!(rayorder_scene::open("no/such/file.obj").is_err());
+/// ```
 pub fn open(spec: &str) -> Result<Scene, SceneError> {
     open_with(spec, &LoadOptions::default())
 }

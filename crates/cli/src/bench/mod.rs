@@ -11,19 +11,36 @@
 //! first BVH layout of `--bvh` (default: `cwbvh`, then `bvh2`); each other
 //! layout adds one cell per order (radix sort), for the trace table's AO
 //! Mrays/s per order and layout. The studies (`studies`) follow the same
-//! rule.
+//! rule. Without `--full`, a bitonic cell above 2^20 AO rays is measured
+//! at a smaller frame and its sort scaled (`estimate`, marked in every
+//! table), and the studies run at most 256 x 256 pixels, so that the
+//! paper's size runs in minutes, not an hour, on a CPU adapter.
+//!
+//! results.json is rewritten (atomically) after every cell and study, so
+//! that an interrupted run keeps what it measured and `--resume DIR`
+//! continues it; the other files and index.html, the page of the whole
+//! run, are written at the end.
 //!
 //! Modules, each using only those above it: `stats` (medians, `Samples`)
 //! and `format` (numbers in the tables); `backends` (the renderer, timed
-//! frames) and `scene_spec` (`--scene` values); `studies`; `results` (the
-//! results.json data); `table1`; `outputs` (files, charts, stdout). This
-//! module holds the flags and runs the steps in order.
+//! frames) and `scene_spec` (`--scene` values); `studies`; `estimate`;
+//! `results` (the results.json data) and `run_info` (date, load); `table1`; `resume`
+//! (reading back a folder); `progress` (the bar and its time left); `plan`
+//! (the settings resolved from the flags, and the steps);
+//! `pareto`, `html` (index.html) and `outputs` (files, charts, stdout).
+//! This module holds the flags and runs the steps in order.
 
 mod backends;
+mod estimate;
 mod format;
+mod html;
 mod outputs;
 mod pareto;
+mod plan;
+mod progress;
 mod results;
+mod resume;
+mod run_info;
 mod scene_spec;
 mod stats;
 mod studies;
@@ -31,30 +48,23 @@ mod table1;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use rayorder_core::camera::Camera;
-use rayorder_core::settings::{BvhLayout, FrameSettings};
+use rayorder_core::settings::{BvhLayout, FrameSettings, Order};
 use rayorder_gpu::GpuContext;
 use rayorder_render::{output, Frame, Renderer};
 use rayorder_scene::Scene;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use self::backends::Backends;
+use self::plan::{Plan, StepId};
+use self::progress::Progress;
 use self::results::{BenchResults, BenchSettings, SceneResult};
-use self::scene_spec::{split_scene_spec, unique_labels};
-use self::studies::{EffectsRow, KeyRow, SamplesStudy, WorkgroupPoint};
+use self::scene_spec::split_scene_spec;
 use self::table1::CellKey;
-use crate::args::{Backend, CameraArgs};
-
-/// The scenes of the paper's Table 1 (stand-ins of Serpentine City, Fairy Forest, Armadillo).
-const DEFAULT_SCENES: [&str; 3] = ["builtin:city", "builtin:forest", "builtin:armadillo"];
-/// `--quick`: image side, samples per pixel and timed runs.
-const QUICK: (u32, u32, u32) = (128, 4, 3);
-/// Image side of the samples study (its 1024-spp reference costs 1024 rays
-/// per pixel): full run and `--quick`.
-const SAMPLES_SIDE: (u32, u32) = (256, 32);
+use crate::args::{open_gpu, Backend, CameraArgs, Limits};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -91,115 +101,52 @@ pub struct BenchArgs {
     /// Where the frames run.
     #[arg(long, value_enum, default_value = "gpu")]
     backend: Backend,
+    /// Device limits to request: adapter (its own) or webgpu (the WebGPU
+    /// defaults, as a browser gives). Default: RAYORDER_LIMITS, else adapter.
+    #[arg(long, value_enum)]
+    limits: Option<Limits>,
     /// BVH layouts to measure, comma-separated or repeated: cwbvh, bvh2 (default: both, cwbvh first).
     /// Table 1 and the studies trace the first; every layout gets one cell per order in the trace
     /// table (AO Mrays/s per order and layout, in table1.md).
     #[arg(long = "bvh", value_delimiter = ',')]
     bvh: Vec<BvhLayout>,
-    /// Output folder: table1.md, accuracy.md, results.json, results.csv (+ keys, samples,
+    /// Output folder: index.html (the page of the whole run: open it), table1.md, accuracy.md,
+    /// results.json (rewritten after every cell, for --resume), results.csv (+ keys, samples,
     /// workgroups CSVs), the charts (fig3_workgroup, fig4_csd_phases, fig6_times, keys_times,
     /// keys_lanes, samples_error .png), `{scene}-ao.exr`, `{scene}.png`.
     #[arg(long, default_value = "bench-out")]
     out: PathBuf,
+    /// Continue the interrupted run in DIR (instead of --out): the cells in its results.json are
+    /// kept, the rest measured. Give the settings it was started with; a folder of other settings,
+    /// another adapter or another version is refused, saying what differs.
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    resume: Option<PathBuf>,
+    /// Measure every cell at the run's size and the studies at it too (the paper's protocol; about
+    /// an hour at the default size on lavapipe). Without it, a bitonic cell above 2^20 AO rays is
+    /// measured at a smaller frame and its sort scaled by n log2(n)^2 (marked "(est.)"), and the
+    /// studies run at most 256 x 256 pixels.
+    #[arg(long)]
+    full: bool,
+    /// When done, print index.html's path and open it where a desktop opener (xdg-open with a
+    /// display, macOS open) exists.
+    #[arg(long)]
+    open: bool,
 }
 
-/// A bench run's settings, resolved from the flags: `--quick`'s defaults
-/// where a flag is not given.
-struct Plan {
-    scenes: Vec<String>,
-    /// File-name stems of the scenes' images, one per scene.
-    labels: Vec<String>,
-    base: FrameSettings,
-    /// The layouts measured, without repeats; `base.bvh` is the first.
-    layouts: Vec<BvhLayout>,
-    runs: u32,
-    study_runs: u32,
-    /// Not `--table-only`.
-    studies: bool,
-    samples_side: u32,
-}
-
-impl Plan {
-    fn new(args: &BenchArgs) -> Result<Plan> {
-        let (qside, qspp, qruns) = if args.quick { QUICK } else { (1024, 16, 5) };
-        let width = args.width.unwrap_or(qside);
-        let height = args.height.unwrap_or(qside);
-        let spp = args.spp.unwrap_or(qspp);
-        let runs = args.runs.unwrap_or(qruns);
-        if runs == 0 {
-            bail!("--runs must be at least 1");
-        }
-        // `--quick` times the studies once each (after the warm-up): they are
-        // a preview there, and Table 1 keeps its medians.
-        let study_runs = if args.quick && args.runs.is_none() { 1 } else { runs };
-        let scenes: Vec<String> = if args.scenes.is_empty() {
-            DEFAULT_SCENES.iter().map(|s| s.to_string()).collect()
-        } else {
-            args.scenes.clone()
-        };
-        let labels = unique_labels(&scenes);
-        let mut layouts: Vec<BvhLayout> = Vec::new();
-        for &l in if args.bvh.is_empty() { &BvhLayout::ALL[..] } else { &args.bvh[..] } {
-            if !layouts.contains(&l) {
-                layouts.push(l);
-            }
-        }
-        let bvh = layouts.first().copied().unwrap_or_default();
-        let base = FrameSettings { width, height, spp, scramble: args.scramble, bvh, ..Default::default() };
-        base.validate()?;
-        let samples_side = if args.quick { SAMPLES_SIDE.1 } else { SAMPLES_SIDE.0 };
-        Ok(Plan { scenes, labels, base, layouts, runs, study_runs, studies: !args.table_only, samples_side })
-    }
-
-    /// Frames the run renders, for the progress bar: `cells` per scene,
-    /// the studies, and the work-group sweep only on the `gpu`.
-    fn frames(&self, cells: usize, gpu: bool) -> u64 {
-        let runs = self.study_runs;
-        let mut per_scene = cells as u64 * (self.runs as u64 + 1);
-        if self.studies {
-            per_scene += studies::key_study_frames(runs) + studies::samples_study_frames(runs);
-            if gpu {
-                per_scene += studies::WORKGROUP_SIZES.len() as u64 * (runs as u64 + 1);
-            }
-        }
-        let effects = if self.studies { studies::effects_study_frames(runs) } else { 0 };
-        per_scene * self.scenes.len() as u64 + effects
-    }
-
-    /// The `settings` of results.json.
-    fn settings(&self, args: &BenchArgs) -> BenchSettings {
-        BenchSettings {
-            width: self.base.width,
-            height: self.base.height,
-            spp: self.base.spp,
-            scramble: args.scramble,
-            runs: self.runs,
-            study_runs: self.study_runs,
-            warm_up_runs: 1,
-            backend: match args.backend {
-                Backend::Gpu => "gpu".into(),
-                Backend::Cpu => "cpu".into(),
-            },
-            quick: args.quick,
-            bvh: self.layouts.iter().map(|l| l.name().to_string()).collect(),
-        }
-    }
-}
-
-/// Wall time of each phase of the run, seconds, summed over the scenes.
+/// Wall time of each phase of the run, seconds: laps added to results.json's
+/// `phase_s` (summed over the scenes and the sessions of a resumed run).
 struct PhaseClock {
-    phase_s: BTreeMap<&'static str, f64>,
     clock: Instant,
 }
 
 impl PhaseClock {
     fn start() -> PhaseClock {
-        PhaseClock { phase_s: BTreeMap::new(), clock: Instant::now() }
+        PhaseClock { clock: Instant::now() }
     }
 
-    /// Adds the time since the last lap (or the start) to `phase`.
-    fn lap(&mut self, phase: &'static str) {
-        *self.phase_s.entry(phase).or_default() += self.clock.elapsed().as_secs_f64();
+    /// Adds the time since the last lap (or the start) to `phase` of `phase_s`.
+    fn lap(&mut self, phase: &str, phase_s: &mut BTreeMap<String, f64>) {
+        *phase_s.entry(phase.to_string()).or_default() += self.clock.elapsed().as_secs_f64();
         self.clock = Instant::now();
     }
 }
@@ -211,166 +158,366 @@ fn lockstep_lanes(ctx: Option<&GpuContext>) -> Vec<u32> {
     lanes
 }
 
-/// The progress bar of `frames` frames, on stderr.
-fn progress_bar(frames: u64) -> Result<ProgressBar> {
-    let bar = ProgressBar::with_draw_target(Some(frames), ProgressDrawTarget::stderr());
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} frames  {msg}")
-            .context("progress bar template")?
-            .progress_chars("=> "),
-    );
-    Ok(bar)
-}
+/// The environment variable that makes a run hang after that many cells
+/// measured (and saved): the CLI tests kill it there, as an interrupt.
+const HANG_AFTER_CELLS: &str = "RAYORDER_BENCH_HANG_AFTER_CELLS";
 
 /// What every scene of a run shares.
 struct Bench<'a> {
     args: &'a BenchArgs,
     plan: &'a Plan,
+    out: &'a Path,
     /// `None` on the CPU backend.
     ctx: Option<&'a GpuContext>,
     cells: Vec<CellKey>,
     lanes: Vec<u32>,
-    bar: ProgressBar,
+    steps: Vec<StepId>,
+    progress: Progress,
+    /// Cells measured in this session, for [`HANG_AFTER_CELLS`].
+    measured: std::cell::Cell<u32>,
+    hang_after: Option<u32>,
 }
 
-/// The studies of one scene: Figure 3, key precision, samples.
-type SceneStudies = (Option<Vec<WorkgroupPoint>>, Vec<KeyRow>, Option<SamplesStudy>);
-
 impl Bench<'_> {
+    fn step(&self, id: StepId) -> usize {
+        self.steps.iter().position(|&s| s == id).unwrap_or(usize::MAX)
+    }
+
+    fn bar(&self) -> &ProgressBar {
+        self.progress.bar()
+    }
+
+    /// Records the time since the last lap under `phase` and writes
+    /// results.json as it stands, so that an interrupt keeps it.
+    fn save(&self, results: &mut BenchResults, clock: &mut PhaseClock, phase: &str) -> Result<()> {
+        clock.lap(phase, &mut results.phase_s);
+        results.run.load_at_end = run_info::load_average();
+        outputs::write_checkpoint(results, self.out)
+    }
+
     /// One scene: its camera and renderer, Table 1's cells, the studies,
-    /// and its images (`{label}-ao.exr`, `{label}.png`).
-    fn scene(&self, spec: &str, label: &str, clock: &mut PhaseClock) -> Result<SceneResult> {
-        let (plan, bar) = (self.plan, &self.bar);
+    /// and its images (`{label}-ao.exr`, `{label}.png`); what results
+    /// already hold (a resumed run) is not measured again.
+    fn scene(&self, index: usize, results: &mut BenchResults, clock: &mut PhaseClock) -> Result<()> {
+        let (plan, bar) = (self.plan, self.bar());
+        let (spec, label) = (&plan.scenes[index], &plan.labels[index]);
+        let stored = results.scenes.get(index);
+        let cells_left: Vec<(usize, CellKey)> = self
+            .cells
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|(j, _)| !self.is_done(results, StepId::Cell(index, *j)))
+            .collect();
+        let studies_left = plan.studies
+            && [StepId::Workgroups(index), StepId::Keys(index), StepId::Samples(index)]
+                .into_iter()
+                .any(|id| self.steps.contains(&id) && !self.is_done(results, id));
+        let images = [format!("{label}-ao.exr"), format!("{label}.png")];
+        let images_missing = images.iter().any(|f| !self.out.join(f).is_file());
+        if cells_left.is_empty() && !studies_left && !images_missing {
+            return Ok(());
+        }
+
         bar.set_message(format!("{label}: loading"));
         let (path, own) = split_scene_spec(spec)?;
         let scene = rayorder_scene::open(&path).with_context(|| format!("loading scene {path}"))?;
         // The scene's own `#` camera wins over --eye etc., both over the scene's camera.
         let camera = own.over(self.args.camera.over(scene.camera_or_framed()));
         camera.basis(plan.base.width, plan.base.height).context("invalid camera")?;
+        if let Some(sc) = stored {
+            if sc.camera != camera {
+                bail!(
+                    "--resume: {label} was measured with the camera {:?}, this run's is {camera:?}: \
+                     resume with the camera flags it was started with",
+                    sc.camera
+                );
+            }
+        }
         bar.set_message(format!("{label}: building the renderer"));
         let started = Instant::now();
         let mut renderer = Backends::new(self.ctx, &scene, plan.base.bvh)?;
         let renderer_build_ms = started.elapsed().as_secs_f64() * 1e3;
-        clock.lap("scenes, renderers, images");
+        clock.lap("scenes, renderers, images", &mut results.phase_s);
 
-        let (cells, frame) =
-            table1::run_cells(&renderer, &camera, &plan.base, &self.cells, plan.runs, spec, label, bar)?;
-        clock.lap("table 1");
-        let (workgroup_sweep, keys, samples) = if plan.studies {
-            self.scene_studies(&mut renderer, &scene, &camera, &frame, spec, label, clock)?
-        } else {
-            (None, Vec::new(), None)
-        };
-        let out = &self.args.out;
-        let ao_image = format!("{label}-ao.exr");
-        let png_image = format!("{label}.png");
-        output::write_exr_y(&out.join(&ao_image), frame.width, frame.height, &frame.ao)?;
-        output::write_png_rgb8(&out.join(&png_image), frame.width, frame.height, &frame.rgb8())?;
-        Ok(SceneResult {
-            scene: spec.to_string(),
-            bvh: plan.base.bvh.name().to_string(),
-            label: label.to_string(),
-            triangles: frame.report.triangles,
-            radius: frame.report.radius,
-            renderer_build_ms,
-            camera,
-            ao_image,
-            png_image,
-            cells,
-            workgroup_sweep,
-            lanes: self.lanes.clone(),
-            keys,
-            samples,
-        })
+        // Every cell must give the AO image of those measured before it.
+        let mut reference = stored
+            .and_then(|sc| sc.cells.first())
+            .map(|c| (c.ao_checksum.clone(), format!("{} ({}, {}), measured before", c.order, c.sort, c.bvh)));
+        // The estimated cells' smaller frames give another image.
+        let mut small_reference = None;
+        let mut image: Option<Frame> = None;
+        for (j, cell) in cells_left {
+            self.progress.begin(self.step(StepId::Cell(index, j)));
+            let (result, frame) = match plan.estimated(cell) {
+                None => table1::run_cell(&renderer, &camera, &plan.base, cell, plan.runs, spec, &mut reference, bar)?,
+                Some((width, height)) => {
+                    let small = FrameSettings { width, height, ..plan.base };
+                    let (measured, frame) =
+                        table1::run_cell(&renderer, &camera, &small, cell, plan.runs, spec, &mut small_reference, bar)?;
+                    let radix = cell.with_radix();
+                    let Some(radix) =
+                        results.scenes.get(index).and_then(|sc| sc.cells.iter().find(|r| radix.matches(r)))
+                    else {
+                        bail!("{label}: {} is estimated from {}, which has not run", cell.describe(), radix.describe());
+                    };
+                    (estimate::estimate(&measured, radix, (width, height)), frame)
+                }
+            };
+            if results.scenes.len() == index {
+                results.scenes.push(SceneResult {
+                    scene: spec.to_string(),
+                    bvh: plan.base.bvh.name().to_string(),
+                    label: label.to_string(),
+                    triangles: frame.report.triangles,
+                    radius: frame.report.radius,
+                    renderer_build_ms,
+                    camera,
+                    ao_image: images[0].clone(),
+                    png_image: images[1].clone(),
+                    cells: Vec::new(),
+                    workgroup_sweep: None,
+                    lanes: self.lanes.clone(),
+                    keys: Vec::new(),
+                    samples: None,
+                });
+            }
+            let measured_here = result.estimate.is_none();
+            results.scenes[index].cells.push(result);
+            // Table 1's order of cells, whatever order a resumed run measured them in.
+            results.scenes[index].cells.sort_by_key(|r| self.cells.iter().position(|c| c.matches(r)));
+            if image.is_none() && measured_here {
+                image = Some(frame);
+            }
+            self.save(results, clock, "table 1")?;
+            self.cell_saved();
+        }
+        if image.is_none() && images_missing {
+            // Interrupted between its last cell and its images.
+            let settings = FrameSettings { order: Order::Static1d, ..plan.base };
+            image = Some(renderer.render(&camera, &settings)?);
+        }
+        if let Some(frame) = image {
+            output::write_exr_y(&self.out.join(&images[0]), frame.width, frame.height, &frame.ao)?;
+            output::write_png_rgb8(&self.out.join(&images[1]), frame.width, frame.height, &frame.rgb8())?;
+            clock.lap("scenes, renderers, images", &mut results.phase_s);
+        }
+        if plan.studies {
+            self.scene_studies(index, &mut renderer, &scene, &camera, results, clock)?;
+        }
+        Ok(())
     }
 
-    /// Figure 3, key precision and samples on one scene; `frame` is its
-    /// Table 1 image, whose checksum every key must reproduce.
-    #[allow(clippy::too_many_arguments)]
+    /// Whether `results` hold step `id` already (a resumed run's).
+    fn is_done(&self, results: &BenchResults, id: StepId) -> bool {
+        let scene = |i: usize| results.scenes.get(i);
+        match id {
+            StepId::Cell(i, j) => {
+                let Some(cell) = self.cells.get(j) else { return false };
+                scene(i).is_some_and(|sc| sc.cells.iter().any(|r| cell.matches(r)))
+            }
+            StepId::Workgroups(i) => scene(i).is_some_and(|sc| sc.workgroup_sweep.is_some()),
+            StepId::Keys(i) => scene(i).is_some_and(|sc| !sc.keys.is_empty()),
+            StepId::Samples(i) => scene(i).is_some_and(|sc| sc.samples.is_some()),
+            StepId::Effects => !results.effects.is_empty(),
+        }
+    }
+
+    /// A cell was measured and saved: hangs there under [`HANG_AFTER_CELLS`].
+    fn cell_saved(&self) {
+        self.measured.set(self.measured.get() + 1);
+        if self.hang_after == Some(self.measured.get()) {
+            eprintln!("{HANG_AFTER_CELLS}: hanging after {} cells, as asked", self.measured.get());
+            loop {
+                std::thread::sleep(std::time::Duration::from_secs(3600));
+            }
+        }
+    }
+
+    /// Figure 3, key precision and samples on one scene, those its results
+    /// do not hold yet; every key must reproduce the scene's AO checksum.
     fn scene_studies(
         &self,
+        index: usize,
         renderer: &mut Backends<'_>,
         scene: &Scene,
         camera: &Camera,
-        frame: &Frame,
-        spec: &str,
-        label: &str,
+        results: &mut BenchResults,
         clock: &mut PhaseClock,
-    ) -> Result<SceneStudies> {
-        let (plan, bar) = (self.plan, &self.bar);
-        let (base, runs) = (&plan.base, plan.study_runs);
-        let workgroup_sweep =
-            studies::workgroup_sweep(renderer, camera, base, runs, bar).with_context(|| format!("{spec}: figure 3"))?;
-        clock.lap("figure 3");
-        bar.set_message(format!("{label}: CPU twin for the lockstep statistics"));
-        let cpu = Renderer::with_layout(scene, base.bvh)?;
-        let checksum = frame.report.ao_checksum.clone();
-        let keys = studies::key_study(renderer, &cpu, camera, base, runs, &self.lanes, &checksum, bar)
-            .with_context(|| format!("{spec}: key precision"))?;
-        clock.lap("key precision");
-        let samples = studies::samples_study(renderer, camera, base, plan.samples_side, runs, bar)
-            .with_context(|| format!("{spec}: samples"))?;
-        clock.lap("samples");
-        Ok((workgroup_sweep, keys, Some(samples)))
+    ) -> Result<()> {
+        let (plan, bar) = (self.plan, self.bar());
+        let (base, runs) = (&plan.study, plan.study_runs);
+        let spec = &plan.scenes[index];
+        let sc = &results.scenes[index];
+        // Table 1's image is the keys' where the study's frame is Table 1's.
+        let same_frame = (base.width, base.height) == (plan.base.width, plan.base.height);
+        let checksum = sc.cells.first().map(|c| c.ao_checksum.clone()).filter(|_| same_frame);
+        if self.ctx.is_some() && sc.workgroup_sweep.is_none() {
+            self.progress.begin(self.step(StepId::Workgroups(index)));
+            let sweep = studies::workgroup_sweep(renderer, camera, base, runs, bar)
+                .with_context(|| format!("{spec}: figure 3"))?;
+            results.scenes[index].workgroup_sweep = sweep;
+            self.save(results, clock, "figure 3")?;
+        } else if self.ctx.is_none() {
+            // No work groups on the CPU: the phase is there, and empty.
+            clock.lap("figure 3", &mut results.phase_s);
+        }
+        if results.scenes[index].keys.is_empty() {
+            self.progress.begin(self.step(StepId::Keys(index)));
+            bar.set_message(format!("{}: CPU twin for the lockstep statistics", plan.labels[index]));
+            let cpu = Renderer::with_layout(scene, base.bvh)?;
+            let keys = studies::key_study(renderer, &cpu, camera, base, runs, &self.lanes, checksum.as_deref(), bar)
+                .with_context(|| format!("{spec}: key precision"))?;
+            results.scenes[index].keys = keys;
+            self.save(results, clock, "key precision")?;
+        }
+        if results.scenes[index].samples.is_none() {
+            self.progress.begin(self.step(StepId::Samples(index)));
+            let samples = studies::samples_study(renderer, camera, base, plan.samples_side, runs, bar)
+                .with_context(|| format!("{spec}: samples"))?;
+            results.scenes[index].samples = Some(samples);
+            self.save(results, clock, "samples")?;
+        }
+        Ok(())
     }
 
     /// The effects study: once per bench, on built-in scenes.
-    fn effects(&self, clock: &mut PhaseClock) -> Result<Vec<EffectsRow>> {
-        self.bar.set_message("effects: building the renderers");
+    fn effects(&self, results: &mut BenchResults, clock: &mut PhaseClock) -> Result<()> {
+        if self.is_done(results, StepId::Effects) {
+            return Ok(());
+        }
+        self.progress.begin(self.step(StepId::Effects));
+        self.bar().set_message("effects: building the renderers");
         let lit_scene = rayorder_scene::open(studies::EFFECTS_SCENE)?;
         let unlit_scene = rayorder_scene::open("builtin:corner")?;
         let bvh = self.plan.base.bvh;
         let (lit, unlit) = (Backends::new(self.ctx, &lit_scene, bvh)?, Backends::new(self.ctx, &unlit_scene, bvh)?);
         let (camera, unlit_camera) = (lit_scene.camera_or_framed(), unlit_scene.camera_or_framed());
-        let effects = studies::effects_study(
+        results.effects = studies::effects_study(
             &lit,
             &unlit,
             &camera,
             &unlit_camera,
-            &self.plan.base,
+            &self.plan.study,
             self.plan.study_runs,
-            &self.bar,
+            self.bar(),
         )
         .context("effects study")?;
-        clock.lap("effects");
-        Ok(effects)
+        self.save(results, clock, "effects")
     }
+
+    /// Every step the results do not hold yet.
+    fn measure(&self, results: &mut BenchResults) -> Result<()> {
+        // What a resumed run holds counts as done from the start, so that
+        // the bar and its time left are of what is left.
+        for (index, &id) in self.steps.iter().enumerate() {
+            if self.is_done(results, id) {
+                self.progress.skip(index);
+            }
+        }
+        let mut clock = PhaseClock::start();
+        for index in 0..self.plan.scenes.len() {
+            self.scene(index, results, &mut clock)?;
+        }
+        if self.plan.studies {
+            self.effects(results, &mut clock)?;
+        }
+        self.progress.finish();
+        Ok(())
+    }
+}
+
+/// The results a run starts from: those of `--resume`'s folder, checked
+/// against this run, or none measured yet.
+fn starting_results(
+    previous: Option<BenchResults>,
+    settings: BenchSettings,
+    adapter: String,
+    plan: &Plan,
+    cells: &[CellKey],
+    out: &Path,
+) -> Result<BenchResults> {
+    let version = env!("CARGO_PKG_VERSION");
+    let Some(mut previous) = previous else {
+        return Ok(BenchResults {
+            version: version.to_string(),
+            adapter,
+            complete: false,
+            run: run_info::at_start(),
+            settings,
+            definitions: results::definitions(),
+            scenes: Vec::new(),
+            phase_s: BTreeMap::new(),
+            effects: Vec::new(),
+        });
+    };
+    resume::check_setup(&previous, version, &settings, &adapter, out)?;
+    resume::check_contents(&previous, &plan.scenes, &plan.labels, cells)?;
+    if previous.complete {
+        eprintln!("{}: the run is complete; writing its files again", out.display());
+    } else {
+        let cells: usize = previous.scenes.iter().map(|sc| sc.cells.len()).sum();
+        eprintln!("{}: resuming after {cells} measured cells", out.display());
+        previous.run.resumed_utc.push(run_info::now_utc());
+    }
+    Ok(previous)
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
     let plan = Plan::new(&args)?;
+    let out = args.resume.clone().unwrap_or_else(|| args.out.clone());
+    let settings = plan.settings(&args);
+    // A folder that cannot be resumed is refused before anything opens.
+    let previous = args.resume.as_deref().map(resume::load).transpose()?;
     // The folder and every file the run will write are checked before any
     // frame is measured, so that a bad --out fails at once, not after the
     // benchmark (issue 14 item 6).
-    output::prepare_folder(&args.out).context("--out")?;
-    for name in outputs::file_names(&plan.labels, plan.studies) {
-        output::check_writable(&args.out.join(name)).context("--out")?;
+    let flag = if args.resume.is_some() { "--resume" } else { "--out" };
+    output::prepare_folder(&out).context(flag)?;
+    let names = outputs::file_names(&plan.labels, plan.studies);
+    for name in &names {
+        output::check_writable(&out.join(name)).context(flag)?;
     }
-    let ctx = match args.backend {
-        Backend::Gpu => Some(GpuContext::new()?),
-        Backend::Cpu => None,
-    };
+    outputs::remove_stale_temporaries(&out, &names);
+    let ctx = open_gpu(args.backend, args.limits)?;
     let adapter = ctx.as_ref().map_or_else(|| "cpu reference renderer".to_string(), |c| c.adapter_description());
     eprintln!("adapter: {adapter}");
 
     let cells = CellKey::all(&plan.layouts);
-    let bar = progress_bar(plan.frames(cells.len(), ctx.is_some()))?;
-    let bench = Bench { args: &args, plan: &plan, ctx: ctx.as_ref(), cells, lanes: lockstep_lanes(ctx.as_ref()), bar };
-    let mut clock = PhaseClock::start();
-    let mut scenes = Vec::new();
-    for (spec, label) in plan.scenes.iter().zip(&plan.labels) {
-        scenes.push(bench.scene(spec, label, &mut clock)?);
+    let mut results = starting_results(previous, settings, adapter, &plan, &cells, &out)?;
+    if !results.complete {
+        let max_workgroup = ctx.as_ref().map(|c| c.limits.max_compute_invocations_per_workgroup);
+        let (steps, ids) = plan.steps(&cells, max_workgroup);
+        let hang_after = std::env::var(HANG_AFTER_CELLS).ok().and_then(|v| v.parse().ok());
+        // The folder's results.json says at once that a run is under way
+        // there (and no longer holds another run's results).
+        outputs::write_checkpoint(&results, &out)?;
+        let bench = Bench {
+            args: &args,
+            plan: &plan,
+            out: &out,
+            ctx: ctx.as_ref(),
+            cells,
+            lanes: lockstep_lanes(ctx.as_ref()),
+            steps: ids,
+            progress: Progress::new(steps)?,
+            measured: std::cell::Cell::new(0),
+            hang_after,
+        };
+        bench.measure(&mut results).map_err(|e| {
+            bench.progress.finish();
+            e.context(format!(
+                "the bench stopped; what it measured is in {0}/results.json, and \
+                 `rayorder bench --resume {0}` with the same settings continues it",
+                out.display()
+            ))
+        })?;
+        results.complete = true;
+        results.run.load_at_end = run_info::load_average();
     }
-    let effects = if plan.studies { bench.effects(&mut clock)? } else { Vec::new() };
-    bench.bar.finish_and_clear();
-
-    let results = BenchResults {
-        adapter,
-        settings: plan.settings(&args),
-        definitions: results::definitions(),
-        scenes,
-        phase_s: clock.phase_s,
-        effects,
-    };
-    outputs::write_results(&results, &args.out, plan.studies)
+    let page = outputs::write_results(&results, &out, plan.studies)?;
+    if args.open {
+        html::open_page(&page);
+    }
+    Ok(())
 }

@@ -1,6 +1,7 @@
 //! The files and tables of `rayorder bench`: table1.md, accuracy.md,
 //! effects.md, summary.md, results.json, the CSVs, the charts (drawn by
-//! `crate::charts`), and the tables printed on stdout.
+//! `crate::charts`), index.html (`html`), and the tables printed on
+//! stdout.
 
 use anyhow::Result;
 use rayorder_render::output;
@@ -8,6 +9,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::format::{csv_field, fmt_ms, timed_runs};
+use super::html;
 use super::pareto;
 use super::results::{cell, layout_cell, BenchResults, CellResult, SceneResult};
 use super::studies::{KeyRow, SamplesStudy};
@@ -24,11 +26,38 @@ pub(super) fn file_names(labels: &[String], studies: bool) -> Vec<String> {
         names.extend(STUDY_FILES.map(String::from));
     }
     names.extend(CHARTS.map(String::from));
+    names.push(html::PAGE.to_string());
     for label in labels {
         names.push(format!("{label}-ao.exr"));
         names.push(format!("{label}.png"));
     }
     names
+}
+
+/// Removes what a killed run's writes left in `out`: the temporary file
+/// (`.{name}.tmp-{pid}-{n}`, `rayorder_render::output`'s) of one of the
+/// bench's `names` whose process is gone; its whole file beside it is the
+/// previous version. Best effort: a file that cannot be removed stays.
+pub(super) fn remove_stale_temporaries(out: &Path, names: &[String]) {
+    let Ok(entries) = std::fs::read_dir(out) else { return };
+    for entry in entries.flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = names.iter().find_map(|n| file.strip_prefix(&format!(".{n}.tmp-"))) else { continue };
+        let pid = pid.split('-').next().unwrap_or("");
+        let alive = !pid.is_empty() && Path::new("/proc").join(pid).exists();
+        if !alive && pid.bytes().all(|b| b.is_ascii_digit()) {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// Writes results.json alone: what an unfinished run has measured so far
+/// (`bench.complete` false), for `--resume` and for a reader of an
+/// interrupted run. Atomic, like every file of the bench, so that an
+/// interrupt leaves the previous version whole.
+pub(super) fn write_checkpoint(bench: &BenchResults, out: &Path) -> Result<()> {
+    output::write_bytes(&out.join(TABLE_FILES[1]), &serde_json::to_vec_pretty(bench)?)?;
+    Ok(())
 }
 
 /// The files every run writes ([`write_results`]).
@@ -49,9 +78,10 @@ const CHARTS: [&str; 7] = [
 ];
 
 /// Writes every result file of `bench` to `out` (the studies' files when
-/// `studies`), prints Table 1 (and the accuracy tables) on stdout, and
-/// says on stderr what it wrote.
-pub(super) fn write_results(bench: &BenchResults, out: &Path, studies: bool) -> Result<()> {
+/// `studies`) and index.html last, prints Table 1 (and the accuracy
+/// tables) on stdout, and says on stderr what it wrote. Returns the
+/// page's path.
+pub(super) fn write_results(bench: &BenchResults, out: &Path, studies: bool) -> Result<std::path::PathBuf> {
     let table = table1(bench);
     let accuracy = accuracy_md(bench) + &pareto::pareto_md(bench) + &effects_md(bench);
     let tables = [table.clone().into_bytes(), serde_json::to_vec_pretty(bench)?, csv(bench).into_bytes()];
@@ -74,8 +104,14 @@ pub(super) fn write_results(bench: &BenchResults, out: &Path, studies: bool) -> 
         written.extend(STUDY_FILES);
     }
     let charts = write_charts(bench, out)?;
-    output::write_bytes(&out.join(TABLE_FILES[3]), summary_md(bench).as_bytes())?;
+    let summary = summary_md(bench);
+    output::write_bytes(&out.join(TABLE_FILES[3]), summary.as_bytes())?;
     written.push(TABLE_FILES[3]);
+    let page_path = out.join(html::PAGE);
+    let study_md = if studies { accuracy.as_str() } else { "" };
+    let page = html::page(bench, out, &charts, &table, study_md, &summary)?;
+    output::write_bytes(&page_path, page.as_bytes())?;
+    written.push(html::PAGE);
     print!("{table}");
     if studies {
         print!("\n{accuracy}");
@@ -86,7 +122,7 @@ pub(super) fn write_results(bench: &BenchResults, out: &Path, studies: bool) -> 
         charts.join(", "),
         out.display()
     );
-    Ok(())
+    Ok(page_path)
 }
 
 /// The median of a pass over a cell's runs (0 when it did not run).
@@ -101,6 +137,9 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
     let labels: Vec<String> = scenes.iter().map(|s| s.label.clone()).collect();
     let st = &bench.settings;
     let size = format!("{}x{}, {} spp", st.width, st.height, st.spp);
+    let study_size = format!("{}x{}, {} spp", st.study_width, st.study_height, st.spp);
+    let estimated =
+        |order: &str, sort: &str| scenes.iter().any(|sc| cell(sc, order, sort).is_some_and(|c| c.estimate.is_some()));
 
     // Figure 6: render and reorder time per order and scene.
     let orders = TRACE_ORDERS;
@@ -150,7 +189,8 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
                 .collect()
         })
         .collect();
-    let title = format!("Figure 4: csd32 time shares, left bar radix, right bitonic ({size})");
+    let bitonic_estimated = if estimated("csd32", "bitonic") { ", bitonic estimated" } else { "" };
+    let title = format!("Figure 4: csd32 time shares, left bar radix, right bitonic ({size}{bitonic_estimated})");
     charts::bars(
         &out.join("fig4_csd_phases.png"),
         &Bars {
@@ -174,7 +214,7 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
         })
         .collect();
     if !series.is_empty() {
-        let title = format!("Figure 3: static-1d trace time against work-group size ({size})");
+        let title = format!("Figure 3: static-1d trace time against work-group size ({study_size})");
         charts::lines(
             &out.join("fig3_workgroup.png"),
             &Lines {
@@ -200,7 +240,7 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
             .iter()
             .map(|sc| sc.keys.iter().map(|k| vec![k.trace_ms.median, k.reorder_ms.median]).collect())
             .collect();
-        let title = format!("Key precision: trace (solid) + reorder (light), radix ({size})");
+        let title = format!("Key precision: trace (solid) + reorder (light), radix ({study_size})");
         charts::bars(
             &out.join("keys_times.png"),
             &Bars {
@@ -224,7 +264,7 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
                     .collect()
             })
             .collect();
-        let title = format!("Active lanes per lockstep step, {lanes}-wide subgroups ({size})");
+        let title = format!("Active lanes per lockstep step, {lanes}-wide subgroups ({study_size})");
         charts::bars(
             &out.join("keys_lanes.png"),
             &Bars {
@@ -238,7 +278,7 @@ fn write_charts(bench: &BenchResults, out: &Path) -> Result<Vec<String>> {
             },
         )?;
         written.push("keys_lanes.png".to_string());
-        if pareto::write_chart(bench, out, &size)? {
+        if pareto::write_chart(bench, out, &study_size)? {
             written.push("keys_pareto.png".to_string());
         }
     }
@@ -296,6 +336,8 @@ fn summary_md(bench: &BenchResults) -> String {
             let b = (base.render_ms.median + base.reorder_ms.median) / (c.render_ms.median + c.reorder_ms.median);
             let what = if c.sort == "none" || c.sort == "tile" {
                 c.order.clone()
+            } else if c.estimate.is_some() {
+                format!("{} ({}, estimated)", c.order, c.sort)
             } else {
                 format!("{} ({})", c.order, c.sort)
             };
@@ -390,8 +432,8 @@ fn accuracy_md(bench: &BenchResults) -> String {
                 s,
                 "**Key precision, {}** ({} x {}, {} spp{}, radix sort, {}; lockstep model: subgroups of {} lanes)\n",
                 sc.label,
-                st.width,
-                st.height,
+                st.study_width,
+                st.study_height,
                 st.spp,
                 if st.scramble { ", scrambled" } else { "" },
                 timed_runs(st.study_runs),
@@ -462,8 +504,8 @@ fn effects_md(bench: &BenchResults) -> String {
     let _ = writeln!(
         s,
         "**Effects: a frame costs what its scene calls for** (built-in lit-room: 2 lights, textured; {} x {}, {} spp unless N = 0; {}; AO = ao_ray_gen + AO reorder + any_hit + ao_accumulate, shadows = every shadow_* pass)\n",
-        st.width,
-        st.height,
+        st.study_width,
+        st.study_height,
         st.spp,
         timed_runs(st.study_runs)
     );

@@ -2,14 +2,15 @@
 //! Table 1 cells and studies, the settings, and where the run's time went.
 //! Plain data that the Table 1 and output modules read.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+use super::estimate::CellEstimate;
 use super::stats::Samples;
 use super::studies::{EffectsRow, KeyRow, SamplesStudy, WorkgroupPoint};
 
 /// Everything measured for one scene, order, sort and BVH layout.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct CellResult {
     pub(super) order: String,
     /// `radix`, `bitonic`, or `none` for the static orders.
@@ -39,9 +40,14 @@ pub(super) struct CellResult {
     /// AO rays per second during the median trace time, in millions.
     pub(super) mrays_per_s: f64,
     pub(super) ao_checksum: String,
+    /// Set on a cell estimated rather than measured at the run's size
+    /// (the default run's bitonic cells above `estimate::ESTIMATE_KEYS`
+    /// keys): how. Absent on a measured cell.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) estimate: Option<CellEstimate>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct SceneResult {
     pub(super) scene: String,
     /// The BVH layout of Table 1's cells and of the studies (the first of
@@ -67,7 +73,7 @@ pub(super) struct SceneResult {
     pub(super) samples: Option<SamplesStudy>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct BenchSettings {
     pub(super) width: u32,
     pub(super) height: u32,
@@ -79,30 +85,71 @@ pub(super) struct BenchSettings {
     pub(super) study_runs: u32,
     pub(super) warm_up_runs: u32,
     pub(super) backend: String,
+    /// The device limits requested (`adapter` or `webgpu`; `none` on the
+    /// CPU backend).
+    pub(super) limits: String,
     pub(super) quick: bool,
     /// The BVH layouts measured; the first is Table 1's and the studies'.
     pub(super) bvh: Vec<String>,
+    /// The `--scene` values, in the order they are measured.
+    pub(super) scenes: Vec<String>,
+    /// `--full`: every cell measured at the run's size, the studies too.
+    pub(super) full: bool,
+    /// The frame of the studies (figure 3, key precision, effects): the
+    /// run's, or without `--full` at most 256 x 256 pixels of its aspect.
+    pub(super) study_width: u32,
+    pub(super) study_height: u32,
+    /// Where the bitonic cells were measured to be estimated (width,
+    /// height); absent when every cell is measured at the run's size.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) bitonic_estimated_at: Option<[u32; 2]>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct BenchResults {
+    /// The `rayorder` version that measured (`--resume` refuses another's).
+    pub(super) version: String,
     pub(super) adapter: String,
+    /// False while the run is under way (results.json is rewritten after
+    /// every cell, so that an interrupted run keeps what it measured).
+    pub(super) complete: bool,
+    /// When and on how loaded a machine the run went.
+    pub(super) run: RunInfo,
     pub(super) settings: BenchSettings,
     /// What each time means.
-    pub(super) definitions: BTreeMap<&'static str, &'static str>,
+    pub(super) definitions: BTreeMap<String, String>,
     pub(super) scenes: Vec<SceneResult>,
     /// Wall time of each phase of this bench run, seconds, summed over the
-    /// scenes: where the run's own time went.
-    pub(super) phase_s: BTreeMap<&'static str, f64>,
+    /// scenes (and over the sessions of a resumed run): where the run's
+    /// own time went.
+    pub(super) phase_s: BTreeMap<String, f64>,
     /// The effects study (lights, shadows, textures, `N = 0`): empty with
     /// `--table-only`.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub(super) effects: Vec<EffectsRow>,
 }
 
+/// When a run went and how busy the machine was: the numbers of a
+/// loaded machine are slower, and a reader should know.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(super) struct RunInfo {
+    /// Start of the run, UTC (`YYYY-MM-DD HH:MM:SS UTC`).
+    pub(super) started_utc: String,
+    /// Starts of the sessions that continued it (`--resume`), UTC.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(super) resumed_utc: Vec<String>,
+    /// Logical CPUs of the host.
+    pub(super) cpus: usize,
+    /// The host's 1, 5 and 15-minute load averages at the start of the run
+    /// and when it last wrote results.json (absent where the system does
+    /// not report them).
+    pub(super) load_at_start: Option<[f64; 3]>,
+    pub(super) load_at_end: Option<[f64; 3]>,
+}
+
 /// The `definitions` of results.json: what each time means.
-pub(super) fn definitions() -> BTreeMap<&'static str, &'static str> {
-    BTreeMap::from([
+pub(super) fn definitions() -> BTreeMap<String, String> {
+    let pairs: BTreeMap<&str, &str> = BTreeMap::from([
         ("render_ms", "trace_ms (any_hit) + ao_accumulate + shade; excludes reordering, as the paper's render time"),
         ("trace_ms", "the any_hit pass: AO ray traversal"),
         ("bvh", "the BVH layout both trace passes traversed; Table 1 and the studies use the first of settings.bvh"),
@@ -111,7 +158,8 @@ pub(super) fn definitions() -> BTreeMap<&'static str, &'static str> {
         ("reorder_ms", "reorder_ms.total of the frame report: keys, sort or csd, gather"),
         ("total_ms", "the whole frame from primary rays to shading"),
         ("median", "median of the timed runs (one warm-up run before them is not counted)"),
-    ])
+    ]);
+    pairs.into_iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
 }
 
 /// The Table 1 cell of `scene` with this order and sort (in the scene's

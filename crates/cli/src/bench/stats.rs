@@ -3,16 +3,30 @@
 //! time). The lowest of the bench modules: it uses none of them.
 
 use rayorder_core::report::FrameReport;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 use std::collections::BTreeMap;
 
 /// Median and every sample of one quantity, in milliseconds.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct Samples {
     /// The median of `samples`.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub(super) median: f64,
     /// Every timed run.
+    #[serde(deserialize_with = "vec_f64_or_nan")]
     pub(super) samples: Vec<f64>,
+}
+
+/// Reads a number that results.json may hold as `null`: serde_json writes
+/// a NaN (a median of nothing) as `null`, and `--resume` must read back
+/// what the run wrote.
+pub(super) fn f64_or_nan<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// [`f64_or_nan`] for every number of a list.
+fn vec_f64_or_nan<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Vec::<Option<f64>>::deserialize(d)?.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
 impl Samples {

@@ -10,10 +10,10 @@ use rayorder_core::coherence::LockstepStats;
 use rayorder_core::report::FrameReport;
 use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
 use rayorder_render::Renderer;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::backends::{timed_frames, Backends};
-use super::stats::{median, Samples};
+use super::stats::{f64_or_nan, median, Samples};
 
 /// Work-group sizes of Figure 3 (paper: 32 to 512 threads).
 pub(super) const WORKGROUP_SIZES: [u32; 5] = [32, 64, 128, 256, 512];
@@ -27,7 +27,7 @@ pub(super) const REFERENCE_SPP: u32 = 1024;
 pub(super) const MODEL_LANES: [u32; 2] = [8, 32];
 
 /// One point of Figure 3.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct WorkgroupPoint {
     /// Threads per work group of the `any_hit` pass.
     pub(super) workgroup_size: u32,
@@ -69,7 +69,7 @@ pub(super) fn workgroup_sweep(
 }
 
 /// One row of the key-precision study.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct KeyRow {
     /// `O+D` (origin and direction bits) of a 32-bit key, `64`, `192`, or
     /// `none` for the static orders (rows for comparison).
@@ -106,7 +106,9 @@ impl KeyRow {
 /// The key-precision study rows of a scene: the static orders, every
 /// [`SortKey::STUDY`] and [`SortKey::FAMILIES`] key with `hash32`, and `hash192`, all sorted by
 /// radix. Times from `renderer`; lockstep statistics from the CPU twin
-/// traversal of the same ordered rays (`cpu`), for `lanes`.
+/// traversal of the same ordered rays (`cpu`), for `lanes`. Every row must
+/// give the AO image of `checksum` (Table 1's, when the study's frame is
+/// Table 1's), else of its first row.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn key_study(
     renderer: &Backends<'_>,
@@ -115,9 +117,10 @@ pub(super) fn key_study(
     base: &FrameSettings,
     runs: u32,
     lanes: &[u32],
-    checksum: &str,
+    checksum: Option<&str>,
     bar: &ProgressBar,
 ) -> Result<Vec<KeyRow>> {
+    let mut checksum = checksum.map(str::to_string);
     let mut rows = Vec::new();
     let mut configs: Vec<(String, Order, SortKey, u32)> =
         vec![("none".into(), Order::Static1d, SortKey::SPEC, 0), ("none".into(), Order::Static3d, SortKey::SPEC, 0)];
@@ -132,9 +135,10 @@ pub(super) fn key_study(
         bar.set_message(format!("key precision: {} ({name})", order.name()));
         let settings = FrameSettings { order, key, sort: SortAlgorithm::Radix, ..*base };
         let (frame, reports) = timed_frames(renderer, camera, &settings, runs, bar)?;
-        if frame.report.ao_checksum != checksum {
+        let want = checksum.get_or_insert_with(|| frame.report.ao_checksum.clone());
+        if frame.report.ao_checksum != *want {
             bail!(
-                "key {name} ({}) gives AO checksum {}, not {checksum}: an order must not change the image",
+                "key {name} ({}) gives AO checksum {}, not {want}: an order must not change the image",
                 order.name(),
                 frame.report.ao_checksum
             );
@@ -164,11 +168,12 @@ pub(super) fn key_study_frames(runs: u32) -> u64 {
 }
 
 /// One point of the samples study.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct SamplesPoint {
     /// Samples per pixel.
     pub(super) spp: u32,
     /// Root mean square difference to the reference AO image over all pixels.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub(super) rmse: f64,
     /// The whole frame.
     pub(super) total_ms: Samples,
@@ -179,7 +184,7 @@ pub(super) struct SamplesPoint {
 }
 
 /// The samples-against-error study of one scene.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct SamplesStudy {
     /// Image width.
     pub(super) width: u32,
@@ -255,7 +260,7 @@ pub(super) const EFFECTS_SCENE: &str = "builtin:lit-room";
 
 /// One frame configuration of the effects study (issue 6: a frame costs
 /// only what its scene and settings call for).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct EffectsRow {
     /// What the frame renders, e.g. `lit-room, N = 0`.
     pub(super) frame: String,

@@ -49,6 +49,32 @@ impl CellKey {
         cells
     }
 
+    /// `order (sort, bvh)`, as the progress bar and messages name a cell.
+    pub(super) fn describe(self) -> String {
+        format!("{} ({}, {})", self.order, self.sort_name(), self.bvh)
+    }
+
+    /// Whether the cell sorts with the bitonic network.
+    pub(super) fn is_bitonic(self) -> bool {
+        self.sort == Some(SortAlgorithm::Bitonic)
+    }
+
+    /// The same order and layout with radix sort.
+    pub(super) fn with_radix(self) -> CellKey {
+        CellKey { sort: Some(SortAlgorithm::Radix), ..self }
+    }
+
+    /// Whether `result` is this cell's.
+    pub(super) fn matches(self, result: &CellResult) -> bool {
+        result.order == self.order.name() && result.sort == self.sort_name() && result.bvh == self.bvh.name()
+    }
+
+    /// The order and sort, without the layout: steps of one kind cost
+    /// alike (the progress estimate's kinds).
+    pub(super) fn kind(self) -> String {
+        format!("{}/{}", self.order, self.sort_name())
+    }
+
     pub(super) fn sort_name(self) -> &'static str {
         match (self.order, self.sort) {
             // Its own counting sort in work-group memory (extension E8).
@@ -58,58 +84,53 @@ impl CellKey {
     }
 }
 
-/// Renders every cell of a scene, one warm-up and `runs` timed frames
-/// each, and checks that all of them give the same AO image. Returns the
-/// cells' results and the scene's first frame (its images).
+/// Renders one cell of a scene, one warm-up and `runs` timed frames, and
+/// checks that every frame gives the AO image of `reference` (the
+/// checksum and what gave it; the first frame's when `None`). Returns the
+/// cell's result and its first frame (the scene's images).
 #[allow(clippy::too_many_arguments)]
-pub(super) fn run_cells(
+pub(super) fn run_cell(
     renderer: &Backends<'_>,
     camera: &Camera,
     base_settings: &FrameSettings,
-    cells: &[CellKey],
+    cell: CellKey,
     runs: u32,
     spec: &str,
-    label: &str,
+    reference: &mut Option<(String, String)>,
     bar: &ProgressBar,
-) -> Result<(Vec<CellResult>, Frame)> {
-    let mut cell_results = Vec::new();
+) -> Result<(CellResult, Frame)> {
     let mut first_frame: Option<Frame> = None;
-    let mut reference: Option<(String, String)> = None;
-    for cell in cells {
-        bar.set_message(format!("{label}: {} ({}, {})", cell.order, cell.sort_name(), cell.bvh));
-        let settings = FrameSettings {
-            order: cell.order,
-            sort: cell.sort.unwrap_or(SortAlgorithm::Radix),
-            bvh: cell.bvh,
-            ..*base_settings
-        };
-        let mut reports = Vec::new();
-        // Run 0 is the warm-up: the first frame of a layout the renderer
-        // has not used builds it (outside the frame's timings).
-        for run in 0..=runs {
-            let frame = renderer.render(camera, &settings).with_context(|| {
-                format!("rendering {spec} with order {}, sort {} and bvh {}", cell.order, cell.sort_name(), cell.bvh)
-            })?;
-            bar.inc(1);
-            let checksum = frame.report.ao_checksum.clone();
-            let what = format!("{} ({}, {}), run {run}", cell.order, cell.sort_name(), cell.bvh);
-            match &reference {
-                None => reference = Some((checksum, what)),
-                Some((want, first)) if *want != checksum => {
-                    bail!("{spec}: AO checksum {checksum} of {what} differs from {want} of {first}: every order and BVH layout must give the same AO image")
-                }
-                Some(_) => {}
+    let settings = FrameSettings {
+        order: cell.order,
+        sort: cell.sort.unwrap_or(SortAlgorithm::Radix),
+        bvh: cell.bvh,
+        ..*base_settings
+    };
+    let mut reports = Vec::new();
+    // Run 0 is the warm-up: the first frame of a layout the renderer
+    // has not used builds it (outside the frame's timings).
+    for run in 0..=runs {
+        let frame = renderer.render(camera, &settings).with_context(|| {
+            format!("rendering {spec} with order {}, sort {} and bvh {}", cell.order, cell.sort_name(), cell.bvh)
+        })?;
+        bar.inc(1);
+        let checksum = frame.report.ao_checksum.clone();
+        let what = format!("{}, run {run}", cell.describe());
+        match reference {
+            None => *reference = Some((checksum, what)),
+            Some((want, first)) if *want != checksum => {
+                bail!("{spec}: AO checksum {checksum} of {what} differs from {want} of {first}: every order and BVH layout must give the same AO image")
             }
-            if run > 0 {
-                reports.push(frame.report.clone());
-            }
-            if first_frame.is_none() {
-                first_frame = Some(frame);
-            }
+            Some(_) => {}
         }
-        cell_results.push(summarize(*cell, &reports));
+        if run > 0 {
+            reports.push(frame.report.clone());
+        }
+        if first_frame.is_none() {
+            first_frame = Some(frame);
+        }
     }
-    Ok((cell_results, first_frame.context("no frame rendered")?))
+    Ok((summarize(cell, &reports), first_frame.context("no frame rendered")?))
 }
 
 /// The medians of a cell's timed runs.
@@ -136,6 +157,7 @@ fn summarize(cell: CellKey, reports: &[FrameReport]) -> CellResult {
         hit_pixels: first.hit_pixels,
         mrays_per_s,
         ao_checksum: first.ao_checksum.clone(),
+        estimate: None,
     }
 }
 
@@ -173,6 +195,10 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     let get = |sc: &SceneResult, order: &str, sort: &str, f: fn(&CellResult) -> f64| {
         cell(sc, order, sort).map_or(f64::NAN, f)
     };
+    // An estimated cell's numbers say so (issue 15 item 3).
+    let estimated =
+        |sc: &SceneResult, order: &str, sort: &str| cell(sc, order, sort).is_some_and(|c| c.estimate.is_some());
+    let mark = |text: String, estimated: bool| if estimated { format!("{text} (est.)") } else { text };
     let render = |c: &CellResult| c.render_ms.median;
     let reorder = |c: &CellResult| c.reorder_ms.median;
     let both = |c: &CellResult| c.render_ms.median + c.reorder_ms.median;
@@ -192,7 +218,9 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     row("**reorder time**", &|_| String::new());
     for (order, label) in [("hash192", "sort 192-bit"), ("hash32", "sort 32-bit"), ("csd32", "c.s.d. 32-bit")] {
         for sort in ["bitonic", "radix"] {
-            row(&format!("{label}, {sort}"), &|sc| fmt_ms(get(sc, order, sort, reorder)));
+            row(&format!("{label}, {sort}"), &|sc| {
+                mark(fmt_ms(get(sc, order, sort, reorder)), estimated(sc, order, sort))
+            });
         }
     }
     row("tile sort, 4-bit bins", &|sc| fmt_ms(get(sc, "tile-sort", "tile", reorder)));
@@ -215,7 +243,12 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         } else {
             format!("reorder + render: {order} ({sort})")
         };
-        row(&label, &|sc| fmt_speedup(get(sc, "static-1d", "none", both), get(sc, order, sort, both)));
+        row(&label, &|sc| {
+            mark(
+                fmt_speedup(get(sc, "static-1d", "none", both), get(sc, order, sort, both)),
+                estimated(sc, order, sort),
+            )
+        });
     }
     let st = &bench.settings;
     let _ = write!(
@@ -232,6 +265,15 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         st.backend,
         bench.adapter
     );
+    if let Some([w, h]) = st.bitonic_estimated_at {
+        let _ = write!(
+            s,
+            "\n(est.): estimated, not measured at this size: the bitonic sort measured at {w} x {h} pixels ({} spp) \
+             and scaled to this frame's keys by n log2(n)^2, the rest of the frame the radix cell's (the same \
+             permutation); results.json's `estimate` has the numbers. `--full` measures every cell.\n",
+            st.spp
+        );
+    }
     s.push_str(&trace_table(bench));
     s
 }
@@ -253,7 +295,7 @@ pub(super) const TRACE_ORDERS: [(&str, &str); 6] = [
 pub(super) fn trace_table(bench: &BenchResults) -> String {
     let mut s = String::from("\n| scene | bvh | nodes | BVH MiB | build ms |");
     for (order, _) in TRACE_ORDERS {
-        let _ = write!(s, " {order} |");
+        let _ = write!(s, " {order} Mrays/s |");
     }
     s.push_str("\n|---|---|---:|---:|---:|");
     s.push_str(&"---:|".repeat(TRACE_ORDERS.len()));
@@ -298,13 +340,13 @@ fn fmt_mrays(v: f64) -> String {
 
 pub(super) fn csv(bench: &BenchResults) -> String {
     let mut s = String::from(
-        "scene,order,sort,bvh,render_ms,trace_ms,shade_ms,reorder_ms,total_ms,ao_rays,hit_pixels,mrays_per_s,ao_checksum,bvh_nodes,bvh_bytes,bvh_build_ms\n",
+        "scene,order,sort,bvh,render_ms,trace_ms,shade_ms,reorder_ms,total_ms,ao_rays,hit_pixels,mrays_per_s,ao_checksum,bvh_nodes,bvh_bytes,bvh_build_ms,estimated\n",
     );
     for sc in &bench.scenes {
         for c in &sc.cells {
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 csv_field(&sc.scene),
                 c.order,
                 c.sort,
@@ -320,7 +362,8 @@ pub(super) fn csv(bench: &BenchResults) -> String {
                 c.ao_checksum,
                 c.bvh_nodes,
                 c.bvh_bytes,
-                c.bvh_build_ms
+                c.bvh_build_ms,
+                c.estimate.is_some()
             );
         }
     }

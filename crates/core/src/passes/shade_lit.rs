@@ -1,7 +1,9 @@
 //! The CPU twin of `shaders/shade_lit.wgsl`: shading with lights or textures
 //! (extension E3, `docs/spec-extensions.md`).
 //!
-//! Inputs are read in the shader's binding order, outputs last.
+//! Inputs are read in the shader's binding order, outputs last; the
+//! shader's one `albedo` binding is `hit_albedo` when `shade.textured`,
+//! else `albedo` (per material), so the twin takes both.
 
 use crate::layout::{AoParams, HitPoint};
 use crate::light::{light_at, GpuLight, ShadeLitParams, ShadowParams};

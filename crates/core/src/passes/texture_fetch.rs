@@ -1,7 +1,8 @@
 //! The CPU twin of `shaders/texture_fetch.wgsl`: the base-colour texture
 //! fetch (extension E4, `docs/spec-extensions.md`).
 //!
-//! Inputs are read in the shader's binding order, outputs last.
+//! Inputs are read in the shader's binding order, outputs last; the
+//! shader's `tables` binding holds `materials` then `textures`.
 
 use super::CHUNK;
 use crate::layout::{HitPoint, PrimaryHit};
@@ -15,10 +16,10 @@ use rayon::prelude::*;
 /// material table). Returns the texels read, 4 per sample.
 #[allow(clippy::too_many_arguments)]
 pub fn texture_fetch(
+    lut: &[f32; 256],
     materials: &[TexMaterial],
     textures: &[TextureInfo],
     texels: &[u32],
-    lut: &[f32; 256],
     uvs: &[TriangleUv],
     primary_hits: &[PrimaryHit],
     hit_pixels: &[u32],

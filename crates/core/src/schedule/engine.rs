@@ -61,7 +61,9 @@ pub trait Backend {
     fn read(&mut self, counter: Counter) -> Result<u64, Self::Error>;
 
     /// The current tile's AO image and linear RGB image, `p = y * width + x`
-    /// within the tile.
+    /// within the tile; two empty images when the job's
+    /// [`FrameJob::images_on_device`] is set and the backend put the AO
+    /// where the caller asked on its device.
     fn images(&mut self) -> Result<Images, Self::Error>;
 
     /// The digests of the order the trace steps consumed, AO rays then
@@ -146,7 +148,16 @@ pub struct FrameJob<'a> {
     pub fused_trace: bool,
     /// Renderer and scene facts for the report.
     pub info: &'a RendererInfo,
+    /// The backend leaves the AO image on its device (a GPU renderer's
+    /// `render_to_buffer`): [`Backend::images`] returns two empty images,
+    /// the frame's `ao` and `rgb` are empty, and the report has no AO
+    /// mean or checksum (`ao_mean` NaN, `ao_checksum` [`AO_ON_DEVICE`]).
+    pub images_on_device: bool,
 }
+
+/// The report's `ao_checksum` of a frame whose AO stayed on the device
+/// ([`FrameJob::images_on_device`]): no image was read, so none is hashed.
+pub const AO_ON_DEVICE: &str = "on-device";
 
 /// A tile done, for a progress display.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -337,8 +348,9 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
     let region = tiles.region;
     let mut log = PassLog::default();
     let mut totals = Totals::default();
-    let mut ao = vec![0.0f32; region.pixels() as usize];
-    let mut rgb = vec![[0.0f32; 3]; region.pixels() as usize];
+    let image_pixels = if job.images_on_device { 0 } else { region.pixels() as usize };
+    let mut ao = vec![0.0f32; image_pixels];
+    let mut rgb = vec![[0.0f32; 3]; image_pixels];
     for (i, &tile) in tiles.tiles.iter().enumerate() {
         let (tile_ao, tile_rgb) = run_tile(backend, job, tile, &mut log, &mut totals)?;
         tile.copy_into(&tile_ao, &region, &mut ao);
@@ -362,7 +374,11 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
     let (width, height) = (settings.width, settings.height);
     let pixels = region.pixels();
     let slots = if ao_runs { hits * settings.spp as u64 } else { 0 };
-    let ao_mean = if pixels == 0 { 0.0 } else { ao.iter().map(|&a| a as f64).sum::<f64>() / pixels as f64 };
+    let ao_mean = match (job.images_on_device, pixels) {
+        (true, _) => f64::NAN,
+        (false, 0) => 0.0,
+        (false, _) => ao.iter().map(|&a| a as f64).sum::<f64>() / pixels as f64,
+    };
     let info = job.info;
     let tiling = TilingReport {
         region: [region.x, region.y, region.width, region.height],
@@ -407,7 +423,7 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         total_ms,
         ao_mrays_per_s: if trace_ms > 0.0 { ao_rays as f64 / (trace_ms * 1e3) } else { 0.0 },
         ao_mean,
-        ao_checksum: ao_checksum(&ao),
+        ao_checksum: if job.images_on_device { AO_ON_DEVICE.to_string() } else { ao_checksum(&ao) },
         lights: job.scene.lights,
         shadow_rays: if shadows_run { hits * job.scene.lights as u64 } else { 0 },
         shadow_rays_cast: totals.shadow_rays_cast,

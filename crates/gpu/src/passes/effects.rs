@@ -12,6 +12,7 @@ use crate::passes::frame::WORKGROUP;
 use bytemuck::{Pod, Zeroable};
 use rayorder_core::layout::AoParams;
 use rayorder_core::light::{ShadeLitParams, ShadowParams};
+use rayorder_core::texture::{TexMaterial, TextureInfo};
 
 /// `shadow_rays.wgsl:main`.
 pub const SHADOW_RAYS: KernelDecl = KernelDecl {
@@ -46,16 +47,15 @@ pub const TEXTURE_FETCH: KernelDecl = KernelDecl {
     entry: "main",
     bindings: &[
         uniform(0, "params"),
-        read(1, "materials"),
-        read(2, "textures"),
+        uniform(1, "lut"),
+        read(2, "tables"),
         read(3, "texels"),
-        read(4, "lut"),
-        read(5, "uvs"),
-        read(6, "primary_hits"),
-        read(7, "hit_pixels"),
-        read(8, "points"),
-        read_write(9, "albedo"),
-        read_write(10, "counters"),
+        read(4, "uvs"),
+        read(5, "primary_hits"),
+        read(6, "hit_pixels"),
+        read(7, "points"),
+        read_write(8, "albedo"),
+        read_write(9, "counters"),
     ],
 };
 
@@ -68,14 +68,13 @@ pub const SHADE_LIT: KernelDecl = KernelDecl {
         uniform(1, "shade"),
         uniform(2, "shadow"),
         read(3, "albedo"),
-        read(4, "hit_albedo"),
-        read(5, "lights"),
-        read(6, "points"),
-        read(7, "visible"),
-        read(8, "shadow_occluded"),
-        read(9, "hit_of_pixel"),
-        read_write(10, "ao_image"),
-        read_write(11, "rgb"),
+        read(4, "lights"),
+        read(5, "points"),
+        read(6, "visible"),
+        read(7, "shadow_occluded"),
+        read(8, "hit_of_pixel"),
+        read_write(9, "ao_image"),
+        read_write(10, "rgb"),
     ],
 };
 
@@ -207,16 +206,24 @@ const _: () = assert!(std::mem::size_of::<TextureParams>() == 16);
 
 /// The buffers of a scene's textures (`rayorder_scene::records::TextureAtlas` on the device).
 pub struct TextureBuffers {
-    /// `TexMaterial` per material.
-    pub materials: wgpu::Buffer,
-    /// `TextureInfo` per texture (one dummy when none).
-    pub textures: wgpu::Buffer,
+    /// The 256-entry sRGB decode table, a uniform buffer (binding `lut`).
+    pub lut: wgpu::Buffer,
+    /// Binding `tables`: a `TexMaterial` per material, then a
+    /// `TextureInfo` per texture, both 16-byte rows ([`texture_tables`]);
+    /// one shared binding keeps the pass within the WebGPU default of 8
+    /// storage buffers per stage.
+    pub tables: wgpu::Buffer,
     /// Packed RGBA8 texels (one dummy when none).
     pub texels: wgpu::Buffer,
-    /// The 256-entry sRGB decode table.
-    pub lut: wgpu::Buffer,
     /// `TriangleUv` per scene triangle.
     pub uvs: wgpu::Buffer,
+}
+
+/// The rows of `texture_fetch`'s `tables` binding: `materials` then
+/// `textures`, 16 bytes each (row `materials.len() + i` is texture `i`).
+pub fn texture_tables(materials: &[TexMaterial], textures: &[TextureInfo]) -> Vec<[u32; 4]> {
+    let rows = materials.iter().map(|m| bytemuck::cast::<TexMaterial, [u32; 4]>(*m));
+    rows.chain(textures.iter().map(|t| bytemuck::cast::<TextureInfo, [u32; 4]>(*t))).collect()
 }
 
 /// `texture_fetch.wgsl`: the albedo of every hit pixel. CPU twin:
@@ -227,7 +234,7 @@ pub struct TextureFetch {
 
 /// The buffers of `texture_fetch`, by binding name.
 pub struct TextureFetchBuffers<'a> {
-    /// `materials`, `textures`, `texels`, `lut`, `uvs`: the scene's textures.
+    /// `lut`, `tables`, `texels`, `uvs`: the scene's textures.
     pub tex: &'a TextureBuffers,
     /// `primary_hits`: the `PrimaryHit` of every pixel.
     pub primary_hits: &'a wgpu::Buffer,
@@ -258,10 +265,9 @@ impl TextureFetch {
         let TextureFetchBuffers { tex, primary_hits, hit_pixels, points, albedo, counters } = b;
         let args = [
             ("params", Arg::uniform(params)),
-            ("materials", (&tex.materials).into()),
-            ("textures", (&tex.textures).into()),
-            ("texels", (&tex.texels).into()),
             ("lut", (&tex.lut).into()),
+            ("tables", (&tex.tables).into()),
+            ("texels", (&tex.texels).into()),
             ("uvs", (&tex.uvs).into()),
             ("primary_hits", primary_hits.into()),
             ("hit_pixels", hit_pixels.into()),
@@ -282,10 +288,9 @@ pub struct ShadeLit {
 /// The buffers `shade_lit` reads besides the constants (named as its
 /// bindings, [`SHADE_LIT`]).
 pub struct ShadeLitBuffers<'a> {
-    /// `[f32; 4]` per material.
+    /// `[f32; 4]` per hit pixel (`texture_fetch`'s output) when
+    /// `ShadeLitParams::textured`, else `[f32; 4]` per material.
     pub albedo: &'a wgpu::Buffer,
-    /// `[f32; 4]` per hit pixel (`texture_fetch`'s output; any buffer when not textured).
-    pub hit_albedo: &'a wgpu::Buffer,
     /// `GpuLight`s (one dummy when none).
     pub lights: &'a wgpu::Buffer,
     /// `HitPoint`s.
@@ -323,7 +328,6 @@ impl ShadeLit {
             ("shade", Arg::uniform(shade)),
             ("shadow", Arg::uniform(shadow)),
             ("albedo", b.albedo.into()),
-            ("hit_albedo", b.hit_albedo.into()),
             ("lights", b.lights.into()),
             ("points", b.points.into()),
             ("visible", b.visible.into()),

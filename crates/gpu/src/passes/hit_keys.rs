@@ -274,6 +274,9 @@ impl HitKeys {
         // checked) even for no slots.
         let family_kernel;
         let (kernel, split, label) = match (kind, words, key) {
+            // The 192-bit key is the paper's, whatever `key` says (as the
+            // CPU twin reads it): `--key` picks hash32's and csd32's keys.
+            (KeyKind::Hash192, KeyWords::Six(_), _) => (Some(&self.hash192), None, "hit_keys_hash192"),
             (KeyKind::Hash32, KeyWords::One(_), SortKey::Family { family, wide: false }) => {
                 family_kernel = self.families.get(ctx, &HIT_KEYS_ZOO32, family)?;
                 (Some(&*family_kernel), None, "hit_keys_hash32")
@@ -289,7 +292,6 @@ impl HitKeys {
             }
             (KeyKind::Hash32, KeyWords::One(_), _) => (Some(&self.hash32), None, "hit_keys_hash32"),
             (KeyKind::Hash64, KeyWords::Six(_), _) => (Some(&self.hash64), None, "hit_keys_hash64"),
-            (KeyKind::Hash192, KeyWords::Six(_), _) => (Some(&self.hash192), None, "hit_keys_hash192"),
             _ => return Err(bad_key(key)),
         };
         if count == 0 {
