@@ -27,19 +27,24 @@ pub enum Limits {
     Webgpu,
 }
 
-/// The GPU context for `backend` (`None` on the CPU backend), with the
-/// limits `--limits` names, else those `RAYORDER_LIMITS` names, else the
-/// adapter's.
+/// The limits a GPU run requests (`None` on the CPU backend): those
+/// `--limits` names, else those `RAYORDER_LIMITS` names, else the adapter's.
+pub fn requested_limits(backend: Backend, limits: Option<Limits>) -> anyhow::Result<Option<DeviceLimits>> {
+    Ok(match (backend, limits) {
+        (Backend::Cpu, _) => None,
+        (Backend::Gpu, Some(Limits::Adapter)) => Some(DeviceLimits::Adapter),
+        (Backend::Gpu, Some(Limits::Webgpu)) => Some(DeviceLimits::Webgpu),
+        (Backend::Gpu, None) => Some(DeviceLimits::from_env()?),
+    })
+}
+
+/// The GPU context for `backend` (`None` on the CPU backend), with
+/// [`requested_limits`].
 pub fn open_gpu(backend: Backend, limits: Option<Limits>) -> anyhow::Result<Option<GpuContext>> {
-    if backend == Backend::Cpu {
-        return Ok(None);
+    match requested_limits(backend, limits)? {
+        Some(limits) => Ok(Some(GpuContext::with_limits(limits)?)),
+        None => Ok(None),
     }
-    let limits = match limits {
-        Some(Limits::Adapter) => DeviceLimits::Adapter,
-        Some(Limits::Webgpu) => DeviceLimits::Webgpu,
-        None => DeviceLimits::from_env()?,
-    };
-    Ok(Some(GpuContext::with_limits(limits)?))
 }
 
 /// The limits a run's device has, for its log line: the ones WebGPU's

@@ -179,9 +179,6 @@ pub enum DeviceLimits {
 }
 
 impl DeviceLimits {
-    /// The names `--limits` and `RAYORDER_LIMITS` accept.
-    pub const NAMES: [&'static str; 2] = ["adapter", "webgpu"];
-
     /// `adapter` or `webgpu`.
     pub fn name(self) -> &'static str {
         match self {

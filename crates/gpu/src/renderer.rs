@@ -58,14 +58,8 @@ const RAY_BYTES: u64 = std::mem::size_of::<AoRay>() as u64;
 /// ```
 pub struct GpuRenderer {
     ctx: GpuContext,
-    scene_name: String,
-    /// The scene loader's warnings, for the report.
-    warnings: Vec<String>,
-    triangles: u64,
-    dropped_triangles: u64,
-    diagonal: f32,
-    /// The scene's triangles, for the BVH of a layout built later.
-    positions: Vec<[Vec3; 3]>,
+    /// What the renderer keeps of its scene besides the device buffers.
+    facts: SceneFacts,
     /// The `any_hit` work-group size of the 1-D orders, for every layout.
     any_hit_workgroup: u32,
     /// The scene's buffers and every compiled pass.
@@ -76,10 +70,38 @@ pub struct GpuRenderer {
     max_binding_bytes: u64,
     /// A dynamic order's trace reads its AO rays through the permutation.
     fused_trace: bool,
+}
+
+/// The host-side facts of a renderer's scene: for the report, the AO
+/// radius, the schedule, later BVH layouts and warm-up frames.
+struct SceneFacts {
+    name: String,
+    /// The scene loader's warnings, for the report.
+    warnings: Vec<String>,
+    triangles: u64,
+    dropped_triangles: u64,
+    diagonal: f32,
+    /// The scene's triangles, for the BVH of a layout built later.
+    positions: Vec<[Vec3; 3]>,
     /// What the frame schedule needs to know of the scene.
-    scene_info: SceneInfo,
+    info: SceneInfo,
     /// The scene's camera, for warm-up frames.
     warm_camera: Camera,
+}
+
+impl SceneFacts {
+    fn of(scene: &Scene) -> Self {
+        SceneFacts {
+            name: scene.name.clone(),
+            warnings: scene.report.warnings.clone(),
+            triangles: scene.triangles.len() as u64,
+            dropped_triangles: scene.report.dropped_triangles as u64,
+            diagonal: scene.bounds().diagonal(),
+            positions: scene.triangles.iter().map(|t| t.positions).collect(),
+            info: scene_info(scene),
+            warm_camera: scene.camera_or_framed(),
+        }
+    }
 }
 
 impl GpuRenderer {
@@ -100,28 +122,20 @@ impl GpuRenderer {
     /// [`GpuError::Limits`] (the buffer, its bytes and the limit) before
     /// it is allocated.
     pub fn with_layout(ctx: &GpuContext, scene: &Scene, layout: BvhLayout) -> Result<Self, GpuError> {
-        let positions: Vec<[Vec3; 3]> = scene.triangles.iter().map(|t| t.positions).collect();
-        let first = build_layout(ctx, &positions, layout, AnyHit::WORKGROUP)?;
+        let facts = SceneFacts::of(scene);
+        let first = build_layout(ctx, &facts.positions, layout, AnyHit::WORKGROUP)?;
         let data = SceneData::upload(ctx, scene)?;
         let device_scene = DeviceScene { layouts: Default::default(), data, k: Kernels::new(ctx)? };
         let _ = device_scene.layouts[layout_index(layout)].set(first);
-        let info = scene_info(scene);
         let limits = tile_limits(ctx);
         let renderer = GpuRenderer {
             ctx: ctx.clone(),
-            scene_name: scene.name.clone(),
-            warnings: scene.report.warnings.clone(),
-            triangles: scene.triangles.len() as u64,
-            dropped_triangles: scene.report.dropped_triangles as u64,
-            diagonal: scene.bounds().diagonal(),
-            positions,
+            facts,
             any_hit_workgroup: AnyHit::WORKGROUP,
             scene: device_scene,
             max_batch_rays: limits.max_batch_rays,
             max_binding_bytes: limits.max_binding_bytes,
             fused_trace: false,
-            scene_info: info,
-            warm_camera: scene.camera_or_framed(),
         };
         // Uploads run outside a frame's error scopes: surface their errors.
         ctx.check_errors("the scene upload")?;
@@ -139,29 +153,21 @@ impl GpuRenderer {
     /// [`GpuRenderer::with_layout`]; on an error the renderer keeps its
     /// old scene.
     pub fn set_scene(&mut self, scene: &Scene) -> Result<(), GpuError> {
-        let positions: Vec<[Vec3; 3]> = scene.triangles.iter().map(|t| t.positions).collect();
+        let facts = SceneFacts::of(scene);
         let mut bvhs = Vec::new();
         for layout in self.built_layouts() {
-            let bvh = SceneBvh::build_from_positions(&positions, Builder::Ploc, layout)?;
-            bvhs.push((layout, GpuBvh::upload(&self.ctx, &bvh)?, *bvh.stats()));
+            bvhs.push((layout, upload_bvh(&self.ctx, &facts.positions, layout)?));
         }
         let data = SceneData::upload(&self.ctx, scene)?;
         self.ctx.check_errors("the scene upload")?;
-        for (layout, bvh, stats) in bvhs {
+        for (layout, (bvh, stats)) in bvhs {
             if let Some(l) = self.scene.layouts[layout_index(layout)].get_mut() {
                 l.bvh = bvh;
                 l.stats = stats;
             }
         }
         self.scene.data = data;
-        self.scene_name = scene.name.clone();
-        self.warnings = scene.report.warnings.clone();
-        self.triangles = scene.triangles.len() as u64;
-        self.dropped_triangles = scene.report.dropped_triangles as u64;
-        self.diagonal = scene.bounds().diagonal();
-        self.positions = positions;
-        self.scene_info = scene_info(scene);
-        self.warm_camera = scene.camera_or_framed();
+        self.facts = facts;
         Ok(())
     }
 
@@ -256,7 +262,7 @@ impl GpuRenderer {
         if let Some(l) = cell.get() {
             return Ok(l);
         }
-        let built = build_layout(&self.ctx, &self.positions, layout, self.any_hit_workgroup)?;
+        let built = build_layout(&self.ctx, &self.facts.positions, layout, self.any_hit_workgroup)?;
         self.ctx.check_errors("the BVH upload")?;
         let _ = cell.set(built);
         // The trace passes' entry points: closest_hit and any_hit's linear
@@ -296,7 +302,7 @@ impl GpuRenderer {
                     textures: true,
                     ..Default::default()
                 };
-                self.render(&self.warm_camera, &settings)?;
+                self.render(&self.facts.warm_camera, &settings)?;
             }
         }
         Ok(())
@@ -355,8 +361,6 @@ impl GpuRenderer {
         settings: &FrameSettings,
         ao: &wgpu::Buffer,
     ) -> Result<FrameReport, GpuError> {
-        settings.validate()?;
-        crate::device_image::check_target(ao, &settings.region())?;
         Ok(self.render_checked(camera, settings, None, Some(ao))?.report)
     }
 
@@ -384,6 +388,9 @@ impl GpuRenderer {
         ao_target: Option<&wgpu::Buffer>,
     ) -> Result<Frame, GpuError> {
         settings.validate()?;
+        if let Some(target) = ao_target {
+            crate::device_image::check_target(target, &settings.region())?;
+        }
         let device = &self.ctx.device;
         // A poll runs pending callbacks, the device-lost one among them.
         let _ = device.poll(wgpu::PollType::Poll);
@@ -413,17 +420,17 @@ impl GpuRenderer {
         progress: Option<&dyn Fn(TileProgress)>,
         ao_target: Option<&wgpu::Buffer>,
     ) -> Result<Frame, GpuError> {
-        settings.validate()?;
+        // `settings` were validated by `render_checked`, the only caller.
         let basis = camera.basis(settings.width, settings.height)?;
-        let radius = settings.radius_for(self.diagonal);
+        let radius = settings.radius_for(self.facts.diagonal);
         if !(radius.is_finite() && radius > 0.0) {
             return Err(GpuError::Limits(format!("AO radius {radius} must be finite and greater than 0")));
         }
         let ctx = &self.ctx;
         let info = RendererInfo {
-            scene: self.scene_name.clone(),
-            triangles: self.triangles,
-            dropped_triangles: self.dropped_triangles,
+            scene: self.facts.name.clone(),
+            triangles: self.facts.triangles,
+            dropped_triangles: self.facts.dropped_triangles,
             bvh: trace.bvh.layout(),
             bvh_nodes: trace.stats.nodes as u64,
             bvh_bytes: trace.stats.bytes(),
@@ -434,13 +441,13 @@ impl GpuRenderer {
                 driver: format!("{} {}", ctx.info.driver, ctx.info.driver_info).trim().to_string(),
                 backend: format!("{:?}", ctx.info.backend),
             }),
-            warnings: self.warnings.clone(),
+            warnings: self.facts.warnings.clone(),
         };
         let job = FrameJob {
             settings,
             camera,
             radius,
-            scene: self.scene_info,
+            scene: self.facts.info,
             max_batch_rays: self.max_batch_rays,
             max_binding_bytes: self.max_binding_bytes,
             // What the device has left once the scene's buffers are made.
@@ -478,12 +485,21 @@ fn build_layout(
     layout: BvhLayout,
     workgroup: u32,
 ) -> Result<DeviceBvh, GpuError> {
-    let bvh = SceneBvh::build_from_positions(positions, Builder::Ploc, layout)?;
-    let gpu = GpuBvh::upload(ctx, &bvh)?;
+    let (bvh, stats) = upload_bvh(ctx, positions, layout)?;
     Ok(DeviceBvh {
-        bvh: gpu,
+        bvh,
         closest: ClosestHit::new(ctx, layout)?,
         any_hit: AnyHit::with_workgroup_size(ctx, workgroup, layout)?,
-        stats: *bvh.stats(),
+        stats,
     })
+}
+
+/// The BVH of `positions` in `layout`, built and uploaded, with its build's figures.
+fn upload_bvh(
+    ctx: &GpuContext,
+    positions: &[[Vec3; 3]],
+    layout: BvhLayout,
+) -> Result<(GpuBvh, rayorder_accel::BvhStats), GpuError> {
+    let bvh = SceneBvh::build_from_positions(positions, Builder::Ploc, layout)?;
+    Ok((GpuBvh::upload(ctx, &bvh)?, *bvh.stats()))
 }

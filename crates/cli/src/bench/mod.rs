@@ -13,8 +13,8 @@
 //! Mrays/s per order and layout. The studies (`studies`) follow the same
 //! rule. Without `--full`, a bitonic cell above 2^20 AO rays is measured
 //! at a smaller frame and its sort scaled (`estimate`, marked in every
-//! table), and the studies run at most 256 x 256 pixels, so that the
-//! paper's size runs in minutes, not an hour, on a CPU adapter.
+//! table), and the studies run at most 256 x 256 pixels: on lavapipe
+//! (2 cores) that run takes about 55 minutes where `--full` takes hours.
 //!
 //! results.json is rewritten (atomically) after every cell and study, so
 //! that an interrupted run keeps what it measured and `--resume DIR`
@@ -121,8 +121,8 @@ pub struct BenchArgs {
     /// another adapter or another version is refused, saying what differs.
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     resume: Option<PathBuf>,
-    /// Measure every cell at the run's size and the studies at it too (the paper's protocol; about
-    /// an hour at the default size on lavapipe). Without it, a bitonic cell above 2^20 AO rays is
+    /// Measure every cell at the run's size and the studies at it too (the paper's protocol; hours
+    /// at the default size on lavapipe, where a GPU bitonic frame of 16.7M keys takes minutes). Without it, a bitonic cell above 2^20 AO rays is
     /// measured at a smaller frame and its sort scaled by n log2(n)^2 (marked "(est.)"), and the
     /// studies run at most 256 x 256 pixels.
     #[arg(long)]
@@ -466,7 +466,7 @@ fn starting_results(
 pub fn run(args: BenchArgs) -> Result<()> {
     let plan = Plan::new(&args)?;
     let out = args.resume.clone().unwrap_or_else(|| args.out.clone());
-    let settings = plan.settings(&args);
+    let settings = plan.settings(&args)?;
     // A folder that cannot be resumed is refused before anything opens.
     let previous = args.resume.as_deref().map(resume::load).transpose()?;
     // The folder and every file the run will write are checked before any

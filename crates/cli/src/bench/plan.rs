@@ -12,7 +12,7 @@ use super::scene_spec::unique_labels;
 use super::studies;
 use super::table1::CellKey;
 use super::BenchArgs;
-use crate::args::{Backend, Limits};
+use crate::args::{requested_limits, Backend};
 
 /// The scenes of the paper's Table 1 (stand-ins of Serpentine City, Fairy Forest, Armadillo).
 const DEFAULT_SCENES: [&str; 3] = ["builtin:city", "builtin:forest", "builtin:armadillo"];
@@ -174,9 +174,9 @@ impl Plan {
         self.estimate_at.filter(|_| cell.is_bitonic())
     }
 
-    /// The `settings` of results.json.
-    pub(super) fn settings(&self, args: &BenchArgs) -> BenchSettings {
-        BenchSettings {
+    /// The `settings` of results.json (an error for a bad `RAYORDER_LIMITS`).
+    pub(super) fn settings(&self, args: &BenchArgs) -> Result<BenchSettings> {
+        Ok(BenchSettings {
             width: self.base.width,
             height: self.base.height,
             spp: self.base.spp,
@@ -188,12 +188,7 @@ impl Plan {
                 Backend::Gpu => "gpu".into(),
                 Backend::Cpu => "cpu".into(),
             },
-            limits: match (args.backend, args.limits) {
-                (Backend::Cpu, _) => "none".into(),
-                (Backend::Gpu, Some(Limits::Adapter)) => "adapter".into(),
-                (Backend::Gpu, Some(Limits::Webgpu)) => "webgpu".into(),
-                (Backend::Gpu, None) => rayorder_gpu::DeviceLimits::from_env().unwrap_or_default().name().into(),
-            },
+            limits: requested_limits(args.backend, args.limits)?.map_or("none", |l| l.name()).into(),
             quick: args.quick,
             bvh: self.layouts.iter().map(|l| l.name().to_string()).collect(),
             scenes: self.scenes.clone(),
@@ -201,6 +196,6 @@ impl Plan {
             study_width: self.study.width,
             study_height: self.study.height,
             bitonic_estimated_at: self.estimate_at.map(|(w, h)| [w, h]),
-        }
+        })
     }
 }
