@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/keys.wgsl shared/key_hash.wgsl shared/key_zoo.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/sampling.wgsl shared/keys.wgsl shared/key_hash.wgsl shared/octahedral.wgsl shared/key_zoo.wgsl
 // Keys of the AO ray slots made from the hit frame (spec section 7), the
 // key pass of a dynamic order's AO rays: every slot s of batch.offset ..
 // batch.offset + batch.count builds its ray in registers with `ao_ray`

@@ -1,4 +1,4 @@
-// requires: shared/dispatch.wgsl shared/rays.wgsl shared/keys.wgsl shared/key_hash.wgsl shared/key_zoo.wgsl
+// requires: shared/dispatch.wgsl shared/rays.wgsl shared/keys.wgsl shared/key_hash.wgsl shared/octahedral.wgsl shared/key_zoo.wgsl
 // Ray keys (spec section 7): the 32-bit key (`hash32`) and the 192-bit key
 // (`hash192`, six word arrays, word 0 least significant) of every ray of a
 // batch of ray records, written to the frame's slots `batch.offset + i`,

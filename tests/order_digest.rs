@@ -78,6 +78,11 @@ fn both_backends_trace_the_same_order_and_different_orders_differ() {
                 assert_eq!(d(order, SortAlgorithm::Radix), d(order, SortAlgorithm::Bitonic), "{name}: {order} sorts");
             }
             assert_eq!(d(Order::Hash32, SortAlgorithm::Radix), d(Order::Csd32, SortAlgorithm::Radix), "{name}");
+            // `coherent-gen` makes `tile-sort`'s permutation in one pass (its
+            // shadow rays are tile-sorted as under `tile-sort`).
+            let (tiled, generated) =
+                (d(Order::TileSort, SortAlgorithm::Radix), d(Order::CoherentGen, SortAlgorithm::Radix));
+            assert_eq!(generated, tiled, "{name} scramble {scramble}: coherent-gen is not tile-sort's order");
             let distinct = [Order::Static1d, Order::Static3d, Order::Hash32, Order::Hash192];
             for (i, a) in distinct.iter().enumerate() {
                 for b in &distinct[i + 1..] {

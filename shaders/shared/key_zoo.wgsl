@@ -1,43 +1,15 @@
-// Needs shared/keys.wgsl and shared/key_hash.wgsl before it in the requires line.
+// Needs shared/keys.wgsl, shared/key_hash.wgsl and shared/octahedral.wgsl before it in the requires line.
 // The key families of extension E7 (docs/spec-extensions.md; issue 13's
 // key zoo), shared by `keys.wgsl` (keys of ray records) and
 // `hit_keys.wgsl` (keys of rays made in registers). CPU twins in
 // `rayorder_core::key_zoo`: `spread` (`spread_bits` of `key_hash.wgsl`), `octant`,
-// `octahedral16`, `zoo_key32`, `zoo_key64`, line by line. Integer and
+// `octahedral16` (both in `octahedral.wgsl`), `zoo_key32`, `zoo_key64`, line by line. Integer and
 // exactly rounded f32 operations only (no division of floats), so both
 // sides give the same bits.
 
 // The family (`KeyFamily::index`): 0 origin, 1 octant, 2 octahedral,
 // 3 origin-dir, 4 two-point. A pipeline constant: one pipeline per family.
 override KEY_FAMILY: u32 = 0u;
-
-fn zoo_sign_bit(x: f32) -> u32 {
-    return bitcast<u32>(x) >> 31u;
-}
-
-fn zoo_octant(d: vec3<f32>) -> u32 {
-    return zoo_sign_bit(d.x) | (zoo_sign_bit(d.y) << 1u) | (zoo_sign_bit(d.z) << 2u);
-}
-
-// The octahedral map in 16-bit fixed point and integer division.
-fn zoo_octahedral16(d: vec3<f32>) -> vec2<u32> {
-    let x = u32(abs(d.x) * 65536.0);
-    let y = u32(abs(d.y) * 65536.0);
-    let z = u32(abs(d.z) * 65536.0);
-    let s = x + y + z;
-    if (s == 0u) {
-        return vec2<u32>(0u);
-    }
-    let a = (x << 15u) / s;
-    let b = (y << 15u) / s;
-    var uv = vec2<u32>(a, b);
-    if (zoo_sign_bit(d.z) != 0u) {
-        uv = vec2<u32>(32768u - b, 32768u - a);
-    }
-    let u = select(min(32768u + uv.x, 65535u), 32768u - uv.x, zoo_sign_bit(d.x) == 1u);
-    let v = select(min(32768u + uv.y, 65535u), 32768u - uv.y, zoo_sign_bit(d.y) == 1u);
-    return vec2<u32>(u, v);
-}
 
 // The 6-D Morton code of the origin and the second point (two-point: the
 // end point o + (t_max d); origin-dir: (d + 1) / 2), `bits` a component.

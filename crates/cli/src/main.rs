@@ -89,7 +89,8 @@ struct RenderArgs {
     /// Cranley-Patterson rotation of the Halton points per pixel.
     #[arg(long)]
     scramble: bool,
-    /// Ray order: static-1d, static-3d, hash32, hash192, csd32, tile-sort (extension E8).
+    /// Ray order: static-1d, static-3d, hash32, hash192, csd32, tile-sort (extension E8), coherent-gen
+    /// (tile-sort's order made with the rays, in one pass).
     #[arg(long, default_value = "static-1d")]
     order: Order,
     /// Sort of the dynamic orders: radix or bitonic.

@@ -12,7 +12,7 @@ mod support;
 
 const SCENES: [&str; 2] = ["builtin:corner", "builtin:plane"];
 const LABELS: [&str; 2] = ["corner", "plane"];
-const CELLS: [(&str, &str); 9] = [
+const CELLS: [(&str, &str); 10] = [
     ("static-1d", "none"),
     ("static-3d", "none"),
     ("hash32", "radix"),
@@ -22,17 +22,19 @@ const CELLS: [(&str, &str); 9] = [
     ("csd32", "radix"),
     ("csd32", "bitonic"),
     ("tile-sort", "tile"),
+    ("coherent-gen", "tile"),
 ];
 
 /// The orders of the trace table, each with its cell's sort: the cells of
 /// the second layout.
-const TRACE_CELLS: [(&str, &str); 6] = [
+const TRACE_CELLS: [(&str, &str); 7] = [
     ("static-1d", "none"),
     ("static-3d", "none"),
     ("hash32", "radix"),
     ("hash192", "radix"),
     ("csd32", "radix"),
     ("tile-sort", "tile"),
+    ("coherent-gen", "tile"),
 ];
 const LAYOUTS: [&str; 2] = ["cwbvh", "bvh2"];
 
@@ -173,7 +175,7 @@ fn check(backend: &str) {
     }
     for scene in scenes {
         // Key precision: the static orders, 5 keys and the 8 family keys
-        // of extension E7 with hash32, hash192, tile-sort; each with
+        // of extension E7 with hash32, hash192, tile-sort, coherent-gen; each with
         // lockstep statistics for every subgroup width.
         let keys = scene["keys"].as_array().unwrap();
         let names: Vec<&str> = keys.iter().map(|k| k["key"].as_str().unwrap()).collect();
@@ -189,9 +191,10 @@ fn check(backend: &str) {
         ];
         let mut want = vec!["none", "none", "30+2", "27+4", "24+8", "18+14", "64"];
         want.extend(families);
-        want.extend(["192", "none"]);
+        want.extend(["192", "none", "none"]);
         assert_eq!(names, want);
-        assert_eq!(keys.last().unwrap()["order"], "tile-sort");
+        let last: Vec<&Value> = keys[keys.len() - 2..].iter().map(|k| &k["order"]).collect();
+        assert_eq!(last, ["tile-sort", "coherent-gen"]);
         // The Pareto table has one row per key-study row.
         let label = scene["label"].as_str().unwrap_or_else(|| scene["scene"].as_str().unwrap());
         let head = format!("**Reorder cost against trace gain, {label}**");
@@ -282,7 +285,7 @@ fn check(backend: &str) {
         let (order, sort) = match spec.split_once(" (") {
             Some((o, s)) => (o, s.trim_end_matches(')')),
             None if spec.starts_with("static") => (spec, "none"),
-            None if spec == "tile-sort" => (spec, "tile"),
+            None if spec == "tile-sort" || spec == "coherent-gen" => (spec, "tile"),
             None => (spec, "radix"),
         };
         for (scene, shown) in scenes.iter().zip(values) {
@@ -294,7 +297,7 @@ fn check(backend: &str) {
             checked += 1;
         }
     }
-    assert_eq!(checked, (5 + 8) * scenes.len(), "expected 5 render-only and 8 reorder + render speedup rows");
+    assert_eq!(checked, (6 + 9) * scenes.len(), "expected 6 render-only and 9 reorder + render speedup rows");
 
     // The page of the same run: every chart, every table row.
     assert_eq!(json["complete"], true);
@@ -350,5 +353,45 @@ fn bench_open_prints_the_page_path() {
     assert_eq!(stdout, format!("{table}{}\n", page.display()));
     if !cfg!(target_os = "macos") {
         assert!(stderr.contains("no display to open it on"), "{stderr}");
+    }
+}
+
+/// The default run's budget (issue 15 item 3), on a frame just above the
+/// studies' 256 x 256: neither `--quick`, `--runs`, `--bvh` nor `--full`,
+/// so Table 1's cells time one run after a warm-up at the studies' size,
+/// in the default layout alone, and every timed frame still gives the
+/// scene's one AO image; with `--bvh cwbvh,bvh2` both layouts run.
+#[test]
+fn the_default_run_warms_up_small_and_times_one_run_of_one_layout() {
+    let run = |extra: &[&str]| {
+        let dir = tempfile::tempdir().unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_rayorder"))
+            .args(["bench", "--table-only", "--scene", "builtin:plane"])
+            .args(extra)
+            .args(["--width", "300", "--height", "260", "--spp", "1", "--backend", "cpu", "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let json: Value = serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
+        (String::from_utf8(out.stdout).unwrap(), json)
+    };
+    for (extra, layouts) in [(&[][..], &["cwbvh"][..]), (&["--bvh", "cwbvh,bvh2"][..], &LAYOUTS[..])] {
+        let (stdout, json) = run(extra);
+        let settings = &json["settings"];
+        assert_eq!(settings["runs"], 1);
+        assert_eq!(settings["bvh"], serde_json::json!(layouts));
+        // 256^2 / (300 * 260) of the pixels, in the frame's aspect.
+        assert_eq!(settings["warm_up_at"], serde_json::json!([274, 238]));
+        let cells = json["scenes"][0]["cells"].as_array().unwrap();
+        let want = CELLS.len() + (layouts.len() - 1) * TRACE_CELLS.len();
+        assert_eq!(cells.len(), want, "{extra:?}");
+        let checksum = &cells[0]["ao_checksum"];
+        for c in cells {
+            assert_eq!(c["total_ms"]["samples"].as_array().unwrap().len(), 1, "{c}");
+            assert_eq!(&c["ao_checksum"], checksum, "{c}");
+        }
+        assert!(stdout.contains("One timed run per cell (after 1 warm-up run at 274 x 238 pixels)"), "{stdout}");
+        assert!(stdout.contains("at one timed run of the trace"), "{stdout}");
     }
 }

@@ -12,7 +12,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 /// The settings of every run here (and `--out DIR` or `--resume DIR`).
-const ARGS: [&str; 16] = [
+const ARGS: [&str; 18] = [
     "bench",
     "--backend",
     "cpu",
@@ -29,9 +29,11 @@ const ARGS: [&str; 16] = [
     "2",
     "--runs",
     "1",
+    "--bvh",
+    "cwbvh,bvh2",
 ];
-/// Cells per scene of `--table-only` with both layouts: 9 + 6.
-const CELLS_PER_SCENE: usize = 15;
+/// Cells per scene of `--table-only` with both layouts: 10 + 7.
+const CELLS_PER_SCENE: usize = 17;
 const HANG: &str = "RAYORDER_BENCH_HANG_AFTER_CELLS";
 
 fn bench(extra: &[&str], folder: (&str, &Path)) -> Output {
@@ -200,7 +202,8 @@ fn resume_refuses_another_setup_and_a_damaged_results_file() {
     interrupted_run(dir.path(), 1);
     refused_with(&args_with("--spp", "4"), dir.path(), &[], &["spp: the folder's 2, this run's 4"]);
     refused(dir.path(), &["--scramble"], &["scramble: the folder's false, this run's true"]);
-    refused(dir.path(), &["--bvh", "bvh2"], &["bvh: the folder's [\"cwbvh\",\"bvh2\"], this run's [\"bvh2\"]"]);
+    let bvh2 = &["bvh: the folder's [\"cwbvh\",\"bvh2\"], this run's [\"bvh2\"]"];
+    refused_with(&args_with("--bvh", "bvh2"), dir.path(), &[], bvh2);
 
     let path = dir.path().join("results.json");
     let original = std::fs::read_to_string(&path).unwrap();

@@ -16,6 +16,7 @@
 //! | `hash192` | stable sort by the 192-bit key ([`hash192_order`]) |
 //! | `csd32` | 32-bit keys through compress-sort-decompress ([`csd_order`]) |
 //! | `tile-sort` | each tile of 2,048 slots in the stable order of its 4-bit direction bins ([`crate::passes::tile_sort`], extension E8) |
+//! | `coherent-gen` | the `tile-sort` permutation, made in the pass that makes the rays ([`crate::passes::coherent_gen`]) |
 //!
 //! The dynamic orders are stable: equal keys keep their `static-1d` order,
 //! with the radix sort and with the bitonic sort (which compares `(key,
@@ -319,7 +320,8 @@ pub fn order_rays_keyed(
                 perm
             }
         }
-        Order::TileSort => {
+        // The same permutation: `coherent-gen` only makes it in one pass.
+        Order::TileSort | Order::CoherentGen => {
             let params = keyed(&mut t);
             let t0 = Instant::now();
             let mut keys = vec![0u32; n];

@@ -42,12 +42,24 @@ pub enum Order {
     /// (extension E8; issue 13).
     #[serde(rename = "tile-sort")]
     TileSort,
+    /// `tile-sort`'s permutation made as the AO rays are generated: one
+    /// pass bins each tile's rays by direction in work-group memory, with
+    /// no key buffer, no origin box and no sort pass (issue 13 item 2).
+    #[serde(rename = "coherent-gen")]
+    CoherentGen,
 }
 
 impl Order {
     /// Every order, in the spec's table order.
-    pub const ALL: [Order; 6] =
-        [Order::Static1d, Order::Static3d, Order::Hash32, Order::Hash192, Order::Csd32, Order::TileSort];
+    pub const ALL: [Order; 7] = [
+        Order::Static1d,
+        Order::Static3d,
+        Order::Hash32,
+        Order::Hash192,
+        Order::Csd32,
+        Order::TileSort,
+        Order::CoherentGen,
+    ];
 
     /// The order's name as the spec and the CLI write it.
     pub fn name(self) -> &'static str {
@@ -58,18 +70,25 @@ impl Order {
             Order::Hash192 => "hash192",
             Order::Csd32 => "csd32",
             Order::TileSort => "tile-sort",
+            Order::CoherentGen => "coherent-gen",
         }
     }
 
     /// Whether `--sort` (radix or bitonic) applies: the paper's dynamic
-    /// orders; `tile-sort` has its own counting sort.
+    /// orders; `tile-sort` and `coherent-gen` have their own counting sort.
     pub fn uses_sort_setting(self) -> bool {
         matches!(self, Order::Hash32 | Order::Hash192 | Order::Csd32)
     }
 
     /// Whether the order sorts rays (the dynamic orders of the paper, section 3.2).
     pub fn is_dynamic(self) -> bool {
-        matches!(self, Order::Hash32 | Order::Hash192 | Order::Csd32 | Order::TileSort)
+        matches!(self, Order::Hash32 | Order::Hash192 | Order::Csd32 | Order::TileSort | Order::CoherentGen)
+    }
+
+    /// Whether the order bins each tile of slots by direction (extension
+    /// E8): `tile-sort` from a key pass, `coherent-gen` as it makes the rays.
+    pub fn is_tiled(self) -> bool {
+        matches!(self, Order::TileSort | Order::CoherentGen)
     }
 }
 
@@ -97,7 +116,7 @@ impl FromStr for Order {
         Order::ALL.into_iter().find(|o| o.name() == s).ok_or_else(|| UnknownName {
             kind: "order",
             given: s.to_string(),
-            expected: "static-1d, static-3d, hash32, hash192, csd32, tile-sort",
+            expected: "static-1d, static-3d, hash32, hash192, csd32, tile-sort, coherent-gen",
         })
     }
 }
@@ -582,10 +601,11 @@ impl FrameSettings {
     }
 
     /// The key the frame's keys are made with: [`SortKey::TILE_SORT`] for
-    /// `tile-sort` (its bins are fixed, extension E8), else `key`.
+    /// `tile-sort` and `coherent-gen` (their bins are fixed, extension E8),
+    /// else `key`.
     pub fn sort_key(&self) -> SortKey {
         match self.order {
-            Order::TileSort => SortKey::TILE_SORT,
+            Order::TileSort | Order::CoherentGen => SortKey::TILE_SORT,
             _ => self.key,
         }
     }

@@ -553,7 +553,8 @@ fn order_rays_gives_permutations_and_agrees_across_sorts() {
                 Order::Static3d => static_3d_order(w, h, spp, &map).unwrap(),
                 Order::Hash32 | Order::Csd32 => stable_perm32(&k32),
                 Order::Hash192 => stable_perm192(&k192),
-                Order::TileSort => {
+                // `coherent-gen` makes the same permutation in one pass.
+                Order::TileSort | Order::CoherentGen => {
                     // Stable by (tile of 2,048 slots, top 4 bits of the octahedral key).
                     let mut oct = vec![0u32; n];
                     keys_zoo32(&params, KeyFamily::Octahedral, &rays, &mut oct);

@@ -9,6 +9,7 @@ use crate::context::{GpuContext, GpuError};
 use crate::device_image;
 use crate::device_scene::{check_binding, DeviceBvh, DeviceScene};
 use crate::kernel::{read_buffer, storage, storage_init, PassTimer};
+use crate::passes::coherent_gen::CoherentGenBuffers;
 use crate::passes::csd::SortedBlocks;
 use crate::passes::effects::{
     ShadeLitBuffers, ShadowGather, ShadowRaysBuffers, ShadowScatter, TextureFetchBuffers, TextureParams,
@@ -342,6 +343,15 @@ impl<'r> GpuBackend<'r> {
                         }
                     };
                     return Ok(Made::Perm(set, ordered.perm, ordered.passes));
+                }
+                Pass::CoherentGen => {
+                    let halton = self
+                        .halton_uniform
+                        .as_ref()
+                        .ok_or_else(|| GpuError::Limits("internal: no Halton uniform".into()))?;
+                    let (points, values) = (self.buf(B::HitPoints)?, self.buf(B::SortValues(RaySet::Ao))?);
+                    k.coherent_gen.record(ctx, t, &params, CoherentGenBuffers { halton, points, values }, count)?;
+                    return Ok(Made::Perm(RaySet::Ao, values.clone(), RadixPasses::default()));
                 }
                 Pass::TileSort(set) => {
                     let (keys, values) = (self.buf(B::SortKeyWord(set, 0))?, self.buf(B::SortValues(set))?);

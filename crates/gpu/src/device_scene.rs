@@ -6,6 +6,7 @@
 
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{storage_init, uniform};
+use crate::passes::coherent_gen::CoherentGen;
 use crate::passes::effects::{texture_tables, ShadeLit, ShadowRays, TextureBuffers, TextureFetch};
 use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
 use crate::passes::hit_keys::{HitAabb, HitKeys};
@@ -39,6 +40,7 @@ pub(crate) struct Kernels {
     pub(crate) hit_keys: HitKeys,
     pub(crate) reorder: GpuReorder,
     pub(crate) tile_sort: TileSort,
+    pub(crate) coherent_gen: CoherentGen,
     pub(crate) shadow_rays: ShadowRays,
     pub(crate) texture_fetch: TextureFetch,
     pub(crate) shade_lit: ShadeLit,
@@ -98,6 +100,7 @@ impl Kernels {
             hit_keys: HitKeys::new(ctx)?,
             reorder: GpuReorder::new(ctx)?,
             tile_sort: TileSort::new(ctx)?,
+            coherent_gen: CoherentGen::new(ctx)?,
             shadow_rays: ShadowRays::new(ctx)?,
             texture_fetch: TextureFetch::new(ctx)?,
             shade_lit: ShadeLit::new(ctx)?,

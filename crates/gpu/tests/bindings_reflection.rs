@@ -202,6 +202,7 @@ fn mirrors() -> Vec<Mirror> {
     use rayorder_core::light::{GpuLight, ShadeLitParams, ShadowParams};
     use rayorder_core::texture::{TexMaterial, TextureInfo, TriangleUv};
     use rayorder_gpu::passes::bitonic::BitonicParams;
+    use rayorder_gpu::passes::coherent_gen::CoherentGenParams;
     use rayorder_gpu::passes::effects::TextureParams;
     use rayorder_gpu::passes::frame::{RangeUniform, ShadeUniform};
     use rayorder_gpu::passes::hit_keys::HaltonUniform;
@@ -242,6 +243,7 @@ fn mirrors() -> Vec<Mirror> {
         mirror!(BitonicParams => "BitonicParams" { n, m, k, j }),
         mirror!(ScanParams => "ScanParams" { count, tiles, has_carry, write_total }),
         mirror!(TileSortParams => "TileSortParams" { count }),
+        mirror!(CoherentGenParams => "CoherentGenParams" { count, salt }),
         mirror!(RleParams => "RleParams" { n }),
         mirror!(TextureParams => "TextureParams" { count, materials, textures }),
     ]
@@ -314,7 +316,7 @@ fn mirrored_structs_have_the_rust_size_and_offsets() {
         }
     }
     assert!(errors.is_empty(), "{}", errors.join("\n"));
-    assert_eq!(mirrors.len(), 29);
+    assert_eq!(mirrors.len(), 30);
 }
 
 /// `Range` (and `RleParams`) are defined once, in `shaders/shared/`.

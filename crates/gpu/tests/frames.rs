@@ -172,6 +172,15 @@ fn every_order_sort_and_layout_gives_the_same_ao() {
                             assert!(!passes.iter().any(|p| p.starts_with("sort_")), "{what}: {passes:?}");
                             assert!(f.report.reorder_ms.sort.is_some() && f.report.sort_passes.is_none());
                         }
+                        // Issue 13: the tile sort's permutation made with the
+                        // rays, in one pass: no origin box, keys or sort.
+                        Order::CoherentGen => {
+                            assert!(has("coherent_gen"), "{what}: {passes:?}");
+                            for p in ["hit_aabb", "hit_keys_hash32", "tile_sort"] {
+                                assert!(!has(p) && skipped.iter().any(|s| s == p), "{what}: {p} in {passes:?}");
+                            }
+                            assert!(f.report.reorder_ms.sort.is_some() && f.report.sort_passes.is_none());
+                        }
                     }
                     if order.is_dynamic() {
                         for p in ["ao_ray_gen", "ray_aabb"] {
@@ -322,7 +331,7 @@ fn sort_passes_are_reported_and_equal_on_both_backends() {
                 let (g, c) = (gpu.render(&camera, &s).unwrap(), cpu.render(&camera, &s).unwrap());
                 let what = format!("{name} {order} {sort}");
                 let (gp, cp) = (g.report.sort_passes, c.report.sort_passes);
-                if !order.is_dynamic() || sort == SortAlgorithm::Bitonic || order == Order::TileSort {
+                if !order.is_dynamic() || sort == SortAlgorithm::Bitonic || order.is_tiled() {
                     assert_eq!((gp, cp), (None, None), "{what}");
                     continue;
                 }

@@ -536,3 +536,62 @@ fn sorted_trace_timing_against_gather_and_linear() {
         println!("run {run}: {count} of {n} rays: unfused {:?}, sorted {:?}", ms(&unfused), ms(&fused));
     }
 }
+
+/// `coherent_gen.wgsl` (issue 13 item 2) against its CPU twin, bit for
+/// bit, and against what it fuses: the tile sort (`tile_sort.wgsl`) of the
+/// octahedral keys of `hit_keys.wgsl`. Tiles of one slot, odd and ragged
+/// tiles (3 samples a hit: a thread's 16 slots span several hits), one
+/// full tile (2,048) and one past it, and 2,049 tiles; the permutation
+/// buffer filled with noise first.
+#[test]
+fn coherent_gen_matches_the_cpu_twin_and_the_tile_sort_of_the_octahedral_keys() {
+    use rayorder_core::passes::{coherent_gen, tile_sort, TILE_SORT_SLOTS};
+    use rayorder_gpu::passes::coherent_gen::{CoherentGen, CoherentGenBuffers};
+    use rayorder_gpu::passes::tile_sort::{TileSort, TileSortBuffers};
+    let Some(ctx) = test_context() else { return };
+    let pass = CoherentGen::new(&ctx).unwrap();
+    let (hit_keys, tiles) = (HitKeys::new(&ctx).unwrap(), TileSort::new(&ctx).unwrap());
+    let t = TILE_SORT_SLOTS;
+    let cases = [(0usize, 16u32), (1, 1), (7, 3), (t - 1, 16), (t, 16), (t + 1, 3), (100_003, 16), (2049 * t + 3, 16)];
+    for (case, &(slots, spp)) in cases.iter().enumerate() {
+        let what = format!("{slots} slots at {spp} spp");
+        let halton = halton_table(spp);
+        let halton_buf = HaltonUniform::buffer(&ctx, &halton).unwrap();
+        let hits = slots.div_ceil(spp as usize).max(1);
+        let points = random_points(hits, case as u64 + 60);
+        let points_buf = init(&ctx, "points", &points);
+        let ao = AoParams { spp, scramble: (case % 2) as u32, radius: 2.0, hit_count: hits as u32 };
+        let values = noisy(&ctx, "values", slots, case as u32 + 5);
+        let mut timer = PassTimer::new(&ctx);
+        let b = CoherentGenBuffers { halton: &halton_buf, points: &points_buf, values: &values };
+        pass.record(&ctx, &mut timer, &ao, b, slots as u32).unwrap();
+        timer.finish().unwrap();
+        let gpu = read_buffer::<u32>(&ctx, &values, slots).unwrap();
+        let mut cpu = vec![0u32; slots];
+        coherent_gen(&ao, &halton, &points, &mut cpu);
+        assert!(gpu == cpu, "{what}: GPU and CPU twin differ");
+
+        // The two passes it replaces, on the GPU.
+        let (keys, sorted) = (noisy(&ctx, "keys", slots, 1), noisy(&ctx, "sorted", slots, 2));
+        let inputs = HitKeyInputs { ao: &ao, halton: &halton_buf, points: &points_buf };
+        let family = SortKey::Family { family: KeyFamily::Octahedral, wide: false };
+        let s = KeySlots { count: slots as u32, offset: 0 };
+        let mut timer = PassTimer::new(&ctx);
+        let params = KeyParams::default();
+        hit_keys
+            .record(&ctx, &mut timer, &params, (KeyKind::Hash32, family), inputs, KeyWords::One(&keys), &sorted, s)
+            .unwrap();
+        tiles.record(&ctx, &mut timer, TileSortBuffers { keys: &keys, values: &sorted }, slots as u32).unwrap();
+        timer.finish().unwrap();
+        assert!(read_buffer::<u32>(&ctx, &sorted, slots).unwrap() == gpu, "{what}: not hit_keys + tile_sort's");
+        let mut twin = vec![0u32; slots];
+        tile_sort(&read_buffer::<u32>(&ctx, &keys, slots).unwrap(), &mut twin);
+        assert!(twin == gpu, "{what}: not the tile sort of the GPU's keys");
+    }
+    // More slots than the hit points or the permutation hold are refused.
+    let (small, halton_buf) = (storage(&ctx, "small", 16), HaltonUniform::buffer(&ctx, &halton_table(4)).unwrap());
+    let ao = AoParams { spp: 4, scramble: 0, radius: 1.0, hit_count: 1 };
+    let mut timer = PassTimer::new(&ctx);
+    let b = CoherentGenBuffers { halton: &halton_buf, points: &small, values: &small };
+    assert!(pass.record(&ctx, &mut timer, &ao, b, 5).is_err());
+}

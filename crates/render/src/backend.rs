@@ -294,6 +294,12 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 b.sort.perm =
                     if wide { hash192_order(&b.sort.keys192, alg) } else { hash32_order(&b.sort.keys32, alg) };
             }
+            Pass::CoherentGen => {
+                let b = &mut self.ao_set;
+                let mut perm = vec![0u32; count];
+                passes::coherent_gen(&self.params, &self.halton, &self.points, &mut perm);
+                b.sort.perm = perm;
+            }
             Pass::TileSort(set) => {
                 let b = self.set(set);
                 let mut perm = vec![0u32; b.sort.keys32.len()];

@@ -147,7 +147,8 @@ code { background: #f4f4f4; padding: 0 0.2em; }
 const HOW_TO_READ: &str = "<h2 id=\"how-to-read\">How to read this</h2>
 <ul>
 <li><strong>Every time is a median</strong> of the timed runs named in the settings, after one warm-up run that is \
-not counted; results.json keeps every sample. Times are milliseconds (ms) of GPU passes as the adapter's timestamp \
+not counted (without <code>--full</code> it renders at the studies' size: it only compiles pipelines and builds \
+the layout); results.json keeps every sample. With one timed run (the default run's budget) a time is that run's. Times are milliseconds (ms) of GPU passes as the adapter's timestamp \
 queries report them (the CPU renderer's own clocks on the cpu backend).</li>
 <li><strong>Table 1</strong> is the paper's: <em>render time</em> is the AO trace (<code>any_hit</code>) plus \
 <code>ao_accumulate</code> and <code>shade</code>, without the reordering; <em>reorder time</em> is keys, sort (or \
@@ -201,7 +202,13 @@ fn run_section(s: &mut String, bench: &BenchResults) {
         ("scrambled", yes_no(st.scramble)),
         ("timed runs (Table 1)", st.runs.to_string()),
         ("timed runs (studies)", st.study_runs.to_string()),
-        ("warm-up runs", st.warm_up_runs.to_string()),
+        (
+            "warm-up runs",
+            st.warm_up_at.map_or_else(
+                || format!("{} at the run's size", st.warm_up_runs),
+                |[w, h]| format!("{} at {w} x {h} pixels", st.warm_up_runs),
+            ),
+        ),
         ("backend", st.backend.clone()),
         ("device limits", st.limits.clone()),
         ("quick", yes_no(st.quick)),

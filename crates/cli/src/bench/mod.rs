@@ -5,16 +5,23 @@
 //!
 //! Per scene the renderer is built once (one GPU context for all scenes),
 //! then every cell — `static-1d`, `static-3d` (sort irrelevant: run once),
-//! and `hash32`, `hash192`, `csd32` with radix and with bitonic sort — renders
-//! one warm-up frame and `K` timed frames of the same settings; the tables
-//! report medians of the `K` samples. Those cells and the studies trace the
-//! first BVH layout of `--bvh` (default: `cwbvh`, then `bvh2`); each other
-//! layout adds one cell per order (radix sort), for the trace table's AO
-//! Mrays/s per order and layout. The studies (`studies`) follow the same
-//! rule. Without `--full`, a bitonic cell above 2^20 AO rays is measured
-//! at a smaller frame and its sort scaled (`estimate`, marked in every
-//! table), and the studies run at most 256 x 256 pixels: on lavapipe
-//! (2 cores) that run takes about 55 minutes where `--full` takes hours.
+//! `hash32`, `hash192`, `csd32` with radix and with bitonic sort,
+//! `tile-sort` and `coherent-gen` — renders one warm-up frame and `K` timed
+//! frames of the same settings; the tables report medians of the `K`
+//! samples. Those cells and the studies trace the first BVH layout of
+//! `--bvh`; each other layout adds one cell per order (radix sort), for the
+//! trace table's AO Mrays/s per order and layout. The studies (`studies`)
+//! follow the same rule.
+//!
+//! `--full` is the paper's protocol: both layouts, 5 timed runs after a
+//! full-size warm-up, every cell and study at the run's size (hours on
+//! lavapipe). The default run fits a budget (issue 15 item 3): one timed
+//! run (`--runs K` for medians), each cell's warm-up at the studies' size
+//! (it compiles pipelines and builds the layout, which do not depend on
+//! the size; every frame makes its own buffers), `cwbvh` alone, a bitonic
+//! cell above 2^20 AO rays measured at a smaller frame and its sort scaled
+//! (`estimate`, marked in every table), and the studies at most 256 x 256
+//! pixels. On lavapipe (2 cores) it took 13 min 15 s (2026-12-21, idle).
 //!
 //! results.json is rewritten (atomically) after every cell and study, so
 //! that an interrupted run keeps what it measured and `--resume DIR`
@@ -82,7 +89,8 @@ pub struct BenchArgs {
     /// AO samples per hit pixel (default 16; 4 with --quick).
     #[arg(long)]
     spp: Option<u32>,
-    /// Timed runs K after one warm-up run; the median is reported (default 5; 3 with --quick).
+    /// Timed runs K after one warm-up run; the median is reported (default 1; 5 with --full; 3 with
+    /// --quick).
     #[arg(long)]
     runs: Option<u32>,
     /// Cranley-Patterson rotation of the Halton points per pixel.
@@ -105,7 +113,8 @@ pub struct BenchArgs {
     /// defaults, as a browser gives). Default: RAYORDER_LIMITS, else adapter.
     #[arg(long, value_enum)]
     limits: Option<Limits>,
-    /// BVH layouts to measure, comma-separated or repeated: cwbvh, bvh2 (default: both, cwbvh first).
+    /// BVH layouts to measure, comma-separated or repeated: cwbvh, bvh2 (default: cwbvh; both, cwbvh
+    /// first, with --quick or --full).
     /// Table 1 and the studies trace the first; every layout gets one cell per order in the trace
     /// table (AO Mrays/s per order and layout, in table1.md).
     #[arg(long = "bvh", value_delimiter = ',')]
@@ -121,10 +130,12 @@ pub struct BenchArgs {
     /// another adapter or another version is refused, saying what differs.
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     resume: Option<PathBuf>,
-    /// Measure every cell at the run's size and the studies at it too (the paper's protocol; hours
-    /// at the default size on lavapipe, where a GPU bitonic frame of 16.7M keys takes minutes). Without it, a bitonic cell above 2^20 AO rays is
-    /// measured at a smaller frame and its sort scaled by n log2(n)^2 (marked "(est.)"), and the
-    /// studies run at most 256 x 256 pixels.
+    /// Measure every cell of both layouts at the run's size with full-size warm-ups, 5 timed runs and
+    /// the studies at the run's size too (the paper's protocol; hours at the default size on
+    /// lavapipe, where a GPU bitonic frame of 16.7M keys takes minutes). Without it: 1 timed run
+    /// (--runs K for medians); each cell's warm-up at the studies' size; the cwbvh layout alone
+    /// (--bvh cwbvh,bvh2 adds the other); a bitonic cell above 2^20 AO rays measured at a smaller
+    /// frame and its sort scaled by n log2(n)^2 (marked "(est.)"); the studies at most 256 x 256.
     #[arg(long)]
     full: bool,
     /// When done, print index.html's path and open it where a desktop opener (xdg-open with a
@@ -250,11 +261,23 @@ impl Bench<'_> {
         for (j, cell) in cells_left {
             self.progress.begin(self.step(StepId::Cell(index, j)));
             let (result, frame) = match plan.estimated(cell) {
-                None => table1::run_cell(&renderer, &camera, &plan.base, cell, plan.runs, spec, &mut reference, bar)?,
+                None => {
+                    let (runs, warm_up) = (plan.runs, plan.warm_up_at);
+                    table1::run_cell(&renderer, &camera, &plan.base, cell, runs, warm_up, spec, &mut reference, bar)?
+                }
                 Some((width, height)) => {
                     let small = FrameSettings { width, height, ..plan.base };
-                    let (measured, frame) =
-                        table1::run_cell(&renderer, &camera, &small, cell, plan.runs, spec, &mut small_reference, bar)?;
+                    let (measured, frame) = table1::run_cell(
+                        &renderer,
+                        &camera,
+                        &small,
+                        cell,
+                        plan.runs,
+                        None,
+                        spec,
+                        &mut small_reference,
+                        bar,
+                    )?;
                     let radix = cell.with_radix();
                     let Some(radix) =
                         results.scenes.get(index).and_then(|sc| sc.cells.iter().find(|r| radix.matches(r)))

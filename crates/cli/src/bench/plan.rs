@@ -66,11 +66,28 @@ pub(super) struct Plan {
     /// Without `--full`, where the bitonic cells are measured to be
     /// estimated (`estimate::reduced_size`).
     pub(super) estimate_at: Option<(u32, u32)>,
+    /// Without `--full`, the frame of each cell's warm-up where it is
+    /// smaller than the run's (the studies' size): the warm-up compiles
+    /// the order's pipelines and builds the layout, which do not depend
+    /// on the frame's size, and every frame makes its own buffers, so a
+    /// full-size warm-up only costs time (issue 15 item 3).
+    pub(super) warm_up_at: Option<(u32, u32)>,
 }
 
 impl Plan {
     pub(super) fn new(args: &BenchArgs) -> Result<Plan> {
-        let (qside, qspp, qruns) = if args.quick { QUICK } else { (1024, 16, 5) };
+        // `--full` times the paper's 5 runs; the default run one (its
+        // budget, issue 15 item 3: on lavapipe a 1024 x 1024 x 16 frame of
+        // the forest traces for about 20 s, and the frame-to-frame drift of
+        // this machine, 10% between two cells of one permutation, is larger
+        // than what a median of 3 removes).
+        let (qside, qspp, qruns) = if args.quick {
+            QUICK
+        } else if args.full {
+            (1024, 16, 5)
+        } else {
+            (1024, 16, 1)
+        };
         let width = args.width.unwrap_or(qside);
         let height = args.height.unwrap_or(qside);
         let spp = args.spp.unwrap_or(qspp);
@@ -87,8 +104,13 @@ impl Plan {
             args.scenes.clone()
         };
         let labels = unique_labels(&scenes);
+        // The default run measures the default layout alone (the trace
+        // table's other rows double its time); `--quick`, `--full` and
+        // `--bvh` measure both or those given.
+        let default_layouts: &[BvhLayout] =
+            if args.quick || args.full { &BvhLayout::ALL[..] } else { &BvhLayout::ALL[..1] };
         let mut layouts: Vec<BvhLayout> = Vec::new();
-        for &l in if args.bvh.is_empty() { &BvhLayout::ALL[..] } else { &args.bvh[..] } {
+        for &l in if args.bvh.is_empty() { default_layouts } else { &args.bvh[..] } {
             if !layouts.contains(&l) {
                 layouts.push(l);
             }
@@ -100,6 +122,8 @@ impl Plan {
         let (study_width, study_height) = if args.full { (width, height) } else { study_size(width, height) };
         let study = FrameSettings { width: study_width, height: study_height, ..base };
         let estimate_at = if args.full { None } else { estimate::reduced_size(width, height, spp) };
+        let smaller = (study.width, study.height) != (width, height);
+        let warm_up_at = (!args.full && smaller).then_some((study.width, study.height));
         Ok(Plan {
             scenes,
             labels,
@@ -111,6 +135,7 @@ impl Plan {
             samples_side,
             study,
             estimate_at,
+            warm_up_at,
         })
     }
 
@@ -130,17 +155,21 @@ impl Plan {
             ids.push(id);
             steps.push(Step { name, kind, frames, work });
         };
+        let warm_up_rays = self.warm_up_at.map_or(frame_rays, |(w, h)| rays(w, h, base.spp));
         for (i, label) in self.labels.iter().enumerate() {
             for (j, cell) in cells.iter().enumerate() {
-                let frames = runs + 1;
                 let name = format!("{label}: {}", cell.describe());
                 match self.estimated(*cell) {
                     Some((w, h)) => {
+                        let frames = runs + 1;
                         let (name, kind) =
                             (format!("{name} at {w} x {h}, to estimate"), format!("{} small", cell.kind()));
                         add(StepId::Cell(i, j), name, kind, frames, rays(w, h, base.spp) * frames as f64);
                     }
-                    None => add(StepId::Cell(i, j), name, cell.kind(), frames, frame_rays * frames as f64),
+                    None => {
+                        let work = warm_up_rays + frame_rays * runs as f64;
+                        add(StepId::Cell(i, j), name, cell.kind(), runs + 1, work);
+                    }
                 }
             }
             if !self.studies {
@@ -196,6 +225,7 @@ impl Plan {
             study_width: self.study.width,
             study_height: self.study.height,
             bitonic_estimated_at: self.estimate_at.map(|(w, h)| [w, h]),
+            warm_up_at: self.warm_up_at.map(|(w, h)| [w, h]),
         })
     }
 }

@@ -103,6 +103,10 @@ pub(super) struct BenchSettings {
     /// height); absent when every cell is measured at the run's size.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) bitonic_estimated_at: Option<[u32; 2]>,
+    /// The frame of each Table 1 cell's warm-up (width, height) where it
+    /// is smaller than the run's; absent when the warm-up is full size.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) warm_up_at: Option<[u32; 2]>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]

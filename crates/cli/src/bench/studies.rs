@@ -93,7 +93,7 @@ pub(super) struct KeyRow {
 
 impl KeyRow {
     /// The row's name in charts and tables: the order for the static rows
-    /// and `tile-sort`, the key otherwise.
+    /// and the tiled orders, the key otherwise.
     pub(super) fn label(&self) -> String {
         if self.key == "none" {
             self.order.clone()
@@ -131,6 +131,8 @@ pub(super) fn key_study(
     configs.push(("192".into(), Order::Hash192, SortKey::SPEC, 192));
     // Extension E8: 4-bit direction bins, sorted within tiles of slots.
     configs.push(("none".into(), Order::TileSort, SortKey::TILE_SORT, 4));
+    // The same bins, made with the rays (issue 13 item 2).
+    configs.push(("none".into(), Order::CoherentGen, SortKey::TILE_SORT, 4));
     for (name, order, key, bits) in configs {
         bar.set_message(format!("key precision: {} ({name})", order.name()));
         let settings = FrameSettings { order, key, sort: SortAlgorithm::Radix, ..*base };
@@ -164,7 +166,7 @@ pub(super) fn key_study(
 /// Frames the key study renders per scene (for the progress bar): its
 /// configurations times the runs plus a warm-up, plus one CPU frame each.
 pub(super) fn key_study_frames(runs: u32) -> u64 {
-    ((SortKey::STUDY.len() + SortKey::FAMILIES.len()) as u64 + 4) * (runs as u64 + 2)
+    ((SortKey::STUDY.len() + SortKey::FAMILIES.len()) as u64 + 5) * (runs as u64 + 2)
 }
 
 /// One point of the samples study.

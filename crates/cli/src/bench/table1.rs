@@ -21,8 +21,8 @@ use super::stats::{pass_medians, render_ms, shade_ms, Samples};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct CellKey {
     order: Order,
-    /// `None` for the static orders, which sort nothing, and `tile-sort`,
-    /// which has its own sort.
+    /// `None` for the static orders, which sort nothing, and `tile-sort`
+    /// and `coherent-gen`, which have their own sort.
     sort: Option<SortAlgorithm>,
     bvh: BvhLayout,
 }
@@ -78,16 +78,20 @@ impl CellKey {
     pub(super) fn sort_name(self) -> &'static str {
         match (self.order, self.sort) {
             // Its own counting sort in work-group memory (extension E8).
-            (Order::TileSort, _) => "tile",
+            (Order::TileSort | Order::CoherentGen, _) => "tile",
             (_, sort) => sort.map_or("none", SortAlgorithm::name),
         }
     }
 }
 
 /// Renders one cell of a scene, one warm-up and `runs` timed frames, and
-/// checks that every frame gives the AO image of `reference` (the
-/// checksum and what gave it; the first frame's when `None`). Returns the
-/// cell's result and its first frame (the scene's images).
+/// checks that every timed frame gives the AO image of `reference` (the
+/// checksum and what gave it; the first frame's when `None`). The warm-up
+/// renders at `warm_up` pixels where given (a smaller frame: it compiles
+/// the order's pipelines and builds the layout, neither of which depends
+/// on the size), else at the cell's size, when it is checked too. Returns
+/// the cell's result and its first frame at the cell's size (the scene's
+/// images).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn run_cell(
     renderer: &Backends<'_>,
@@ -95,6 +99,7 @@ pub(super) fn run_cell(
     base_settings: &FrameSettings,
     cell: CellKey,
     runs: u32,
+    warm_up: Option<(u32, u32)>,
     spec: &str,
     reference: &mut Option<(String, String)>,
     bar: &ProgressBar,
@@ -106,13 +111,20 @@ pub(super) fn run_cell(
         bvh: cell.bvh,
         ..*base_settings
     };
+    let describe =
+        || format!("rendering {spec} with order {}, sort {} and bvh {}", cell.order, cell.sort_name(), cell.bvh);
     let mut reports = Vec::new();
     // Run 0 is the warm-up: the first frame of a layout the renderer
-    // has not used builds it (outside the frame's timings).
-    for run in 0..=runs {
-        let frame = renderer.render(camera, &settings).with_context(|| {
-            format!("rendering {spec} with order {}, sort {} and bvh {}", cell.order, cell.sort_name(), cell.bvh)
-        })?;
+    // has not used builds it (outside the frame's timings), and the
+    // first dispatch of each pipeline compiles it.
+    let mut first_run = 0;
+    if let Some((width, height)) = warm_up.filter(|&(w, h)| (w, h) != (settings.width, settings.height)) {
+        renderer.render(camera, &FrameSettings { width, height, ..settings }).with_context(describe)?;
+        bar.inc(1);
+        first_run = 1;
+    }
+    for run in first_run..=runs {
+        let frame = renderer.render(camera, &settings).with_context(describe)?;
         bar.inc(1);
         let checksum = frame.report.ao_checksum.clone();
         let what = format!("{}, run {run}", cell.describe());
@@ -211,6 +223,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         ("hash192", "radix", "dynamic 192-bit (hash192)"),
         ("csd32", "radix", "c.s.d. 32-bit (csd32)"),
         ("tile-sort", "tile", "tile sort (tile-sort, E8)"),
+        ("coherent-gen", "tile", "coherent generation (coherent-gen)"),
     ];
     for (order, sort, label) in renders {
         row(label, &|sc| fmt_ms(get(sc, order, sort, render)));
@@ -224,6 +237,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         }
     }
     row("tile sort, 4-bit bins", &|sc| fmt_ms(get(sc, "tile-sort", "tile", reorder)));
+    row("coherent generation, 4-bit bins", &|sc| fmt_ms(get(sc, "coherent-gen", "tile", reorder)));
     row("**speedup vs static-1d, render only**", &|_| String::new());
     for (order, sort, _) in &renders[1..] {
         row(&format!("render: {order}"), &|sc| {
@@ -237,6 +251,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         combos.push((order, "bitonic"));
     }
     combos.push(("tile-sort", "tile"));
+    combos.push(("coherent-gen", "tile"));
     for (order, sort) in combos {
         let label = if sort == "none" || sort == "tile" {
             format!("reorder + render: {order}")
@@ -253,10 +268,11 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     let st = &bench.settings;
     let _ = write!(
         s,
-        "\nTable 1. Median of {} timed runs (after 1 warm-up run), {} x {} pixels, {} spp{}, {} BVH, backend {} on {}. \
+        "\nTable 1. {} (after 1 warm-up run{}), {} x {} pixels, {} spp{}, {} BVH, backend {} on {}. \
          Render time = trace (any_hit) + ao_accumulate + shade, without reordering; \
          reorder time = keys + sort, c.s.d. or tile sort + gather.\n",
-        st.runs,
+        timed_runs(st.runs),
+        st.warm_up_at.map_or(String::new(), |[w, h]| format!(" at {w} x {h} pixels")),
         st.width,
         st.height,
         st.spp,
@@ -280,19 +296,21 @@ pub(super) fn table1(bench: &BenchResults) -> String {
 
 /// The orders of the trace table and of Figure 6, each with the sort of
 /// its cell.
-pub(super) const TRACE_ORDERS: [(&str, &str); 6] = [
+pub(super) const TRACE_ORDERS: [(&str, &str); 7] = [
     ("static-1d", "none"),
     ("static-3d", "none"),
     ("hash32", "radix"),
     ("hash192", "radix"),
     ("csd32", "radix"),
     ("tile-sort", "tile"),
+    ("coherent-gen", "tile"),
 ];
 
 /// AO rays traced per second (millions, at the median trace time) per
 /// order and BVH layout: one row per scene and layout, with the layout's
 /// size and build time.
 pub(super) fn trace_table(bench: &BenchResults) -> String {
+    let st = &bench.settings;
     let mut s = String::from("\n| scene | bvh | nodes | BVH MiB | build ms |");
     for (order, _) in TRACE_ORDERS {
         let _ = write!(s, " {order} Mrays/s |");
@@ -319,15 +337,27 @@ pub(super) fn trace_table(bench: &BenchResults) -> String {
             s.push('\n');
         }
     }
-    let st = &bench.settings;
     let _ = write!(
         s,
         "\nTrace speed: AO Mrays/s of the any_hit pass per order (radix sort for the dynamic orders) and BVH layout, \
-         at the median of {} timed runs, {} x {} pixels, {} spp; BVH MiB = node + triangle buffers. \
+         at {} of the trace, {} x {} pixels, {} spp; BVH MiB = node + triangle buffers. \
          Every layout gives the same AO image.\n",
-        st.runs, st.width, st.height, st.spp
+        if st.runs == 1 { "one timed run".to_string() } else { format!("the median of {} timed runs", st.runs) },
+        st.width,
+        st.height,
+        st.spp
     );
     s
+}
+
+/// "Median of K timed runs", or "One timed run" for one (a single
+/// sample, which the caption must not call a median).
+fn timed_runs(runs: u32) -> String {
+    if runs == 1 {
+        "One timed run per cell".into()
+    } else {
+        format!("Median of {runs} timed runs")
+    }
 }
 
 fn fmt_mrays(v: f64) -> String {

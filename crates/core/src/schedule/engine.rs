@@ -240,7 +240,9 @@ fn add_times(log: &mut PassLog, schedule: &Schedule, times: Vec<(usize, f64)>) {
 fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTimes {
     let mut t = ReorderTimes::default();
     let sorted = schedule.plan.iter().any(|p| {
-        p.run && matches!(p.pass, Pass::Sort(s, Some(_)) | Pass::CsdCompress(s) | Pass::TileSort(s) if s == set)
+        p.run
+            && (matches!(p.pass, Pass::Sort(s, Some(_)) | Pass::CsdCompress(s) | Pass::TileSort(s) if s == set)
+                || (set == RaySet::Ao && p.pass == Pass::CoherentGen))
     });
     if !sorted {
         return t;
@@ -261,6 +263,11 @@ fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTime
     if schedule.runs(Pass::TileSort(set)) {
         // The tile sort is the order's sort (extension E8).
         t.sort = log.ms(Pass::TileSort(set));
+    }
+    if set == RaySet::Ao && schedule.runs(Pass::CoherentGen) {
+        // Keys and sort in one pass: all of it counts as the sort.
+        t.keys = Some(0.0);
+        t.sort = log.ms(Pass::CoherentGen);
     }
     if let Some(alg) = sort {
         if schedule.runs(Pass::CsdCompress(set)) {

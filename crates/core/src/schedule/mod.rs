@@ -316,11 +316,16 @@ impl Schedule {
                 }
                 order => {
                     let trace = if fused_trace { "any_hit for the trace" } else { "gather for the trace" };
+                    let order_pass = if order == Order::CoherentGen {
+                        "coherent_gen for the order"
+                    } else {
+                        "hit_keys for the keys"
+                    };
                     b.skip(
                         Pass::AoRayGen,
                         &format!(
                             "fused: order {order} makes each of the {spp} AO rays per hit pixel where it is used, from \
-                             its hit frame (hit_keys for the keys, {trace}; spec section 4)"
+                             its hit frame ({order_pass}, {trace}; spec section 4)"
                         ),
                     );
                     b.plan_sorted_ao(order, settings, key, fused_trace);
@@ -558,18 +563,33 @@ impl Builder {
     /// gather (or, with `fused_trace`, none: the trace reads through the
     /// permutation).
     fn plan_sorted_ao(&mut self, order: Order, settings: &FrameSettings, key: KeyKind, fused_trace: bool) {
-        self.run(
-            Pass::HitAabb,
-            "AABB of the AO ray origins, from the hit points: an origin depends only on its hit (spec section 7)",
-        );
-        self.skip(
-            Pass::RayAabb(RaySet::Ao),
-            "fused into hit_aabb: one origin per hit pixel instead of one per ray, no ray records",
-        );
-        let keys = Pass::HitKeys(key);
-        self.run(keys, "keys of every AO ray slot, each ray made in registers from its hit frame (spec section 7)");
-        self.skip(Pass::Keys(RaySet::Ao, Some(key)), &format!("fused into {keys}: no ray records written or read"));
-        self.plan_sort(RaySet::Ao, order, settings);
+        if order == Order::CoherentGen {
+            let binned = "fused away: coherent_gen bins by direction alone, no origin box";
+            self.skip(Pass::HitAabb, binned);
+            self.skip(Pass::RayAabb(RaySet::Ao), binned);
+            let fused = "fused into coherent_gen: each ray's bin is made with the ray, no key buffer";
+            self.skip(Pass::HitKeys(key), fused);
+            self.skip(Pass::Keys(RaySet::Ao, Some(key)), fused);
+            self.skip(Pass::TileSort(RaySet::Ao), fused);
+            self.run(
+                Pass::CoherentGen,
+                "AO rays of each tile of 2,048 slots made from the hit frame and placed by a 4-bit direction bin in \
+                 work-group memory: no keys, no sort (issue 13)",
+            );
+        } else {
+            self.run(
+                Pass::HitAabb,
+                "AABB of the AO ray origins, from the hit points: an origin depends only on its hit (spec section 7)",
+            );
+            self.skip(
+                Pass::RayAabb(RaySet::Ao),
+                "fused into hit_aabb: one origin per hit pixel instead of one per ray, no ray records",
+            );
+            let keys = Pass::HitKeys(key);
+            self.run(keys, "keys of every AO ray slot, each ray made in registers from its hit frame (spec section 7)");
+            self.skip(Pass::Keys(RaySet::Ao, Some(key)), &format!("fused into {keys}: no ray records written or read"));
+            self.plan_sort(RaySet::Ao, order, settings);
+        }
         if fused_trace {
             self.skip(
                 Pass::Gather(RaySet::Ao),
@@ -595,11 +615,15 @@ impl Builder {
         (hits, slots, batch): (u64, u64, u64),
         fused_trace: bool,
     ) {
-        // The key pass needs the AABB on the host: a batch ends here.
-        self.step(Pass::HitAabb, Span { first: 0, count: hits as u32 }, hits, true);
         let all = Span { first: 0, count: slots as u32 };
-        self.step(Pass::HitKeys(key), all, slots, true);
-        self.steps_sort(RaySet::Ao, order, settings, slots);
+        if order == Order::CoherentGen {
+            self.step(Pass::CoherentGen, all, slots, true);
+        } else {
+            // The key pass needs the AABB on the host: a batch ends here.
+            self.step(Pass::HitAabb, Span { first: 0, count: hits as u32 }, hits, true);
+            self.step(Pass::HitKeys(key), all, slots, true);
+            self.steps_sort(RaySet::Ao, order, settings, slots);
+        }
         for span in spans(slots, batch) {
             if !fused_trace {
                 self.step(Pass::Gather(RaySet::Ao), span, span.count as u64, false);
@@ -612,7 +636,8 @@ impl Builder {
     /// The sort steps of a dynamic order over all `slots` of `set`.
     fn steps_sort(&mut self, set: RaySet, order: Order, settings: &FrameSettings, slots: u64) {
         let all = Span { first: 0, count: slots as u32 };
-        if order == Order::TileSort {
+        // `coherent-gen`'s shadow rays are records: they take the tile sort.
+        if order.is_tiled() {
             self.step(Pass::TileSort(set), all, slots, true);
         } else if order == Order::Csd32 {
             self.step(Pass::CsdCompress(set), all, slots, false);
@@ -626,7 +651,7 @@ impl Builder {
     /// The plan entries of the sort of a dynamic order over `set`.
     fn plan_sort(&mut self, set: RaySet, order: Order, settings: &FrameSettings) {
         let sort = settings.sort;
-        if order == Order::TileSort {
+        if order.is_tiled() {
             self.run(
                 Pass::TileSort(set),
                 "counting sort of each tile of 2,048 slots by a 4-bit direction bin in work-group memory: no global \

@@ -82,6 +82,11 @@ pub enum Pass {
     /// frame (contract section 7): a dynamic order's AO set, fused
     /// `ao_ray_gen` + `keys`.
     HitKeys(KeyKind),
+    /// `coherent-gen`: the AO rays of each tile of slots made in registers
+    /// from the hit frame and placed by their 4-bit direction bin (the
+    /// `tile-sort` permutation) in one dispatch: fused `hit_keys` +
+    /// `tile_sort`, with no key buffer and no origin box (issue 13 item 2).
+    CoherentGen,
     /// Any-hit traversal (contract section 4).
     AnyHit(RaySet),
     /// Unoccluded samples per hit pixel.
@@ -131,6 +136,7 @@ impl Pass {
             Pass::HitKeys(KeyKind::Hash32) => "hit_keys_hash32".into(),
             Pass::HitKeys(KeyKind::Hash64) => "hit_keys_hash64".into(),
             Pass::HitKeys(KeyKind::Hash192) => "hit_keys_hash192".into(),
+            Pass::CoherentGen => "coherent_gen".into(),
             Pass::AnyHit(set) => sorted(set, "any_hit"),
             Pass::AoAccumulate => "ao_accumulate".into(),
             Pass::ShadowRays => "shadow_rays".into(),

@@ -204,6 +204,10 @@ impl FrameSizes {
                 continue;
             }
             add(B::SortValues(set), slots, 4, (phase, phase));
+            if set == RaySet::Ao && input.order == Order::CoherentGen {
+                // Its one pass writes the permutation alone: no keys, no sort.
+                continue;
+            }
             let words = if input.key.is_wide() { 6 } else { 1 };
             for w in 0..words {
                 add(B::SortKeyWord(set, w), slots, 4, (phase, phase));

@@ -65,8 +65,16 @@ fn each_order_plans_its_own_reorder_passes() {
             assert!(gather.is_some_and(|p| p.reason.starts_with("fused")) || !order.is_dynamic(), "{order}");
             assert!(!plan.runs(Pass::RayAabb(RaySet::Ao)) && !plan.runs(Pass::Keys(RaySet::Ao, Some(plan.key))));
             assert_eq!(plan.runs(Pass::AoRayGen), !order.is_dynamic(), "{order}");
-            assert_eq!(plan.runs(Pass::HitAabb), order.is_dynamic(), "{order}");
-            assert_eq!(plan.runs(Pass::HitKeys(plan.key)), order.is_dynamic(), "{order}");
+            // `coherent-gen` bins its rays as it makes them: no AABB, keys or sort pass.
+            let keyed = order.is_dynamic() && order != Order::CoherentGen;
+            assert_eq!(plan.runs(Pass::HitAabb), keyed, "{order}");
+            assert_eq!(plan.runs(Pass::HitKeys(plan.key)), keyed, "{order}");
+            assert_eq!(plan.runs(Pass::CoherentGen), order == Order::CoherentGen, "{order}");
+            if order == Order::CoherentGen {
+                for name in ["hit_aabb", "hit_keys_hash32", "tile_sort"] {
+                    assert!(plan.skipped().iter().any(|p| p.name == name), "{order}: {name} not reported skipped");
+                }
+            }
             if order.is_dynamic() {
                 // The report says what was fused.
                 for name in ["ao_ray_gen", "ray_aabb"] {
@@ -137,7 +145,9 @@ fn steps_run_the_planned_passes_in_plan_order_and_cover_every_slot() {
                             }
                             assert!(seen.iter().all(|&c| c == 1), "{what}: {pass} coverage {seen:?}");
                         };
-                        if spp > 0 && order.is_dynamic() {
+                        if spp > 0 && order == Order::CoherentGen {
+                            check(Pass::CoherentGen, hits * spp as u64);
+                        } else if spp > 0 && order.is_dynamic() {
                             // The keys cover every slot in one step, the AABB every hit.
                             check(Pass::HitKeys(sched.key), hits * spp as u64);
                             check(Pass::HitAabb, hits);

@@ -1,6 +1,7 @@
 //! One module per pass (or family of passes sharing a WGSL file).
 
 pub mod bitonic;
+pub mod coherent_gen;
 pub mod csd;
 pub mod effects;
 pub mod frame;
@@ -40,6 +41,7 @@ pub struct SortPairs192<'a> {
 pub fn all_kernels() -> Vec<&'static KernelDecl> {
     [
         bitonic::KERNELS,
+        coherent_gen::KERNELS,
         csd::KERNELS,
         effects::KERNELS,
         frame::KERNELS,
