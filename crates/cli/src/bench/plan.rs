@@ -78,9 +78,9 @@ impl Plan {
     pub(super) fn new(args: &BenchArgs) -> Result<Plan> {
         // `--full` times the paper's 5 runs; the default run one (its
         // budget, issue 15 item 3: on lavapipe a 1024 x 1024 x 16 frame of
-        // the forest traces for about 20 s, and the frame-to-frame drift of
-        // this machine, 10% between two cells of one permutation, is larger
-        // than what a median of 3 removes).
+        // the forest traces for about 20 s, and this machine drifts by 2-12%
+        // between two cells of one permutation measured minutes apart, which
+        // a median of three frames of one cell does not remove).
         let (qside, qspp, qruns) = if args.quick {
             QUICK
         } else if args.full {
