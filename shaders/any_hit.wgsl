@@ -103,10 +103,7 @@ fn linear_counted(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups)
 
 // Hit point `h` from its three rows.
 fn load_point(h: u32) -> HitPoint {
-    let r0 = points[3u * h];
-    let r1 = points[3u * h + 1u];
-    let r2 = points[3u * h + 2u];
-    return HitPoint(r0.xyz, bitcast<u32>(r0.w), r1.xyz, bitcast<u32>(r1.w), r2.xyz, r2.w);
+    return hit_point_of_rows(points[3u * h], points[3u * h + 1u], points[3u * h + 2u]);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)

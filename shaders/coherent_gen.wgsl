@@ -30,10 +30,7 @@ struct CoherentGenParams {
 @group(0) @binding(4) var<storage, read_write> values: array<u32>;
 
 fn load_point(h: u32) -> HitPoint {
-    let r0 = points[3u * h];
-    let r1 = points[3u * h + 1u];
-    let r2 = points[3u * h + 2u];
-    return HitPoint(r0.xyz, bitcast<u32>(r0.w), r1.xyz, bitcast<u32>(r1.w), r2.xyz, r2.w);
+    return hit_point_of_rows(points[3u * h], points[3u * h + 1u], points[3u * h + 2u]);
 }
 
 // `x` unchanged (`params.salt` is 0), through an integer operation the
@@ -68,12 +65,14 @@ fn generate(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: 
     for (var i = 0u; i < TILE_PER_THREAD; i++) {
         let s = first + i;
         if (s < params.count) {
-            let h = s / ao.spp;
+            // A shift and a mask for a power-of-two spp (`slot_hit_sample`).
+            let hk = slot_hit_sample(s, ao.spp);
+            let h = hk.x;
+            let k = hk.y;
             if (h != loaded) {
                 point = load_point(h);
                 loaded = h;
             }
-            let k = s - h * ao.spp;
             let row = halton.rows[k >> 1u];
             let u = select(row.xy, row.zw, (k & 1u) != 0u);
             let b = direction_bin(opaque3(ao_ray(ao, u, point, h).dir));

@@ -33,10 +33,7 @@
 
 // Hit point `h` from its three 16-byte rows.
 fn load_point(h: u32) -> HitPoint {
-    let r0 = points[3u * h];
-    let r1 = points[3u * h + 1u];
-    let r2 = points[3u * h + 2u];
-    return HitPoint(r0.xyz, bitcast<u32>(r0.w), r1.xyz, bitcast<u32>(r1.w), r2.xyz, r2.w);
+    return hit_point_of_rows(points[3u * h], points[3u * h + 1u], points[3u * h + 2u]);
 }
 
 // The slots of this invocation's hit: (hit, first slot, end slot), empty

@@ -56,6 +56,13 @@ struct AoParams {
 
 const MISS: u32 = 0xffffffffu;
 
+// A HitPoint from its three 16-byte rows, as passes that bind the hit
+// points as `array<vec4<f32>>` read them (three row loads rather than one
+// load per field: llvmpipe loads a per-lane address lane by lane).
+fn hit_point_of_rows(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>) -> HitPoint {
+    return HitPoint(r0.xyz, bitcast<u32>(r0.w), r1.xyz, bitcast<u32>(r1.w), r2.xyz, r2.w);
+}
+
 // (slot / spp, slot % spp): the hit and sample of an AO ray slot. A shift
 // and a mask when spp is a power of two (uniform across the dispatch):
 // llvmpipe has no vector integer division and divides lane by lane.

@@ -605,7 +605,7 @@ impl FrameSettings {
     /// else `key`.
     pub fn sort_key(&self) -> SortKey {
         match self.order {
-            Order::TileSort | Order::CoherentGen => SortKey::TILE_SORT,
+            order if order.is_tiled() => SortKey::TILE_SORT,
             _ => self.key,
         }
     }

@@ -78,7 +78,7 @@ impl CellKey {
     pub(super) fn sort_name(self) -> &'static str {
         match (self.order, self.sort) {
             // Its own counting sort in work-group memory (extension E8).
-            (Order::TileSort | Order::CoherentGen, _) => "tile",
+            (order, _) if order.is_tiled() => "tile",
             (_, sort) => sort.map_or("none", SortAlgorithm::name),
         }
     }
@@ -118,7 +118,7 @@ pub(super) fn run_cell(
     // has not used builds it (outside the frame's timings), and the
     // first dispatch of each pipeline compiles it.
     let mut first_run = 0;
-    if let Some((width, height)) = warm_up.filter(|&(w, h)| (w, h) != (settings.width, settings.height)) {
+    if let Some((width, height)) = warm_up {
         renderer.render(camera, &FrameSettings { width, height, ..settings }).with_context(describe)?;
         bar.inc(1);
         first_run = 1;

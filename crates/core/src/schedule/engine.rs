@@ -265,8 +265,8 @@ fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTime
         t.sort = log.ms(Pass::TileSort(set));
     }
     if set == RaySet::Ao && schedule.runs(Pass::CoherentGen) {
-        // Keys and sort in one pass: all of it counts as the sort.
-        t.keys = Some(0.0);
+        // Keys and sort in one pass: all of it counts as the sort (no
+        // key pass ran, so `keys` above is 0).
         t.sort = log.ms(Pass::CoherentGen);
     }
     if let Some(alg) = sort {
