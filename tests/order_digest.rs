@@ -109,3 +109,37 @@ fn digests_are_reported_only_when_asked_for() {
     assert_eq!(f.report.order_digest, None, "N = 0 traces no AO ray");
     assert!(f.report.shadow_order_digest.is_some());
 }
+
+/// `--order auto` (extension E9) traces exactly the order it chose, on
+/// both backends, and both backends choose the same order from the same
+/// model (the probe runs the same CPU twins on the same BVH).
+#[test]
+fn auto_traces_the_order_it_chose_and_both_backends_choose_alike() {
+    use rayorder::core::auto;
+    let ctx = test_context();
+    for &name in &["corner", "city", "forest", "lit-room"] {
+        let scene = rayorder::scene::builtin::build(name).unwrap();
+        let camera = scene.camera_or_framed();
+        let cpu = Renderer::new(&scene).unwrap();
+        let gpu = ctx.as_ref().map(|ctx| GpuRenderer::new(ctx, &scene).unwrap());
+        for scramble in [false, true] {
+            let s = FrameSettings { width: 40, height: 30, spp: 4, scramble, order_digest: true, ..Default::default() };
+            // The built-in GPU model on both backends: the same prices, the same choice.
+            let model = auto::resolve(None, "gpu", "any");
+            let what = format!("{name} scramble {scramble}");
+            let a = cpu.render_auto(&camera, &s, &model).unwrap();
+            let chosen = a.report.auto.as_ref().unwrap().chosen;
+            let fixed = cpu.render(&camera, &FrameSettings { order: chosen, order_digest: true, ..s }).unwrap();
+            assert_eq!(digests(&a), digests(&fixed), "{what}: auto did not trace {chosen}");
+            assert_eq!(a.report.ao_checksum, fixed.report.ao_checksum, "{what}");
+            if let Some(gpu) = &gpu {
+                let g = gpu.render_auto(&camera, &s, &model).unwrap();
+                let g_auto = g.report.auto.as_ref().unwrap();
+                assert_eq!(g_auto.chosen, chosen, "{what}: the GPU renderer chose another order");
+                assert_eq!(g_auto.candidates, a.report.auto.as_ref().unwrap().candidates, "{what}: other predictions");
+                assert_eq!(digests(&g), digests(&a), "{what}: GPU and CPU auto traced different orders");
+                assert_eq!(g.report.ao_checksum, a.report.ao_checksum, "{what}");
+            }
+        }
+    }
+}

@@ -718,6 +718,15 @@ fn run_cli(data: &[u8]) -> String {
             budget.as_ref().map(Result::is_ok)
         );
     }
+    // The order, as `--order` parses it (a fixed order or `auto`); only
+    // inputs that give one have the word in their shape.
+    if !line(11).is_empty() {
+        shape += match parse::parse_order(line(11)) {
+            Ok(parse::OrderChoice::Auto) => " order auto",
+            Ok(parse::OrderChoice::Fixed(_)) => " order fixed",
+            Err(_) => " order err",
+        };
+    }
     if let (Ok(w), Ok(h), Ok(spp)) = (width, height, spp) {
         let settings = FrameSettings {
             width: w,

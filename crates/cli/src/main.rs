@@ -17,7 +17,8 @@ mod charts;
 mod parse;
 
 use args::{open_gpu, Backend, CameraArgs, Limits};
-use parse::{parse_bytes, parse_light, parse_tile_rect, parse_tile_size};
+use parse::{parse_bytes, parse_light, parse_order, parse_tile_rect, parse_tile_size, OrderChoice};
+use rayorder_core::auto::{self, ResolvedModel};
 use rayorder_core::schedule::engine::TileProgress;
 use rayorder_core::schedule::tiles::{plan_tiles, TilePlan};
 use rayorder_core::tile::{TileRect, TileSize};
@@ -90,9 +91,15 @@ struct RenderArgs {
     #[arg(long)]
     scramble: bool,
     /// Ray order: static-1d, static-3d, hash32, hash192, csd32, tile-sort (extension E8), coherent-gen
-    /// (tile-sort's order made with the rays, in one pass).
-    #[arg(long, default_value = "static-1d")]
-    order: Order,
+    /// (tile-sort's order made with the rays, in one pass), or auto (extension E9: the order a probe of
+    /// the frame and the cost model predict cheapest, reorder + trace; the report's `auto` says why).
+    #[arg(long, default_value = "static-1d", value_parser = parse_order)]
+    order: OrderChoice,
+    /// The cost model of `--order auto`: the `cost_model.json` that `rayorder bench` writes, made on
+    /// this adapter. Default: RAYORDER_COST_MODEL, else the built-in model. A file that is missing,
+    /// unreadable, malformed or made on another adapter gives a warning and the built-in model.
+    #[arg(long)]
+    cost_model: Option<PathBuf>,
     /// Sort of the dynamic orders: radix or bitonic.
     #[arg(long, default_value = "radix")]
     sort: SortAlgorithm,
@@ -274,7 +281,11 @@ fn render(args: RenderArgs) -> Result<()> {
         spp: args.spp,
         radius: args.radius,
         scramble: args.scramble,
-        order: args.order,
+        // `auto` renders the chosen order; the probe needs a fixed one.
+        order: match args.order {
+            OrderChoice::Fixed(order) => order,
+            OrderChoice::Auto => Order::Static1d,
+        },
         sort: args.sort,
         intersector: args.intersector,
         key: args.key,
@@ -296,7 +307,22 @@ fn render(args: RenderArgs) -> Result<()> {
         None => rayorder_render::tile_limits(),
     };
     let tiles = plan_tiles(&settings, rayorder_scene::records::scene_info(&scene), &limits)?;
+    let auto_model = (args.order == OrderChoice::Auto).then(|| {
+        let model = auto_cost_model(args.cost_model.as_deref(), ctx.as_ref().filter(|_| args.backend == Backend::Gpu));
+        if let Some(w) = &model.warning {
+            eprintln!("warning: {w}");
+        }
+        model
+    });
     if args.plan {
+        let mut settings = settings;
+        if let Some(model) = &auto_model {
+            // The plan of the order `auto` chooses (the probe runs on the host, as in a frame).
+            let (_, choice) =
+                Renderer::with_layout(&scene, settings.bvh)?.choose_order(&camera, &settings, &model.model)?;
+            println!("auto: {} ({}; cost model {})", choice.order, choice.reason, model.source);
+            settings.order = choice.order;
+        }
         let plan = rayorder_render::plan(&scene, &settings)?;
         println!(
             "{}: {} lights, {} textured materials, textures {}, order {}, {} spp, bvh {}, backend {:?}",
@@ -327,7 +353,11 @@ fn render(args: RenderArgs) -> Result<()> {
     let progress: Option<&dyn Fn(TileProgress)> = bar.as_ref().map(|_| &on_tile as &dyn Fn(TileProgress));
     let frame = match (args.backend, ctx) {
         (Backend::Cpu, _) | (Backend::Gpu, None) => {
-            Renderer::with_layout(&scene, settings.bvh)?.render_with_progress(&camera, &settings, progress)?
+            let renderer = Renderer::with_layout(&scene, settings.bvh)?;
+            match &auto_model {
+                Some(model) => renderer.render_auto(&camera, &settings, model)?,
+                None => renderer.render_with_progress(&camera, &settings, progress)?,
+            }
         }
         (Backend::Gpu, Some(ctx)) => {
             eprintln!("adapter: {}", ctx.adapter_description());
@@ -338,7 +368,10 @@ fn render(args: RenderArgs) -> Result<()> {
                 // reset between frames looks like to the renderer.
                 ctx.device.destroy();
             }
-            renderer.render_with_progress(&camera, &settings, progress)?
+            match &auto_model {
+                Some(model) => renderer.render_auto(&camera, &settings, model)?,
+                None => renderer.render_with_progress(&camera, &settings, progress)?,
+            }
         }
     };
     if let Some(bar) = &bar {
@@ -357,6 +390,12 @@ fn render(args: RenderArgs) -> Result<()> {
         "reorder {:.1} ms, trace {:.1} ms ({:.2} AO Mrays/s), frame {:.1} ms; AO mean {:.4}, checksum {}",
         r.reorder_ms.total, r.trace_ms, r.ao_mrays_per_s, r.total_ms, r.ao_mean, r.ao_checksum
     );
+    if let Some(a) = &r.auto {
+        eprintln!(
+            "auto: chose {} ({}); predicted {:.1} ms, measured {:.1} ms (reorder + trace); probe {:.1} ms on {} slots",
+            a.chosen, a.reason, a.predicted_ms, a.measured_ms, a.probe.ms, a.probe.slots
+        );
+    }
     if r.lights > 0 || r.textures {
         eprintln!(
             "{} lights: {} shadow rays ({} cast); textures {}: {} texels fetched",
@@ -378,6 +417,25 @@ fn render(args: RenderArgs) -> Result<()> {
         output::write_bytes(path, &json)?;
     }
     Ok(())
+}
+
+/// The cost model of `--order auto` for a frame on `ctx`'s adapter (the
+/// CPU backend without one): the file of `--cost-model`, else of
+/// RAYORDER_COST_MODEL, else none (the built-in model). A file that cannot
+/// be used gives the built-in model and a warning (`resolve`).
+fn auto_cost_model(path: Option<&Path>, ctx: Option<&rayorder_gpu::GpuContext>) -> ResolvedModel {
+    let from_env = std::env::var_os("RAYORDER_COST_MODEL").map(PathBuf::from);
+    let path = path.map(Path::to_path_buf).or(from_env);
+    let (backend, adapter) = match ctx {
+        Some(ctx) => ("gpu", auto::adapter_identity("gpu", Some(&ctx.adapter_report()))),
+        None => ("cpu", auto::adapter_identity("cpu", None)),
+    };
+    let shown = path.as_ref().map(|p| p.display().to_string());
+    let file = path
+        .as_ref()
+        .zip(shown.as_deref())
+        .map(|(p, shown)| (shown, std::fs::read_to_string(p).map_err(|e| e.to_string())));
+    auto::resolve(file, backend, &adapter)
 }
 
 /// The tile plan in one line.

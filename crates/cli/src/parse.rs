@@ -5,7 +5,26 @@
 
 use glam::Vec3;
 use rayorder_core::light::{Light, LightKind};
+use rayorder_core::settings::Order;
 use rayorder_core::tile::{TileRect, TileSize};
+
+/// `--order`: one of the fixed orders, or `auto` (extension E9: chosen per
+/// frame from a probe and a cost model).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OrderChoice {
+    /// This order.
+    Fixed(Order),
+    /// The order the probe and the cost model choose.
+    Auto,
+}
+
+/// Parses `--order`: `auto` or an order's name.
+pub fn parse_order(s: &str) -> Result<OrderChoice, String> {
+    if s == "auto" {
+        return Ok(OrderChoice::Auto);
+    }
+    s.parse::<Order>().map(OrderChoice::Fixed).map_err(|e| format!("{e}, auto"))
+}
 
 /// Parses `x,y,z` into a finite vector.
 pub fn parse_vec3(s: &str) -> Result<Vec3, String> {

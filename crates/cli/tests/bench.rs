@@ -91,6 +91,7 @@ fn check(backend: &str) {
         "workgroups.csv",
         "effects.csv",
         "effects.md",
+        "cost_model.json",
     ] {
         assert!(dir.path().join(file).is_file(), "{file} missing");
     }
@@ -269,7 +270,9 @@ fn check(backend: &str) {
     }
     assert_eq!(std::fs::read_to_string(dir.path().join("effects.csv")).unwrap().lines().count(), 7);
     let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + SCENES.len() * layout_cells.len());
+    // Every cell, and each scene's `auto` row.
+    assert_eq!(csv.lines().count(), 1 + SCENES.len() * (layout_cells.len() + 1));
+    assert_eq!(csv.lines().filter(|l| l.contains(",auto,auto,")).count(), SCENES.len());
     assert!(csv.starts_with("scene,order,sort,bvh,"), "{csv}");
     assert_eq!(csv.lines().filter(|l| l.contains(",bvh2,")).count(), SCENES.len() * TRACE_CELLS.len());
 
@@ -298,6 +301,35 @@ fn check(backend: &str) {
         }
     }
     assert_eq!(checked, (6 + 9) * scenes.len(), "expected 6 render-only and 9 reorder + render speedup rows");
+
+    // `--order auto` (extension E9): each scene's row chose a fixed order and gave its image; the
+    // cost model of the run prices every order in both layouts, for this adapter.
+    for scene in scenes {
+        let auto = &scene["auto"];
+        let chosen = auto["chosen"].as_str().unwrap();
+        assert!(CELLS.iter().any(|&(o, _)| o == chosen), "auto chose {chosen}");
+        assert_eq!(auto["cell"]["ao_checksum"], find_cell(scene, "static-1d", "none")["ao_checksum"]);
+        let probe_ms = number(&auto["probe_ms"], "probe_ms");
+        assert!(probe_ms > 0.0 && number(&auto["predicted_ms"], "predicted_ms").is_finite());
+        assert!(median(&auto["cell"], "reorder_ms") >= probe_ms);
+        let probes = scene["probes"].as_array().unwrap();
+        assert_eq!(probes.len(), LAYOUTS.len());
+    }
+    let first_auto = &scenes[0]["auto"]["calibrated_on"];
+    assert_eq!(first_auto, &serde_json::json!([LABELS[0]]));
+    assert!(table.contains("| auto (chosen order) |") && table.contains("| **reorder + render: auto** |"), "{table}");
+    let model: Value = serde_json::from_slice(&std::fs::read(dir.path().join("cost_model.json")).unwrap()).unwrap();
+    assert_eq!(model["format"], "rayorder-cost-model/1");
+    let adapter = model["adapter"].as_str().unwrap();
+    assert_eq!(adapter == "cpu", backend == "cpu", "{adapter}");
+    let entries = model["entries"].as_array().unwrap();
+    for &(order, sort, bvh) in &layout_cells {
+        let sort = (sort != "none" && sort != "tile").then_some(sort);
+        let found = entries.iter().any(|e| {
+            e["order"] == order && e["bvh"] == bvh && e["sort"].as_str() == sort && e["samples"] == SCENES.len()
+        });
+        assert!(found, "cost model: no entry of {order} ({sort:?}, {bvh}) from every scene");
+    }
 
     // The page of the same run: every chart, every table row.
     assert_eq!(json["complete"], true);

@@ -29,6 +29,7 @@
 
 #![warn(missing_docs)]
 
+pub mod auto;
 pub mod bvh;
 pub mod camera;
 pub mod coherence;

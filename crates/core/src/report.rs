@@ -56,6 +56,10 @@ pub struct ReorderTimes {
     /// AO rays: their trace reads through the permutation, no gather runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gather: Option<f64>,
+    /// The probe of `--order auto` (extension E9), when the frame's order
+    /// was chosen by it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub probe: Option<f64>,
     /// Sum of the above.
     pub total: f64,
 }
@@ -198,6 +202,10 @@ pub struct FrameReport {
     /// (extension E5). Its skipped entries are `skipped_passes`.
     #[serde(default)]
     pub plan: Vec<PlannedPass>,
+    /// What `--order auto` chose and why (extension E9); absent when the
+    /// order was given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub auto: Option<crate::auto::AutoReport>,
 }
 
 /// How a frame was cut into pixel tiles (the report's `tiling`).

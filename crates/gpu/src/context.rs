@@ -85,6 +85,9 @@ pub enum GpuError {
     /// A light of the scene is malformed (docs/spec-extensions.md E1).
     #[error(transparent)]
     Light(#[from] rayorder_core::light::LightError),
+    /// `--order auto`'s probe could not order its sample (extension E9).
+    #[error(transparent)]
+    Order(#[from] rayorder_core::order::OrderError),
 }
 
 impl GpuError {
@@ -423,6 +426,17 @@ impl GpuContext {
     /// `name (driver, backend)`.
     pub fn adapter_description(&self) -> String {
         format!("{} ({} {}, {:?})", self.info.name, self.info.driver, self.info.driver_info, self.info.backend)
+    }
+
+    /// The adapter as a frame's report names it (`adapter`), and as a cost
+    /// model of `--order auto` is tied to it
+    /// ([`rayorder_core::auto::adapter_identity`]).
+    pub fn adapter_report(&self) -> rayorder_core::report::AdapterReport {
+        rayorder_core::report::AdapterReport {
+            name: self.info.name.clone(),
+            driver: format!("{} {}", self.info.driver, self.info.driver_info).trim().to_string(),
+            backend: format!("{:?}", self.info.backend),
+        }
     }
 
     /// The largest storage binding in bytes.

@@ -53,6 +53,9 @@ pub(crate) struct DeviceBvh {
     pub(crate) closest: ClosestHit,
     pub(crate) any_hit: AnyHit,
     pub(crate) stats: BvhStats,
+    /// The host's copy of the BVH, for `--order auto`'s probe (its CPU
+    /// traversal counts what the device's trace fetches).
+    pub(crate) host: rayorder_accel::SceneBvh,
 }
 
 /// The scene's buffers on the device, and the passes.

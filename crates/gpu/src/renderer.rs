@@ -26,14 +26,15 @@ use crate::device_scene::{layout_index, DeviceBvh, DeviceScene, Kernels, SceneDa
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use glam::Vec3;
 use rayorder_accel::{Builder, SceneBvh};
+use rayorder_core::auto::{self, AutoChoice, CostModel, Probe, ProbeInput, ResolvedModel};
 use rayorder_core::camera::Camera;
-use rayorder_core::layout::AoRay;
-use rayorder_core::report::{AdapterReport, FrameReport};
+use rayorder_core::layout::{AoRay, SurfaceTriangle};
+use rayorder_core::report::FrameReport;
 use rayorder_core::schedule::engine::{execute, Frame, FrameJob, RendererInfo, TileProgress};
 use rayorder_core::schedule::tiles::TileLimits;
 use rayorder_core::schedule::SceneInfo;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
-use rayorder_scene::records::scene_info;
+use rayorder_scene::records::{scene_info, surface_triangles};
 use rayorder_scene::Scene;
 
 const RAY_BYTES: u64 = std::mem::size_of::<AoRay>() as u64;
@@ -85,6 +86,8 @@ struct SceneFacts {
     positions: Vec<[Vec3; 3]>,
     /// What the frame schedule needs to know of the scene.
     info: SceneInfo,
+    /// The hit-point pass's triangles, for `--order auto`'s probe.
+    surface: Vec<SurfaceTriangle>,
     /// The scene's camera, for warm-up frames.
     warm_camera: Camera,
 }
@@ -99,6 +102,7 @@ impl SceneFacts {
             diagonal: scene.bounds().diagonal(),
             positions: scene.triangles.iter().map(|t| t.positions).collect(),
             info: scene_info(scene),
+            surface: surface_triangles(scene),
             warm_camera: scene.camera_or_framed(),
         }
     }
@@ -160,10 +164,11 @@ impl GpuRenderer {
         }
         let data = SceneData::upload(&self.ctx, scene)?;
         self.ctx.check_errors("the scene upload")?;
-        for (layout, (bvh, stats)) in bvhs {
+        for (layout, (bvh, host)) in bvhs {
             if let Some(l) = self.scene.layouts[layout_index(layout)].get_mut() {
                 l.bvh = bvh;
-                l.stats = stats;
+                l.stats = *host.stats();
+                l.host = host;
             }
         }
         self.scene.data = data;
@@ -378,6 +383,54 @@ impl GpuRenderer {
         self.render_checked(camera, settings, progress, None)
     }
 
+    /// Renders one frame in the order `--order auto` chooses (extension
+    /// E9; `settings.order` is ignored): [`GpuRenderer::choose_order`],
+    /// then [`GpuRenderer::render`] in the chosen order, so the image is
+    /// that order's, bit for bit. The report's `auto` says what was
+    /// chosen, why, and the predicted against the measured cost; the
+    /// probe's time is in `reorder_ms.probe` and the totals. `model` is
+    /// [`rayorder_core::auto::resolve`]'s (a file's, or the built-in one).
+    pub fn render_auto(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        model: &ResolvedModel,
+    ) -> Result<Frame, GpuError> {
+        let (probe, choice) = self.choose_order(camera, settings, &model.model)?;
+        let mut frame = self.render(camera, &FrameSettings { order: choice.order, ..*settings })?;
+        auto::attach(&mut frame.report, choice, &probe, model);
+        Ok(frame)
+    }
+
+    /// `--order auto`'s probe of the frame (on the host: the CPU twins of
+    /// the frame's head on a few windows, and a counted traversal of the
+    /// layout's BVH with `model.lanes`-wide subgroups) and the order it
+    /// chooses with `model`. Errors as [`GpuRenderer::render`] for bad
+    /// settings or camera, before any work.
+    pub fn choose_order(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        model: &CostModel,
+    ) -> Result<(Probe, AutoChoice), GpuError> {
+        let settings = FrameSettings { order: Order::Static1d, ..*settings };
+        settings.validate()?;
+        let basis = camera.basis(settings.width, settings.height)?;
+        let radius = settings.radius_for(self.facts.diagonal);
+        let trace = self.device_bvh(settings.bvh)?;
+        let input = ProbeInput {
+            bvh: trace.host.view(),
+            surface: &self.facts.surface,
+            basis: &basis,
+            settings: &settings,
+            radius,
+            lanes: model.lanes,
+        };
+        let probe = auto::probe(&input, &auto::candidates(&settings))?;
+        let choice = auto::choose(model, &probe, &settings);
+        Ok((probe, choice))
+    }
+
     /// A frame inside error scopes, its AO read back or, with `ao_target`,
     /// copied there on the device.
     fn render_checked(
@@ -436,11 +489,7 @@ impl GpuRenderer {
             bvh_bytes: trace.stats.bytes(),
             bvh_build_ms: trace.stats.build_ms,
             backend: "gpu",
-            adapter: Some(AdapterReport {
-                name: ctx.info.name.clone(),
-                driver: format!("{} {}", ctx.info.driver, ctx.info.driver_info).trim().to_string(),
-                backend: format!("{:?}", ctx.info.backend),
-            }),
+            adapter: Some(ctx.adapter_report()),
             warnings: self.facts.warnings.clone(),
         };
         let job = FrameJob {
@@ -485,21 +534,18 @@ fn build_layout(
     layout: BvhLayout,
     workgroup: u32,
 ) -> Result<DeviceBvh, GpuError> {
-    let (bvh, stats) = upload_bvh(ctx, positions, layout)?;
+    let (bvh, host) = upload_bvh(ctx, positions, layout)?;
     Ok(DeviceBvh {
         bvh,
         closest: ClosestHit::new(ctx, layout)?,
         any_hit: AnyHit::with_workgroup_size(ctx, workgroup, layout)?,
-        stats,
+        stats: *host.stats(),
+        host,
     })
 }
 
 /// The BVH of `positions` in `layout`, built and uploaded, with its build's figures.
-fn upload_bvh(
-    ctx: &GpuContext,
-    positions: &[[Vec3; 3]],
-    layout: BvhLayout,
-) -> Result<(GpuBvh, rayorder_accel::BvhStats), GpuError> {
+fn upload_bvh(ctx: &GpuContext, positions: &[[Vec3; 3]], layout: BvhLayout) -> Result<(GpuBvh, SceneBvh), GpuError> {
     let bvh = SceneBvh::build_from_positions(positions, Builder::Ploc, layout)?;
-    Ok((GpuBvh::upload(ctx, &bvh)?, *bvh.stats()))
+    Ok((GpuBvh::upload(ctx, &bvh)?, bvh))
 }

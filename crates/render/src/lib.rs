@@ -28,6 +28,7 @@ pub mod output;
 
 use backend::CpuBackend;
 use rayorder_accel::SceneBvh;
+use rayorder_core::auto::{self, AutoChoice, CostModel, Probe, ProbeInput, ResolvedModel};
 use rayorder_core::camera::{Camera, CameraError};
 use rayorder_core::coherence::{lockstep_stats, LockstepStats};
 use rayorder_core::layout::{AoRay, SurfaceTriangle};
@@ -193,6 +194,50 @@ impl<'a> Renderer<'a> {
         progress: Option<&dyn Fn(TileProgress)>,
     ) -> Result<Frame, RenderError> {
         self.render_inspecting(camera, settings, None, progress)
+    }
+
+    /// Renders one frame in the order `--order auto` chooses (extension
+    /// E9; `settings.order` is ignored), as the GPU renderer's
+    /// `render_auto` does: [`Renderer::choose_order`], then
+    /// [`Renderer::render`] in the chosen order, its report's `auto` and
+    /// `reorder_ms.probe` filled in.
+    pub fn render_auto(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        model: &ResolvedModel,
+    ) -> Result<Frame, RenderError> {
+        let (probe, choice) = self.choose_order(camera, settings, &model.model)?;
+        let mut frame = self.render(camera, &FrameSettings { order: choice.order, ..*settings })?;
+        auto::attach(&mut frame.report, choice, &probe, model);
+        Ok(frame)
+    }
+
+    /// `--order auto`'s probe of the frame (the CPU twins of the frame's
+    /// head on a few windows, a counted traversal of the layout's BVH with
+    /// `model.lanes`-wide subgroups) and the order it chooses with `model`.
+    pub fn choose_order(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        model: &CostModel,
+    ) -> Result<(Probe, AutoChoice), RenderError> {
+        let settings = FrameSettings { order: rayorder_core::settings::Order::Static1d, ..*settings };
+        settings.validate()?;
+        let basis = camera.basis(settings.width, settings.height)?;
+        let radius = settings.radius_for(self.scene.bounds().diagonal());
+        let bvh = self.bvh(settings.bvh)?;
+        let input = ProbeInput {
+            bvh: bvh.view(),
+            surface: &self.surface,
+            basis: &basis,
+            settings: &settings,
+            radius,
+            lanes: model.lanes,
+        };
+        let probe = auto::probe(&input, &auto::candidates(&settings))?;
+        let choice = auto::choose(model, &probe, &settings);
+        Ok((probe, choice))
     }
 
     /// The [`LockstepStats`] of the frame's AO rays in `settings.order`

@@ -3,6 +3,7 @@
 
 use anyhow::{Context, Result};
 use indicatif::ProgressBar;
+use rayorder_core::auto::{AutoChoice, CostModel, Probe, ResolvedModel};
 use rayorder_core::camera::Camera;
 use rayorder_core::report::FrameReport;
 use rayorder_core::settings::{BvhLayout, FrameSettings};
@@ -24,6 +25,32 @@ impl<'a> Backends<'a> {
         Ok(match ctx {
             Some(ctx) => Backends::Gpu(Box::new(GpuRenderer::with_layout(ctx, scene, layout)?)),
             None => Backends::Cpu(Renderer::with_layout(scene, layout)?),
+        })
+    }
+
+    /// A frame in the order `--order auto` chooses with `model`.
+    pub(super) fn render_auto(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        model: &ResolvedModel,
+    ) -> Result<Frame> {
+        Ok(match self {
+            Backends::Gpu(r) => r.render_auto(camera, settings, model)?,
+            Backends::Cpu(r) => r.render_auto(camera, settings, model)?,
+        })
+    }
+
+    /// `--order auto`'s probe of a frame and the order `model` chooses.
+    pub(super) fn choose_order(
+        &self,
+        camera: &Camera,
+        settings: &FrameSettings,
+        model: &CostModel,
+    ) -> Result<(Probe, AutoChoice)> {
+        Ok(match self {
+            Backends::Gpu(r) => r.choose_order(camera, settings, model)?,
+            Backends::Cpu(r) => r.choose_order(camera, settings, model)?,
         })
     }
 

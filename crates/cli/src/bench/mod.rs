@@ -32,11 +32,13 @@
 //! and `format` (numbers in the tables); `backends` (the renderer, timed
 //! frames) and `scene_spec` (`--scene` values); `studies`; `estimate`;
 //! `results` (the results.json data) and `run_info` (date, load); `table1`; `resume`
-//! (reading back a folder); `progress` (the bar and its time left); `plan`
+//! (reading back a folder); `auto_cell` (the probes, the cost model and
+//! Table 1's `auto` row); `progress` (the bar and its time left); `plan`
 //! (the settings resolved from the flags, and the steps);
 //! `pareto`, `html` (index.html) and `outputs` (files, charts, stdout).
 //! This module holds the flags and runs the steps in order.
 
+mod auto_cell;
 mod backends;
 mod estimate;
 mod format;
@@ -226,7 +228,8 @@ impl Bench<'_> {
                 .any(|id| self.steps.contains(&id) && !self.is_done(results, id));
         let images = [format!("{label}-ao.exr"), format!("{label}.png")];
         let images_missing = images.iter().any(|f| !self.out.join(f).is_file());
-        if cells_left.is_empty() && !studies_left && !images_missing {
+        let auto_left = stored.is_none_or(|sc| sc.auto.is_none() || sc.probes.is_empty());
+        if cells_left.is_empty() && !studies_left && !images_missing && !auto_left {
             return Ok(());
         }
 
@@ -303,6 +306,8 @@ impl Bench<'_> {
                     lanes: self.lanes.clone(),
                     keys: Vec::new(),
                     samples: None,
+                    probes: Vec::new(),
+                    auto: None,
                 });
             }
             let measured_here = result.estimate.is_none();
@@ -325,10 +330,55 @@ impl Bench<'_> {
             output::write_png_rgb8(&self.out.join(&images[1]), frame.width, frame.height, &frame.rgb8())?;
             clock.lap("scenes, renderers, images", &mut results.phase_s);
         }
+        self.scene_auto(index, &renderer, &camera, results, clock, &reference)?;
         if plan.studies {
             self.scene_studies(index, &mut renderer, &scene, &camera, results, clock)?;
         }
         Ok(())
+    }
+
+    /// `--order auto` on one scene (extension E9): the probe of each
+    /// layout, for the cost model, then Table 1's `auto` row with the
+    /// model of the scenes measured so far, its image checked against
+    /// `reference` (the scene's cells').
+    fn scene_auto(
+        &self,
+        index: usize,
+        renderer: &Backends<'_>,
+        camera: &Camera,
+        results: &mut BenchResults,
+        clock: &mut PhaseClock,
+        reference: &Option<(String, String)>,
+    ) -> Result<()> {
+        let (plan, bar) = (self.plan, self.bar());
+        let (spec, label) = (&plan.scenes[index], &plan.labels[index]);
+        let Some(sc) = results.scenes.get(index) else { return Ok(()) };
+        if sc.probes.is_empty() {
+            bar.set_message(format!("{label}: probing the orders for the cost model"));
+            let lanes = self.lanes.first().copied().unwrap_or(8);
+            let probes = auto_cell::probes(renderer, camera, &plan.base, &plan.layouts, lanes)
+                .with_context(|| format!("{spec}: the probe of --order auto"))?;
+            results.scenes[index].probes = probes;
+        }
+        if results.scenes[index].auto.is_none() {
+            bar.set_message(format!("{label}: auto"));
+            let model = auto_cell::model(results, index + 1);
+            let calibrated_on = results.scenes[..=index].iter().map(|sc| sc.label.clone()).collect();
+            let (runs, warm_up) = (plan.runs, plan.warm_up_at);
+            let auto = auto_cell::run_auto(
+                renderer,
+                camera,
+                &plan.base,
+                model,
+                calibrated_on,
+                runs,
+                warm_up,
+                spec,
+                reference,
+            )?;
+            results.scenes[index].auto = Some(auto);
+        }
+        self.save(results, clock, "table 1")
     }
 
     /// Whether `results` hold step `id` already (a resumed run's).
@@ -472,6 +522,7 @@ fn starting_results(
             scenes: Vec::new(),
             phase_s: BTreeMap::new(),
             effects: Vec::new(),
+            cost_model_adapter: String::new(),
         });
     };
     resume::check_setup(&previous, version, &settings, &adapter, out)?;
@@ -508,6 +559,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
 
     let cells = CellKey::all(&plan.layouts);
     let mut results = starting_results(previous, settings, adapter, &plan, &cells, &out)?;
+    results.cost_model_adapter = match &ctx {
+        Some(ctx) => rayorder_core::auto::adapter_identity("gpu", Some(&ctx.adapter_report())),
+        None => rayorder_core::auto::adapter_identity("cpu", None),
+    };
     if !results.complete {
         let max_workgroup = ctx.as_ref().map(|c| c.limits.max_compute_invocations_per_workgroup);
         let (steps, ids) = plan.steps(&cells, max_workgroup);

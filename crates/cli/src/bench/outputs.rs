@@ -8,6 +8,7 @@ use rayorder_render::output;
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::auto_cell;
 use super::format::{csv_field, fmt_ms, timed_runs};
 use super::html;
 use super::pareto;
@@ -27,6 +28,7 @@ pub(super) fn file_names(labels: &[String], studies: bool) -> Vec<String> {
     }
     names.extend(CHARTS.map(String::from));
     names.push(html::PAGE.to_string());
+    names.push(auto_cell::COST_MODEL_FILE.to_string());
     for label in labels {
         names.push(format!("{label}-ao.exr"));
         names.push(format!("{label}.png"));
@@ -103,6 +105,9 @@ pub(super) fn write_results(bench: &BenchResults, out: &Path, studies: bool) -> 
         }
         written.extend(STUDY_FILES);
     }
+    // The cost model of `--order auto`, calibrated from every measured cell (extension E9).
+    output::write_bytes(&out.join(auto_cell::COST_MODEL_FILE), auto_cell::model_json(bench).as_bytes())?;
+    written.push(auto_cell::COST_MODEL_FILE);
     let charts = write_charts(bench, out)?;
     let summary = summary_md(bench);
     output::write_bytes(&out.join(TABLE_FILES[3]), summary.as_bytes())?;

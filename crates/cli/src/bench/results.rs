@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use super::estimate::CellEstimate;
 use super::stats::Samples;
 use super::studies::{EffectsRow, KeyRow, SamplesStudy, WorkgroupPoint};
+use rayorder_core::auto::Probe;
 
 /// Everything measured for one scene, order, sort and BVH layout.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -71,6 +72,38 @@ pub(super) struct SceneResult {
     pub(super) keys: Vec<KeyRow>,
     /// The samples study (absent with `--table-only`).
     pub(super) samples: Option<SamplesStudy>,
+    /// `--order auto`'s probe of Table 1's frame in each layout, for the
+    /// cost model's calibration (`auto_cell`).
+    #[serde(default)]
+    pub(super) probes: Vec<LayoutProbe>,
+    /// Table 1's `auto` row.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) auto: Option<AutoCell>,
+}
+
+/// A scene's probe in one BVH layout, at Table 1's settings.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(super) struct LayoutProbe {
+    pub(super) bvh: String,
+    pub(super) probe: Probe,
+}
+
+/// Table 1's `auto` row of a scene.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(super) struct AutoCell {
+    /// Its frames' medians (`order` and `sort` "auto"; `reorder_ms`
+    /// includes the probe).
+    pub(super) cell: CellResult,
+    /// The order chosen in the first timed run, and why.
+    pub(super) chosen: String,
+    pub(super) reason: String,
+    /// The chosen order's predicted reorder + trace, and what the first
+    /// timed frame measured of them (without the probe), ms.
+    pub(super) predicted_ms: f64,
+    pub(super) measured_ms: f64,
+    pub(super) probe_ms: f64,
+    /// The scenes whose cells calibrated the model it used.
+    pub(super) calibrated_on: Vec<String>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -131,6 +164,10 @@ pub(super) struct BenchResults {
     /// `--table-only`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub(super) effects: Vec<EffectsRow>,
+    /// The adapter a cost model of this run is tied to
+    /// (`rayorder_core::auto::adapter_identity`).
+    #[serde(default)]
+    pub(super) cost_model_adapter: String,
 }
 
 /// When a run went and how busy the machine was: the numbers of a

@@ -147,15 +147,21 @@ pub(super) fn run_cell(
 
 /// The medians of a cell's timed runs.
 fn summarize(cell: CellKey, reports: &[FrameReport]) -> CellResult {
+    summarize_as(cell.order.name(), cell.sort_name(), cell.bvh.name(), reports)
+}
+
+/// The medians of timed runs (at least one) as the cell `order` (`sort`,
+/// `bvh`): Table 1's cells and its `auto` row.
+pub(super) fn summarize_as(order: &str, sort: &str, bvh: &str, reports: &[FrameReport]) -> CellResult {
     let collect = |f: &dyn Fn(&FrameReport) -> f64| Samples::of(reports, f);
     let pass_median_ms = pass_medians(reports);
     let trace = collect(&|r| r.trace_ms);
     let first = &reports[0];
     let mrays_per_s = if trace.median > 0.0 { first.ao_rays as f64 / (trace.median * 1e3) } else { 0.0 };
     CellResult {
-        order: cell.order.name().to_string(),
-        sort: cell.sort_name().to_string(),
-        bvh: cell.bvh.name().to_string(),
+        order: order.to_string(),
+        sort: sort.to_string(),
+        bvh: bvh.to_string(),
         bvh_nodes: first.bvh_nodes,
         bvh_bytes: first.bvh_bytes,
         bvh_build_ms: first.bvh_build_ms,
@@ -228,6 +234,16 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     for (order, sort, label) in renders {
         row(label, &|sc| fmt_ms(get(sc, order, sort, render)));
     }
+    // The `auto` row (extension E9), where the run measured it.
+    let has_auto = scenes.iter().any(|sc| sc.auto.is_some());
+    let auto = |sc: &SceneResult, f: fn(&CellResult) -> f64| sc.auto.as_ref().map_or(f64::NAN, |a| f(&a.cell));
+    let chose = |sc: &SceneResult, text: String| match &sc.auto {
+        Some(a) => format!("{text} ({})", a.chosen),
+        None => text,
+    };
+    if has_auto {
+        row("auto (chosen order)", &|sc| chose(sc, fmt_ms(auto(sc, render))));
+    }
     row("**reorder time**", &|_| String::new());
     for (order, label) in [("hash192", "sort 192-bit"), ("hash32", "sort 32-bit"), ("csd32", "c.s.d. 32-bit")] {
         for sort in ["bitonic", "radix"] {
@@ -238,6 +254,9 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     }
     row("tile sort, 4-bit bins", &|sc| fmt_ms(get(sc, "tile-sort", "tile", reorder)));
     row("coherent generation, 4-bit bins", &|sc| fmt_ms(get(sc, "coherent-gen", "tile", reorder)));
+    if has_auto {
+        row("auto: probe + chosen order's reorder", &|sc| fmt_ms(auto(sc, reorder)));
+    }
     row("**speedup vs static-1d, render only**", &|_| String::new());
     for (order, sort, _) in &renders[1..] {
         row(&format!("render: {order}"), &|sc| {
@@ -265,6 +284,11 @@ pub(super) fn table1(bench: &BenchResults) -> String {
             )
         });
     }
+    if has_auto {
+        row("**reorder + render: auto**", &|sc| {
+            chose(sc, fmt_speedup(get(sc, "static-1d", "none", both), auto(sc, both)))
+        });
+    }
     let st = &bench.settings;
     let _ = write!(
         s,
@@ -281,6 +305,13 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         st.backend,
         bench.adapter
     );
+    if has_auto {
+        s.push_str(
+            "\nauto: `--order auto` (extension E9), its order chosen per frame from a probe of the frame and the cost \
+             model calibrated from the cells of this run measured so far, this scene's included (cost_model.json: \
+             all of them); its reorder time includes the probe.\n",
+        );
+    }
     if let Some([w, h]) = st.bitonic_estimated_at {
         let _ = write!(
             s,
@@ -373,7 +404,7 @@ pub(super) fn csv(bench: &BenchResults) -> String {
         "scene,order,sort,bvh,render_ms,trace_ms,shade_ms,reorder_ms,total_ms,ao_rays,hit_pixels,mrays_per_s,ao_checksum,bvh_nodes,bvh_bytes,bvh_build_ms,estimated\n",
     );
     for sc in &bench.scenes {
-        for c in &sc.cells {
+        for c in sc.cells.iter().chain(sc.auto.as_ref().map(|a| &a.cell)) {
             let _ = writeln!(
                 s,
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",

@@ -442,6 +442,7 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         order_digest: ao_digest.map(|d| d.hex()),
         shadow_order_digest: shadow_digest.map(|d| d.hex()),
         plan: schedule.planned(),
+        auto: None,
     };
     Ok(Frame { width: region.width, height: region.height, region, ao, rgb, report })
 }
