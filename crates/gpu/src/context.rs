@@ -85,9 +85,9 @@ pub enum GpuError {
     /// A light of the scene is malformed (docs/spec-extensions.md E1).
     #[error(transparent)]
     Light(#[from] rayorder_core::light::LightError),
-    /// `--order auto`'s probe could not order its sample (extension E9).
+    /// `--order auto`'s probe of the frame failed (extension E9).
     #[error(transparent)]
-    Order(#[from] rayorder_core::order::OrderError),
+    Probe(#[from] rayorder_core::auto::ProbeError),
 }
 
 impl GpuError {

@@ -26,7 +26,7 @@ use crate::device_scene::{layout_index, DeviceBvh, DeviceScene, Kernels, SceneDa
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use glam::Vec3;
 use rayorder_accel::{Builder, SceneBvh};
-use rayorder_core::auto::{self, AutoChoice, CostModel, Probe, ProbeInput, ResolvedModel};
+use rayorder_core::auto::{self, AutoChoice, CostModel, Probe, ResolvedModel};
 use rayorder_core::camera::Camera;
 use rayorder_core::layout::{AoRay, SurfaceTriangle};
 use rayorder_core::report::FrameReport;
@@ -413,22 +413,9 @@ impl GpuRenderer {
         settings: &FrameSettings,
         model: &CostModel,
     ) -> Result<(Probe, AutoChoice), GpuError> {
-        let settings = FrameSettings { order: Order::Static1d, ..*settings };
-        settings.validate()?;
-        let basis = camera.basis(settings.width, settings.height)?;
-        let radius = settings.radius_for(self.facts.diagonal);
         let trace = self.device_bvh(settings.bvh)?;
-        let input = ProbeInput {
-            bvh: trace.host.view(),
-            surface: &self.facts.surface,
-            basis: &basis,
-            settings: &settings,
-            radius,
-            lanes: model.lanes,
-        };
-        let probe = auto::probe(&input, &auto::candidates(&settings))?;
-        let choice = auto::choose(model, &probe, &settings);
-        Ok((probe, choice))
+        let facts = &self.facts;
+        Ok(auto::choose_order(trace.host.view(), &facts.surface, facts.diagonal, camera, settings, model)?)
     }
 
     /// A frame inside error scopes, its AO read back or, with `ao_target`,

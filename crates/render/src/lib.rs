@@ -28,7 +28,7 @@ pub mod output;
 
 use backend::CpuBackend;
 use rayorder_accel::SceneBvh;
-use rayorder_core::auto::{self, AutoChoice, CostModel, Probe, ProbeInput, ResolvedModel};
+use rayorder_core::auto::{self, AutoChoice, CostModel, Probe, ResolvedModel};
 use rayorder_core::camera::{Camera, CameraError};
 use rayorder_core::coherence::{lockstep_stats, LockstepStats};
 use rayorder_core::layout::{AoRay, SurfaceTriangle};
@@ -82,6 +82,9 @@ pub enum RenderError {
     /// A light of the scene is malformed (extension E1).
     #[error(transparent)]
     Light(#[from] LightError),
+    /// `--order auto`'s probe of the frame failed (extension E9).
+    #[error(transparent)]
+    Probe(#[from] rayorder_core::auto::ProbeError),
     /// The frame has more pixels or ray slots than `u32` indices address.
     #[error("frame too large: {0}")]
     Schedule(#[from] ScheduleError),
@@ -222,22 +225,9 @@ impl<'a> Renderer<'a> {
         settings: &FrameSettings,
         model: &CostModel,
     ) -> Result<(Probe, AutoChoice), RenderError> {
-        let settings = FrameSettings { order: rayorder_core::settings::Order::Static1d, ..*settings };
-        settings.validate()?;
-        let basis = camera.basis(settings.width, settings.height)?;
-        let radius = settings.radius_for(self.scene.bounds().diagonal());
         let bvh = self.bvh(settings.bvh)?;
-        let input = ProbeInput {
-            bvh: bvh.view(),
-            surface: &self.surface,
-            basis: &basis,
-            settings: &settings,
-            radius,
-            lanes: model.lanes,
-        };
-        let probe = auto::probe(&input, &auto::candidates(&settings))?;
-        let choice = auto::choose(model, &probe, &settings);
-        Ok((probe, choice))
+        let diagonal = self.scene.bounds().diagonal();
+        Ok(auto::choose_order(bvh.view(), &self.surface, diagonal, camera, settings, model)?)
     }
 
     /// The [`LockstepStats`] of the frame's AO rays in `settings.order`

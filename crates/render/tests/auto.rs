@@ -126,7 +126,11 @@ fn the_probe_counts_every_order_alike_with_one_lane_and_idle_lanes_with_more() {
     let s = FrameSettings { width: 300, height: 200, spp: 16, scramble: true, ..Default::default() };
     let model = |lanes| CostModel { lanes, ..favouring(Order::Static1d).model };
     let (one, _) = renderer.choose_order(&camera, &s, &model(1)).unwrap();
-    assert!(one.slots > 0 && one.rays_cast > 0 && one.windows.len() == auto::probe_window_count(s.region()));
+    assert!(
+        one.slots > 0
+            && one.rays_cast > 0
+            && one.windows.len() == auto::probe_window_count(s.region(), one.hit_share())
+    );
     assert!(one.scout_rays > 0 && one.scout_hits <= one.scout_rays);
     // One lane: no lane idles, every order costs the sum of its rays' steps.
     let all_steps = one.nodes_per_ray * one.rays_cast as f64 / one.slots as f64;

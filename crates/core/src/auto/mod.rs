@@ -32,8 +32,12 @@ pub use probe::{
     PROBE_MAX_WINDOWS, PROBE_PIXEL_SHARE, PROBE_SCOUT_RAYS, PROBE_WINDOW_HEIGHT, PROBE_WINDOW_WIDTH,
 };
 
+use crate::bvh::BvhRef;
+use crate::camera::{Camera, CameraError};
+use crate::layout::SurfaceTriangle;
+use crate::order::OrderError;
 use crate::report::FrameReport;
-use crate::settings::{FrameSettings, Order};
+use crate::settings::{FrameSettings, Order, SettingsError};
 use serde::Serialize;
 
 /// How much cheaper (a share of its predicted cost) a dynamic order must
@@ -168,6 +172,43 @@ pub fn choose(model: &CostModel, probe: &Probe, settings: &FrameSettings) -> Aut
             )
         }
     }
+}
+
+/// Why a frame could not be probed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProbeError {
+    /// The settings are outside the stated limits.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    /// The camera cannot produce rays.
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    /// A window's slots could not be ordered.
+    #[error(transparent)]
+    Order(#[from] OrderError),
+}
+
+/// What both renderers' `choose_order` do: checks `settings` (their order
+/// aside), probes every candidate of the frame of `camera` on the scene
+/// (its BVH in the frame's layout, its surface triangles, its bounding-box
+/// diagonal for the default AO radius) with `model.lanes`-wide subgroups,
+/// and chooses with `model`.
+pub fn choose_order(
+    bvh: BvhRef<'_>,
+    surface: &[SurfaceTriangle],
+    scene_diagonal: f32,
+    camera: &Camera,
+    settings: &FrameSettings,
+    model: &CostModel,
+) -> Result<(Probe, AutoChoice), ProbeError> {
+    let settings = FrameSettings { order: Order::Static1d, ..*settings };
+    settings.validate()?;
+    let basis = camera.basis(settings.width, settings.height)?;
+    let radius = settings.radius_for(scene_diagonal);
+    let input = ProbeInput { bvh, surface, basis: &basis, settings: &settings, radius, lanes: model.lanes };
+    let probe = probe(&input, &candidates(&settings))?;
+    let choice = choose(model, &probe, &settings);
+    Ok((probe, choice))
 }
 
 /// The probe as the report gives it.

@@ -42,9 +42,9 @@ pub const PROBE_WINDOW_WIDTH: u32 = 128;
 pub const PROBE_WINDOW_HEIGHT: u32 = 16;
 /// The most windows a probe takes (18,432 pixels: 295k slots at 16 spp).
 pub const PROBE_MAX_WINDOWS: usize = 9;
-/// The probe samples about one pixel in this many of the region (at least
+/// The probe samples about one hit pixel in this many of the region (at least
 /// one window, at most [`PROBE_MAX_WINDOWS`]): 8 windows of a 1024 x 1024
-/// frame, 2 of a 512 x 512 one, so that the probe's cost stays a small
+/// frame that hits everywhere, 2 of a 512 x 512 one, so that the probe's cost stays a small
 /// share of the frame's (on lavapipe a window costs 20-55 ms on 2 cores).
 pub const PROBE_PIXEL_SHARE: u64 = 64;
 /// The candidate windows' grid, columns x rows at most: the windows are
@@ -115,14 +115,19 @@ impl Probe {
     }
 }
 
-/// How many windows a probe of `region` takes: about one pixel in
-/// [`PROBE_PIXEL_SHARE`], in windows of [`PROBE_WINDOW_WIDTH`] x
-/// [`PROBE_WINDOW_HEIGHT`] (clipped to the region), at least 1 and at most
-/// [`PROBE_MAX_WINDOWS`].
-pub fn probe_window_count(region: TileRect) -> usize {
+/// How many windows a probe of `region` takes when a share `hit_share` of
+/// its pixels hit: about one hit pixel in [`PROBE_PIXEL_SHARE`] (the
+/// windows sit where the scene is, so they are mostly hits), in windows of
+/// [`PROBE_WINDOW_WIDTH`] x [`PROBE_WINDOW_HEIGHT`] (clipped to the
+/// region), at least 1 and at most [`PROBE_MAX_WINDOWS`]. Sized by hits,
+/// not pixels: the probe's cost is its AO rays', and a small object in a
+/// large frame would otherwise be probed at a larger share of its rays.
+pub fn probe_window_count(region: TileRect, hit_share: f64) -> usize {
     let (w, h) = (PROBE_WINDOW_WIDTH.min(region.width), PROBE_WINDOW_HEIGHT.min(region.height));
-    let window_pixels = (w as u64 * h as u64).max(1);
-    (region.pixels() / PROBE_PIXEL_SHARE).div_ceil(window_pixels).clamp(1, PROBE_MAX_WINDOWS as u64) as usize
+    let window_pixels = (w as f64 * h as f64).max(1.0);
+    let hits = region.pixels() as f64 * hit_share.clamp(0.0, 1.0);
+    let windows = (hits / PROBE_PIXEL_SHARE as f64 / window_pixels).ceil();
+    windows.clamp(1.0, PROBE_MAX_WINDOWS as f64) as usize
 }
 
 /// The candidate windows of `region`: a grid of at most
@@ -243,17 +248,14 @@ fn probe_here(input: &ProbeInput<'_>, candidates: &[Order]) -> Result<Probe, Ord
     let scouted = scout(input, &windows_all);
     let seeing: Vec<TileRect> =
         windows_all.iter().zip(&scouted).filter(|(_, &hits)| hits > 0).map(|(w, _)| *w).collect();
-    let windows = pick_evenly(&seeing, probe_window_count(region));
+    let scout_rays = scouted.len() as u64 * PROBE_SCOUT_RAYS as u64;
+    let scout_hits: u64 = scouted.iter().map(|&h| h as u64).sum();
+    let hit_share = if scout_rays == 0 { 0.0 } else { scout_hits as f64 / scout_rays as f64 };
+    let windows = pick_evenly(&seeing, probe_window_count(region, hit_share));
     let halton = halton_table(settings.spp);
     // Per order: sum of lockstep steps and of steps over the windows.
     let mut lockstep = vec![0u64; candidates.len()];
-    let mut out = Probe {
-        windows: windows.clone(),
-        lanes: lanes as u32,
-        scout_rays: scouted.len() as u64 * PROBE_SCOUT_RAYS as u64,
-        scout_hits: scouted.iter().map(|&h| h as u64).sum(),
-        ..Default::default()
-    };
+    let mut out = Probe { windows: windows.clone(), lanes: lanes as u32, scout_rays, scout_hits, ..Default::default() };
     let mut steps_total = 0u64;
     for window in &windows {
         let pixels = (window.width * window.height) as usize;
@@ -339,9 +341,11 @@ mod tests {
         let two =
             [TileRect { x: 10, y: 20, width: 128, height: 16 }, TileRect { x: 82, y: 20, width: 128, height: 16 }];
         assert_eq!(probe_candidates(r), two);
-        // One pixel in 64: 8 windows at 1024 x 1024, 2 at 512 x 512, 9 at most, 1 at least.
-        let count = |w, h| probe_window_count(TileRect::whole(w, h));
-        assert_eq!((count(1024, 1024), count(512, 512), count(4096, 4096), count(8, 8), count(0, 0)), (8, 2, 9, 1, 1));
+        // One hit pixel in 64: 8 windows at 1024 x 1024 all hit, 2 at 512 x 512 or with a quarter
+        // hit, 9 at most, 1 at least.
+        let count = |w, h, share| probe_window_count(TileRect::whole(w, h), share);
+        assert_eq!((count(1024, 1024, 1.0), count(512, 512, 1.0), count(1024, 1024, 0.25)), (8, 2, 2));
+        assert_eq!((count(4096, 4096, 1.0), count(8, 8, 1.0), count(0, 0, 1.0), count(64, 64, 0.0)), (9, 1, 1, 1));
     }
 
     #[test]
