@@ -124,7 +124,8 @@ pub struct BenchArgs {
     /// Output folder: index.html (the page of the whole run: open it), table1.md, accuracy.md,
     /// results.json (rewritten after every cell, for --resume), results.csv (+ keys, samples,
     /// workgroups CSVs), the charts (fig3_workgroup, fig4_csd_phases, fig6_times, keys_times,
-    /// keys_lanes, samples_error .png), `{scene}-ao.exr`, `{scene}.png`.
+    /// keys_lanes, samples_error .png), `{scene}-ao.exr`, `{scene}.png`, and cost_model.json (the cost
+    /// model of `render --order auto --cost-model`, calibrated from this run's Table 1 cells).
     #[arg(long, default_value = "bench-out")]
     out: PathBuf,
     /// Continue the interrupted run in DIR (instead of --out): the cells in its results.json are
