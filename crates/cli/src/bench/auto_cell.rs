@@ -8,7 +8,7 @@
 //! for an unseen scene).
 
 use anyhow::{bail, Context, Result};
-use rayorder_core::auto::{CalibrationSample, CostModel, ResolvedModel, COST_MODEL_FORMAT};
+use rayorder_core::auto::{CalibrationSample, CostModel, ResolvedModel};
 use rayorder_core::camera::Camera;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 
@@ -28,7 +28,7 @@ pub(super) fn probes(
     layouts: &[BvhLayout],
     lanes: u32,
 ) -> Result<Vec<LayoutProbe>> {
-    let unpriced = CostModel { lanes, ..empty_model(String::new()) };
+    let unpriced = CostModel::empty(lanes);
     layouts
         .iter()
         .map(|&bvh| {
@@ -36,10 +36,6 @@ pub(super) fn probes(
             Ok(LayoutProbe { bvh: bvh.name().to_string(), probe })
         })
         .collect()
-}
-
-fn empty_model(adapter: String) -> CostModel {
-    CostModel { format: COST_MODEL_FORMAT.into(), adapter, made_by: String::new(), lanes: 8, entries: Vec::new() }
 }
 
 /// The calibration samples of a scene: each measured (not estimated)

@@ -137,13 +137,20 @@ impl CostModel {
         let text = if backend == "cpu" { BUILTIN_CPU } else { BUILTIN_GPU };
         // The built-in files are checked by a test; an empty model prices
         // nothing and leaves `auto` at `static-1d`.
-        CostModel::from_json(text).unwrap_or(CostModel {
+        CostModel::from_json(text).unwrap_or_else(|_| CostModel::empty(8))
+    }
+
+    /// A model with no entry, probing with `lanes`-wide subgroups: it
+    /// prices nothing (every candidate `unpriced`), so a probe alone can
+    /// be taken with it.
+    pub fn empty(lanes: u32) -> CostModel {
+        CostModel {
             format: COST_MODEL_FORMAT.into(),
             adapter: String::new(),
             made_by: String::new(),
-            lanes: 8,
+            lanes,
             entries: Vec::new(),
-        })
+        }
     }
 
     /// The entry of `order` (with `sort` for the orders that take one) in
