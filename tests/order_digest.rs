@@ -143,3 +143,77 @@ fn auto_traces_the_order_it_chose_and_both_backends_choose_alike() {
         }
     }
 }
+
+/// The quantile origin grid (extension E10) changes which rays share a
+/// key cell, so the order, never the image: on both backends the same
+/// order (the histogram and the table are exact), the AO checksum of the
+/// box grid, and on some scene an order other than the box grid's. It
+/// runs only where a key with an origin part sorts the frame.
+#[test]
+fn the_quantile_grid_traces_one_order_on_both_backends_and_keeps_the_image() {
+    use rayorder::core::key_zoo::KeyFamily;
+    use rayorder::core::settings::{OriginGrid, SortKey};
+    let ctx = test_context();
+    let keyed = [
+        (Order::Hash32, SortKey::SPEC),
+        (Order::Hash192, SortKey::SPEC),
+        (Order::Csd32, SortKey::SPEC),
+        (Order::Hash32, SortKey::Key64),
+        (Order::Hash32, SortKey::Family { family: KeyFamily::TwoPoint, wide: false }),
+        (Order::Hash32, SortKey::Family { family: KeyFamily::Origin, wide: true }),
+    ];
+    let mut changed = 0;
+    for &name in SCENES {
+        let scene = rayorder::scene::builtin::build(name).unwrap();
+        let camera = scene.camera_or_framed();
+        let cpu = Renderer::new(&scene).unwrap();
+        let gpu = ctx.as_ref().map(|ctx| GpuRenderer::new(ctx, &scene).unwrap().with_max_batch_rays(500));
+        for (order, key) in keyed {
+            let s = FrameSettings {
+                width: 40,
+                height: 30,
+                spp: 4,
+                scramble: true,
+                order,
+                key,
+                order_digest: true,
+                ..Default::default()
+            };
+            let q = FrameSettings { origin_grid: OriginGrid::Quantile, ..s };
+            let what = format!("{name} {order} {key}");
+            let boxed = cpu.render(&camera, &s).unwrap();
+            let quantile = cpu.render(&camera, &q).unwrap();
+            assert_eq!(quantile.report.origin_grid, "quantile", "{what}");
+            assert_eq!(boxed.report.origin_grid, "box", "{what}");
+            assert!(quantile.report.plan.iter().any(|p| p.name == "origin_histogram" && p.run), "{what}: plan");
+            assert!(boxed.report.skipped_passes.iter().any(|p| p.name == "origin_histogram"), "{what}: skipped");
+            assert_eq!(quantile.report.ao_checksum, boxed.report.ao_checksum, "{what}: the image changed");
+            changed += (digests(&quantile) != digests(&boxed)) as usize;
+            if let Some(gpu) = &gpu {
+                let g = gpu.render(&camera, &q).unwrap();
+                assert_eq!(digests(&g), digests(&quantile), "{what}: GPU and CPU traced different orders");
+                assert_eq!(g.report.ao_checksum, boxed.report.ao_checksum, "{what}: GPU image");
+            }
+        }
+        // Asked for where no key has an origin part: not run, and said so.
+        for (order, key) in [
+            (Order::Static1d, SortKey::SPEC),
+            (Order::TileSort, SortKey::SPEC),
+            (Order::Hash32, SortKey::Family { family: KeyFamily::Octant, wide: false }),
+        ] {
+            let s = FrameSettings {
+                width: 16,
+                height: 12,
+                spp: 2,
+                order,
+                key,
+                origin_grid: OriginGrid::Quantile,
+                ..Default::default()
+            };
+            let f = cpu.render(&camera, &s).unwrap();
+            assert_eq!(f.report.origin_grid, "box", "{name} {order} {key}");
+            assert!(!f.report.passes.iter().any(|p| p.name == "origin_histogram"), "{name} {order} {key}");
+        }
+    }
+    assert!(changed > 0, "the quantile grid changed no order on any scene");
+}

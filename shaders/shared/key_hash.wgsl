@@ -3,7 +3,8 @@
 // `keys.wgsl` (keys of ray records) and `hit_keys.wgsl` (keys of rays made
 // in registers from the hit frame), so that both compute the same bits.
 // CPU twins in `rayorder_core::keys`: the functions below mirror
-// `translate`, `quantize`, `theta_bin16`, `phi_bin16`, `morton3`,
+// `translate` (and `translate_box`; `grid_map` mirrors
+// `rayorder_core::origin_grid::OriginGridTable::map`), `quantize`, `theta_bin16`, `phi_bin16`, `morton3`,
 // `morton2`, `key192_components`, `collect_bits6`, `theta_count`,
 // `phi_count`, `KeySplit::key` and `key64_with` line by line. No division,
 // acos or atan2: the bins compare with the host's f32 edge constants.
@@ -18,9 +19,45 @@ fn cos_theta_edge(e: u32) -> f32 { return edges.cos_theta[e >> 2u][e & 3u]; }
 fn phi_cos_edge(e: u32) -> f32 { return edges.phi_cos[e >> 2u][e & 3u]; }
 fn phi_sin_edge(e: u32) -> f32 { return edges.phi_sin[e >> 2u][e & 3u]; }
 
-fn translate(o: vec3<f32>) -> vec3<f32> {
+// The origin's place in the box (spec section 7), whatever the grid.
+fn translate_box(o: vec3<f32>) -> vec3<f32> {
     let v = (o - params.aabb_min) * params.inv_extent;
     return min(max(v, vec3<f32>(0.0)), vec3<f32>(1.0));
+}
+
+// Entry b (0..=1024) of axis a's quantile-grid table.
+fn grid_entry(a: u32, b: u32) -> u32 {
+    let i = a * 1025u + b;
+    return params.grid_table[i >> 2u][i & 3u];
+}
+
+// The quantile grid's map of axis a (core::origin_grid::OriginGridTable::map):
+// the box coordinate at 20 bits, its bin's table entries, linear inside
+// the bin, in integers; v * 2^-22 is exact.
+fn grid_map(a: u32, t: f32) -> f32 {
+    let q = min(u32(max(t * 1048576.0, 0.0)), 1048575u);
+    let b = q >> 10u;
+    let lo = grid_entry(a, b);
+    let hi = grid_entry(a, b + 1u);
+    return f32(lo + (((hi - lo) * (q & 1023u)) >> 10u)) * (1.0 / 4194304.0);
+}
+
+// The origin grid the pipeline keys on (a pipeline constant): 0 the box's
+// even grid (spec section 7), 1 the quantile grid (extension E10), whose
+// table params.grid_table holds. A constant, not a branch on params.grid:
+// the box-grid pipelines then carry no grid code at all (on lavapipe the
+// run-time branch alone made a 300-frame run's resident memory grow by
+// 35 MiB, against 5 without it; crates/gpu/tests/long_run.rs).
+override ORIGIN_GRID: u32 = 0u;
+
+// The coordinate a key quantizes: the box coordinate, through the quantile
+// grid's table in the ORIGIN_GRID = 1 pipelines (extension E10).
+fn translate(o: vec3<f32>) -> vec3<f32> {
+    let t = translate_box(o);
+    if (ORIGIN_GRID == 0u) {
+        return t;
+    }
+    return vec3<f32>(grid_map(0u, t.x), grid_map(1u, t.y), grid_map(2u, t.z));
 }
 
 // min(2^bits - 1, floor(t * 2^bits)), t >= 0.

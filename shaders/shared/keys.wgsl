@@ -5,12 +5,16 @@
 // `crates/gpu/tests/bindings_reflection.rs`.
 
 // The ray AABB's minimum and the host-computed reciprocal of its extent (0
-// for an axis of zero or non-finite extent).
+// for an axis of zero or non-finite extent); the origin grid (0: the box's
+// even grid, spec section 7; 1: the quantile grid of extension E10, whose
+// table maps each axis's box coordinate first: entry i = a * 1025 + b at
+// grid_table[i >> 2][i & 3], core::origin_grid::OriginGridTable).
 struct KeyParams {
     aabb_min: vec3<f32>,
-    pad0: u32,
+    grid: u32,
     inv_extent: vec3<f32>,
     pad1: u32,
+    grid_table: array<vec4<u32>, 769>,
 }
 
 // The direction bin edges, index e = i - 1 for edge i = 1..=15, stored as

@@ -4,7 +4,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use rayorder_core::light::Light;
-use rayorder_core::settings::{BvhLayout, FrameSettings, Intersector, Order, SortAlgorithm, SortKey};
+use rayorder_core::settings::{BvhLayout, FrameSettings, Intersector, Order, OriginGrid, SortAlgorithm, SortKey};
 use rayorder_gpu::{GpuError, GpuRenderer};
 use rayorder_render::output::{self, OutputTarget};
 use rayorder_render::Renderer;
@@ -114,6 +114,11 @@ struct RenderArgs {
     /// origin-dir-32, origin-dir-64, two-point-32, two-point-64 (the -64 forms hash32 only).
     #[arg(long, default_value = "24+8")]
     key: SortKey,
+    /// Where the key's origin cells lie (docs/spec-extensions.md E10): box (even over the AO ray
+    /// origins' box, the spec's) or quantile (at each axis's quantiles of the frame's origins, from
+    /// an origin_histogram pass). Keys with an origin part only; the image is the same.
+    #[arg(long, default_value = "box")]
+    origin_grid: OriginGrid,
     /// BVH layout both trace passes traverse: cwbvh (compressed wide BVH,
     /// eight children per 80-byte node) or bvh2 (binary, 64-byte nodes).
     /// Both give the same image; they differ in speed and memory.
@@ -289,6 +294,7 @@ fn render(args: RenderArgs) -> Result<()> {
         sort: args.sort,
         intersector: args.intersector,
         key: args.key,
+        origin_grid: args.origin_grid,
         bvh: args.bvh,
         textures: args.textures,
         order_digest: args.order_digest,
@@ -378,8 +384,10 @@ fn render(args: RenderArgs) -> Result<()> {
         bar.finish_and_clear();
     }
     let r = &frame.report;
+    // The origin grid is named only where it is not the spec's.
+    let grid = if r.origin_grid == "quantile" { ", quantile origin grid" } else { "" };
     eprintln!(
-        "{}: {} triangles, {}x{} x {} spp, order {} ({}), intersector {}, {} hit pixels, {} AO rays",
+        "{}: {} triangles, {}x{} x {} spp, order {} ({}{grid}), intersector {}, {} hit pixels, {} AO rays",
         r.scene, r.triangles, r.width, r.height, r.spp, r.order, r.sort, r.intersector, r.hit_pixels, r.ao_rays
     );
     eprintln!(

@@ -11,7 +11,14 @@ use std::process::Command;
 mod support;
 
 const SCENES: [&str; 2] = ["builtin:corner", "builtin:plane"];
-const LABELS: [&str; 2] = ["corner", "plane"];
+/// The run's entries by default (issue 13 item 5): each scene scrambled,
+/// the headline with the scene's label and the studies, then unscrambled.
+const ENTRIES: [(&str, &str, bool); 4] = [
+    ("builtin:corner", "corner", true),
+    ("builtin:corner", "corner-unscrambled", false),
+    ("builtin:plane", "plane", true),
+    ("builtin:plane", "plane-unscrambled", false),
+];
 const CELLS: [(&str, &str); 10] = [
     ("static-1d", "none"),
     ("static-3d", "none"),
@@ -110,7 +117,7 @@ fn check(backend: &str) {
         let img = image::open(dir.path().join(chart)).unwrap_or_else(|e| panic!("{chart}: {e}"));
         assert!(img.width() >= 640 && img.height() >= 400, "{chart} is {}x{}", img.width(), img.height());
     }
-    for label in LABELS {
+    for (_, label, _) in ENTRIES {
         let (w, h, ao) = rayorder_render::output::read_exr_y(&dir.path().join(format!("{label}-ao.exr"))).unwrap();
         assert_eq!((w, h, ao.len()), (32, 24, 32 * 24));
         let png = std::fs::read(dir.path().join(format!("{label}.png"))).unwrap();
@@ -126,15 +133,19 @@ fn check(backend: &str) {
     assert_eq!(json["settings"]["width"], 32);
     assert_eq!(json["settings"]["backend"], backend);
     let scenes = json["scenes"].as_array().unwrap();
-    assert_eq!(scenes.len(), SCENES.len());
+    assert_eq!(scenes.len(), ENTRIES.len());
+    assert_eq!(json["settings"]["scramble"], "both");
     assert_eq!(json["settings"]["bvh"], serde_json::json!(LAYOUTS));
     let layout_cells: Vec<(&str, &str, &str)> = CELLS
         .iter()
         .map(|&(o, s)| (o, s, LAYOUTS[0]))
         .chain(TRACE_CELLS.iter().map(|&(o, s)| (o, s, LAYOUTS[1])))
         .collect();
-    for (scene, name) in scenes.iter().zip(SCENES) {
-        assert_eq!(scene["scene"], name);
+    for (scene, (name, label, scrambled)) in scenes.iter().zip(ENTRIES) {
+        assert_eq!(
+            (&scene["scene"], &scene["label"], &scene["scramble"]),
+            (&name.into(), &label.into(), &scrambled.into())
+        );
         assert_eq!(scene["bvh"], LAYOUTS[0]);
         assert_eq!(scene["cells"].as_array().unwrap().len(), layout_cells.len());
         let checksum = &find_cell(scene, "static-1d", "none")["ao_checksum"];
@@ -160,7 +171,7 @@ fn check(backend: &str) {
     }
     // The trace table: one row per scene and layout, Mrays/s per order as
     // results.json has them.
-    for (scene, label) in scenes.iter().zip(LABELS) {
+    for (scene, (_, label, _)) in scenes.iter().zip(ENTRIES) {
         for bvh in LAYOUTS {
             let prefix = format!("| {label} | {bvh} |");
             let line = table.lines().find(|l| l.starts_with(&prefix)).unwrap_or_else(|| panic!("no row {prefix}"));
@@ -174,10 +185,17 @@ fn check(backend: &str) {
             }
         }
     }
-    for scene in scenes {
+    for (scene, (_, label, scrambled)) in scenes.iter().zip(ENTRIES) {
+        // The studies run on the scrambled entry of each scene alone.
+        if !scrambled {
+            assert!(scene["keys"].as_array().unwrap().is_empty(), "{label}: key study");
+            assert!(scene["samples"].is_null() && scene["workgroup_sweep"].is_null(), "{label}: studies");
+            continue;
+        }
         // Key precision: the static orders, 5 keys and the 8 family keys
-        // of extension E7 with hash32, hash192, tile-sort, coherent-gen; each with
-        // lockstep statistics for every subgroup width.
+        // of extension E7 with hash32, hash192, the keys with an origin
+        // part on the quantile grid (E10), tile-sort, coherent-gen; each
+        // with lockstep statistics for every subgroup width.
         let keys = scene["keys"].as_array().unwrap();
         let names: Vec<&str> = keys.iter().map(|k| k["key"].as_str().unwrap()).collect();
         let families = [
@@ -192,8 +210,16 @@ fn check(backend: &str) {
         ];
         let mut want = vec!["none", "none", "30+2", "27+4", "24+8", "18+14", "64"];
         want.extend(families);
-        want.extend(["192", "none", "none"]);
+        want.push("192");
+        let quantile = ["24+8", "30+2", "origin-32", "two-point-32", "64", "192"];
+        want.extend(quantile);
+        want.extend(["none", "none"]);
         assert_eq!(names, want);
+        let grids: Vec<&str> = keys.iter().map(|k| k["origin_grid"].as_str().unwrap()).collect();
+        let quantile_rows = keys.len() - 2 - quantile.len()..keys.len() - 2;
+        for (i, g) in grids.iter().enumerate() {
+            assert_eq!(*g, if quantile_rows.contains(&i) { "quantile" } else { "box" }, "key row {i}");
+        }
         let last: Vec<&Value> = keys[keys.len() - 2..].iter().map(|k| &k["order"]).collect();
         assert_eq!(last, ["tile-sort", "coherent-gen"]);
         // The Pareto table has one row per key-study row.
@@ -271,10 +297,10 @@ fn check(backend: &str) {
     assert_eq!(std::fs::read_to_string(dir.path().join("effects.csv")).unwrap().lines().count(), 7);
     let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
     // Every cell, and each scene's `auto` row.
-    assert_eq!(csv.lines().count(), 1 + SCENES.len() * (layout_cells.len() + 1));
-    assert_eq!(csv.lines().filter(|l| l.contains(",auto,auto,")).count(), SCENES.len());
+    assert_eq!(csv.lines().count(), 1 + ENTRIES.len() * (layout_cells.len() + 1));
+    assert_eq!(csv.lines().filter(|l| l.contains(",auto,auto,")).count(), ENTRIES.len());
     assert!(csv.starts_with("scene,order,sort,bvh,"), "{csv}");
-    assert_eq!(csv.lines().filter(|l| l.contains(",bvh2,")).count(), SCENES.len() * TRACE_CELLS.len());
+    assert_eq!(csv.lines().filter(|l| l.contains(",bvh2,")).count(), ENTRIES.len() * TRACE_CELLS.len());
 
     // Speedup rows: `render: ORDER` and `reorder + render: ORDER[ (SORT)]`,
     // one column per scene, each `base / other` with two decimals.
@@ -316,7 +342,7 @@ fn check(backend: &str) {
         assert_eq!(probes.len(), LAYOUTS.len());
     }
     let first_auto = &scenes[0]["auto"]["calibrated_on"];
-    assert_eq!(first_auto, &serde_json::json!([LABELS[0]]));
+    assert_eq!(first_auto, &serde_json::json!([ENTRIES[0].1]));
     assert!(table.contains("| auto (chosen order) |") && table.contains("| **reorder + render: auto** |"), "{table}");
     let model: Value = serde_json::from_slice(&std::fs::read(dir.path().join("cost_model.json")).unwrap()).unwrap();
     assert_eq!(model["format"], "rayorder-cost-model/1");
@@ -326,7 +352,7 @@ fn check(backend: &str) {
     for &(order, sort, bvh) in &layout_cells {
         let sort = (sort != "none" && sort != "tile").then_some(sort);
         let found = entries.iter().any(|e| {
-            e["order"] == order && e["bvh"] == bvh && e["sort"].as_str() == sort && e["samples"] == SCENES.len()
+            e["order"] == order && e["bvh"] == bvh && e["sort"].as_str() == sort && e["samples"] == ENTRIES.len()
         });
         assert!(found, "cost model: no entry of {order} ({sort:?}, {bvh}) from every scene");
     }

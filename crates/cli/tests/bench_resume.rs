@@ -63,13 +63,14 @@ fn results(dir: &Path) -> Value {
     serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
 }
 
-/// Every (scene, order, sort, bvh) of a results.json.
+/// Every (entry, order, sort, bvh) of a results.json (an entry is a scene
+/// scrambled, or unscrambled: its label).
 fn cell_set(json: &Value) -> BTreeSet<(String, String, String, String)> {
     let mut set = BTreeSet::new();
     for sc in json["scenes"].as_array().unwrap() {
         for c in sc["cells"].as_array().unwrap() {
             let s = |v: &Value| v.as_str().unwrap().to_string();
-            assert!(set.insert((s(&sc["scene"]), s(&c["order"]), s(&c["sort"]), s(&c["bvh"]))), "a cell twice");
+            assert!(set.insert((s(&sc["label"]), s(&c["order"]), s(&c["sort"]), s(&c["bvh"]))), "a cell twice");
         }
     }
     set
@@ -137,7 +138,8 @@ fn an_interrupted_bench_keeps_whole_files_and_resume_completes_it() {
     let out = bench(&[], ("--out", whole.path()));
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let want = cell_set(&results(whole.path()));
-    assert_eq!(want.len(), 2 * CELLS_PER_SCENE);
+    // Two scenes, each scrambled and unscrambled (the default).
+    assert_eq!(want.len(), 4 * CELLS_PER_SCENE);
 
     let dir = tempfile::tempdir().unwrap();
     interrupted_run(dir.path(), 3);
@@ -201,7 +203,7 @@ fn resume_refuses_another_setup_and_a_damaged_results_file() {
     let dir = tempfile::tempdir().unwrap();
     interrupted_run(dir.path(), 1);
     refused_with(&args_with("--spp", "4"), dir.path(), &[], &["spp: the folder's 2, this run's 4"]);
-    refused(dir.path(), &["--scramble"], &["scramble: the folder's false, this run's true"]);
+    refused(dir.path(), &["--scramble"], &["scramble: the folder's \"both\", this run's \"scrambled\""]);
     let bvh2 = &["bvh: the folder's [\"cwbvh\",\"bvh2\"], this run's [\"bvh2\"]"];
     refused_with(&args_with("--bvh", "bvh2"), dir.path(), &[], bvh2);
 

@@ -64,6 +64,7 @@
 //! reduction a branch.
 
 use crate::layout::AoRay;
+use crate::origin_grid::{OriginGridTable, GRID_ROWS};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -73,7 +74,9 @@ use std::cmp::Ordering;
 const CHUNK: usize = 1 << 14;
 
 /// The uniform of the key passes (spec section 7): the ray AABB's minimum
-/// and the reciprocal of its extent, computed once on the host.
+/// and the reciprocal of its extent, computed once on the host, and the
+/// origin grid (extension E10: the box's even grid, or the quantile grid
+/// of [`crate::origin_grid`] with its table).
 ///
 /// Mirrored in `shaders/shared/keys.wgsl` (size and offsets checked by
 /// `crates/gpu/tests/bindings_reflection.rs`).
@@ -82,21 +85,30 @@ const CHUNK: usize = 1 << 14;
 pub struct KeyParams {
     /// `aabb_rays.min`.
     pub aabb_min: [f32; 3],
-    /// Padding to a 16-byte row.
-    pub _pad0: u32,
+    /// The origin grid: [`GRID_BOX`] (spec section 7) or [`GRID_QUANTILE`]
+    /// (`grid_table` maps each axis's box coordinate first).
+    pub grid: u32,
     /// `1 / (aabb_rays.max - aabb_rays.min)` per axis; 0 for an axis of zero
     /// or non-finite extent.
     pub inv_extent: [f32; 3],
     /// Padding to a 16-byte row.
     pub _pad1: u32,
+    /// The quantile grid's table (read only when `grid` is
+    /// [`GRID_QUANTILE`]; zero otherwise).
+    pub grid_table: OriginGridTable,
 }
-const _: () = assert!(std::mem::size_of::<KeyParams>() == 32);
+const _: () = assert!(std::mem::size_of::<KeyParams>() == 32 + 16 * GRID_ROWS);
+
+/// [`KeyParams::grid`] of the box's even grid (spec section 7).
+pub const GRID_BOX: u32 = 0;
+/// [`KeyParams::grid`] of the quantile grid (extension E10).
+pub const GRID_QUANTILE: u32 = 1;
 
 impl KeyParams {
     /// The parameters for the AABB `[min, max]`: `inv_extent = 1 / (max -
     /// min)` per axis (f32), replaced by 0 where the extent is not greater
     /// than 0 or the reciprocal is not finite (a flat axis maps to 0, spec
-    /// section 7).
+    /// section 7); the box grid.
     pub fn from_aabb(min: Vec3, max: Vec3) -> Self {
         let ext = max - min;
         let inv = |e: f32| {
@@ -108,13 +120,26 @@ impl KeyParams {
             }
             0.0
         };
-        KeyParams { aabb_min: min.to_array(), _pad0: 0, inv_extent: [inv(ext.x), inv(ext.y), inv(ext.z)], _pad1: 0 }
+        KeyParams {
+            aabb_min: min.to_array(),
+            grid: GRID_BOX,
+            inv_extent: [inv(ext.x), inv(ext.y), inv(ext.z)],
+            _pad1: 0,
+            grid_table: OriginGridTable::default(),
+        }
     }
 
     /// [`KeyParams::from_aabb`] of [`ray_aabb`]`(rays)`.
     pub fn from_rays(rays: &[AoRay]) -> Self {
         let (min, max) = ray_aabb(rays);
         KeyParams::from_aabb(min, max)
+    }
+
+    /// These parameters with the quantile grid of the origin histogram
+    /// `counts` (extension E10; [`OriginGridTable::from_histogram`]; the
+    /// counts of `origin_histogram` over these parameters' box).
+    pub fn with_quantile_grid(self, counts: &[u32]) -> Self {
+        KeyParams { grid: GRID_QUANTILE, grid_table: OriginGridTable::from_histogram(counts), ..self }
     }
 }
 
@@ -171,9 +196,23 @@ pub fn ray_aabb(rays: &[AoRay]) -> (Vec3, Vec3) {
 
 /// `translate(o) = clamp((o - aabb.min) * inv_extent, 0, 1)` per axis (spec
 /// section 7: a multiply by the host's `inv_extent`, not a division; an axis
-/// of zero extent maps to 0). NaN (e.g. `inf * 0`) maps to 0.
+/// of zero extent maps to 0), then, with the quantile grid (extension E10),
+/// each axis through [`OriginGridTable::map`]. NaN (e.g. `inf * 0`) maps
+/// to 0.
 #[inline]
 pub fn translate(params: &KeyParams, o: Vec3) -> [f32; 3] {
+    let t = translate_box(params, o);
+    if params.grid == GRID_BOX {
+        return t;
+    }
+    [params.grid_table.map(0, t[0]), params.grid_table.map(1, t[1]), params.grid_table.map(2, t[2])]
+}
+
+/// The origin's place in the box, `clamp((o - aabb.min) * inv_extent, 0,
+/// 1)` per axis (spec section 7), whatever the grid: the coordinate the
+/// origin histogram bins and the quantile grid maps.
+#[inline]
+pub fn translate_box(params: &KeyParams, o: Vec3) -> [f32; 3] {
     let o = o.to_array();
     let mut t = [0.0f32; 3];
     for a in 0..3 {

@@ -40,6 +40,7 @@ pub mod keys;
 pub mod layout;
 pub mod light;
 pub mod order;
+pub mod origin_grid;
 pub mod passes;
 pub mod report;
 pub mod rle;

@@ -104,6 +104,11 @@ pub struct FrameReport {
     /// `settings::SortKey`). Written for every order.
     #[serde(default)]
     pub key: String,
+    /// Where the key's origin cells lay: `box` (spec section 7) or
+    /// `quantile` (extension E10; `settings::OriginGrid`). `box` where the
+    /// frame sorted by no key with an origin part, whatever was asked.
+    #[serde(default)]
+    pub origin_grid: String,
     /// `cpu` or `gpu`.
     pub backend: String,
     /// The GPU adapter (`gpu` backend only).

@@ -342,6 +342,19 @@ impl SortKey {
     }
 }
 
+impl SortKey {
+    /// Whether the key has an origin part (the origin grid applies to it).
+    pub fn has_origin(self) -> bool {
+        match self {
+            SortKey::Split32 { origin_bits, .. } => origin_bits > 0,
+            SortKey::Key64 => true,
+            SortKey::Family { family, .. } => {
+                matches!(family, KeyFamily::Origin | KeyFamily::OriginDir | KeyFamily::TwoPoint)
+            }
+        }
+    }
+}
+
 impl Default for SortKey {
     fn default() -> Self {
         SortKey::SPEC
@@ -438,6 +451,53 @@ impl fmt::Display for BvhLayout {
     }
 }
 
+/// Where the cells of a key's origin part lie (`--origin-grid`; extension
+/// E10, issue 13 item 3): evenly over the box of the AO ray origins (spec
+/// section 7) or at the quantiles of the frame's origins on each axis
+/// ([`crate::origin_grid`]). Like the key, it changes which rays are
+/// traced together, never the image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum OriginGrid {
+    /// The spec's even grid over the box.
+    #[default]
+    #[serde(rename = "box")]
+    Box,
+    /// The cell edges at each axis's quantiles of the frame's AO ray
+    /// origins (an `origin_histogram` pass before the keys).
+    #[serde(rename = "quantile")]
+    Quantile,
+}
+
+impl OriginGrid {
+    /// Both grids, the default first.
+    pub const ALL: [OriginGrid; 2] = [OriginGrid::Box, OriginGrid::Quantile];
+
+    /// The name as the CLI and the run report write it (`box`, `quantile`).
+    pub fn name(self) -> &'static str {
+        match self {
+            OriginGrid::Box => "box",
+            OriginGrid::Quantile => "quantile",
+        }
+    }
+}
+
+impl FromStr for OriginGrid {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        OriginGrid::ALL.into_iter().find(|g| g.name() == s).ok_or_else(|| UnknownName {
+            kind: "origin grid",
+            given: s.to_string(),
+            expected: "box, quantile",
+        })
+    }
+}
+
+impl fmt::Display for OriginGrid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Everything about a frame that is not the scene or the camera.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrameSettings {
@@ -463,6 +523,10 @@ pub struct FrameSettings {
     /// The key of `hash32` and `csd32` (default: the spec's 32-bit key).
     #[serde(default)]
     pub key: SortKey,
+    /// Where the key's origin cells lie (default: the spec's even grid
+    /// over the origins' box; extension E10).
+    #[serde(default)]
+    pub origin_grid: OriginGrid,
     /// The BVH layout both trace passes traverse (default: the compressed
     /// wide BVH). It changes speed and memory, never the image: both
     /// layouts give the same hits.
@@ -506,6 +570,7 @@ impl Default for FrameSettings {
             background: [0.0; 3],
             intersector: Intersector::Watertight,
             key: SortKey::SPEC,
+            origin_grid: OriginGrid::Box,
             bvh: BvhLayout::Cwbvh,
             textures: false,
             order_digest: false,
@@ -608,6 +673,17 @@ impl FrameSettings {
             order if order.is_tiled() => SortKey::TILE_SORT,
             _ => self.key,
         }
+    }
+
+    /// Whether the frame's AO keys use the quantile origin grid: the grid
+    /// asked for, an order that sorts by a key (not the static orders,
+    /// `tile-sort` or `coherent-gen`), and a key with an origin part (not
+    /// `octant-32`, `octahedral-32` or a 32-bit split with 0 origin bits).
+    pub fn quantile_grid(&self) -> bool {
+        self.origin_grid == OriginGrid::Quantile
+            && self.order.is_dynamic()
+            && !self.order.is_tiled()
+            && (self.order == Order::Hash192 || self.key.has_origin())
     }
 
     /// The AO radius for a scene of diagonal `diag`: the given one, or the

@@ -20,6 +20,7 @@ use crate::passes::frame::{
 };
 use crate::passes::hit_keys::{HaltonUniform, HitAabbBuffers, HitKeyInputs, KeyWords};
 use crate::passes::keys::{KeySlots, Keys192, Keys32, RayAabb, RayAabbBuffers};
+use crate::passes::origin_histogram::{OriginHistogram, OriginHistogramBuffers};
 use crate::passes::primary::PrimaryRaysBuffers;
 use crate::passes::radix::RadixPasses;
 use crate::passes::rle::RleBuffers;
@@ -28,7 +29,7 @@ use crate::passes::tile_sort::TileSortBuffers;
 use crate::passes::trace::{AnyHitGrid3d, AnyHitLinear, AnyHitSorted, ClosestHitBuffers, Grid3d};
 use crate::passes::{SortPairs192, SortPairs32};
 use rayorder_core::camera::CameraBasis;
-use rayorder_core::keys::KeyParams;
+use rayorder_core::keys::{KeyParams, GRID_BOX};
 use rayorder_core::layout::AoParams;
 use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
 use rayorder_core::order::static_3d_order;
@@ -51,6 +52,8 @@ impl From<ScheduleError> for GpuError {
 #[derive(Default)]
 struct SortState {
     aabb: Option<wgpu::Buffer>,
+    /// The origin histogram of the quantile grid (extension E10).
+    histogram: Option<wgpu::Buffer>,
     params: Option<KeyParams>,
     blocks: Option<RleBuffers>,
     sorted: Option<SortedBlocks>,
@@ -279,6 +282,19 @@ impl<'r> GpuBackend<'r> {
                         .as_ref()
                         .ok_or_else(|| GpuError::Limits("internal: no AABB buffer".into()))?;
                     k.hit_aabb.record(ctx, t, HitAabbBuffers { points: self.buf(B::HitPoints)?, aabb }, count)?;
+                }
+                Pass::OriginHistogram => {
+                    let kp = self
+                        .ao_sort
+                        .params
+                        .ok_or_else(|| GpuError::Limits("internal: histogram before the AABB".into()))?;
+                    let histogram = self
+                        .ao_sort
+                        .histogram
+                        .as_ref()
+                        .ok_or_else(|| GpuError::Limits("internal: no origin histogram buffer".into()))?;
+                    let b = OriginHistogramBuffers { points: self.buf(B::HitPoints)?, histogram };
+                    k.origin_histogram.record(ctx, t, &kp, b, count)?;
                 }
                 Pass::HitKeys(kind) => {
                     let kp =
@@ -654,6 +670,9 @@ impl Backend for GpuBackend<'_> {
                 self.ao_sort = SortState::default();
                 if self.settings.order.is_dynamic() {
                     self.ao_sort.aabb = Some(RayAabb::new_buffer(self.ctx));
+                    if self.settings.quantile_grid() {
+                        self.ao_sort.histogram = Some(OriginHistogram::new_buffer(self.ctx));
+                    }
                     self.halton_uniform = Some(HaltonUniform::buffer(self.ctx, &table)?);
                 }
             }
@@ -675,7 +694,7 @@ impl Backend for GpuBackend<'_> {
         // AABB batches before the first key batch.
         let keyed = match step.pass {
             Pass::Keys(set, _) => Some(set),
-            Pass::HitKeys(_) => Some(RaySet::Ao),
+            Pass::HitKeys(_) | Pass::OriginHistogram => Some(RaySet::Ao),
             _ => None,
         };
         if let Some(set) = keyed {
@@ -687,6 +706,14 @@ impl Backend for GpuBackend<'_> {
                 let aabb = state.aabb.as_ref().ok_or_else(|| GpuError::Limits("internal: no AABB buffer".into()))?;
                 let params = RayAabb::read_params(self.ctx, aabb)?;
                 self.sort_state(set).params = Some(params);
+            }
+        }
+        // The quantile grid's table is made on the host from the counts
+        // (extension E10); the engine has submitted the histogram.
+        if let (Pass::HitKeys(_), Some(histogram)) = (step.pass, self.ao_sort.histogram.as_ref()) {
+            if let Some(params) = self.ao_sort.params.filter(|p| p.grid == GRID_BOX) {
+                let counts = OriginHistogram::read(self.ctx, histogram)?;
+                self.ao_sort.params = Some(params.with_quantile_grid(&counts));
             }
         }
         if let (Pass::AnyHit(set), true) = (step.pass, self.settings.order_digest) {

@@ -11,6 +11,7 @@ use crate::passes::effects::{texture_tables, ShadeLit, ShadowRays, TextureBuffer
 use crate::passes::frame::{AoAccumulate, AoRayGen, CompactHits, GatherRays, HitPoints, Shade};
 use crate::passes::hit_keys::{HitAabb, HitKeys};
 use crate::passes::keys::{Keys, RayAabb};
+use crate::passes::origin_histogram::OriginHistogram;
 use crate::passes::primary::PrimaryRays;
 use crate::passes::reorder::GpuReorder;
 use crate::passes::scan::ExclusiveScan;
@@ -36,6 +37,7 @@ pub(crate) struct Kernels {
     pub(crate) shade: Shade,
     pub(crate) aabb: RayAabb,
     pub(crate) hit_aabb: HitAabb,
+    pub(crate) origin_histogram: OriginHistogram,
     pub(crate) keys: Keys,
     pub(crate) hit_keys: HitKeys,
     pub(crate) reorder: GpuReorder,
@@ -99,6 +101,7 @@ impl Kernels {
             shade: Shade::new(ctx)?,
             aabb: RayAabb::new(ctx)?,
             hit_aabb: HitAabb::new(ctx)?,
+            origin_histogram: OriginHistogram::new(ctx)?,
             keys: Keys::new(ctx)?,
             hit_keys: HitKeys::new(ctx)?,
             reorder: GpuReorder::new(ctx)?,

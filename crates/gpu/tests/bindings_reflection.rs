@@ -219,7 +219,7 @@ fn mirrors() -> Vec<Mirror> {
         mirror!(HitPoint => "HitPoint" { position, pixel, geometric_normal, material, shading_normal, cos_view }),
         mirror!(SurfaceTriangle => "SurfaceTriangle" { v0, material, v1, has_normals, v2, n0, n1, n2 }),
         mirror!(AoParams => "AoParams" { spp, scramble, radius, hit_count }),
-        mirror!(KeyParams => "KeyParams" { aabb_min, inv_extent }),
+        mirror!(KeyParams => "KeyParams" { aabb_min, grid, inv_extent, grid_table }),
         mirror!(GpuLight => "GpuLight" { position, kind, direction, range, radiance, spot_scale, spot_offset }),
         mirror!(ShadowParams => "ShadowParams" { hit_count, light_count, light_major, first, count }),
         mirror!(ShadeLitParams => "ShadeLitParams" { background, pixels, materials, textured, ambient }),

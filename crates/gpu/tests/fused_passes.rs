@@ -8,7 +8,10 @@
 //! with noise first; integers exact except where the GPU's ray may differ
 //! from the CPU's in a last bit (driver `sin`/`cos`, spec 5a), as stated.
 
+mod hit_frame;
+
 use glam::Vec3;
+use hit_frame::{init, key_outputs, key_words, noisy, random_points, Rng};
 use rayorder_accel::SceneBvh;
 use rayorder_core::key_zoo::{keys_zoo32, keys_zoo64, KeyFamily};
 use rayorder_core::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
@@ -18,74 +21,11 @@ use rayorder_core::sampling::halton_table;
 use rayorder_core::schedule::KeyKind;
 use rayorder_core::settings::{BvhLayout, Intersector, SortKey};
 use rayorder_gpu::context::{test_context, GpuContext};
-use rayorder_gpu::kernel::{fill_noise, read_buffer, storage, storage_init, PassTimer};
+use rayorder_gpu::kernel::{read_buffer, storage, PassTimer};
 use rayorder_gpu::passes::frame::{AoAccumulate, AoAccumulateSorted, AoRayGen, AoRayGenBuffers};
 use rayorder_gpu::passes::hit_keys::{HaltonUniform, HitAabb, HitAabbBuffers, HitKeyInputs, HitKeys, KeyWords};
 use rayorder_gpu::passes::keys::{KeySlots, Keys, Keys192, Keys32, RayAabb, AABB_TILE, KEYS_WORKGROUP};
 use rayorder_gpu::passes::trace::{AnyHit, AnyHitSorted, GpuBvh};
-
-/// A seeded generator (splitmix64).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: u32) -> u32 {
-        (((self.next() >> 32) * n as u64) >> 32) as u32
-    }
-    fn f(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    }
-}
-
-/// Hit points near and far from the origin (both branches of the origin
-/// offset), normals at the Duff frame's poles, shading normals tilted off
-/// the geometric one (samples below the surface).
-fn random_points(n: usize, seed: u64) -> Vec<HitPoint> {
-    let mut rng = Rng(seed);
-    (0..n)
-        .map(|i| {
-            let scale = if i % 4 == 0 { 0.05 } else { 100.0 };
-            let position = Vec3::new(rng.f(), rng.f(), rng.f()) * scale;
-            let ng = match i % 11 {
-                0 => Vec3::Z,
-                1 => -Vec3::Z,
-                _ => Vec3::new(rng.f(), rng.f(), rng.f() + 1e-3).normalize_or(Vec3::Z),
-            };
-            let ns = (ng + Vec3::new(rng.f(), rng.f(), rng.f()) * 0.6).normalize_or(ng);
-            let ns = if ns.dot(ng) < 0.0 { -ns } else { ns };
-            HitPoint {
-                position: position.to_array(),
-                pixel: rng.next() as u32,
-                geometric_normal: ng.to_array(),
-                material: 0,
-                shading_normal: ns.to_array(),
-                cos_view: 1.0,
-            }
-        })
-        .collect()
-}
-
-/// A buffer holding `data`, at least one item.
-fn init<T: bytemuck::Pod + Default>(ctx: &GpuContext, label: &str, data: &[T]) -> wgpu::Buffer {
-    if data.is_empty() {
-        storage_init(ctx, label, &[T::default()])
-    } else {
-        storage_init(ctx, label, data)
-    }
-}
-
-/// `n` `u32`s (at least one) of noise.
-fn noisy(ctx: &GpuContext, label: &str, n: usize, seed: u32) -> wgpu::Buffer {
-    let b = storage(ctx, label, (n.max(1) * 4) as u64);
-    fill_noise(ctx, &b, seed);
-    b
-}
 
 /// A random permutation of `0..n` (Fisher-Yates).
 fn random_perm(n: usize, rng: &mut Rng) -> Vec<u32> {
@@ -237,15 +177,8 @@ fn hit_keys_match_the_cpu_twins_and_the_keys_of_the_generated_rays() {
                 continue;
             }
             let what = format!("{kind:?} {key:?} slots={slots}");
-            let wide = kind != KeyKind::Hash32;
-            let words: Vec<wgpu::Buffer> =
-                (0..if wide { 6 } else { 1 }).map(|w| noisy(&ctx, "word", slots, w + 1)).collect();
-            let values = noisy(&ctx, "values", slots, 9);
-            let out = if wide {
-                KeyWords::Six([&words[0], &words[1], &words[2], &words[3], &words[4], &words[5]])
-            } else {
-                KeyWords::One(&words[0])
-            };
+            let (words, values) = key_outputs(&ctx, kind != KeyKind::Hash32, slots);
+            let out = key_words(&words);
             let inputs = HitKeyInputs { ao: &ao, halton: &halton_buf, points: &points_buf };
             // Two dispatches, the second from an offset.
             let cut = slots / 3;

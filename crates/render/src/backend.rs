@@ -208,6 +208,13 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 });
             }
             Pass::HitAabb => self.ao_set.sort.aabb = Some(passes::hit_aabb(&self.points[..count])),
+            Pass::OriginHistogram => {
+                let b = &mut self.ao_set;
+                let (lo, hi) = b.sort.aabb.unwrap_or((Vec3::INFINITY, Vec3::NEG_INFINITY));
+                let params = KeyParams::from_aabb(lo, hi);
+                let counts = passes::origin_histogram(&params, &self.points[..count]);
+                b.sort.params = Some(params.with_quantile_grid(&counts));
+            }
             Pass::HitKeys(kind) => {
                 let key = self.settings.sort_key();
                 let order = self.settings.order;

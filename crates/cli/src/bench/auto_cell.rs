@@ -74,7 +74,7 @@ pub(super) fn model(bench: &BenchResults, scenes: usize) -> CostModel {
         st.width,
         st.height,
         st.spp,
-        if st.scramble { ", scrambled" } else { "" },
+        st.scramble.caption(),
         st.runs,
         used.iter().map(|sc| sc.label.as_str()).collect::<Vec<_>>().join(", "),
         bench.run.started_utc

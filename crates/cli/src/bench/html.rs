@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::format::fmt_ms;
-use super::results::{BenchResults, SceneResult};
+use super::results::{BenchResults, SceneResult, ScrambleMode};
 
 /// The page's file name in the output folder.
 pub(super) const PAGE: &str = "index.html";
@@ -62,10 +62,13 @@ pub(super) fn page(
     run_section(&mut s, bench);
     s.push_str(HOW_TO_READ);
 
-    let scrambled = if st.scramble {
-        "scrambled: Cranley-Patterson rotation of the Halton points per pixel"
-    } else {
-        "unscrambled: one Halton point set shared by every pixel"
+    let scrambled = match st.scramble {
+        ScrambleMode::Both => {
+            "scrambled (Cranley-Patterson rotation of the Halton points per pixel), the headline; the columns \
+             <code>-unscrambled</code>: one Halton point set shared by every pixel, the paper's frame"
+        }
+        ScrambleMode::Scrambled => "scrambled: Cranley-Patterson rotation of the Halton points per pixel",
+        ScrambleMode::Unscrambled => "unscrambled: one Halton point set shared by every pixel",
     };
     let _ = writeln!(s, "<h2 id=\"table1\">Table 1 ({scrambled})</h2>");
     s.push_str(&markdown_tables(table1_md, "table1"));
@@ -199,7 +202,14 @@ fn run_section(s: &mut String, bench: &BenchResults) {
     let rows: Vec<(&str, String)> = vec![
         ("image", format!("{} x {} pixels", st.width, st.height)),
         ("AO samples per pixel", st.spp.to_string()),
-        ("scrambled", yes_no(st.scramble)),
+        (
+            "scrambled",
+            match st.scramble {
+                ScrambleMode::Both => "both: each scene scrambled, then unscrambled (-unscrambled)".to_string(),
+                ScrambleMode::Scrambled => yes_no(true),
+                ScrambleMode::Unscrambled => yes_no(false),
+            },
+        ),
         ("timed runs (Table 1)", st.runs.to_string()),
         ("timed runs (studies)", st.study_runs.to_string()),
         (

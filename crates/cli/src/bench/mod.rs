@@ -95,9 +95,14 @@ pub struct BenchArgs {
     /// --quick).
     #[arg(long)]
     runs: Option<u32>,
-    /// Cranley-Patterson rotation of the Halton points per pixel.
-    #[arg(long)]
+    /// Scrambled frames only (Cranley-Patterson rotation of the Halton points per pixel). Default:
+    /// each scene scrambled (the headline, as production AO renders) and then unscrambled (the
+    /// paper's frame, labelled `-unscrambled`), the studies on the scrambled frame.
+    #[arg(long, conflicts_with = "unscrambled")]
     scramble: bool,
+    /// Unscrambled frames only (one Halton point set shared by every pixel, as in the paper).
+    #[arg(long)]
+    unscrambled: bool,
     /// A small benchmark: 128 x 128, 4 spp, 3 timed runs for Table 1 and one for the studies, samples study at
     /// 32 x 32 (explicit flags still win).
     #[arg(long)]
@@ -215,6 +220,7 @@ impl Bench<'_> {
     fn scene(&self, index: usize, results: &mut BenchResults, clock: &mut PhaseClock) -> Result<()> {
         let (plan, bar) = (self.plan, self.bar());
         let (spec, label) = (&plan.scenes[index], &plan.labels[index]);
+        let base = plan.base_of(index);
         let stored = results.scenes.get(index);
         let cells_left: Vec<(usize, CellKey)> = self
             .cells
@@ -224,6 +230,7 @@ impl Bench<'_> {
             .filter(|(j, _)| !self.is_done(results, StepId::Cell(index, *j)))
             .collect();
         let studies_left = plan.studies
+            && plan.studied[index]
             && [StepId::Workgroups(index), StepId::Keys(index), StepId::Samples(index)]
                 .into_iter()
                 .any(|id| self.steps.contains(&id) && !self.is_done(results, id));
@@ -239,7 +246,7 @@ impl Bench<'_> {
         let scene = rayorder_scene::open(&path).with_context(|| format!("loading scene {path}"))?;
         // The scene's own `#` camera wins over --eye etc., both over the scene's camera.
         let camera = own.over(self.args.camera.over(scene.camera_or_framed()));
-        camera.basis(plan.base.width, plan.base.height).context("invalid camera")?;
+        camera.basis(base.width, base.height).context("invalid camera")?;
         if let Some(sc) = stored {
             if sc.camera != camera {
                 bail!(
@@ -251,7 +258,7 @@ impl Bench<'_> {
         }
         bar.set_message(format!("{label}: building the renderer"));
         let started = Instant::now();
-        let mut renderer = Backends::new(self.ctx, &scene, plan.base.bvh)?;
+        let mut renderer = Backends::new(self.ctx, &scene, base.bvh)?;
         let renderer_build_ms = started.elapsed().as_secs_f64() * 1e3;
         clock.lap("scenes, renderers, images", &mut results.phase_s);
 
@@ -267,10 +274,10 @@ impl Bench<'_> {
             let (result, frame) = match plan.estimated(cell) {
                 None => {
                     let (runs, warm_up) = (plan.runs, plan.warm_up_at);
-                    table1::run_cell(&renderer, &camera, &plan.base, cell, runs, warm_up, spec, &mut reference, bar)?
+                    table1::run_cell(&renderer, &camera, &base, cell, runs, warm_up, spec, &mut reference, bar)?
                 }
                 Some((width, height)) => {
-                    let small = FrameSettings { width, height, ..plan.base };
+                    let small = FrameSettings { width, height, ..base };
                     let (measured, frame) = table1::run_cell(
                         &renderer,
                         &camera,
@@ -294,8 +301,9 @@ impl Bench<'_> {
             if results.scenes.len() == index {
                 results.scenes.push(SceneResult {
                     scene: spec.to_string(),
-                    bvh: plan.base.bvh.name().to_string(),
+                    bvh: base.bvh.name().to_string(),
                     label: label.to_string(),
+                    scramble: base.scramble,
                     triangles: frame.report.triangles,
                     radius: frame.report.radius,
                     renderer_build_ms,
@@ -323,7 +331,7 @@ impl Bench<'_> {
         }
         if image.is_none() && images_missing {
             // Interrupted between its last cell and its images.
-            let settings = FrameSettings { order: Order::Static1d, ..plan.base };
+            let settings = FrameSettings { order: Order::Static1d, ..base };
             image = Some(renderer.render(&camera, &settings)?);
         }
         if let Some(frame) = image {
@@ -332,7 +340,7 @@ impl Bench<'_> {
             clock.lap("scenes, renderers, images", &mut results.phase_s);
         }
         self.scene_auto(index, &renderer, &camera, results, clock, &reference)?;
-        if plan.studies {
+        if plan.studies && plan.studied[index] {
             self.scene_studies(index, &mut renderer, &scene, &camera, results, clock)?;
         }
         Ok(())
@@ -353,11 +361,12 @@ impl Bench<'_> {
     ) -> Result<()> {
         let (plan, bar) = (self.plan, self.bar());
         let (spec, label) = (&plan.scenes[index], &plan.labels[index]);
+        let base = plan.base_of(index);
         let Some(sc) = results.scenes.get(index) else { return Ok(()) };
         if sc.probes.is_empty() {
             bar.set_message(format!("{label}: probing the orders for the cost model"));
             let lanes = self.lanes.first().copied().unwrap_or(8);
-            let probes = auto_cell::probes(renderer, camera, &plan.base, &plan.layouts, lanes)
+            let probes = auto_cell::probes(renderer, camera, &base, &plan.layouts, lanes)
                 .with_context(|| format!("{spec}: the probe of --order auto"))?;
             results.scenes[index].probes = probes;
         }
@@ -366,17 +375,8 @@ impl Bench<'_> {
             let model = auto_cell::model(results, index + 1);
             let calibrated_on = results.scenes[..=index].iter().map(|sc| sc.label.clone()).collect();
             let (runs, warm_up) = (plan.runs, plan.warm_up_at);
-            let auto = auto_cell::run_auto(
-                renderer,
-                camera,
-                &plan.base,
-                model,
-                calibrated_on,
-                runs,
-                warm_up,
-                spec,
-                reference,
-            )?;
+            let auto =
+                auto_cell::run_auto(renderer, camera, &base, model, calibrated_on, runs, warm_up, spec, reference)?;
             results.scenes[index].auto = Some(auto);
         }
         self.save(results, clock, "table 1")
@@ -420,7 +420,8 @@ impl Bench<'_> {
         clock: &mut PhaseClock,
     ) -> Result<()> {
         let (plan, bar) = (self.plan, self.bar());
-        let (base, runs) = (&plan.study, plan.study_runs);
+        let (study, runs) = (plan.study_of(index), plan.study_runs);
+        let base = &study;
         let spec = &plan.scenes[index];
         let sc = &results.scenes[index];
         // Table 1's image is the keys' where the study's frame is Table 1's.

@@ -372,7 +372,7 @@ fn summary_md(bench: &BenchResults) -> String {
         let share = |key: &str, order: &str| {
             sc.keys
                 .iter()
-                .find(|k| k.key == key && k.order == order)
+                .find(|k| k.key == key && k.order == order && k.origin_grid == "box")
                 .and_then(|k| k.lockstep.first())
                 .map(|l| (100.0 * l.active_lane_share, l.lanes))
         };
@@ -395,9 +395,41 @@ fn summary_md(bench: &BenchResults) -> String {
         };
         let _ = write!(s, " Sorting by key raises lockstep coherence ({}); {verdict}.", lanes_line.join("; "));
     }
+    s.push_str(&quantile_grid_line(bench));
     s.push_str(&layouts_line(bench));
     s.push('\n');
     s
+}
+
+/// What the quantile origin grid (extension E10) does in the key study:
+/// per scene, the spec key's and the 192-bit key's reorder + trace and
+/// active lanes on the quantile grid against the box grid (empty without
+/// a key study).
+fn quantile_grid_line(bench: &BenchResults) -> String {
+    let mut parts = Vec::new();
+    for sc in &bench.scenes {
+        let row = |key: &str, order: &str, grid: &str| {
+            sc.keys.iter().find(|k| k.key == key && k.order == order && k.origin_grid == grid)
+        };
+        for (key, order) in [("24+8", "hash32"), ("192", "hash192")] {
+            let (Some(b), Some(q)) = (row(key, order, "box"), row(key, order, "quantile")) else { continue };
+            let lanes =
+                |k: &super::studies::KeyRow| k.lockstep.first().map_or(f64::NAN, |l| 100.0 * l.active_lane_share);
+            parts.push(format!(
+                "{} {key}: {:.0} against {:.0} ms reorder + trace ({:.2}x), {:.0}% against {:.0}% of lanes active",
+                sc.label,
+                q.reorder_plus_trace_ms,
+                b.reorder_plus_trace_ms,
+                b.reorder_plus_trace_ms / q.reorder_plus_trace_ms,
+                lanes(q),
+                lanes(b)
+            ));
+        }
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(" The quantile origin grid (extension E10) against the box grid: {}.", parts.join("; "))
 }
 
 /// What the BVH layouts do to trace speed: per scene, the other layouts'
@@ -440,7 +472,7 @@ fn accuracy_md(bench: &BenchResults) -> String {
                 st.study_width,
                 st.study_height,
                 st.spp,
-                if st.scramble { ", scrambled" } else { "" },
+                if sc.scramble { ", scrambled" } else { ", unscrambled" },
                 timed_runs(st.study_runs),
                 sc.lanes.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(" / ")
             );

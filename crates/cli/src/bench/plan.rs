@@ -7,7 +7,7 @@ use rayorder_core::settings::{BvhLayout, FrameSettings};
 
 use super::estimate;
 use super::progress::Step;
-use super::results::BenchSettings;
+use super::results::{BenchSettings, ScrambleMode};
 use super::scene_spec::unique_labels;
 use super::studies;
 use super::table1::CellKey;
@@ -50,9 +50,17 @@ fn study_size(width: u32, height: u32) -> (u32, u32) {
 /// A bench run's settings, resolved from the flags: `--quick`'s defaults
 /// where a flag is not given.
 pub(super) struct Plan {
+    /// The scene of each entry: a scene is measured once per frame of
+    /// `scramble` (scrambled first).
     pub(super) scenes: Vec<String>,
-    /// File-name stems of the scenes' images, one per scene.
+    /// File-name stems of the entries' images, one per entry.
     pub(super) labels: Vec<String>,
+    /// Whether each entry's frames are scrambled.
+    pub(super) scrambled: Vec<bool>,
+    /// Whether each entry runs the studies: a scene's first entry.
+    pub(super) studied: Vec<bool>,
+    pub(super) scramble: ScrambleMode,
+    /// The frame of the first entry; [`Plan::base_of`] is each entry's.
     pub(super) base: FrameSettings,
     /// The layouts measured, without repeats; `base.bvh` is the first.
     pub(super) layouts: Vec<BvhLayout>,
@@ -98,12 +106,32 @@ impl Plan {
         // `--quick` times the studies once each (after the warm-up): they are
         // a preview there, and Table 1 keeps its medians.
         let study_runs = if args.quick && args.runs.is_none() { 1 } else { runs };
-        let scenes: Vec<String> = if args.scenes.is_empty() {
+        let given: Vec<String> = if args.scenes.is_empty() {
             DEFAULT_SCENES.iter().map(|s| s.to_string()).collect()
         } else {
             args.scenes.clone()
         };
-        let labels = unique_labels(&scenes);
+        let scramble = if args.scramble {
+            ScrambleMode::Scrambled
+        } else if args.unscrambled {
+            ScrambleMode::Unscrambled
+        } else {
+            ScrambleMode::Both
+        };
+        let (mut scenes, mut labels, mut scrambled, mut studied) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (spec, label) in given.iter().zip(unique_labels(&given)) {
+            for (k, &s) in scramble.variants().iter().enumerate() {
+                scenes.push(spec.clone());
+                // The headline (scrambled) entry keeps the scene's label.
+                labels.push(if scramble == ScrambleMode::Both && !s {
+                    format!("{label}-unscrambled")
+                } else {
+                    label.clone()
+                });
+                scrambled.push(s);
+                studied.push(k == 0);
+            }
+        }
         // The default run measures the default layout alone (the trace
         // table's other rows double its time); `--quick`, `--full` and
         // `--bvh` measure both or those given.
@@ -116,7 +144,8 @@ impl Plan {
             }
         }
         let bvh = layouts.first().copied().unwrap_or_default();
-        let base = FrameSettings { width, height, spp, scramble: args.scramble, bvh, ..Default::default() };
+        let first = scramble.variants()[0];
+        let base = FrameSettings { width, height, spp, scramble: first, bvh, ..Default::default() };
         base.validate()?;
         let samples_side = if args.quick { SAMPLES_SIDE.1 } else { SAMPLES_SIDE.0 };
         let (study_width, study_height) = if args.full { (width, height) } else { study_size(width, height) };
@@ -127,6 +156,9 @@ impl Plan {
         Ok(Plan {
             scenes,
             labels,
+            scrambled,
+            studied,
+            scramble,
             base,
             layouts,
             runs,
@@ -172,7 +204,7 @@ impl Plan {
                     }
                 }
             }
-            if !self.studies {
+            if !self.studies || !self.studied[i] {
                 continue;
             }
             if let Some(max) = max_workgroup {
@@ -197,6 +229,16 @@ impl Plan {
         (steps, ids)
     }
 
+    /// Entry `index`'s Table 1 frame: [`Plan::base`] scrambled or not.
+    pub(super) fn base_of(&self, index: usize) -> FrameSettings {
+        FrameSettings { scramble: self.scrambled.get(index).copied().unwrap_or(self.base.scramble), ..self.base }
+    }
+
+    /// Entry `index`'s studies' frame: [`Plan::study`] scrambled or not.
+    pub(super) fn study_of(&self, index: usize) -> FrameSettings {
+        FrameSettings { scramble: self.scrambled.get(index).copied().unwrap_or(self.study.scramble), ..self.study }
+    }
+
     /// Where `cell` is measured to be estimated; `None` for a cell
     /// measured at the run's size.
     pub(super) fn estimated(&self, cell: CellKey) -> Option<(u32, u32)> {
@@ -209,7 +251,7 @@ impl Plan {
             width: self.base.width,
             height: self.base.height,
             spp: self.base.spp,
-            scramble: args.scramble,
+            scramble: self.scramble,
             runs: self.runs,
             study_runs: self.study_runs,
             warm_up_runs: 1,
@@ -220,7 +262,8 @@ impl Plan {
             limits: requested_limits(args.backend, args.limits)?.map_or("none", |l| l.name()).into(),
             quick: args.quick,
             bvh: self.layouts.iter().map(|l| l.name().to_string()).collect(),
-            scenes: self.scenes.clone(),
+            // The scenes given, once each (`scramble` says which frames of each).
+            scenes: self.scenes.iter().step_by(self.scramble.variants().len()).cloned().collect(),
             full: args.full,
             study_width: self.study.width,
             study_height: self.study.height,

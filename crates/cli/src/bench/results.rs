@@ -56,6 +56,9 @@ pub(super) struct SceneResult {
     pub(super) bvh: String,
     /// File-name stem of the scene's images.
     pub(super) label: String,
+    /// Whether its frames rotate each pixel's samples (spec section 4).
+    #[serde(default)]
+    pub(super) scramble: bool,
     pub(super) triangles: u64,
     pub(super) radius: f32,
     pub(super) renderer_build_ms: f64,
@@ -106,12 +109,50 @@ pub(super) struct AutoCell {
     pub(super) calibrated_on: Vec<String>,
 }
 
+/// Which frames a bench run measures (issue 13 item 5): a production AO
+/// renderer rotates each pixel's samples (`--scramble`, spec section 4), so
+/// the scrambled frame is the headline, and the unscrambled one, the
+/// paper's, is measured beside it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum ScrambleMode {
+    /// Each scene scrambled, then unscrambled (its label `-unscrambled`);
+    /// the studies on the scrambled frame. The default.
+    Both,
+    /// Scrambled frames only (`--scramble`).
+    Scrambled,
+    /// Unscrambled frames only (`--unscrambled`).
+    Unscrambled,
+}
+
+impl ScrambleMode {
+    /// Whether each entry of a scene is scrambled, in the order measured.
+    pub(super) fn variants(self) -> &'static [bool] {
+        match self {
+            ScrambleMode::Both => &[true, false],
+            ScrambleMode::Scrambled => &[true],
+            ScrambleMode::Unscrambled => &[false],
+        }
+    }
+
+    /// The words a caption adds after the samples per pixel.
+    pub(super) fn caption(self) -> &'static str {
+        match self {
+            ScrambleMode::Both => ", scrambled (columns `-unscrambled`: unscrambled)",
+            ScrambleMode::Scrambled => ", scrambled",
+            ScrambleMode::Unscrambled => ", unscrambled",
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct BenchSettings {
     pub(super) width: u32,
     pub(super) height: u32,
     pub(super) spp: u32,
-    pub(super) scramble: bool,
+    /// The frames of Table 1: `both` (each scene scrambled, the headline,
+    /// then unscrambled), `scrambled` or `unscrambled`.
+    pub(super) scramble: ScrambleMode,
     pub(super) runs: u32,
     /// Timed runs of the studies (figure 3, key precision, samples,
     /// effects): `runs`, or 1 with `--quick` unless `--runs` is given.

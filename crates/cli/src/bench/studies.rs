@@ -7,8 +7,9 @@ use anyhow::{bail, Result};
 use indicatif::ProgressBar;
 use rayorder_core::camera::Camera;
 use rayorder_core::coherence::LockstepStats;
+use rayorder_core::key_zoo::KeyFamily;
 use rayorder_core::report::FrameReport;
-use rayorder_core::settings::{FrameSettings, Order, SortAlgorithm, SortKey};
+use rayorder_core::settings::{FrameSettings, Order, OriginGrid, SortAlgorithm, SortKey};
 use rayorder_render::Renderer;
 use serde::{Deserialize, Serialize};
 
@@ -76,6 +77,10 @@ pub(super) struct KeyRow {
     pub(super) key: String,
     /// The order the row ran.
     pub(super) order: String,
+    /// Where the key's origin cells lay: `box` or `quantile` (extension
+    /// E10). `box` in results written before it existed.
+    #[serde(default = "box_grid")]
+    pub(super) origin_grid: String,
     /// Key bits.
     pub(super) bits: u32,
     /// Reordering (keys + radix sort + gather).
@@ -91,20 +96,39 @@ pub(super) struct KeyRow {
     pub(super) lockstep: Vec<LockstepStats>,
 }
 
+fn box_grid() -> String {
+    OriginGrid::Box.name().to_string()
+}
+
 impl KeyRow {
     /// The row's name in charts and tables: the order for the static rows
-    /// and the tiled orders, the key otherwise.
+    /// and the tiled orders, the key otherwise, with `quantile` after a key
+    /// on the quantile origin grid.
     pub(super) fn label(&self) -> String {
-        if self.key == "none" {
-            self.order.clone()
-        } else {
-            format!("key {}", self.key)
+        match (self.key.as_str(), self.origin_grid.as_str()) {
+            ("none", _) => self.order.clone(),
+            (key, "quantile") => format!("key {key} quantile"),
+            (key, _) => format!("key {key}"),
         }
     }
 }
 
+/// The keys the study also runs on the quantile origin grid (extension
+/// E10, issue 13 item 3), each beside its box-grid row: the spec's key, the
+/// finest origin split, origin-only and two-point keys at 32 bits, the
+/// 64-bit key, and (the `hash192` order) the 192-bit key.
+const QUANTILE_KEYS: [(Order, SortKey); 6] = [
+    (Order::Hash32, SortKey::SPEC),
+    (Order::Hash32, SortKey::Split32 { origin_bits: 10, dir_bits: 1 }),
+    (Order::Hash32, SortKey::Family { family: KeyFamily::Origin, wide: false }),
+    (Order::Hash32, SortKey::Family { family: KeyFamily::TwoPoint, wide: false }),
+    (Order::Hash32, SortKey::Key64),
+    (Order::Hash192, SortKey::SPEC),
+];
+
 /// The key-precision study rows of a scene: the static orders, every
-/// [`SortKey::STUDY`] and [`SortKey::FAMILIES`] key with `hash32`, and `hash192`, all sorted by
+/// [`SortKey::STUDY`] and [`SortKey::FAMILIES`] key with `hash32`, `hash192`, the [`QUANTILE_KEYS`]
+/// on the quantile origin grid, and the tiled orders, all sorted by
 /// radix. Times from `renderer`; lockstep statistics from the CPU twin
 /// traversal of the same ordered rays (`cpu`), for `lanes`. Every row must
 /// give the AO image of `checksum` (Table 1's, when the study's frame is
@@ -122,20 +146,28 @@ pub(super) fn key_study(
 ) -> Result<Vec<KeyRow>> {
     let mut checksum = checksum.map(str::to_string);
     let mut rows = Vec::new();
-    let mut configs: Vec<(String, Order, SortKey, u32)> =
-        vec![("none".into(), Order::Static1d, SortKey::SPEC, 0), ("none".into(), Order::Static3d, SortKey::SPEC, 0)];
+    let boxed = OriginGrid::Box;
+    let mut configs: Vec<(String, Order, SortKey, u32, OriginGrid)> = vec![
+        ("none".into(), Order::Static1d, SortKey::SPEC, 0, boxed),
+        ("none".into(), Order::Static3d, SortKey::SPEC, 0, boxed),
+    ];
     // The paper's splits, then extension E7's key families (issue 13).
     for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES) {
-        configs.push((key.name(), Order::Hash32, key, key.bits()));
+        configs.push((key.name(), Order::Hash32, key, key.bits(), boxed));
     }
-    configs.push(("192".into(), Order::Hash192, SortKey::SPEC, 192));
+    configs.push(("192".into(), Order::Hash192, SortKey::SPEC, 192, boxed));
+    // Extension E10: the keys with an origin part on the quantile grid.
+    for (order, key) in QUANTILE_KEYS {
+        let (name, bits) = if order == Order::Hash192 { ("192".into(), 192) } else { (key.name(), key.bits()) };
+        configs.push((name, order, key, bits, OriginGrid::Quantile));
+    }
     // Extension E8: 4-bit direction bins, sorted within tiles of slots.
-    configs.push(("none".into(), Order::TileSort, SortKey::TILE_SORT, 4));
+    configs.push(("none".into(), Order::TileSort, SortKey::TILE_SORT, 4, boxed));
     // The same bins, made with the rays (issue 13 item 2).
-    configs.push(("none".into(), Order::CoherentGen, SortKey::TILE_SORT, 4));
-    for (name, order, key, bits) in configs {
-        bar.set_message(format!("key precision: {} ({name})", order.name()));
-        let settings = FrameSettings { order, key, sort: SortAlgorithm::Radix, ..*base };
+    configs.push(("none".into(), Order::CoherentGen, SortKey::TILE_SORT, 4, boxed));
+    for (name, order, key, bits, origin_grid) in configs {
+        bar.set_message(format!("key precision: {} ({name}, {origin_grid} grid)", order.name()));
+        let settings = FrameSettings { order, key, origin_grid, sort: SortAlgorithm::Radix, ..*base };
         let (frame, reports) = timed_frames(renderer, camera, &settings, runs, bar)?;
         let want = checksum.get_or_insert_with(|| frame.report.ao_checksum.clone());
         if frame.report.ao_checksum != *want {
@@ -152,6 +184,7 @@ pub(super) fn key_study(
         rows.push(KeyRow {
             key: name,
             order: order.name().to_string(),
+            origin_grid: origin_grid.name().to_string(),
             bits,
             reorder_plus_trace_ms: median(&reports.iter().map(|r| r.reorder_ms.total + r.trace_ms).collect::<Vec<_>>()),
             reorder_ms,
@@ -166,7 +199,7 @@ pub(super) fn key_study(
 /// Frames the key study renders per scene (for the progress bar): its
 /// configurations times the runs plus a warm-up, plus one CPU frame each.
 pub(super) fn key_study_frames(runs: u32) -> u64 {
-    ((SortKey::STUDY.len() + SortKey::FAMILIES.len()) as u64 + 5) * (runs as u64 + 2)
+    ((SortKey::STUDY.len() + SortKey::FAMILIES.len() + QUANTILE_KEYS.len()) as u64 + 5) * (runs as u64 + 2)
 }
 
 /// One point of the samples study.

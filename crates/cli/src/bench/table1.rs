@@ -300,7 +300,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         st.width,
         st.height,
         st.spp,
-        if st.scramble { ", scrambled" } else { "" },
+        st.scramble.caption(),
         st.bvh.first().map_or("cwbvh", String::as_str),
         st.backend,
         bench.adapter

@@ -12,7 +12,8 @@
 //! and [`shade_lit`]; which passes a frame runs is its
 //! [`crate::schedule::Schedule`].
 //!
-//! A dynamic order's AO set runs the fused passes: [`hit_aabb`] and the
+//! A dynamic order's AO set runs the fused passes: [`hit_aabb`] (and, with
+//! the quantile origin grid, [`origin_histogram`]) and the
 //! `hit_keys_*` keys (the rays made in registers from the hit frame),
 //! [`any_hit_sorted`] (the trace reading its rays through the permutation)
 //! and [`ao_accumulate_sorted`]; see `crate::schedule`.
@@ -35,6 +36,7 @@ mod gather_rays;
 mod hit_aabb;
 mod hit_keys;
 mod hit_points;
+mod origin_histogram;
 mod primary_rays;
 mod shade;
 mod shade_lit;
@@ -57,6 +59,7 @@ pub use hit_keys::{
     hit_keys_hash192, hit_keys_hash32, hit_keys_hash64, hit_keys_split32, hit_keys_zoo32, hit_keys_zoo64,
 };
 pub use hit_points::hit_points;
+pub use origin_histogram::origin_histogram;
 pub use primary_rays::primary_rays;
 pub use shade::{encode_rgb8, shade};
 pub use shade_lit::shade_lit;

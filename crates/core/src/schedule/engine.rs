@@ -10,7 +10,7 @@ use crate::report::{ao_checksum, AdapterReport, FrameReport, PassReport, Reorder
 use crate::schedule::digest::OrderDigest;
 use crate::schedule::tiles::{plan_tiles, TileLimits};
 use crate::schedule::{shadow_order, Pass, Phase, RaySet, SceneInfo, Schedule, ScheduleError, Step};
-use crate::settings::{BvhLayout, FrameSettings, SortAlgorithm};
+use crate::settings::{BvhLayout, FrameSettings, OriginGrid, SortAlgorithm};
 use crate::tile::TileRect;
 use std::time::Instant;
 
@@ -252,10 +252,10 @@ fn reorder_times(log: &PassLog, schedule: &Schedule, set: RaySet) -> ReorderTime
         _ => None,
     });
     // The AO set of a dynamic order keys from the hit frame (hit_aabb,
-    // hit_keys); a set that has ray records keys its rays (ray_aabb, keys).
+    // origin_histogram with the quantile grid, hit_keys); a set that has ray records keys its rays (ray_aabb, keys).
     let (aabb, key) = (Pass::RayAabb(set), Pass::Keys(set, Some(schedule.key)));
     let key_passes = match set {
-        RaySet::Ao => vec![Pass::HitAabb, Pass::HitKeys(schedule.key), aabb, key],
+        RaySet::Ao => vec![Pass::HitAabb, Pass::OriginHistogram, Pass::HitKeys(schedule.key), aabb, key],
         RaySet::Shadow => vec![aabb, key],
     };
     let keys: f64 = key_passes.into_iter().filter_map(|p| log.ms(p)).sum();
@@ -409,6 +409,7 @@ pub fn execute<B: Backend>(backend: &mut B, job: &FrameJob<'_>) -> Result<Frame,
         sort: settings.sort.name().to_string(),
         intersector: settings.intersector.name().to_string(),
         key: settings.key.name(),
+        origin_grid: if settings.quantile_grid() { OriginGrid::Quantile } else { OriginGrid::Box }.name().into(),
         backend: info.backend.to_string(),
         adapter: info.adapter.clone(),
         sort_scope: tiles.scope(settings).to_string(),

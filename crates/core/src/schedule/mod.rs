@@ -40,7 +40,7 @@ pub use sizes::{FrameBuffer, FrameSizes, Phase, SizeInput};
 
 use crate::light::ShadowParams;
 use crate::report::{PlannedPass, SkippedPass};
-use crate::settings::{FrameSettings, Order};
+use crate::settings::{FrameSettings, Order, OriginGrid};
 use crate::tile::TileRect;
 
 /// The span of items a step covers: slots `first .. first + count` of its
@@ -585,6 +585,17 @@ impl Builder {
                 Pass::RayAabb(RaySet::Ao),
                 "fused into hit_aabb: one origin per hit pixel instead of one per ray, no ray records",
             );
+            if settings.quantile_grid() {
+                self.run(
+                    Pass::OriginHistogram,
+                    "histogram of the AO ray origins over their box, from the hit points: the quantile origin grid \
+                     (extension E10)",
+                );
+            } else if settings.origin_grid == OriginGrid::Quantile {
+                self.skip(Pass::OriginHistogram, &format!("key {} has no origin part", settings.sort_key()));
+            } else {
+                self.skip(Pass::OriginHistogram, "box origin grid (spec section 7; --origin-grid quantile places it)");
+            }
             let keys = Pass::HitKeys(key);
             self.run(keys, "keys of every AO ray slot, each ray made in registers from its hit frame (spec section 7)");
             self.skip(Pass::Keys(RaySet::Ao, Some(key)), &format!("fused into {keys}: no ray records written or read"));
@@ -621,6 +632,10 @@ impl Builder {
         } else {
             // The key pass needs the AABB on the host: a batch ends here.
             self.step(Pass::HitAabb, Span { first: 0, count: hits as u32 }, hits, true);
+            if settings.quantile_grid() {
+                // The table is made on the host from the counts: a batch ends here.
+                self.step(Pass::OriginHistogram, Span { first: 0, count: hits as u32 }, hits, true);
+            }
             self.step(Pass::HitKeys(key), all, slots, true);
             self.steps_sort(RaySet::Ao, order, settings, slots);
         }

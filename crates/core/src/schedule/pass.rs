@@ -78,6 +78,9 @@ pub enum Pass {
     /// AABB of the AO ray origins, reduced over the hit points (contract
     /// section 7): a dynamic order's AO set, fused `ray_aabb`.
     HitAabb,
+    /// Histogram of the AO ray origins over their box, reduced over the
+    /// hit points: the quantile origin grid's input (extension E10).
+    OriginHistogram,
     /// Keys of every AO ray slot, each ray made in registers from its hit
     /// frame (contract section 7): a dynamic order's AO set, fused
     /// `ao_ray_gen` + `keys`.
@@ -133,6 +136,7 @@ impl Pass {
             Pass::TileSort(set) => sorted(set, "tile_sort"),
             Pass::Gather(set) => sorted(set, "gather"),
             Pass::HitAabb => "hit_aabb".into(),
+            Pass::OriginHistogram => "origin_histogram".into(),
             Pass::HitKeys(KeyKind::Hash32) => "hit_keys_hash32".into(),
             Pass::HitKeys(KeyKind::Hash64) => "hit_keys_hash64".into(),
             Pass::HitKeys(KeyKind::Hash192) => "hit_keys_hash192".into(),

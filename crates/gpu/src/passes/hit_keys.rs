@@ -22,7 +22,7 @@ use crate::bindings::{read, read_write, uniform as uniform_binding, KernelDecl};
 use crate::context::{GpuContext, GpuError};
 use crate::kernel::{uniform, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
-use rayorder_core::keys::{DirBins, KeyParams};
+use rayorder_core::keys::{DirBins, KeyParams, GRID_BOX};
 use rayorder_core::layout::{AoParams, HitPoint};
 use rayorder_core::schedule::KeyKind;
 use rayorder_core::settings::{SortKey, MAX_SPP};
@@ -272,26 +272,44 @@ impl HitKeys {
         }
         // A split's or family's pipeline is compiled (and its bits
         // checked) even for no slots.
-        let family_kernel;
+        // The box grid's pipelines are compiled with the pass; the quantile
+        // grid's (ORIGIN_GRID = 1) on first use, as the families' are.
+        let grid = params.grid;
+        let cached;
+        let fixed = |k: &'static KernelDecl| self.families.get(ctx, k, 0, grid);
         let (kernel, split, label) = match (kind, words, key) {
             // The 192-bit key is the paper's, whatever `key` says (as the
             // CPU twin reads it): `--key` picks hash32's and csd32's keys.
-            (KeyKind::Hash192, KeyWords::Six(_), _) => (Some(&self.hash192), None, "hit_keys_hash192"),
+            (KeyKind::Hash192, KeyWords::Six(_), _) if grid == GRID_BOX => {
+                (Some(&self.hash192), None, "hit_keys_hash192")
+            }
+            (KeyKind::Hash192, KeyWords::Six(_), _) => {
+                cached = Some(fixed(&HIT_KEYS_HASH192)?);
+                (cached.as_deref(), None, "hit_keys_hash192")
+            }
             (KeyKind::Hash32, KeyWords::One(_), SortKey::Family { family, wide: false }) => {
-                family_kernel = self.families.get(ctx, &HIT_KEYS_ZOO32, family)?;
-                (Some(&*family_kernel), None, "hit_keys_hash32")
+                cached = Some(self.families.get(ctx, &HIT_KEYS_ZOO32, family.index(), grid)?);
+                (cached.as_deref(), None, "hit_keys_hash32")
             }
             (KeyKind::Hash64, KeyWords::Six(_), SortKey::Family { family, wide: true }) => {
-                family_kernel = self.families.get(ctx, &HIT_KEYS_ZOO64, family)?;
-                (Some(&*family_kernel), None, "hit_keys_hash64")
+                cached = Some(self.families.get(ctx, &HIT_KEYS_ZOO64, family.index(), grid)?);
+                (cached.as_deref(), None, "hit_keys_hash64")
             }
             (_, _, SortKey::Family { .. }) => return Err(bad_key(key)),
             (KeyKind::Hash32, KeyWords::One(_), SortKey::Split32 { origin_bits, dir_bits }) if key != SortKey::SPEC => {
-                let k = self.splits.get(ctx, &HIT_KEYS_SPLIT32, origin_bits as u32, dir_bits as u32)?;
+                let k = self.splits.get(ctx, &HIT_KEYS_SPLIT32, origin_bits as u32, dir_bits as u32, grid)?;
                 (None, Some(k), "hit_keys_hash32")
             }
-            (KeyKind::Hash32, KeyWords::One(_), _) => (Some(&self.hash32), None, "hit_keys_hash32"),
-            (KeyKind::Hash64, KeyWords::Six(_), _) => (Some(&self.hash64), None, "hit_keys_hash64"),
+            (KeyKind::Hash32, KeyWords::One(_), _) if grid == GRID_BOX => (Some(&self.hash32), None, "hit_keys_hash32"),
+            (KeyKind::Hash32, KeyWords::One(_), _) => {
+                cached = Some(fixed(&HIT_KEYS_HASH32)?);
+                (cached.as_deref(), None, "hit_keys_hash32")
+            }
+            (KeyKind::Hash64, KeyWords::Six(_), _) if grid == GRID_BOX => (Some(&self.hash64), None, "hit_keys_hash64"),
+            (KeyKind::Hash64, KeyWords::Six(_), _) => {
+                cached = Some(fixed(&HIT_KEYS_HASH64)?);
+                (cached.as_deref(), None, "hit_keys_hash64")
+            }
             _ => return Err(bad_key(key)),
         };
         if count == 0 {

@@ -29,7 +29,6 @@ use crate::context::{GpuContext, GpuError};
 use crate::kernel::{read_buffer, storage_init, uniform, Arg, Kernel, PassTimer};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use rayorder_core::key_zoo::KeyFamily;
 use rayorder_core::keys::{DirBins, KeyParams, KeySplit, COS_THETA_EDGES, PHI_EDGE_COS, PHI_EDGE_SIN};
 use rayorder_core::layout::AoRay;
 use rayorder_core::settings::{SettingsError, SortKey, MAX_KEY_DIR_BITS};
@@ -318,19 +317,21 @@ pub(crate) type SplitKernel = (Kernel, wgpu::Buffer);
 /// `hash_split32` pipelines of one WGSL file by `(origin_bits, dir_bits)`,
 /// compiled on first use (pipeline constants).
 #[derive(Default)]
-pub(crate) struct SplitCache(Mutex<HashMap<(u32, u32), Arc<SplitKernel>>>);
+pub(crate) struct SplitCache(Mutex<HashMap<(u32, u32, u32), Arc<SplitKernel>>>);
 
 impl SplitCache {
-    /// The `decl` (a `hash_split32` entry) pipeline of a split, compiled once.
+    /// The `decl` (a `hash_split32` entry) pipeline of a split on origin
+    /// grid `grid` (`KeyParams::grid`, the `ORIGIN_GRID` constant), compiled once.
     pub(crate) fn get(
         &self,
         ctx: &GpuContext,
         decl: &'static KernelDecl,
         origin_bits: u32,
         dir_bits: u32,
+        grid: u32,
     ) -> Result<Arc<SplitKernel>, GpuError> {
         let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(k) = map.get(&(origin_bits, dir_bits)) {
+        if let Some(k) = map.get(&(origin_bits, dir_bits, grid)) {
             return Ok(k.clone());
         }
         // The same bit budget as the CPU's `KeySplit` (checked before any
@@ -340,37 +341,55 @@ impl SplitCache {
             return Err(bad_key(key));
         }
         let bins = DirBins::new(1 << dir_bits).map_err(|_| bad_key(key))?;
-        let c = [("ORIGIN_BITS", origin_bits as f64), ("DIR_BITS", dir_bits as f64)];
+        let c = [("ORIGIN_BITS", origin_bits as f64), ("DIR_BITS", dir_bits as f64), ("ORIGIN_GRID", grid as f64)];
         let kernel = Kernel::with_constants(ctx, decl, &c)?;
         let k = Arc::new((kernel, dir_edge_buffer(ctx, &bins)));
-        map.insert((origin_bits, dir_bits), k.clone());
+        map.insert((origin_bits, dir_bits, grid), k.clone());
         Ok(k)
     }
 }
 
-/// Pipelines of extension E7's family keys by `(entry, family)`, compiled
-/// on first use (the `KEY_FAMILY` pipeline constant), so a frame compiles
-/// only the family it sorts by.
+/// A pipeline's entry, family and origin grid.
+type FamilyId = (&'static str, u32, u32);
+
+/// Pipelines of extension E7's family keys by `(entry, family, grid)`
+/// (and of the fixed entries on the quantile origin grid, extension E10),
+/// compiled on first use (the `KEY_FAMILY` and `ORIGIN_GRID` pipeline
+/// constants), so a frame compiles only the family and grid it sorts by.
 #[derive(Default)]
-pub(crate) struct FamilyCache(Mutex<HashMap<(&'static str, u32), Arc<Kernel>>>);
+pub(crate) struct FamilyCache(Mutex<HashMap<FamilyId, Arc<Kernel>>>);
 
 impl FamilyCache {
-    /// The `decl` (a `zoo32` or `zoo64` entry) pipeline of `family`, compiled once.
+    /// The `decl` pipeline of family `family` (`KeyFamily::index`, the
+    /// `KEY_FAMILY` constant; any for an entry that is not a family's) on
+    /// origin grid `grid` (the `ORIGIN_GRID` constant), compiled once.
     pub(crate) fn get(
         &self,
         ctx: &GpuContext,
         decl: &'static KernelDecl,
-        family: KeyFamily,
+        family: u32,
+        grid: u32,
     ) -> Result<Arc<Kernel>, GpuError> {
         let mut map = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        let id = (decl.entry, family.index());
+        let id = (decl.entry, family, grid);
         if let Some(k) = map.get(&id) {
             return Ok(k.clone());
         }
-        let kernel = Arc::new(Kernel::with_constants(ctx, decl, &[("KEY_FAMILY", family.index() as f64)])?);
+        let c = [("KEY_FAMILY", family as f64), ("ORIGIN_GRID", grid as f64)];
+        let kernel = Arc::new(Kernel::with_constants(ctx, decl, &c)?);
         map.insert(id, kernel.clone());
         Ok(kernel)
     }
+}
+
+/// The unfused key entries (`keys.wgsl`) key the box grid only: the
+/// quantile grid (extension E10) is made for a dynamic order's AO set,
+/// which `hit_keys` keys.
+fn box_grid_only(params: &KeyParams) -> Result<(), GpuError> {
+    if params.grid != rayorder_core::keys::GRID_BOX {
+        return Err(GpuError::Limits("keys: the quantile origin grid is keyed by hit_keys, not keys.wgsl".into()));
+    }
+    Ok(())
 }
 
 pub(crate) fn bad_key(key: SortKey) -> GpuError {
@@ -416,6 +435,7 @@ impl Keys {
         b: Keys32<'_>,
         slots: KeySlots,
     ) -> Result<(), GpuError> {
+        box_grid_only(params)?;
         let SortKey::Family { family, wide: false } = key else {
             return Err(bad_key(key));
         };
@@ -424,7 +444,7 @@ impl Keys {
         let end = offset as u64 + count as u64;
         check_slots(keys, end, "keys")?;
         check_slots(values, end, "values")?;
-        let kernel = self.families.get(ctx, &KEYS_ZOO32, family)?;
+        let kernel = self.families.get(ctx, &KEYS_ZOO32, family.index(), 0)?;
         if count == 0 {
             return Ok(());
         }
@@ -447,6 +467,7 @@ impl Keys {
         b: Keys192<'_>,
         slots: KeySlots,
     ) -> Result<(), GpuError> {
+        box_grid_only(params)?;
         let SortKey::Family { family, wide: true } = key else {
             return Err(bad_key(key));
         };
@@ -457,7 +478,7 @@ impl Keys {
             check_slots(w, end, "key words")?;
         }
         check_slots(values, end, "values")?;
-        let kernel = self.families.get(ctx, &KEYS_ZOO64, family)?;
+        let kernel = self.families.get(ctx, &KEYS_ZOO64, family.index(), 0)?;
         if count == 0 {
             return Ok(());
         }
@@ -481,6 +502,7 @@ impl Keys {
         b: Keys32<'_>,
         slots: KeySlots,
     ) -> Result<(), GpuError> {
+        box_grid_only(params)?;
         let SortKey::Split32 { origin_bits, dir_bits } = key else {
             return Err(bad_key(key));
         };
@@ -492,7 +514,7 @@ impl Keys {
         let end = offset as u64 + count as u64;
         check_slots(keys, end, "keys")?;
         check_slots(values, end, "values")?;
-        let k = self.splits.get(ctx, &KEYS_SPLIT32, origin_bits as u32, dir_bits as u32)?;
+        let k = self.splits.get(ctx, &KEYS_SPLIT32, origin_bits as u32, dir_bits as u32, 0)?;
         if count == 0 {
             return Ok(());
         }
@@ -515,6 +537,7 @@ impl Keys {
         b: Keys192<'_>,
         slots: KeySlots,
     ) -> Result<(), GpuError> {
+        box_grid_only(params)?;
         let (Keys192 { rays, words, values }, KeySlots { count, offset }) = (b, slots);
         check_rays(ctx, rays, count)?;
         let end = offset as u64 + count as u64;
@@ -543,6 +566,7 @@ impl Keys {
         b: Keys32<'_>,
         slots: KeySlots,
     ) -> Result<(), GpuError> {
+        box_grid_only(params)?;
         let (Keys32 { rays, keys, values }, KeySlots { count, offset }) = (b, slots);
         check_rays(ctx, rays, count)?;
         let end = offset as u64 + count as u64;
@@ -567,6 +591,7 @@ impl Keys {
         b: Keys192<'_>,
         slots: KeySlots,
     ) -> Result<(), GpuError> {
+        box_grid_only(params)?;
         let (Keys192 { rays, words, values }, KeySlots { count, offset }) = (b, slots);
         check_rays(ctx, rays, count)?;
         let end = offset as u64 + count as u64;

@@ -7,6 +7,7 @@ pub mod effects;
 pub mod frame;
 pub mod hit_keys;
 pub mod keys;
+pub mod origin_histogram;
 pub mod primary;
 pub mod radix;
 pub mod reorder;
@@ -47,6 +48,7 @@ pub fn all_kernels() -> Vec<&'static KernelDecl> {
         frame::KERNELS,
         hit_keys::KERNELS,
         keys::KERNELS,
+        origin_histogram::KERNELS,
         primary::KERNELS,
         radix::KERNELS,
         rle::KERNELS,
