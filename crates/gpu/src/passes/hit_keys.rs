@@ -276,16 +276,15 @@ impl HitKeys {
         // grid's (ORIGIN_GRID = 1) on first use, as the families' are.
         let grid = params.grid;
         let cached;
-        let fixed = |k: &'static KernelDecl| self.families.get(ctx, k, 0, grid);
+        // The quantile-grid pipeline of a fixed entry; `None` on the box grid.
+        let quantile =
+            |k: &'static KernelDecl| (grid != GRID_BOX).then(|| self.families.get(ctx, k, 0, grid)).transpose();
         let (kernel, split, label) = match (kind, words, key) {
             // The 192-bit key is the paper's, whatever `key` says (as the
             // CPU twin reads it): `--key` picks hash32's and csd32's keys.
-            (KeyKind::Hash192, KeyWords::Six(_), _) if grid == GRID_BOX => {
-                (Some(&self.hash192), None, "hit_keys_hash192")
-            }
             (KeyKind::Hash192, KeyWords::Six(_), _) => {
-                cached = Some(fixed(&HIT_KEYS_HASH192)?);
-                (cached.as_deref(), None, "hit_keys_hash192")
+                cached = quantile(&HIT_KEYS_HASH192)?;
+                (Some(cached.as_deref().unwrap_or(&self.hash192)), None, "hit_keys_hash192")
             }
             (KeyKind::Hash32, KeyWords::One(_), SortKey::Family { family, wide: false }) => {
                 cached = Some(self.families.get(ctx, &HIT_KEYS_ZOO32, family.index(), grid)?);
@@ -300,15 +299,13 @@ impl HitKeys {
                 let k = self.splits.get(ctx, &HIT_KEYS_SPLIT32, origin_bits as u32, dir_bits as u32, grid)?;
                 (None, Some(k), "hit_keys_hash32")
             }
-            (KeyKind::Hash32, KeyWords::One(_), _) if grid == GRID_BOX => (Some(&self.hash32), None, "hit_keys_hash32"),
             (KeyKind::Hash32, KeyWords::One(_), _) => {
-                cached = Some(fixed(&HIT_KEYS_HASH32)?);
-                (cached.as_deref(), None, "hit_keys_hash32")
+                cached = quantile(&HIT_KEYS_HASH32)?;
+                (Some(cached.as_deref().unwrap_or(&self.hash32)), None, "hit_keys_hash32")
             }
-            (KeyKind::Hash64, KeyWords::Six(_), _) if grid == GRID_BOX => (Some(&self.hash64), None, "hit_keys_hash64"),
             (KeyKind::Hash64, KeyWords::Six(_), _) => {
-                cached = Some(fixed(&HIT_KEYS_HASH64)?);
-                (cached.as_deref(), None, "hit_keys_hash64")
+                cached = quantile(&HIT_KEYS_HASH64)?;
+                (Some(cached.as_deref().unwrap_or(&self.hash64)), None, "hit_keys_hash64")
             }
             _ => return Err(bad_key(key)),
         };
