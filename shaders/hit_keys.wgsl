@@ -13,7 +13,8 @@
 // CPU twins: `rayorder_core::passes::hit_keys_hash32`, `hit_keys_split32`,
 // `hit_keys_hash64`, `hit_keys_hash192`, `hit_keys_zoo32`,
 // `hit_keys_zoo64` (extension E7's families), equal to `rayorder_core::keys`'
-// `keys_*` of the `ao_ray_gen` rays of the same slots.
+// `keys_*` of the `ao_ray_gen` rays of the same slots; `hit_keys_leaf32`,
+// `hit_keys_leaf64` (extension E11's BVH-leaf keys).
 //
 // The Halton table is a uniform (MAX_SPP = 4096 points as 2048 vec4 rows,
 // 32 KiB) rather than a storage array: the wide entries already bind eight
@@ -30,6 +31,11 @@
 @group(0) @binding(10) var<storage, read_write> word5: array<u32>;
 @group(0) @binding(12) var<uniform> halton: HaltonTable;
 @group(0) @binding(13) var<storage, read> points: array<vec4<f32>>;
+// The leaf entries' hit frame (extension E11): hit -> pixel, pixel ->
+// primary hit, scene triangle -> leaf id in the traced layout.
+@group(0) @binding(14) var<storage, read> hit_pixels: array<u32>;
+@group(0) @binding(15) var<storage, read> hits: array<PrimaryHit>;
+@group(0) @binding(16) var<storage, read> leaf_table: array<u32>;
 
 // Hit point `h` from its three 16-byte rows.
 fn load_point(h: u32) -> HitPoint {
@@ -184,6 +190,63 @@ fn zoo64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let w = zoo_key64(r.origin, r.dir, r.t_max, batch.pad0);
         keys[slot] = w.x;
         word1[slot] = w.y;
+        values[slot] = slot;
+    }
+}
+
+// The leaf id of hit `h`'s triangle (`LeafInputs::leaf_of`).
+fn leaf_of(h: u32) -> u32 {
+    return leaf_table[hits[hit_pixels[h]].prim];
+}
+
+// The 32-bit octahedral Morton code of `d` (the `octahedral-32` key).
+fn octahedral32(d: vec3<f32>) -> u32 {
+    let uv = zoo_octahedral16(d);
+    return part1by1(uv.x) | (part1by1(uv.y) << 1u);
+}
+
+// Bindings 0..5, 12..16: as `hash32` (params and edges bound, unused) and
+// the hit frame; the 32-bit BVH-leaf key (`leaf_key32`): the id's top 24
+// bits (shifted right by `leaf_shift` of the table's length) over the
+// octahedral code's top 8.
+@compute @workgroup_size(256)
+fn leaf32(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) li: u32) {
+    let hs = hit_slots(wg, nwg, li);
+    if (hs.y >= hs.z) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    _ = params.grid;
+    let n = arrayLength(&leaf_table);
+    let shift = select(0u, firstLeadingBit(n - 1u) + 1u - 24u, n > (1u << 24u));
+    let id = leaf_of(hs.x) >> shift;
+    let point = load_point(hs.x);
+    for (var slot = hs.y; slot < hs.z; slot++) {
+        let r = slot_ray(point, hs.x, slot);
+        keys[slot] = (id << 8u) | (octahedral32(r.dir) >> 24u);
+        values[slot] = slot;
+    }
+}
+
+// Bindings 0..6, 12..16: as `leaf32` and word1; the 64-bit BVH-leaf key
+// (`leaf_key64`) as words 0 (the octahedral code) and 1 (the leaf id) of
+// the 192-bit layout (words 2..5 zeroed by the host, as for `hash64`).
+@compute @workgroup_size(256)
+fn leaf64(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) li: u32) {
+    let hs = hit_slots(wg, nwg, li);
+    if (hs.y >= hs.z) {
+        return;
+    }
+    _ = edges.cos_theta[0].x;
+    _ = params.grid;
+    let id = leaf_of(hs.x);
+    let point = load_point(hs.x);
+    for (var slot = hs.y; slot < hs.z; slot++) {
+        let r = slot_ray(point, hs.x, slot);
+        keys[slot] = octahedral32(r.dir);
+        word1[slot] = id;
         values[slot] = slot;
     }
 }

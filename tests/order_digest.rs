@@ -217,3 +217,64 @@ fn the_quantile_grid_traces_one_order_on_both_backends_and_keeps_the_image() {
     }
     assert!(changed > 0, "the quantile grid changed no order on any scene");
 }
+
+/// The BVH-leaf keys (extension E11): on every built-in, scrambled, for
+/// each layout, the CPU and the GPU trace one order (AO and shadow rays),
+/// the image is `static-1d`'s, `hash32` and `csd32` (stable sorts by the
+/// same 32-bit key) trace the same order (`csd32` and `leaf-64` on the
+/// default layout), and on some scene the leaf
+/// order differs from the spec key's and between the two layouts (the
+/// leaf ids are the traced layout's).
+#[test]
+fn leaf_keys_trace_one_order_on_both_backends_per_layout_and_keep_the_image() {
+    use rayorder::core::settings::SortKey;
+    let ctx = test_context();
+    let (mut from_spec, mut by_layout) = (0, 0);
+    for &name in SCENES {
+        let scene = rayorder::scene::builtin::build(name).unwrap();
+        let camera = scene.camera_or_framed();
+        let cpu = Renderer::new(&scene).unwrap();
+        let gpu = ctx.as_ref().map(|ctx| GpuRenderer::new(ctx, &scene).unwrap().with_max_batch_rays(500));
+        let s =
+            FrameSettings { width: 40, height: 30, spp: 4, scramble: true, order_digest: true, ..Default::default() };
+        let base = cpu.render(&camera, &s).unwrap();
+        let spec = cpu.render(&camera, &FrameSettings { order: Order::Hash32, ..s }).unwrap();
+        let mut per_layout = Vec::new();
+        for bvh in BvhLayout::ALL {
+            let mut leaf32 = None;
+            // csd32 and the 64-bit key on the default layout only (CI's time).
+            let keyed: &[(Order, SortKey)] = if bvh == BvhLayout::default() {
+                &[
+                    (Order::Hash32, SortKey::Leaf { wide: false }),
+                    (Order::Csd32, SortKey::Leaf { wide: false }),
+                    (Order::Hash32, SortKey::Leaf { wide: true }),
+                ]
+            } else {
+                &[(Order::Hash32, SortKey::Leaf { wide: false })]
+            };
+            for &(order, key) in keyed {
+                let what = format!("{name} {bvh} {order} {key}");
+                let l = FrameSettings { order, key, bvh, ..s };
+                let f = cpu.render(&camera, &l).unwrap();
+                assert_eq!(f.report.ao_checksum, base.report.ao_checksum, "{what}: the image changed");
+                assert!(f.report.plan.iter().any(|p| p.name == "hit_keys_hash32" && p.run) || key.is_wide(), "{what}");
+                if let Some(gpu) = &gpu {
+                    let g = gpu.render(&camera, &l).unwrap();
+                    assert_eq!(digests(&g), digests(&f), "{what}: GPU and CPU traced different orders");
+                    assert_eq!(g.report.ao_checksum, base.report.ao_checksum, "{what}: GPU image");
+                }
+                if key == (SortKey::Leaf { wide: false }) {
+                    match &leaf32 {
+                        None => leaf32 = Some(digests(&f)),
+                        Some(d) => assert_eq!(&digests(&f), d, "{what}: csd32 and hash32 traced different orders"),
+                    }
+                    from_spec += (digests(&f) != digests(&spec)) as usize;
+                }
+            }
+            per_layout.extend(leaf32);
+        }
+        by_layout += (per_layout[0] != per_layout[1]) as usize;
+    }
+    assert!(from_spec > 0, "the leaf key traced the spec key's order on every scene");
+    assert!(by_layout > 0, "the two layouts gave the same leaf order on every scene");
+}

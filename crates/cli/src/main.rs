@@ -111,7 +111,9 @@ struct RenderArgs {
     /// Key of hash32 and csd32: the spec's `24+8` (origin + direction bits), another 32-bit
     /// split `O+D` (O a multiple of 3, D even, at most 8 bits per angle), `64` (hash32 only), or
     /// a key family (docs/spec-extensions.md E7): origin-32, origin-64, octant-32, octahedral-32,
-    /// origin-dir-32, origin-dir-64, two-point-32, two-point-64 (the -64 forms hash32 only).
+    /// origin-dir-32, origin-dir-64, two-point-32, two-point-64, or the BVH-leaf keys (E11:
+    /// the primary hit's leaf in the traced layout over the direction) leaf-32, leaf-64 (the -64
+    /// forms hash32 only).
     #[arg(long, default_value = "24+8")]
     key: SortKey,
     /// Where the key's origin cells lie (docs/spec-extensions.md E10): box (even over the AO ray

@@ -192,8 +192,8 @@ fn check(backend: &str) {
             assert!(scene["samples"].is_null() && scene["workgroup_sweep"].is_null(), "{label}: studies");
             continue;
         }
-        // Key precision: the static orders, 5 keys and the 8 family keys
-        // of extension E7 with hash32, hash192, the keys with an origin
+        // Key precision: the static orders, 5 keys, the 8 family keys
+        // of extension E7 and the 2 leaf keys of E11 with hash32, hash192, the keys with an origin
         // part on the quantile grid (E10), tile-sort, coherent-gen; each
         // with lockstep statistics for every subgroup width.
         let keys = scene["keys"].as_array().unwrap();
@@ -210,6 +210,7 @@ fn check(backend: &str) {
         ];
         let mut want = vec!["none", "none", "30+2", "27+4", "24+8", "18+14", "64"];
         want.extend(families);
+        want.extend(["leaf-32", "leaf-64"]);
         want.push("192");
         let quantile = ["24+8", "30+2", "origin-32", "two-point-32", "64", "192"];
         want.extend(quantile);

@@ -38,6 +38,7 @@ pub mod frame;
 pub mod key_zoo;
 pub mod keys;
 pub mod layout;
+pub mod leaf_key;
 pub mod light;
 pub mod order;
 pub mod origin_grid;

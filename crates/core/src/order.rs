@@ -245,7 +245,10 @@ pub fn order_rays(
 /// two low words of a 192-bit key with the others zero (the same
 /// permutation as a 64-bit stable sort, and the GPU's layout); the family
 /// keys of extension E7 ([`SortKey::Family`]) key through
-/// [`crate::key_zoo`], their 64-bit forms as the 64-bit key.
+/// [`crate::key_zoo`], their 64-bit forms as the 64-bit key. The
+/// BVH-leaf keys ([`SortKey::Leaf`]) need the hit frame and a BVH, which
+/// rays alone do not carry: refused ([`OrderError::Key`]) for the orders
+/// that read the key; the frame engine makes them.
 #[allow(clippy::too_many_arguments)]
 pub fn order_rays_keyed(
     order: Order,
@@ -259,7 +262,10 @@ pub fn order_rays_keyed(
 ) -> Result<OrderedRays, OrderError> {
     let start = Instant::now();
     let key_error = || OrderError::Key { order: order.name(), key: key.name() };
-    if key.validate().is_err() || (key.is_wide() && order == Order::Csd32) {
+    // A leaf key (extension E11) needs the hit frame and a BVH, which ray
+    // records do not carry: the frame engine makes it (`hit_keys`).
+    let leaf = matches!(key, SortKey::Leaf { .. }) && matches!(order, Order::Hash32 | Order::Csd32);
+    if key.validate().is_err() || (key.is_wide() && order == Order::Csd32) || leaf {
         return Err(key_error());
     }
     let hits = hit_count(width, height, hit_of_pixel)?;

@@ -262,6 +262,15 @@ pub enum SortKey {
         /// The 64-bit form.
         wide: bool,
     },
+    /// The BVH-leaf key of extension E11 ([`crate::leaf_key`]): the leaf
+    /// of the ray's primary hit in the traced layout over its octahedral
+    /// direction, 32 bits (24 + 8) or 64 (32 + 32, sorted as two words).
+    /// Written `leaf-32` or `leaf-64`. Keys made from the hit frame only:
+    /// shadow rays, made as records, sort by [`SortKey::record_key`].
+    Leaf {
+        /// The 64-bit form.
+        wide: bool,
+    },
 }
 
 impl SortKey {
@@ -296,13 +305,17 @@ impl SortKey {
         SortKey::Family { family: KeyFamily::TwoPoint, wide: true },
     ];
 
+    /// The BVH-leaf keys of extension E11, 32 and 64 bits.
+    pub const LEAVES: [SortKey; 2] = [SortKey::Leaf { wide: false }, SortKey::Leaf { wide: true }];
+
     /// The name the CLI writes: `O+D` (total origin and direction bits),
-    /// `64`, or `FAMILY-32` / `FAMILY-64`.
+    /// `64`, `FAMILY-32` / `FAMILY-64`, or `leaf-32` / `leaf-64`.
     pub fn name(self) -> String {
         match self {
             SortKey::Split32 { origin_bits, dir_bits } => format!("{}+{}", 3 * origin_bits as u32, 2 * dir_bits as u32),
             SortKey::Key64 => "64".to_string(),
             SortKey::Family { family, wide } => format!("{}-{}", family.name(), if wide { 64 } else { 32 }),
+            SortKey::Leaf { wide } => format!("leaf-{}", if wide { 64 } else { 32 }),
         }
     }
 
@@ -311,16 +324,28 @@ impl SortKey {
     pub fn bits(self) -> u32 {
         match self {
             SortKey::Split32 { origin_bits, dir_bits } => 3 * origin_bits as u32 + 2 * dir_bits as u32,
-            SortKey::Key64 | SortKey::Family { wide: true, .. } => 64,
+            SortKey::Key64 | SortKey::Family { wide: true, .. } | SortKey::Leaf { wide: true } => 64,
             SortKey::Family { family: KeyFamily::Octant, .. } => 3,
-            SortKey::Family { .. } => 32,
+            SortKey::Family { .. } | SortKey::Leaf { wide: false } => 32,
         }
     }
 
     /// Whether the key is sorted as two words (the 64-bit keys): `hash32`
     /// only, compress-sort-decompress is a 32-bit technique.
     pub fn is_wide(self) -> bool {
-        matches!(self, SortKey::Key64 | SortKey::Family { wide: true, .. })
+        matches!(self, SortKey::Key64 | SortKey::Family { wide: true, .. } | SortKey::Leaf { wide: true })
+    }
+
+    /// The key of rays sorted as records (shadow rays): this key, or for a
+    /// leaf key, which is made from the hit frame, the spec's key of the
+    /// same width (`24+8` or `64`). A shadow ray starts at its hit point,
+    /// so the AO rays' leaf order already groups their origins.
+    pub fn record_key(self) -> SortKey {
+        match self {
+            SortKey::Leaf { wide: false } => SortKey::SPEC,
+            SortKey::Leaf { wide: true } => SortKey::Key64,
+            key => key,
+        }
     }
 
     /// Checks the bit budget: `3 * origin_bits + 2 * dir_bits <= 32`,
@@ -351,6 +376,8 @@ impl SortKey {
             SortKey::Family { family, .. } => {
                 matches!(family, KeyFamily::Origin | KeyFamily::OriginDir | KeyFamily::TwoPoint)
             }
+            // Its origin part is a leaf, not a grid cell.
+            SortKey::Leaf { .. } => false,
         }
     }
 }
@@ -376,11 +403,14 @@ impl FromStr for SortKey {
             given: s.to_string(),
             expected: "64, O+D with O a multiple of 3 and D even, 3 O/3 + D <= 32 (e.g. 24+8, 30+2, 18+14), or a family \
                        key: origin-32, origin-64, octant-32, octahedral-32, origin-dir-32, origin-dir-64, two-point-32, \
-                       two-point-64",
+                       two-point-64; or a BVH-leaf key: leaf-32, leaf-64",
         }
         };
-        if s == "64" {
-            return Ok(SortKey::Key64);
+        match s {
+            "64" => return Ok(SortKey::Key64),
+            "leaf-32" => return Ok(SortKey::Leaf { wide: false }),
+            "leaf-64" => return Ok(SortKey::Leaf { wide: true }),
+            _ => {}
         }
         if let Some((family, bits)) = s.rsplit_once('-') {
             if let Ok(family) = family.parse::<KeyFamily>() {
@@ -684,6 +714,13 @@ impl FrameSettings {
             && self.order.is_dynamic()
             && !self.order.is_tiled()
             && (self.order == Order::Hash192 || self.key.has_origin())
+    }
+
+    /// Whether the frame's AO keys are BVH-leaf keys (extension E11): a
+    /// leaf key asked for and an order that sorts by `--key` (`hash32`,
+    /// `csd32`; `hash192` has its own key, the tiled orders theirs).
+    pub fn leaf_key(&self) -> bool {
+        matches!(self.sort_key(), SortKey::Leaf { .. }) && matches!(self.order, Order::Hash32 | Order::Csd32)
     }
 
     /// The AO radius for a scene of diagonal `diag`: the given one, or the

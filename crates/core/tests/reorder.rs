@@ -1076,6 +1076,7 @@ fn study_keys_order_by_their_key_with_both_sorts() {
                     keys_split32(&params, &split, &rays, &mut k);
                     stable_perm32(&k)
                 }
+                SortKey::Leaf { .. } => unreachable!("the study and the families hold no leaf key"),
             };
             for alg in SortAlgorithm::ALL {
                 let r = order_rays_keyed(Order::Hash32, alg, key, &rays, w, h, spp, &map).unwrap();
@@ -1094,13 +1095,24 @@ fn study_keys_order_by_their_key_with_both_sorts() {
 #[test]
 fn sort_key_names_round_trip_and_bad_splits_are_refused() {
     use rayorder_core::settings::SortKey;
-    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES) {
+    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES).chain(SortKey::LEAVES) {
         assert_eq!(key.name().parse::<SortKey>().unwrap(), key);
+    }
+    assert_eq!(SortKey::LEAVES.map(|k| k.name()), ["leaf-32", "leaf-64"]);
+    // Rays alone carry no leaf: the orders that read the key refuse it.
+    let mut rng = Rng::new(5);
+    let (map, rays) = fake_frame(&mut rng, 5, 4, 2);
+    for key in SortKey::LEAVES {
+        for order in [Order::Hash32, Order::Csd32] {
+            let r = order_rays_keyed(order, SortAlgorithm::Radix, key, &rays, 5, 4, 2, &map);
+            assert!(r.is_err(), "{order} {key}");
+        }
+        assert!(order_rays_keyed(Order::Static1d, SortAlgorithm::Radix, key, &rays, 5, 4, 2, &map).is_ok());
     }
     assert_eq!(SortKey::SPEC.name(), "24+8");
     assert_eq!(SortKey::FAMILIES[7].name(), "two-point-64");
     let bad_names = ["", "24", "25+8", "24+7", "33+0", "12+20", "30+4", "x+y", "64+0"];
-    let bad_families = ["octant-64", "octahedral-64", "two-point-16", "two-point", "origin-", "-32", "leaf-32"];
+    let bad_families = ["octant-64", "octahedral-64", "two-point-16", "two-point", "origin-", "-32", "leaf-16", "leaf"];
     for bad in bad_names.into_iter().chain(bad_families) {
         assert!(bad.parse::<SortKey>().is_err(), "{bad} must be refused");
     }

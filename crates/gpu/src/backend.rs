@@ -18,7 +18,7 @@ use crate::passes::frame::{
     AoAccumulateBuffers, AoAccumulateSorted, AoRayGenBuffers, CompactHitsFlags, CompactHitsScatter, GatherRaysBuffers,
     HitPointsBuffers, ShadeBuffers, ShadeInputs,
 };
-use crate::passes::hit_keys::{HaltonUniform, HitAabbBuffers, HitKeyInputs, KeyWords};
+use crate::passes::hit_keys::{HaltonUniform, HitAabbBuffers, HitKeyInputs, KeyWords, LeafBuffers};
 use crate::passes::keys::{KeySlots, Keys192, Keys32, RayAabb, RayAabbBuffers};
 use crate::passes::origin_histogram::{OriginHistogram, OriginHistogramBuffers};
 use crate::passes::primary::PrimaryRaysBuffers;
@@ -303,7 +303,16 @@ impl<'r> GpuBackend<'r> {
                         .halton_uniform
                         .as_ref()
                         .ok_or_else(|| GpuError::Limits("internal: no Halton uniform".into()))?;
-                    let inputs = HitKeyInputs { ao: &params, halton, points: self.buf(B::HitPoints)? };
+                    // A leaf key reads the hit frame and the traced layout's table (extension E11).
+                    let leaf = match self.settings.sort_key() {
+                        SortKey::Leaf { .. } => Some(LeafBuffers {
+                            hit_pixels: self.buf(B::HitPixels)?,
+                            hits: self.buf(B::PrimaryHits)?,
+                            leaf_table: self.trace.leaf_table(ctx)?,
+                        }),
+                        _ => None,
+                    };
+                    let inputs = HitKeyInputs { ao: &params, halton, points: self.buf(B::HitPoints)?, leaf };
                     let words = match kind {
                         KeyKind::Hash32 => KeyWords::One(self.buf(B::SortKeyWord(RaySet::Ao, 0))?),
                         _ => KeyWords::Six(self.words(RaySet::Ao)?),
@@ -323,7 +332,7 @@ impl<'r> GpuBackend<'r> {
                     match kind {
                         Some(KeyKind::Hash192) | Some(KeyKind::Hash64) => {
                             let w = self.words(set)?;
-                            let key = self.settings.sort_key();
+                            let key = self.settings.sort_key().record_key();
                             if kind == Some(KeyKind::Hash64) && matches!(key, SortKey::Family { .. }) {
                                 k.keys.record_zoo64(ctx, t, &kp, key, Keys192 { rays, words: w, values }, slots)?;
                             } else if kind == Some(KeyKind::Hash64) {
@@ -335,7 +344,7 @@ impl<'r> GpuBackend<'r> {
                         _ => {
                             let keys = self.buf(B::SortKeyWord(set, 0))?;
                             let b = Keys32 { rays, keys, values };
-                            match self.settings.sort_key() {
+                            match self.settings.sort_key().record_key() {
                                 key @ SortKey::Family { .. } => k.keys.record_zoo32(ctx, t, &kp, key, b, slots)?,
                                 key => k.keys.record_split32(ctx, t, &kp, key, b, slots)?,
                             }

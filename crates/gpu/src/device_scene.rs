@@ -18,6 +18,7 @@ use crate::passes::scan::ExclusiveScan;
 use crate::passes::tile_sort::TileSort;
 use crate::passes::trace::{AnyHit, ClosestHit, GpuBvh};
 use rayorder_accel::BvhStats;
+use rayorder_core::leaf_key::leaf_table;
 use rayorder_core::settings::BvhLayout;
 use rayorder_core::texture::srgb_decode_table;
 use rayorder_scene::records::{gpu_lights, surface_triangles, texture_atlas, triangle_uvs};
@@ -58,6 +59,25 @@ pub(crate) struct DeviceBvh {
     /// The host's copy of the BVH, for `--order auto`'s probe (its CPU
     /// traversal counts what the device's trace fetches).
     pub(crate) host: rayorder_accel::SceneBvh,
+    /// Triangles of the scene (the BVH holds each once).
+    pub(crate) scene_triangles: usize,
+    /// The BVH-leaf keys' table (extension E11), uploaded on a leaf-key
+    /// frame's first use: no other frame pays its 4 bytes a triangle.
+    pub(crate) leaf_table: OnceLock<wgpu::Buffer>,
+}
+
+impl DeviceBvh {
+    /// The leaf id of every scene triangle in this layout
+    /// ([`rayorder_core::leaf_key::leaf_table`]), uploaded on first use
+    /// (refused before allocation past one storage binding).
+    pub(crate) fn leaf_table(&self, ctx: &GpuContext) -> Result<&wgpu::Buffer, GpuError> {
+        if let Some(b) = self.leaf_table.get() {
+            return Ok(b);
+        }
+        let table = at_least_one(leaf_table(self.host.view(), self.scene_triangles));
+        check_binding(ctx, "leaf table", table.len() as u64 * 4)?;
+        Ok(self.leaf_table.get_or_init(|| storage_init(ctx, "leaf table", &table)))
+    }
 }
 
 /// The scene's buffers on the device, and the passes.
@@ -169,7 +189,7 @@ impl DeviceScene {
             .layouts
             .iter()
             .filter_map(OnceLock::get)
-            .map(|l| l.bvh.nodes().size() + l.bvh.triangles().size())
+            .map(|l| l.bvh.nodes().size() + l.bvh.triangles().size() + l.leaf_table.get().map_or(0, |b| b.size()))
             .sum();
         bvhs + self.data.surface.size() + self.data.albedo.size()
     }

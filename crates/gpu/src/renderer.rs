@@ -528,6 +528,8 @@ fn build_layout(
         any_hit: AnyHit::with_workgroup_size(ctx, workgroup, layout)?,
         stats: *host.stats(),
         host,
+        scene_triangles: positions.len(),
+        leaf_table: std::sync::OnceLock::new(),
     })
 }
 

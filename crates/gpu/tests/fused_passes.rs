@@ -179,7 +179,7 @@ fn hit_keys_match_the_cpu_twins_and_the_keys_of_the_generated_rays() {
             let what = format!("{kind:?} {key:?} slots={slots}");
             let (words, values) = key_outputs(&ctx, kind != KeyKind::Hash32, slots);
             let out = key_words(&words);
-            let inputs = HitKeyInputs { ao: &ao, halton: &halton_buf, points: &points_buf };
+            let inputs = HitKeyInputs { ao: &ao, halton: &halton_buf, points: &points_buf, leaf: None };
             // Two dispatches, the second from an offset.
             let cut = slots / 3;
             let mut timer = PassTimer::new(&ctx);
@@ -460,7 +460,7 @@ fn sorted_trace_timing_against_gather_and_linear() {
         trace.record_sorted(&ctx, &mut t, b, (&ao, 0, count), Intersector::default()).unwrap();
         let b = AoAccumulateSorted { occluded: &occ, visible: &visible, counters: &counters, perm: &perm_buf };
         accumulate.record_sorted(&ctx, &mut t, &ao, b, 0, count);
-        let inputs = HitKeyInputs { ao: &ao, halton: &halton_u, points: &points_buf };
+        let inputs = HitKeyInputs { ao: &ao, halton: &halton_u, points: &points_buf, leaf: None };
         let s = KeySlots { count, offset: 0 };
         let (kind, out) = ((KeyKind::Hash32, SortKey::SPEC), KeyWords::One(&key_buf));
         hit_keys.record(&ctx, &mut t, &params, kind, inputs, out, &values, s).unwrap();
@@ -506,7 +506,7 @@ fn coherent_gen_matches_the_cpu_twin_and_the_tile_sort_of_the_octahedral_keys() 
 
         // The two passes it replaces, on the GPU.
         let (keys, sorted) = (noisy(&ctx, "keys", slots, 1), noisy(&ctx, "sorted", slots, 2));
-        let inputs = HitKeyInputs { ao: &ao, halton: &halton_buf, points: &points_buf };
+        let inputs = HitKeyInputs { ao: &ao, halton: &halton_buf, points: &points_buf, leaf: None };
         let family = SortKey::Family { family: KeyFamily::Octahedral, wide: false };
         let s = KeySlots { count: slots as u32, offset: 0 };
         let mut timer = PassTimer::new(&ctx);

@@ -80,7 +80,7 @@ fn quantile_grid_keys_match_the_cpu_twins() {
             let what = format!("{kind:?} {key} slots={slots}");
             let (words, values) = key_outputs(&ctx, kind != KeyKind::Hash32, slots);
             let out = key_words(&words);
-            let inputs = HitKeyInputs { ao: &ao, halton: &halton_buf, points: &points_buf };
+            let inputs = HitKeyInputs { ao: &ao, halton: &halton_buf, points: &points_buf, leaf: None };
             let mut timer = PassTimer::new(&ctx);
             let s = KeySlots { count: slots as u32, offset: 0 };
             hit_keys.record(&ctx, &mut timer, &params, (kind, key), inputs, out, &values, s).unwrap();

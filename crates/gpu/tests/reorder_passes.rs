@@ -293,7 +293,9 @@ fn split_and_64_bit_keys_match_the_cpu_twins() {
                     let gpu: Vec<u32> = read_buffer(&ctx, &keys, n).unwrap();
                     gpu.iter().zip(&cpu).filter(|(g, c)| g != c).count()
                 }
-                SortKey::Family { .. } => unreachable!("the study's split keys hold no family key"),
+                SortKey::Family { .. } | SortKey::Leaf { .. } => {
+                    unreachable!("the study's split keys hold no family or leaf key")
+                }
             };
             assert!(differ <= allowed_differences(n), "{differ} of {n} keys {key} differ");
         }

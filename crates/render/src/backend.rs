@@ -11,9 +11,10 @@ use rayorder_core::csd::{csd_compress, csd_decompress, csd_sort, SortedBlocks};
 use rayorder_core::key_zoo::{keys_zoo32, keys_zoo64};
 use rayorder_core::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
+use rayorder_core::leaf_key::leaf_table;
 use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
 use rayorder_core::order::{hash192_order, hash32_order, static_3d_order, OrderError};
-use rayorder_core::passes;
+use rayorder_core::passes::{self, LeafInputs};
 use rayorder_core::rle::RleBlocks;
 use rayorder_core::schedule::digest::{OrderDigest, TracedLayout};
 use rayorder_core::schedule::engine::{Backend, Counter, Images};
@@ -222,6 +223,12 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 let b = &mut self.ao_set;
                 let (lo, hi) = b.sort.aabb.unwrap_or((Vec3::INFINITY, Vec3::NEG_INFINITY));
                 let params = *b.sort.params.get_or_insert_with(|| KeyParams::from_aabb(lo, hi));
+                // The leaf key's table is the traced layout's (extension E11).
+                let table = match key {
+                    SortKey::Leaf { .. } => leaf_table(self.bvh, r.scene.triangles.len()),
+                    _ => Vec::new(),
+                };
+                let leaf = LeafInputs { hit_pixels: &self.hit_pixels, hits: &self.hits, leaf_table: &table };
                 match kind {
                     KeyKind::Hash192 => {
                         let out = &mut b.sort.keys192[first..first + count];
@@ -230,6 +237,7 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                     KeyKind::Hash64 => {
                         let mut k64 = vec![0u64; count];
                         match key {
+                            SortKey::Leaf { .. } => passes::hit_keys_leaf64(first, ao, halton, points, leaf, &mut k64),
                             SortKey::Family { family, .. } => {
                                 passes::hit_keys_zoo64(&params, family, first, ao, halton, points, &mut k64)
                             }
@@ -250,13 +258,14 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                             SortKey::Family { family, .. } => {
                                 passes::hit_keys_zoo32(&params, family, first, ao, halton, points, out)
                             }
+                            SortKey::Leaf { .. } => passes::hit_keys_leaf32(first, ao, halton, points, leaf, out),
                             _ => passes::hit_keys_hash32(&params, first, ao, halton, points, out),
                         }
                     }
                 }
             }
             Pass::Keys(set, kind) => {
-                let key = self.settings.sort_key();
+                let key = self.settings.sort_key().record_key();
                 let order = self.settings.order;
                 let b = self.set(set);
                 let (lo, hi) = b.sort.aabb.unwrap_or((Vec3::INFINITY, Vec3::NEG_INFINITY));
@@ -492,9 +501,12 @@ impl Backend for CpuBackend<'_, '_> {
                 self.visible = vec![0; n(FrameBuffer::Visible)];
             }
             Phase::Ao => {
-                // The primary rays and hits end with the hit stage.
+                // The primary rays and hits end with the hit stage (the
+                // hits, with the hit pixels, live on for a leaf key).
                 self.rays = Vec::new();
-                self.hits = Vec::new();
+                if !schedule.sizes.get(FrameBuffer::PrimaryHits).is_some_and(|b| b.lives_in(Phase::Ao)) {
+                    self.hits = Vec::new();
+                }
                 self.halton = rayorder_core::sampling::halton_table(self.settings.spp);
                 if self.settings.order == Order::Static3d {
                     let hits = self.hit_count();
@@ -506,6 +518,7 @@ impl Backend for CpuBackend<'_, '_> {
                 self.ao_set = ray_set(schedule, RaySet::Ao);
             }
             Phase::Shadows => {
+                self.hits = Vec::new();
                 self.ao_set = RayBatch { cast: self.ao_set.cast, ..RayBatch::default() };
                 self.shadow_set = ray_set(schedule, RaySet::Shadow);
                 self.shadow_occluded = vec![1; n(FrameBuffer::ShadowOccluded)];

@@ -127,7 +127,7 @@ const QUANTILE_KEYS: [(Order, SortKey); 6] = [
 ];
 
 /// The key-precision study rows of a scene: the static orders, every
-/// [`SortKey::STUDY`] and [`SortKey::FAMILIES`] key with `hash32`, `hash192`, the [`QUANTILE_KEYS`]
+/// [`SortKey::STUDY`], [`SortKey::FAMILIES`] and [`SortKey::LEAVES`] key with `hash32`, `hash192`, the [`QUANTILE_KEYS`]
 /// on the quantile origin grid, and the tiled orders, all sorted by
 /// radix. Times from `renderer`; lockstep statistics from the CPU twin
 /// traversal of the same ordered rays (`cpu`), for `lanes`. Every row must
@@ -151,8 +151,9 @@ pub(super) fn key_study(
         ("none".into(), Order::Static1d, SortKey::SPEC, 0, boxed),
         ("none".into(), Order::Static3d, SortKey::SPEC, 0, boxed),
     ];
-    // The paper's splits, then extension E7's key families (issue 13).
-    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES) {
+    // The paper's splits, then extension E7's key families and E11's
+    // BVH-leaf keys (issue 13).
+    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES).chain(SortKey::LEAVES) {
         configs.push((key.name(), Order::Hash32, key, key.bits(), boxed));
     }
     configs.push(("192".into(), Order::Hash192, SortKey::SPEC, 192, boxed));

@@ -14,7 +14,8 @@
 use super::{ao_ray, CHUNK};
 use crate::key_zoo::{zoo_key32, zoo_key64, KeyFamily};
 use crate::keys::{key192, key32, key64_with, DirBins, KeyParams, KeySplit};
-use crate::layout::{AoParams, AoRay, HitPoint};
+use crate::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
+use crate::leaf_key::{leaf_key32, leaf_key64, leaf_shift};
 use rayon::prelude::*;
 
 /// Calls `f(ray, out)` for the ray of each slot `first + i` and `out[i]`.
@@ -139,6 +140,64 @@ pub fn hit_keys_hash192(
     for_each_slot(ao, first, halton, points, keys, |r, k| *k = key192(params, r.origin(), r.dir()));
 }
 
+/// What the BVH-leaf key (extension E11, [`crate::leaf_key`]) reads of the
+/// hit frame, in binding order: `hit_pixels` (hit -> pixel), the primary
+/// `hits` (pixel -> scene triangle) and the traced layout's `leaf_table`
+/// ([`crate::leaf_key::leaf_table`]: scene triangle -> leaf id).
+#[derive(Clone, Copy, Debug)]
+pub struct LeafInputs<'a> {
+    /// The frame's hit pixels (`compact_hits`' output).
+    pub hit_pixels: &'a [u32],
+    /// The frame's primary hits, by pixel.
+    pub hits: &'a [PrimaryHit],
+    /// The leaf id of every scene triangle in the traced layout.
+    pub leaf_table: &'a [u32],
+}
+
+impl LeafInputs<'_> {
+    /// The leaf id of hit `h`'s triangle; 0 where an index is out of range
+    /// (never, for a frame's own buffers; the shader's loads are clamped).
+    fn leaf_of(&self, h: u32) -> u32 {
+        let pixel = self.hit_pixels.get(h as usize).copied().unwrap_or(0);
+        let prim = self.hits.get(pixel as usize).map_or(0, |hit| hit.prim);
+        self.leaf_table.get(prim as usize).copied().unwrap_or(0)
+    }
+}
+
+/// `hit_keys` (entry `leaf32`): the 32-bit BVH-leaf key ([`leaf_key32`],
+/// extension E11) of the AO ray of slot `first + i`: the leaf of the
+/// ray's hit over its octahedral direction.
+///
+/// # Panics
+/// As [`hit_keys_hash32`].
+pub fn hit_keys_leaf32(
+    first: usize,
+    ao: &AoParams,
+    halton: &[[f32; 2]],
+    points: &[HitPoint],
+    leaf: LeafInputs<'_>,
+    keys: &mut [u32],
+) {
+    let shift = leaf_shift(leaf.leaf_table.len() as u32);
+    for_each_slot(ao, first, halton, points, keys, |r, k| *k = leaf_key32(leaf.leaf_of(r.hit), shift, r.dir()));
+}
+
+/// `hit_keys` (entry `leaf64`): the 64-bit BVH-leaf key ([`leaf_key64`],
+/// extension E11) of the AO ray of slot `first + i`.
+///
+/// # Panics
+/// As [`hit_keys_hash32`].
+pub fn hit_keys_leaf64(
+    first: usize,
+    ao: &AoParams,
+    halton: &[[f32; 2]],
+    points: &[HitPoint],
+    leaf: LeafInputs<'_>,
+    keys: &mut [u64],
+) {
+    for_each_slot(ao, first, halton, points, keys, |r, k| *k = leaf_key64(leaf.leaf_of(r.hit), r.dir()));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -186,6 +245,22 @@ mod tests {
                         keys_zoo64(&params, family, rays, &mut a);
                         hit_keys_zoo64(&params, family, first, &ao, &halton, &points, &mut b);
                         assert_eq!(a, b, "{family}-64 {what}");
+                    }
+                    // The leaf key: hit h on pixel 2h + 1, whose triangle is
+                    // h % 7, in leaf 10 (h % 7).
+                    let hit_pixels: Vec<u32> = (0..hits as u32).map(|h| 2 * h + 1).collect();
+                    let primary: Vec<PrimaryHit> = (0..2 * hits as u32 + 1)
+                        .map(|p| PrimaryHit { t: 1.0, u: 0.0, v: 0.0, prim: (p / 2) % 7 })
+                        .collect();
+                    let table: Vec<u32> = (0..7).map(|t| 10 * t).collect();
+                    let leaf = LeafInputs { hit_pixels: &hit_pixels, hits: &primary, leaf_table: &table };
+                    let (mut a, mut b) = (vec![0u32; rays.len()], vec![0u64; rays.len()]);
+                    hit_keys_leaf32(first, &ao, &halton, &points, leaf, &mut a);
+                    hit_keys_leaf64(first, &ao, &halton, &points, leaf, &mut b);
+                    for (i, r) in rays.iter().enumerate() {
+                        let id = 10 * (r.hit % 7);
+                        assert_eq!(a[i], leaf_key32(id, 0, r.dir()), "leaf-32 {what} slot {i}");
+                        assert_eq!(b[i], leaf_key64(id, r.dir()), "leaf-64 {what} slot {i}");
                     }
                 }
             }

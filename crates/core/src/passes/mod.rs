@@ -56,7 +56,8 @@ pub use compact_hits::compact_hits;
 pub use gather_rays::gather_rays;
 pub use hit_aabb::{hit_aabb, hit_origin};
 pub use hit_keys::{
-    hit_keys_hash192, hit_keys_hash32, hit_keys_hash64, hit_keys_split32, hit_keys_zoo32, hit_keys_zoo64,
+    hit_keys_hash192, hit_keys_hash32, hit_keys_hash64, hit_keys_leaf32, hit_keys_leaf64, hit_keys_split32,
+    hit_keys_zoo32, hit_keys_zoo64, LeafInputs,
 };
 pub use hit_points::hit_points;
 pub use origin_histogram::origin_histogram;

@@ -456,6 +456,7 @@ impl Schedule {
             ao_batch,
             shadow_batch,
             ao_ray_records: !(settings.order.is_dynamic() && fused_trace),
+            leaf_key: ao_runs && settings.leaf_key(),
         });
         Ok(Schedule { plan: b.plan, steps: b.steps, sizes, key, hits, tile })
     }

@@ -160,6 +160,9 @@ pub struct SizeInput {
     /// Whether the AO rays have records (a trace batch of them): false for
     /// a dynamic order whose trace reads through the permutation.
     pub ao_ray_records: bool,
+    /// Whether the AO keys are BVH-leaf keys (extension E11), which read
+    /// the hit pixels and primary hits in the AO phase: both live to it.
+    pub leaf_key: bool,
 }
 
 const RAY: u64 = std::mem::size_of::<AoRay>() as u64;
@@ -174,9 +177,10 @@ impl FrameSizes {
         let mut add =
             |buffer, items: u64, item_bytes: u64, live| s.buffers.push(BufferSize { buffer, items, item_bytes, live });
         add(B::PrimaryRays, px, RAY, (Head, Hits));
-        add(B::PrimaryHits, px, std::mem::size_of::<PrimaryHit>() as u64, (Head, Hits));
+        let hit_frame_end = if input.leaf_key { Ao } else { Hits };
+        add(B::PrimaryHits, px, std::mem::size_of::<PrimaryHit>() as u64, (Head, hit_frame_end));
         add(B::HitOffsets, px, 4, (Head, Head));
-        add(B::HitPixels, px, 4, (Head, Hits));
+        add(B::HitPixels, px, 4, (Head, hit_frame_end));
         add(B::HitOfPixel, px, 4, (Head, Shade));
         add(B::AoImage, px, 4, (Head, Shade));
         add(B::RgbImage, px, 12, (Head, Shade));
@@ -263,6 +267,7 @@ mod tests {
             ao_batch: 1 << 20,
             shadow_batch: 1 << 20,
             ao_ray_records: false,
+            leaf_key: false,
         };
         assert_eq!(FrameSizes::new(&input).bytes_in(Phase::Head), 7600);
         input.hits = Some(10);
@@ -272,5 +277,10 @@ mod tests {
         // No AO ray batch: a fused trace's AO rays have no records.
         assert!(s.get(FrameBuffer::RayBatch(RaySet::Ao)).is_none());
         assert_eq!(s.bytes_in(Phase::Ao), 100 * 20 + 10 * (48 + 16 + 4) + 40 * (4 + 4 + 24 + 32));
+        // A leaf key reads the hit pixels and primary hits in the AO phase.
+        input.leaf_key = true;
+        let leaf = FrameSizes::new(&input);
+        assert_eq!(leaf.bytes_in(Phase::Ao), s.bytes_in(Phase::Ao) + 100 * (16 + 4));
+        assert_eq!(leaf.bytes_in(Phase::Shadows), s.bytes_in(Phase::Shadows));
     }
 }

@@ -92,6 +92,26 @@ pub const HIT_KEYS_ZOO32: KernelDecl =
 pub const HIT_KEYS_ZOO64: KernelDecl =
     KernelDecl { file: "hit_keys.wgsl", entry: "zoo64", bindings: hit_key_bindings!(read_write(6, "word1")) };
 
+/// The hit frame the BVH-leaf entries read (extension E11).
+macro_rules! leaf_bindings {
+    ($($extra:expr),*) => {
+        hit_key_bindings!(
+            $($extra,)*
+            read(14, "hit_pixels"),
+            read(15, "hits"),
+            read(16, "leaf_table")
+        )
+    };
+}
+
+/// `hit_keys.wgsl:leaf32` (extension E11's 32-bit BVH-leaf key).
+pub const HIT_KEYS_LEAF32: KernelDecl =
+    KernelDecl { file: "hit_keys.wgsl", entry: "leaf32", bindings: leaf_bindings!() };
+
+/// `hit_keys.wgsl:leaf64` (`keys` holds word 0).
+pub const HIT_KEYS_LEAF64: KernelDecl =
+    KernelDecl { file: "hit_keys.wgsl", entry: "leaf64", bindings: leaf_bindings!(read_write(6, "word1")) };
+
 /// The kernels of this module.
 pub const KERNELS: &[&KernelDecl] = &[
     &HIT_AABB,
@@ -101,6 +121,8 @@ pub const KERNELS: &[&KernelDecl] = &[
     &HIT_KEYS_HASH64,
     &HIT_KEYS_ZOO32,
     &HIT_KEYS_ZOO64,
+    &HIT_KEYS_LEAF32,
+    &HIT_KEYS_LEAF64,
 ];
 
 /// Rows of [`HaltonUniform`]: two points a row, [`MAX_SPP`] points.
@@ -194,6 +216,24 @@ pub struct HitKeyInputs<'a> {
     pub halton: &'a wgpu::Buffer,
     /// `points`: the frame's `HitPoint`s.
     pub points: &'a wgpu::Buffer,
+    /// What a BVH-leaf key reads (extension E11); `None` for every other key.
+    pub leaf: Option<LeafBuffers<'a>>,
+}
+
+/// The hit frame of the BVH-leaf keys (extension E11), by binding name.
+/// CPU twin: [`rayorder_core::passes::LeafInputs`].
+#[derive(Clone, Copy)]
+pub struct LeafBuffers<'a> {
+    /// `hit_pixels`: the frame's hit pixels (hit -> pixel).
+    pub hit_pixels: &'a wgpu::Buffer,
+    /// `hits`: the frame's `PrimaryHit`s, by pixel.
+    pub hits: &'a wgpu::Buffer,
+    /// `leaf_table`: the leaf id of every scene triangle in the traced
+    /// layout ([`rayorder_core::leaf_key::leaf_table`]), one `u32` a
+    /// triangle. The shader takes the id count from its length for the
+    /// 32-bit key's shift; padding it to a few entries changes no shift
+    /// (0 up to 2^24 ids).
+    pub leaf_table: &'a wgpu::Buffer,
 }
 
 /// The outputs of a key pass: one key word (`keys`) or six (`keys`,
@@ -211,6 +251,8 @@ pub struct HitKeys {
     hash32: Kernel,
     hash192: Kernel,
     hash64: Kernel,
+    leaf32: Kernel,
+    leaf64: Kernel,
     edges: wgpu::Buffer,
     /// The 256-bin edges of `hash64`.
     edges256: wgpu::Buffer,
@@ -227,6 +269,8 @@ impl HitKeys {
             hash32: Kernel::new(ctx, &HIT_KEYS_HASH32)?,
             hash192: Kernel::new(ctx, &HIT_KEYS_HASH192)?,
             hash64: Kernel::new(ctx, &HIT_KEYS_HASH64)?,
+            leaf32: Kernel::new(ctx, &HIT_KEYS_LEAF32)?,
+            leaf64: Kernel::new(ctx, &HIT_KEYS_LEAF64)?,
             edges: uniform(ctx, "key edges", &KeyEdges::spec()),
             edges256: dir_edge_buffer(ctx, &DirBins::new(256).map_err(|_| bad_key(SortKey::Key64))?),
             splits: SplitCache::default(),
@@ -295,6 +339,13 @@ impl HitKeys {
                 (cached.as_deref(), None, "hit_keys_hash64")
             }
             (_, _, SortKey::Family { .. }) => return Err(bad_key(key)),
+            (KeyKind::Hash32, KeyWords::One(_), SortKey::Leaf { wide: false }) if inputs.leaf.is_some() => {
+                (Some(&self.leaf32), None, "hit_keys_hash32")
+            }
+            (KeyKind::Hash64, KeyWords::Six(_), SortKey::Leaf { wide: true }) if inputs.leaf.is_some() => {
+                (Some(&self.leaf64), None, "hit_keys_hash64")
+            }
+            (_, _, SortKey::Leaf { .. }) => return Err(bad_key(key)),
             (KeyKind::Hash32, KeyWords::One(_), SortKey::Split32 { origin_bits, dir_bits }) if key != SortKey::SPEC => {
                 let k = self.splits.get(ctx, &HIT_KEYS_SPLIT32, origin_bits as u32, dir_bits as u32, grid)?;
                 (None, Some(k), "hit_keys_hash32")
@@ -331,7 +382,12 @@ impl HitKeys {
             (_, KeyWords::Six(w)) => args.extend(upper_words(&w)),
             _ => {}
         }
-        if kind == KeyKind::Hash64 && !matches!(key, SortKey::Family { .. }) {
+        if let (Some(leaf), SortKey::Leaf { .. }) = (inputs.leaf, key) {
+            args.push(("hit_pixels", leaf.hit_pixels.into()));
+            args.push(("hits", leaf.hits.into()));
+            args.push(("leaf_table", leaf.leaf_table.into()));
+        }
+        if kind == KeyKind::Hash64 && !matches!(key, SortKey::Family { .. } | SortKey::Leaf { .. }) {
             args.push(("dir_edges", (&self.edges256).into()));
         }
         if let Some(k) = &split {

@@ -1,19 +1,24 @@
-//! The quantile origin grid (extension E10, issue 13 item 3) against the
-//! box grid, on the GPU renderer, in one run: per scene and key, the
-//! reorder, trace and reorder + trace times on each grid (medians of
-//! `--reps` frames after a warm-up, the grids alternating frame by frame),
-//! and the lockstep share of active lanes of the traced order (the CPU
-//! twin's traversal of the same ordered rays, 8 lanes: lavapipe's width).
+//! Sort keys and origin grids against `static-1d`, on the GPU renderer, in
+//! one run: per scene and key, the reorder, trace and reorder + trace
+//! times (medians of `--reps` frames after a warm-up, the configurations
+//! alternating frame by frame), and the lockstep share of active lanes of
+//! the traced order (the CPU twin's traversal of the same ordered rays, 8
+//! lanes: lavapipe's width). By default it measures the quantile origin
+//! grid (extension E10, issue 13 item 3) against the box grid, each key on
+//! both; `--keys` measures other `hash32` keys (e.g. the BVH-leaf keys of
+//! E11) on the box grid, beside the spec's key.
 //!
 //! ```text
-//! cargo run --release -p rayorder-gpu --example origin_grid_speed -- \
-//!     [WIDTH HEIGHT SPP] [--scene SPEC]... [--reps N] [--unscrambled]
+//! cargo run --release -p rayorder-gpu --example key_speed -- \
+//!     [WIDTH HEIGHT SPP] [--scene SPEC]... [--reps N] [--unscrambled] [--keys K,K,..]
 //! ```
 //!
 //! Defaults: 1024 x 1024 x 16, scrambled, 3 reps, on `builtin:city` and
 //! `builtin:forest` (a `--scene` is anything `rayorder_scene::open` takes,
 //! framed by its own or the default camera). `static-1d` is the baseline
-//! row; every frame must give its AO checksum.
+//! row; every frame must give its AO checksum. The `vs box` column is a
+//! quantile row against its key's box row, `vs 24+8` a `--keys` row
+//! against the spec key's.
 
 use rayorder_core::key_zoo::KeyFamily;
 use rayorder_core::report::FrameReport;
@@ -41,12 +46,21 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (mut scenes, mut nums, mut reps, mut scramble) = (Vec::new(), Vec::new(), 3usize, true);
+    let mut keys: Option<Vec<SortKey>> = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--scene" => scenes.push(it.next().ok_or("--scene needs a value")?.clone()),
             "--reps" => reps = it.next().ok_or("--reps needs a value")?.parse()?,
             "--unscrambled" => scramble = false,
+            "--keys" => {
+                let list = it.next().ok_or("--keys needs a value")?;
+                keys = Some(
+                    list.split(',')
+                        .map(|k| k.parse::<SortKey>().map_err(|e| e.to_string()))
+                        .collect::<Result<_, _>>()?,
+                );
+            }
             _ => nums.push(a.parse::<u32>()?),
         }
     }
@@ -61,7 +75,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ctx = GpuContext::new()?;
     println!("adapter: {}", ctx.adapter_report().name);
     println!("{width} x {height} x {spp}, scrambled {scramble}, medians of {reps}");
-    println!("| scene | order | key | grid | reorder ms | trace ms | reorder + trace ms | vs box | vs static-1d | active lanes (8) |");
+    let versus = if keys.is_some() { "vs 24+8" } else { "vs box" };
+    println!("| scene | order | key | grid | reorder ms | trace ms | reorder + trace ms | {versus} | vs static-1d | active lanes (8) |");
     println!("| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |");
     for spec in &scenes {
         let scene = rayorder_scene::open(spec)?;
@@ -70,8 +85,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let cpu = Renderer::new(&scene)?;
         let base = FrameSettings { width, height, spp, scramble, ..Default::default() };
         let mut configs = vec![(Order::Static1d, SortKey::SPEC, OriginGrid::Box)];
-        for (order, key) in KEYED {
-            configs.extend(OriginGrid::ALL.map(|g| (order, key, g)));
+        match &keys {
+            // The spec's key first: the other rows' reference.
+            Some(keys) => configs.extend(
+                std::iter::once(SortKey::SPEC)
+                    .chain(keys.iter().copied().filter(|&k| k != SortKey::SPEC))
+                    .map(|k| (Order::Hash32, k, OriginGrid::Box)),
+            ),
+            None => {
+                for (order, key) in KEYED {
+                    configs.extend(OriginGrid::ALL.map(|g| (order, key, g)));
+                }
+            }
         }
         let settings: Vec<FrameSettings> = configs
             .iter()
@@ -102,7 +127,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for (i, &(order, key, grid)) in configs.iter().enumerate() {
             let r = &reports[i];
             let ms = both(r);
-            let box_ms = if grid == OriginGrid::Quantile { both(&reports[i - 1]) } else { ms };
+            let reference = match (&keys, grid) {
+                (Some(_), _) if i > 0 => both(&reports[1]),
+                (None, OriginGrid::Quantile) => both(&reports[i - 1]),
+                _ => ms,
+            };
             let (lockstep, _) = cpu.lockstep_stats(&camera, &settings[i], &[8])?;
             let lanes = lockstep.first().map_or(f64::NAN, |l| 100.0 * l.active_lane_share);
             let key_name = if order.is_dynamic() { key.name() } else { "-".into() };
@@ -110,7 +139,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "| {spec} | {order} | {key_name} | {grid} | {:.0} | {:.0} | {ms:.0} | {:.3}x | {:.3}x | {lanes:.1}% |",
                 median(r.iter().map(|r| r.reorder_ms.total).collect()),
                 median(r.iter().map(|r| r.trace_ms).collect()),
-                box_ms / ms,
+                reference / ms,
                 static_ms / ms,
             );
         }
