@@ -274,6 +274,12 @@ fn leaf_keys_trace_one_order_on_both_backends_per_layout_and_keep_the_image() {
             per_layout.extend(leaf32);
         }
         by_layout += (per_layout[0] != per_layout[1]) as usize;
+        // `auto` with a leaf key: its probe sorts rays as records, by the
+        // spec key of the width, and the frame by the leaf key.
+        let model = rayorder::core::auto::resolve(None, "gpu", "any");
+        let a = FrameSettings { key: SortKey::Leaf { wide: false }, ..s };
+        let chosen = cpu.render_auto(&camera, &a, &model).unwrap();
+        assert_eq!(chosen.report.ao_checksum, base.report.ao_checksum, "{name}: auto with leaf-32");
     }
     assert!(from_spec > 0, "the leaf key traced the spec key's order on every scene");
     assert!(by_layout > 0, "the two layouts gave the same leaf order on every scene");

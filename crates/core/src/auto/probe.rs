@@ -210,8 +210,13 @@ pub struct ProbeInput<'a> {
 }
 
 /// The key a probed order sorts by: the frame's key where the order can
-/// use it, else the spec's (a 64-bit key is `hash32`'s only).
+/// use it, else the spec's (a 64-bit key is `hash32`'s only). The probe's
+/// rays are records, which carry no BVH leaf: a leaf key (extension E11)
+/// probes as the spec key of its width ([`SortKey::record_key`]), whose
+/// lockstep figures it matches within 0.2 points on the measured scenes
+/// (docs/BENCHMARKS.md).
 fn probe_key(order: Order, key: SortKey) -> SortKey {
+    let key = key.record_key();
     if key.is_wide() && order == Order::Csd32 {
         SortKey::SPEC
     } else {
@@ -356,5 +361,14 @@ mod tests {
         assert_eq!(pick_evenly(&eligible, 1), vec![w(5)]);
         assert_eq!(pick_evenly(&eligible[..3], 8), eligible[..3].to_vec());
         assert!(pick_evenly(&[], 3).is_empty());
+    }
+
+    #[test]
+    fn a_leaf_key_probes_as_the_spec_key_of_its_width() {
+        let (leaf32, leaf64) = (SortKey::Leaf { wide: false }, SortKey::Leaf { wide: true });
+        assert_eq!(probe_key(Order::Hash32, leaf32), SortKey::SPEC);
+        assert_eq!(probe_key(Order::Hash32, leaf64), SortKey::Key64);
+        assert_eq!(probe_key(Order::Csd32, leaf64), SortKey::SPEC);
+        assert_eq!(probe_key(Order::Csd32, SortKey::Key64), SortKey::SPEC);
     }
 }
