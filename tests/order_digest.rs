@@ -274,6 +274,14 @@ fn leaf_keys_trace_one_order_on_both_backends_per_layout_and_keep_the_image() {
             per_layout.extend(leaf32);
         }
         by_layout += (per_layout[0] != per_layout[1]) as usize;
+        // `hash192` has its own key: a leaf key asked for changes nothing.
+        let h = FrameSettings { order: Order::Hash192, ..s };
+        let h_leaf = FrameSettings { key: SortKey::Leaf { wide: false }, ..h };
+        let want = digests(&cpu.render(&camera, &h).unwrap());
+        assert_eq!(digests(&cpu.render(&camera, &h_leaf).unwrap()), want, "{name}: hash192 with leaf-32");
+        if let Some(gpu) = &gpu {
+            assert_eq!(digests(&gpu.render(&camera, &h_leaf).unwrap()), want, "{name}: GPU hash192 with leaf-32");
+        }
         // `auto` with a leaf key: its probe sorts rays as records, by the
         // spec key of the width, and the frame by the leaf key.
         let model = rayorder::core::auto::resolve(None, "gpu", "any");

@@ -303,14 +303,16 @@ impl<'r> GpuBackend<'r> {
                         .halton_uniform
                         .as_ref()
                         .ok_or_else(|| GpuError::Limits("internal: no Halton uniform".into()))?;
-                    // A leaf key reads the hit frame and the traced layout's table (extension E11).
-                    let leaf = match self.settings.sort_key() {
-                        SortKey::Leaf { .. } => Some(LeafBuffers {
+                    // A leaf key reads the hit frame and the traced layout's
+                    // table (extension E11); `hash192` keeps its own key.
+                    let leaf = if self.settings.leaf_key() {
+                        Some(LeafBuffers {
                             hit_pixels: self.buf(B::HitPixels)?,
                             hits: self.buf(B::PrimaryHits)?,
                             leaf_table: self.trace.leaf_table(ctx)?,
-                        }),
-                        _ => None,
+                        })
+                    } else {
+                        None
                     };
                     let inputs = HitKeyInputs { ao: &params, halton, points: self.buf(B::HitPoints)?, leaf };
                     let words = match kind {

@@ -11,7 +11,6 @@ use rayorder_core::csd::{csd_compress, csd_decompress, csd_sort, SortedBlocks};
 use rayorder_core::key_zoo::{keys_zoo32, keys_zoo64};
 use rayorder_core::keys::{keys_hash192, keys_hash32, keys_hash64, keys_split32, ray_aabb, KeyParams, KeySplit};
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
-use rayorder_core::leaf_key::leaf_table;
 use rayorder_core::light::{ShadeLitParams, ShadowParams, AMBIENT};
 use rayorder_core::order::{hash192_order, hash32_order, static_3d_order, OrderError};
 use rayorder_core::passes::{self, LeafInputs};
@@ -223,12 +222,10 @@ impl<'r, 'i> CpuBackend<'r, 'i> {
                 let b = &mut self.ao_set;
                 let (lo, hi) = b.sort.aabb.unwrap_or((Vec3::INFINITY, Vec3::NEG_INFINITY));
                 let params = *b.sort.params.get_or_insert_with(|| KeyParams::from_aabb(lo, hi));
-                // The leaf key's table is the traced layout's (extension E11).
-                let table = match key {
-                    SortKey::Leaf { .. } => leaf_table(self.bvh, r.scene.triangles.len()),
-                    _ => Vec::new(),
-                };
-                let leaf = LeafInputs { hit_pixels: &self.hit_pixels, hits: &self.hits, leaf_table: &table };
+                // The leaf key's table is the traced layout's (extension E11);
+                // `hash192` keeps its own key.
+                let table = if self.settings.leaf_key() { r.leaf_table(self.bvh) } else { &[] };
+                let leaf = LeafInputs { hit_pixels: &self.hit_pixels, hits: &self.hits, leaf_table: table };
                 match kind {
                     KeyKind::Hash192 => {
                         let out = &mut b.sort.keys192[first..first + count];

@@ -102,6 +102,9 @@ pub struct Renderer<'a> {
     /// One BVH per layout, in [`BvhLayout::ALL`] order, built on first use
     /// (boxed, like `effects`).
     bvhs: Box<[OnceLock<SceneBvh>; 2]>,
+    /// Each layout's BVH-leaf table (extension E11), made on a leaf-key
+    /// frame's first use and kept, as the GPU renderer keeps its upload.
+    leaf_tables: Box<[OnceLock<Vec<u32>>; 2]>,
     surface: Vec<SurfaceTriangle>,
     albedo: Vec<[f32; 3]>,
     /// Boxed so that a `Renderer` stays small beside a boxed GPU renderer.
@@ -145,7 +148,16 @@ impl<'a> Renderer<'a> {
         let albedo = scene.materials.iter().map(|m| m.base_color).collect();
         let lights = gpu_lights(scene)?;
         let effects = Box::new(Effects { lights, textures: texture_atlas(scene), uvs: triangle_uvs(scene) });
-        Ok(Renderer { scene, bvhs, surface, albedo, effects, max_batch_rays: DEFAULT_BATCH_RAYS, fused_trace: false })
+        Ok(Renderer {
+            scene,
+            bvhs,
+            leaf_tables: Box::default(),
+            surface,
+            albedo,
+            effects,
+            max_batch_rays: DEFAULT_BATCH_RAYS,
+            fused_trace: false,
+        })
     }
 
     /// For tests: traces at most `rays` rays per batch (at least 1), as the
@@ -174,6 +186,14 @@ impl<'a> Renderer<'a> {
         }
         let built = SceneBvh::build(self.scene, layout)?;
         Ok(cell.get_or_init(|| built))
+    }
+
+    /// The leaf id of every scene triangle in `bvh`, one of this
+    /// renderer's BVHs ([`rayorder_core::leaf_key::leaf_table`]), made on
+    /// first use: a tiled frame's key steps, one a tile, share it.
+    pub(crate) fn leaf_table(&self, bvh: rayorder_core::bvh::BvhRef<'_>) -> &[u32] {
+        self.leaf_tables[layout_index(bvh.layout())]
+            .get_or_init(|| rayorder_core::leaf_key::leaf_table(bvh, self.scene.triangles.len()))
     }
 
     /// The layouts whose BVH is built.
