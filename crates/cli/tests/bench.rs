@@ -265,6 +265,9 @@ fn check(backend: &str) {
         assert!(number(&json["phase_s"][phase], phase).is_finite());
     }
     assert_eq!(json["settings"]["study_runs"], 1);
+    // `--runs 1`: one timed round of the key study's interleaved rows.
+    assert_eq!(json["settings"]["key_rounds"], 1);
+    assert!(accuracy.contains("one timed round over every row after a warm-up round"), "{accuracy}");
     // Effects: what a frame does not call for costs nothing.
     let effects = json["effects"].as_array().unwrap();
     assert_eq!(effects.len(), 6);
@@ -418,8 +421,9 @@ fn bench_open_prints_the_page_path() {
 /// The default run's budget (issue 15 item 3), on a frame just above the
 /// studies' 256 x 256: neither `--quick`, `--runs`, `--bvh` nor `--full`,
 /// so Table 1's cells time one run after a warm-up at the studies' size,
-/// in the default layout alone, and every timed frame still gives the
-/// scene's one AO image; with `--bvh cwbvh,bvh2` both layouts run.
+/// in the default layout alone (the key study three interleaved rounds),
+/// and every timed frame still gives the scene's one AO image; with
+/// `--bvh cwbvh,bvh2` both layouts run.
 #[test]
 fn the_default_run_warms_up_small_and_times_one_run_of_one_layout() {
     let run = |extra: &[&str]| {
@@ -439,6 +443,8 @@ fn the_default_run_warms_up_small_and_times_one_run_of_one_layout() {
         let (stdout, json) = run(extra);
         let settings = &json["settings"];
         assert_eq!(settings["runs"], 1);
+        // The key study would take the median of 3 interleaved rounds.
+        assert_eq!(settings["key_rounds"], 3);
         assert_eq!(settings["bvh"], serde_json::json!(layouts));
         // 256^2 / (300 * 260) of the pixels, in the frame's aspect.
         assert_eq!(settings["warm_up_at"], serde_json::json!([274, 238]));

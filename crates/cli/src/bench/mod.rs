@@ -11,7 +11,12 @@
 //! samples. Those cells and the studies trace the first BVH layout of
 //! `--bvh`; each other layout adds one cell per order (radix sort), for the
 //! trace table's AO Mrays/s per order and layout. The studies (`studies`)
-//! follow the same rule.
+//! follow the same rule, except the key study, whose 30-odd rows differ by
+//! a few percent: it warms every row up first, then times rounds over all
+//! of them, each round in the opposite order of the last, so that a
+//! machine's load drift hits every row alike (3 rounds unless `--runs` or
+//! `--quick` sets them), and states the run's noise (`static-1d`'s spread
+//! over the rounds).
 //!
 //! `--full` is the paper's protocol: both layouts, 5 timed runs after a
 //! full-size warm-up, every cell and study at the run's size (hours on
@@ -92,7 +97,7 @@ pub struct BenchArgs {
     #[arg(long)]
     spp: Option<u32>,
     /// Timed runs K after one warm-up run; the median is reported (default 1; 5 with --full; 3 with
-    /// --quick).
+    /// --quick). The key study times K rounds over its rows, interleaved (default 3; 1 with --quick).
     #[arg(long)]
     runs: Option<u32>,
     /// Scrambled frames only (Cranley-Patterson rotation of the Halton points per pixel). Default:
@@ -441,7 +446,8 @@ impl Bench<'_> {
             self.progress.begin(self.step(StepId::Keys(index)));
             bar.set_message(format!("{}: CPU twin for the lockstep statistics", plan.labels[index]));
             let cpu = Renderer::with_layout(scene, base.bvh)?;
-            let keys = studies::key_study(renderer, &cpu, camera, base, runs, &self.lanes, checksum.as_deref(), bar)
+            let rounds = plan.key_rounds;
+            let keys = studies::key_study(renderer, &cpu, camera, base, rounds, &self.lanes, checksum.as_deref(), bar)
                 .with_context(|| format!("{spec}: key precision"))?;
             results.scenes[index].keys = keys;
             self.save(results, clock, "key precision")?;

@@ -13,7 +13,7 @@ use super::format::{csv_field, fmt_ms, timed_runs};
 use super::html;
 use super::pareto;
 use super::results::{cell, layout_cell, BenchResults, CellResult, SceneResult};
-use super::studies::{KeyRow, SamplesStudy};
+use super::studies::{key_study_noise, key_study_runs, KeyRow, SamplesStudy};
 use super::table1::{csv, table1, TRACE_ORDERS};
 use crate::charts::{self, Bars, Lines};
 
@@ -473,9 +473,12 @@ fn accuracy_md(bench: &BenchResults) -> String {
                 st.study_height,
                 st.spp,
                 if sc.scramble { ", scrambled" } else { ", unscrambled" },
-                timed_runs(st.study_runs),
+                key_study_runs(st.key_rounds),
                 sc.lanes.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(" / ")
             );
+            if let Some(note) = key_study_noise(&sc.keys) {
+                let _ = writeln!(s, "{note}\n");
+            }
             let lane_cols: String =
                 sc.lanes.iter().map(|l| format!(" active lanes ({l}) | steps/ray ({l}) |")).collect();
             let _ = writeln!(s, "| key | order | reorder | trace | reorder + trace | frame | nodes/ray |{lane_cols}");

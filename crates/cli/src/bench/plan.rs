@@ -16,6 +16,11 @@ use crate::args::{requested_limits, Backend};
 
 /// The scenes of the paper's Table 1 (stand-ins of Serpentine City, Fairy Forest, Armadillo).
 const DEFAULT_SCENES: [&str; 3] = ["builtin:city", "builtin:forest", "builtin:armadillo"];
+/// Timed rounds of the key study in a default run (no `--runs`, no
+/// `--quick`): its rows are interleaved round by round, and three rounds
+/// give each row a median that a passing load burst does not decide.
+pub(super) const KEY_ROUNDS: u32 = 3;
+
 /// `--quick`: image side, samples per pixel and timed runs.
 const QUICK: (u32, u32, u32) = (128, 4, 3);
 /// Image side of the samples study (its 1024-spp reference costs 1024 rays
@@ -66,6 +71,9 @@ pub(super) struct Plan {
     pub(super) layouts: Vec<BvhLayout>,
     pub(super) runs: u32,
     pub(super) study_runs: u32,
+    /// Timed rounds of the key study ([`KEY_ROUNDS`] unless `--runs` or
+    /// `--quick` says otherwise).
+    pub(super) key_rounds: u32,
     /// Not `--table-only`.
     pub(super) studies: bool,
     pub(super) samples_side: u32,
@@ -106,6 +114,10 @@ impl Plan {
         // `--quick` times the studies once each (after the warm-up): they are
         // a preview there, and Table 1 keeps its medians.
         let study_runs = if args.quick && args.runs.is_none() { 1 } else { runs };
+        // The key study compares some 30 rows whose differences are often a
+        // few percent, so without `--runs` it takes the median of
+        // KEY_ROUNDS interleaved rounds (`studies::key_study`), not one.
+        let key_rounds = if args.runs.is_none() && !args.quick { KEY_ROUNDS } else { study_runs };
         let given: Vec<String> = if args.scenes.is_empty() {
             DEFAULT_SCENES.iter().map(|s| s.to_string()).collect()
         } else {
@@ -163,6 +175,7 @@ impl Plan {
             layouts,
             runs,
             study_runs,
+            key_rounds,
             studies: !args.table_only,
             samples_side,
             study,
@@ -213,7 +226,7 @@ impl Plan {
                 let name = format!("{label}: figure 3 (work-group sizes)");
                 add(StepId::Workgroups(i), name, "figure 3".into(), frames, study_rays * frames as f64);
             }
-            let frames = studies::key_study_frames(self.study_runs);
+            let frames = studies::key_study_frames(self.key_rounds);
             let name = format!("{label}: key precision");
             add(StepId::Keys(i), name, "key precision".into(), frames, study_rays * frames as f64);
             let side = self.samples_side;
@@ -254,6 +267,7 @@ impl Plan {
             scramble: self.scramble,
             runs: self.runs,
             study_runs: self.study_runs,
+            key_rounds: self.key_rounds,
             warm_up_runs: 1,
             backend: match args.backend {
                 Backend::Gpu => "gpu".into(),

@@ -157,6 +157,9 @@ pub(super) struct BenchSettings {
     /// Timed runs of the studies (figure 3, key precision, samples,
     /// effects): `runs`, or 1 with `--quick` unless `--runs` is given.
     pub(super) study_runs: u32,
+    /// Timed rounds of the key study, its rows interleaved round by round:
+    /// 3 in a default run, else `study_runs`.
+    pub(super) key_rounds: u32,
     pub(super) warm_up_runs: u32,
     pub(super) backend: String,
     /// The device limits requested (`adapter` or `webgpu`; `none` on the

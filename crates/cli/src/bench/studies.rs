@@ -14,6 +14,7 @@ use rayorder_render::Renderer;
 use serde::{Deserialize, Serialize};
 
 use super::backends::{timed_frames, Backends};
+use super::format::fmt_ms;
 use super::stats::{f64_or_nan, median, Samples};
 
 /// Work-group sizes of Figure 3 (paper: 32 to 512 threads).
@@ -166,10 +167,29 @@ pub(super) fn key_study(
     configs.push(("none".into(), Order::TileSort, SortKey::TILE_SORT, 4, boxed));
     // The same bins, made with the rays (issue 13 item 2).
     configs.push(("none".into(), Order::CoherentGen, SortKey::TILE_SORT, 4, boxed));
-    for (name, order, key, bits, origin_grid) in configs {
-        bar.set_message(format!("key precision: {} ({name}, {origin_grid} grid)", order.name()));
-        let settings = FrameSettings { order, key, origin_grid, sort: SortAlgorithm::Radix, ..*base };
-        let (frame, reports) = timed_frames(renderer, camera, &settings, runs, bar)?;
+    // A warm-up round first (each configuration's first frame JIT-compiles
+    // its passes and gives the checksum; the CPU twin's lockstep counts),
+    // then `runs` timed rounds over every configuration, each round in the
+    // opposite direction of the last: on a shared machine load comes and
+    // goes over minutes, and configurations timed back to back one after
+    // another would each see a different machine (a row run in a busy
+    // minute looked up to 2x slower than one with the same lockstep
+    // counts). Interleaved, a drift hits every row alike and cancels in
+    // the medians; [`KeyRow`]'s samples are in round order.
+    let settings_of = |&(_, order, key, _, origin_grid): &(String, Order, SortKey, u32, OriginGrid)| FrameSettings {
+        order,
+        key,
+        origin_grid,
+        sort: SortAlgorithm::Radix,
+        ..*base
+    };
+    let mut lockstep = Vec::with_capacity(configs.len());
+    for config in &configs {
+        let (name, order, _, _, origin_grid) = config;
+        bar.set_message(format!("key precision: {} ({name}, {origin_grid} grid), warm-up", order.name()));
+        let settings = settings_of(config);
+        let frame = renderer.render(camera, &settings)?;
+        bar.inc(1);
         let want = checksum.get_or_insert_with(|| frame.report.ao_checksum.clone());
         if frame.report.ao_checksum != *want {
             bail!(
@@ -178,18 +198,31 @@ pub(super) fn key_study(
                 frame.report.ao_checksum
             );
         }
-        let (lockstep, _) = cpu.lockstep_stats(camera, &settings, lanes)?;
+        lockstep.push(cpu.lockstep_stats(camera, &settings, lanes)?.0);
         bar.inc(1);
-        let reorder_ms = Samples::of(&reports, |r| r.reorder_ms.total);
-        let trace_ms = Samples::of(&reports, |r| r.trace_ms);
+    }
+    let mut reports: Vec<Vec<FrameReport>> = vec![Vec::with_capacity(runs as usize); configs.len()];
+    for round in 0..runs {
+        let mut indices: Vec<usize> = (0..configs.len()).collect();
+        if round % 2 == 1 {
+            indices.reverse();
+        }
+        for i in indices {
+            let (name, order, ..) = &configs[i];
+            bar.set_message(format!("key precision: {} ({name}), round {} of {runs}", order.name(), round + 1));
+            reports[i].push(renderer.render(camera, &settings_of(&configs[i]))?.report);
+            bar.inc(1);
+        }
+    }
+    for (((name, order, _, bits, origin_grid), reports), lockstep) in configs.into_iter().zip(reports).zip(lockstep) {
         rows.push(KeyRow {
             key: name,
             order: order.name().to_string(),
             origin_grid: origin_grid.name().to_string(),
             bits,
             reorder_plus_trace_ms: median(&reports.iter().map(|r| r.reorder_ms.total + r.trace_ms).collect::<Vec<_>>()),
-            reorder_ms,
-            trace_ms,
+            reorder_ms: Samples::of(&reports, |r| r.reorder_ms.total),
+            trace_ms: Samples::of(&reports, |r| r.trace_ms),
             total_ms: Samples::of(&reports, |r| r.total_ms),
             lockstep,
         });
@@ -198,9 +231,45 @@ pub(super) fn key_study(
 }
 
 /// Frames the key study renders per scene (for the progress bar): its
-/// configurations times the runs plus a warm-up, plus one CPU frame each.
+/// configurations (the two static orders, every 32-bit key of the study,
+/// the families and the leaf keys, the 192-bit key, the quantile-grid
+/// keys and the two tiled orders) times the runs plus a warm-up, plus one
+/// CPU frame each.
 pub(super) fn key_study_frames(runs: u32) -> u64 {
-    ((SortKey::STUDY.len() + SortKey::FAMILIES.len() + QUANTILE_KEYS.len()) as u64 + 5) * (runs as u64 + 2)
+    let keys = SortKey::STUDY.len() + SortKey::FAMILIES.len() + SortKey::LEAVES.len() + QUANTILE_KEYS.len();
+    (keys as u64 + 5) * (runs as u64 + 2)
+}
+
+/// How the key study timed its rows (`studies::key_study`): a warm-up
+/// round, then rounds over every row, alternating direction.
+pub(super) fn key_study_runs(runs: u32) -> String {
+    if runs == 1 {
+        "one timed round over every row after a warm-up round".to_string()
+    } else {
+        format!("median of {runs} timed rounds over every row, each in the opposite order of the last, after a warm-up round")
+    }
+}
+
+/// The run-to-run noise the key study saw: its `static-1d` row's trace
+/// across rounds (each round measures it once), as the spread
+/// max / min - 1. `None` with fewer than two rounds.
+pub(super) fn key_study_noise(keys: &[KeyRow]) -> Option<String> {
+    let row = keys.iter().find(|k| k.key == "none" && k.order == "static-1d")?;
+    let t = &row.trace_ms.samples;
+    if t.len() < 2 {
+        return None;
+    }
+    let (lo, hi) = t.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    // A zero or NaN time (a frame with no AO ray) gives no spread.
+    if lo.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !hi.is_finite() {
+        return None;
+    }
+    Some(format!(
+        "Noise: `static-1d`'s trace took {} to {} over the rounds (a spread of {:.0}%); rows whose medians differ by less are not told apart by this run.",
+        fmt_ms(lo),
+        fmt_ms(hi),
+        100.0 * (hi / lo - 1.0)
+    ))
 }
 
 /// One point of the samples study.
@@ -404,5 +473,32 @@ mod tests {
         assert_eq!(super::rmse(&[0.0, 1.0], &[0.0, 1.0]), 0.0);
         assert!((super::rmse(&[0.0, 0.0], &[1.0, 1.0]) - 1.0).abs() < 1e-12);
         assert!(super::rmse(&[0.0], &[]).is_nan());
+    }
+
+    fn row(key: &str, order: &str, trace: &[f64]) -> super::KeyRow {
+        let samples = || super::Samples::new(trace.to_vec());
+        super::KeyRow {
+            key: key.into(),
+            order: order.into(),
+            origin_grid: "box".into(),
+            bits: 0,
+            reorder_ms: samples(),
+            trace_ms: samples(),
+            reorder_plus_trace_ms: 0.0,
+            total_ms: samples(),
+            lockstep: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_key_study_noise_is_static_1d_spread_over_rounds() {
+        let keys = [row("none", "static-3d", &[1.0, 9.0]), row("none", "static-1d", &[100.0, 125.0, 110.0])];
+        let note = super::key_study_noise(&keys).unwrap();
+        assert!(note.contains("a spread of 25%"), "{note}");
+        // One round, or no static-1d row: nothing to say.
+        assert!(super::key_study_noise(&[row("none", "static-1d", &[100.0])]).is_none());
+        assert!(super::key_study_noise(&[row("24+8", "hash32", &[1.0, 2.0])]).is_none());
+        assert!(super::key_study_runs(1).starts_with("one timed round"));
+        assert!(super::key_study_runs(3).starts_with("median of 3 timed rounds"));
     }
 }
