@@ -265,7 +265,7 @@ pub(super) fn key_study_noise(keys: &[KeyRow]) -> Option<String> {
         return None;
     }
     Some(format!(
-        "Noise: `static-1d`'s trace took {} to {} over the rounds (a spread of {:.0}%); rows whose medians differ by less are not told apart by this run.",
+        "Noise: `static-1d`'s trace took {} to {} over the rounds (a spread of {:.0}%); a difference between two rows smaller than that is within this run's noise.",
         fmt_ms(lo),
         fmt_ms(hi),
         100.0 * (hi / lo - 1.0)
