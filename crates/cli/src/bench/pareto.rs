@@ -5,6 +5,7 @@
 //! and a Markdown table.
 
 use super::results::{BenchResults, SceneResult};
+use super::studies::static_1d_row;
 use crate::charts::{self, LabelledPoint, Scatter};
 use anyhow::Result;
 use std::fmt::Write as _;
@@ -29,7 +30,7 @@ pub(super) struct ParetoPoint {
 /// The points of a scene's key study, in its row order; empty without a
 /// `static-1d` row.
 pub(super) fn points(sc: &SceneResult) -> Vec<ParetoPoint> {
-    let Some(base) = sc.keys.iter().find(|k| k.order == "static-1d") else { return Vec::new() };
+    let Some(base) = static_1d_row(&sc.keys) else { return Vec::new() };
     let base_trace = base.trace_ms.median;
     let mut pts: Vec<ParetoPoint> = sc
         .keys

@@ -146,27 +146,7 @@ pub(super) fn key_study(
     bar: &ProgressBar,
 ) -> Result<Vec<KeyRow>> {
     let mut checksum = checksum.map(str::to_string);
-    let mut rows = Vec::new();
-    let boxed = OriginGrid::Box;
-    let mut configs: Vec<(String, Order, SortKey, u32, OriginGrid)> = vec![
-        ("none".into(), Order::Static1d, SortKey::SPEC, 0, boxed),
-        ("none".into(), Order::Static3d, SortKey::SPEC, 0, boxed),
-    ];
-    // The paper's splits, then extension E7's key families and E11's
-    // BVH-leaf keys (issue 13).
-    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES).chain(SortKey::LEAVES) {
-        configs.push((key.name(), Order::Hash32, key, key.bits(), boxed));
-    }
-    configs.push(("192".into(), Order::Hash192, SortKey::SPEC, 192, boxed));
-    // Extension E10: the keys with an origin part on the quantile grid.
-    for (order, key) in QUANTILE_KEYS {
-        let (name, bits) = if order == Order::Hash192 { ("192".into(), 192) } else { (key.name(), key.bits()) };
-        configs.push((name, order, key, bits, OriginGrid::Quantile));
-    }
-    // Extension E8: 4-bit direction bins, sorted within tiles of slots.
-    configs.push(("none".into(), Order::TileSort, SortKey::TILE_SORT, 4, boxed));
-    // The same bins, made with the rays (issue 13 item 2).
-    configs.push(("none".into(), Order::CoherentGen, SortKey::TILE_SORT, 4, boxed));
+    let configs = key_configs();
     // A warm-up round first (each configuration's first frame JIT-compiles
     // its passes and gives the checksum; the CPU twin's lockstep counts),
     // then `runs` timed rounds over every configuration, each round in the
@@ -176,19 +156,20 @@ pub(super) fn key_study(
     // minute looked up to 2x slower than one with the same lockstep
     // counts). Interleaved, a drift hits every row alike and cancels in
     // the medians; [`KeyRow`]'s samples are in round order.
-    let settings_of = |&(_, order, key, _, origin_grid): &(String, Order, SortKey, u32, OriginGrid)| FrameSettings {
-        order,
-        key,
-        origin_grid,
-        sort: SortAlgorithm::Radix,
-        ..*base
-    };
+    let settings: Vec<FrameSettings> = configs
+        .iter()
+        .map(|&(_, order, key, _, origin_grid)| FrameSettings {
+            order,
+            key,
+            origin_grid,
+            sort: SortAlgorithm::Radix,
+            ..*base
+        })
+        .collect();
     let mut lockstep = Vec::with_capacity(configs.len());
-    for config in &configs {
-        let (name, order, _, _, origin_grid) = config;
+    for ((name, order, _, _, origin_grid), settings) in configs.iter().zip(&settings) {
         bar.set_message(format!("key precision: {} ({name}, {origin_grid} grid), warm-up", order.name()));
-        let settings = settings_of(config);
-        let frame = renderer.render(camera, &settings)?;
+        let frame = renderer.render(camera, settings)?;
         bar.inc(1);
         let want = checksum.get_or_insert_with(|| frame.report.ao_checksum.clone());
         if frame.report.ao_checksum != *want {
@@ -198,7 +179,7 @@ pub(super) fn key_study(
                 frame.report.ao_checksum
             );
         }
-        lockstep.push(cpu.lockstep_stats(camera, &settings, lanes)?.0);
+        lockstep.push(cpu.lockstep_stats(camera, settings, lanes)?.0);
         bar.inc(1);
     }
     let mut reports: Vec<Vec<FrameReport>> = vec![Vec::with_capacity(runs as usize); configs.len()];
@@ -210,10 +191,11 @@ pub(super) fn key_study(
         for i in indices {
             let (name, order, ..) = &configs[i];
             bar.set_message(format!("key precision: {} ({name}), round {} of {runs}", order.name(), round + 1));
-            reports[i].push(renderer.render(camera, &settings_of(&configs[i]))?.report);
+            reports[i].push(renderer.render(camera, &settings[i])?.report);
             bar.inc(1);
         }
     }
+    let mut rows = Vec::with_capacity(configs.len());
     for (((name, order, _, bits, origin_grid), reports), lockstep) in configs.into_iter().zip(reports).zip(lockstep) {
         rows.push(KeyRow {
             key: name,
@@ -230,14 +212,44 @@ pub(super) fn key_study(
     Ok(rows)
 }
 
+/// One row of the key study: its key's name, order, key, key bits and
+/// origin grid.
+type KeyConfig = (String, Order, SortKey, u32, OriginGrid);
+
+/// The key study's rows, in table order: the static orders, the paper's
+/// splits, extension E7's key families and E11's BVH-leaf keys (issue
+/// 13) with `hash32`, the 192-bit key, the [`QUANTILE_KEYS`] on the
+/// quantile grid (E10), and the tiled orders (E8).
+fn key_configs() -> Vec<KeyConfig> {
+    let boxed = OriginGrid::Box;
+    let mut configs: Vec<KeyConfig> = vec![
+        ("none".into(), Order::Static1d, SortKey::SPEC, 0, boxed),
+        ("none".into(), Order::Static3d, SortKey::SPEC, 0, boxed),
+    ];
+    for key in SortKey::STUDY.into_iter().chain(SortKey::FAMILIES).chain(SortKey::LEAVES) {
+        configs.push((key.name(), Order::Hash32, key, key.bits(), boxed));
+    }
+    configs.push(("192".into(), Order::Hash192, SortKey::SPEC, 192, boxed));
+    for (order, key) in QUANTILE_KEYS {
+        let (name, bits) = if order == Order::Hash192 { ("192".into(), 192) } else { (key.name(), key.bits()) };
+        configs.push((name, order, key, bits, OriginGrid::Quantile));
+    }
+    // 4-bit direction bins, sorted within tiles of slots, and the same
+    // bins made with the rays (issue 13 item 2).
+    configs.push(("none".into(), Order::TileSort, SortKey::TILE_SORT, 4, boxed));
+    configs.push(("none".into(), Order::CoherentGen, SortKey::TILE_SORT, 4, boxed));
+    configs
+}
+
 /// Frames the key study renders per scene (for the progress bar): its
-/// configurations (the two static orders, every 32-bit key of the study,
-/// the families and the leaf keys, the 192-bit key, the quantile-grid
-/// keys and the two tiled orders) times the runs plus a warm-up, plus one
-/// CPU frame each.
+/// rows times the runs plus a warm-up, plus one CPU frame each.
 pub(super) fn key_study_frames(runs: u32) -> u64 {
-    let keys = SortKey::STUDY.len() + SortKey::FAMILIES.len() + SortKey::LEAVES.len() + QUANTILE_KEYS.len();
-    (keys as u64 + 5) * (runs as u64 + 2)
+    key_configs().len() as u64 * (runs as u64 + 2)
+}
+
+/// The key study's `static-1d` row, the baseline of its gains and noise.
+pub(super) fn static_1d_row(keys: &[KeyRow]) -> Option<&KeyRow> {
+    keys.iter().find(|k| k.order == "static-1d")
 }
 
 /// How the key study timed its rows (`studies::key_study`): a warm-up
@@ -254,7 +266,7 @@ pub(super) fn key_study_runs(runs: u32) -> String {
 /// across rounds (each round measures it once), as the spread
 /// max / min - 1. `None` with fewer than two rounds.
 pub(super) fn key_study_noise(keys: &[KeyRow]) -> Option<String> {
-    let row = keys.iter().find(|k| k.key == "none" && k.order == "static-1d")?;
+    let row = static_1d_row(keys)?;
     let t = &row.trace_ms.samples;
     if t.len() < 2 {
         return None;
