@@ -28,13 +28,15 @@
 //! hold at most 4M rays (128 MiB, one storage binding). `--sweep` also
 //! times `static-1d` at work-group sizes 32 to 512 (the paper's Figure 3).
 
+#[path = "shared/ao_rays.rs"]
+mod ao_rays;
+
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 use rayorder_accel::SceneBvh;
 use rayorder_core::camera::Camera;
-use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
+use rayorder_core::layout::AoRay;
 use rayorder_core::passes;
-use rayorder_core::sampling::halton_table;
 use rayorder_core::settings::{BvhLayout, Intersector};
 use rayorder_gpu::kernel::{storage, storage_init, PassTimer};
 use rayorder_gpu::passes::trace::{AnyHit, AnyHitLinear, GpuBvh};
@@ -149,26 +151,6 @@ impl ObvhsRef {
     }
 }
 
-/// The frame's AO rays, by the CPU twins.
-fn ao_rays(scene: &Scene, camera: &Camera, bvh: &SceneBvh, size: (u32, u32, u32), scramble: bool) -> Vec<AoRay> {
-    let (width, height, spp) = size;
-    let basis = camera.basis(width, height).expect("a valid camera");
-    let pixels = (width * height) as usize;
-    let mut prim = vec![AoRay::default(); pixels];
-    passes::primary_rays(&basis, &rayorder_core::tile::TileRect::whole(basis.width, basis.height), &mut prim);
-    let mut hits = vec![PrimaryHit::NONE; pixels];
-    passes::closest_hit(bvh.view(), &prim, &mut hits);
-    let mut hit_of_pixel = vec![0u32; pixels];
-    let mut hit_pixels = Vec::new();
-    let hit_count = passes::compact_hits(&hits, &mut hit_of_pixel, &mut hit_pixels);
-    let mut points = vec![HitPoint::default(); hit_count as usize];
-    passes::hit_points(&rayorder_scene::records::surface_triangles(scene), &hits, &prim, &hit_pixels, &mut points);
-    let params = AoParams { spp, scramble: scramble as u32, radius: 0.1 * scene.bounds().diagonal(), hit_count };
-    let mut rays = vec![AoRay::default(); hit_count as usize * spp as usize];
-    passes::ao_ray_gen(&params, &halton_table(spp), &points, &mut rays);
-    rays
-}
-
 /// `SPEC[@ex,ey,ez,tx,ty,tz,vfov]`.
 fn parse_scene(arg: &str) -> Result<(Scene, Camera), Box<dyn std::error::Error>> {
     let (spec, cam) = match arg.split_once('@') {
@@ -242,7 +224,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
         for scramble in [false, true] {
-            let rays = ao_rays(&scene, &camera, &bvhs[0], size, scramble);
+            let rays = ao_rays::ao_rays(&scene, &camera, &bvhs[0], size, scramble)?;
             let cast = rays.iter().filter(|r| r.is_cast()).count();
             let batches = upload(&ctx, &rays);
             let mr = |ms: f64| cast as f64 / (ms * 1e3);
