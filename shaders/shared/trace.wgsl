@@ -240,21 +240,46 @@ fn bvh_fsign(x: f32) -> i32 {
     return select(0, 1, x > 0.0) - select(0, 1, x < 0.0);
 }
 
-// Sign of an edge function e = x1 y1 - x2 y2 (`edge_sign`): the float sign
-// when e != 0 (never the wrong sign: rounding is monotonic); else the exact
-// sign; else the tie rule, the sign at the ray moved by (dx, dy),
-// dy >> dx > 0 (dy_coef's sign, or dx_coef's when that is 0): the same move
-// for every triangle, so a ray through a shared edge or vertex of a closed
-// mesh lands in exactly one. NaN gives 0 (a miss).
-fn bvh_edge_sign(e: f32, x1: f32, y1: f32, x2: f32, y2: f32, dy_coef: f32, dx_coef: f32) -> i32 {
-    if (e != 0.0) {
-        return bvh_fsign(e);
+// The signs of the three edge functions (u, v, w), each `edge_sign` of
+// the CPU twin: the float sign when e != 0 (never the wrong sign: rounding
+// is monotonic); else the exact sign; else the tie rule, the sign at the
+// ray moved by (dx, dy), dy >> dx > 0 (dy_coef's sign, or dx_coef's when
+// that is 0): the same move for every triangle, so a ray through a shared
+// edge or vertex of a closed mesh lands in exactly one. NaN gives 0 (a
+// miss). Edge (e, x1, y1, x2, y2, dy_coef, dx_coef): u (u, cx, by, cy, bx,
+// bx - cx, cy - by), v (v, ax, cy, ay, cx, cx - ax, ay - cy), w (w, bx, ay,
+// by, ax, ax - bx, by - ay).
+//
+// The edges whose float value is exactly 0 are resolved in a loop, one
+// exact sign per pass, rather than by a branch per edge: a SIMD-on-CPU
+// driver (llvmpipe) runs a branch's body whether or not a lane takes it,
+// and only a loop's back edge skips work, so three branches cost three
+// exact signs on every triangle test (the BVH2 pass 1.4-1.5x slower;
+// docs/BENCHMARKS.md) while the loop costs one, and more only when some
+// lane's ray passes through a vertex. Every sign is the twin's: the same
+// float operations on the same operands, selected rather than recomputed.
+fn bvh_edge_signs(u: f32, v: f32, w: f32, ax: f32, ay: f32, bx: f32, by: f32, cx: f32, cy: f32) -> vec3<i32> {
+    var signs = vec3<i32>(bvh_fsign(u), bvh_fsign(v), bvh_fsign(w));
+    var zero = select(0u, 1u, u == 0.0) | select(0u, 2u, v == 0.0) | select(0u, 4u, w == 0.0);
+    loop {
+        if (zero == 0u) {
+            break;
+        }
+        let k = firstTrailingBit(zero);
+        let on_u = k == 0u;
+        let on_v = k == 1u;
+        let x1 = select(select(bx, ax, on_v), cx, on_u);
+        let y1 = select(select(ay, cy, on_v), by, on_u);
+        let x2 = select(select(by, ay, on_v), cy, on_u);
+        let y2 = select(select(ax, cx, on_v), bx, on_u);
+        let dy_coef = select(select(ax - bx, cx - ax, on_v), bx - cx, on_u);
+        let dx_coef = select(select(by - ay, ay - cy, on_v), cy - by, on_u);
+        let exact = bvh_exact_diff_sign(x1, y1, x2, y2);
+        let sign = select(bvh_fsign(select(dx_coef, dy_coef, dy_coef != 0.0)), exact, exact != 0);
+        signs = select(signs, vec3<i32>(sign), vec3<bool>(on_u, on_v, k == 2u));
+        zero &= zero - 1u;
     }
-    let s = bvh_exact_diff_sign(x1, y1, x2, y2);
-    if (s != 0) {
-        return s;
-    }
-    return bvh_fsign(select(dx_coef, dy_coef, dy_coef != 0.0));
+    return signs;
 }
 
 // Watertight test without culling (`intersect_watertight`): returns
@@ -277,9 +302,10 @@ fn bvh_intersect_watertight(tri: BvhTriangle, ray: BvhWtRay) -> vec3<f32> {
     let u = cx * by - cy * bx;
     let v = ax * cy - ay * cx;
     let w = bx * ay - by * ax;
-    let su = bvh_edge_sign(u, cx, by, cy, bx, bx - cx, cy - by);
-    let sv = bvh_edge_sign(v, ax, cy, ay, cx, cx - ax, ay - cy);
-    let sw = bvh_edge_sign(w, bx, ay, by, ax, ax - bx, by - ay);
+    let signs = bvh_edge_signs(u, v, w, ax, ay, bx, by, cx, cy);
+    let su = signs.x;
+    let sv = signs.y;
+    let sw = signs.z;
     let det = u + v + w;
     if (su == 0 || su != sv || su != sw || det == 0.0) {
         return vec3<f32>(-1.0, 0.0, 0.0);
