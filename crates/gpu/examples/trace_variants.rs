@@ -86,42 +86,69 @@ fn hash32_order(rays: &[AoRay]) -> Vec<AoRay> {
     index.iter().map(|&i| rays[i]).collect()
 }
 
-/// One dispatch of `pipeline` over `rays`: (wall ms, occluded count).
-fn trace(
-    ctx: &GpuContext,
-    pipeline: &wgpu::ComputePipeline,
-    bvh: &GpuBvh,
-    rays: &wgpu::Buffer,
+/// What a ray set's dispatches bind: the rays, the flags every variant
+/// overwrites, and the uniform.
+struct RaySet {
+    rays: wgpu::Buffer,
+    occluded: wgpu::Buffer,
+    params: wgpu::Buffer,
     n: u32,
-) -> Result<(f64, usize), Box<dyn Error>> {
-    let occluded = storage(ctx, "occluded", u64::from(n.max(1)) * 4);
-    // TraceParams: count, then zeros (pad1 = 0 is what variants may read).
-    let params = uniform(ctx, "trace params", &[n, 0u32, 0, 0, 0, 0, 0, 0]);
-    let entries = [bvh.nodes(), bvh.triangles(), &params, rays, &occluded]
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
-        .collect::<Vec<_>>();
-    let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("trace variant"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &entries,
-    });
-    let (x, y) = dispatch_size(n.div_ceil(WORKGROUP));
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups(x, y, 1);
+}
+
+impl RaySet {
+    fn new(ctx: &GpuContext, rays: &[AoRay]) -> RaySet {
+        let n = rays.len() as u32;
+        RaySet {
+            rays: storage_init(ctx, "rays", rays),
+            occluded: storage(ctx, "occluded", u64::from(n.max(1)) * 4),
+            // TraceParams: count, then zeros (pad1 = 0 is what variants may read).
+            params: uniform(ctx, "trace params", &[n, 0u32, 0, 0, 0, 0, 0, 0]),
+            n,
+        }
     }
-    let start = Instant::now();
-    ctx.queue.submit([encoder.finish()]);
-    ctx.wait()?;
-    let ms = start.elapsed().as_secs_f64() * 1e3;
-    ctx.check_errors("a trace variant")?;
-    let flags: Vec<u32> = read_buffer(ctx, &occluded, n as usize)?;
-    Ok((ms, flags.iter().filter(|&&f| f != 0).count()))
+
+    /// `pipeline`'s bind group over this set (bindings 0-4 of `any_hit:linear`).
+    fn bind(&self, ctx: &GpuContext, pipeline: &wgpu::ComputePipeline, bvh: &GpuBvh) -> wgpu::BindGroup {
+        let entries = [bvh.nodes(), bvh.triangles(), &self.params, &self.rays, &self.occluded]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .collect::<Vec<_>>();
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trace variant"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        })
+    }
+
+    /// One dispatch of `pipeline` over the set: the wall ms (submit to idle).
+    fn trace(
+        &self,
+        ctx: &GpuContext,
+        pipeline: &wgpu::ComputePipeline,
+        bind: &wgpu::BindGroup,
+    ) -> Result<f64, Box<dyn Error>> {
+        let (x, y) = dispatch_size(self.n.div_ceil(WORKGROUP));
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind, &[]);
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        let start = Instant::now();
+        ctx.queue.submit([encoder.finish()]);
+        ctx.wait()?;
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        ctx.check_errors("a trace variant")?;
+        Ok(ms)
+    }
+
+    /// The occluded rays of the last dispatch.
+    fn occluded(&self, ctx: &GpuContext) -> Result<usize, Box<dyn Error>> {
+        let flags: Vec<u32> = read_buffer(ctx, &self.occluded, self.n as usize)?;
+        Ok(flags.iter().filter(|&&f| f != 0).count())
+    }
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -148,9 +175,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         for &layout in &layouts {
             let bvh = SceneBvh::build(&scene, layout)?;
             let gpu_bvh = GpuBvh::upload(&ctx, &bvh)?;
+            let committed = shader::compose_with("any_hit.wgsl", layout_swaps(layout))?.text;
             let mut pipelines = Vec::new();
             for (name, subs) in &variants {
-                let mut text = shader::compose_with("any_hit.wgsl", layout_swaps(layout))?.text;
+                let mut text = committed.clone();
                 for (from, to) in subs {
                     if !text.contains(from.as_str()) {
                         return Err(format!("variant {name}: text not found in the composed shader:\n{from}").into());
@@ -177,11 +205,13 @@ fn main() -> Result<(), Box<dyn Error>> {
                 slot_order.truncate(MAX_RAYS);
                 let sorted = hash32_order(&slot_order);
                 for (order, rays) in [("slot", &slot_order), ("hash32", &sorted)] {
-                    let n = rays.len() as u32;
-                    let buffer = storage_init(&ctx, "rays", rays);
+                    let set = RaySet::new(&ctx, rays);
+                    let binds: Vec<wgpu::BindGroup> = pipelines.iter().map(|p| set.bind(&ctx, p, &gpu_bvh)).collect();
+                    // The warm-up (JIT compile) of each variant, and its flags.
                     let mut occluded = Vec::new();
-                    for p in &pipelines {
-                        occluded.push(trace(&ctx, p, &gpu_bvh, &buffer, n)?.1);
+                    for (p, bind) in pipelines.iter().zip(&binds) {
+                        set.trace(&ctx, p, bind)?;
+                        occluded.push(set.occluded(&ctx)?);
                     }
                     let mut times = vec![Vec::new(); pipelines.len()];
                     for round in 0..reps {
@@ -190,7 +220,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                             order_of_round.reverse();
                         }
                         for i in order_of_round {
-                            times[i].push(trace(&ctx, &pipelines[i], &gpu_bvh, &buffer, n)?.0);
+                            times[i].push(set.trace(&ctx, &pipelines[i], &binds[i])?);
                         }
                     }
                     let base = median(times[0].clone());
