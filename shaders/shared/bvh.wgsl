@@ -79,19 +79,80 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, in
     // Uniform across the dispatch (a TraceParams field), so this branch
     // never diverges.
     let watertight = intersector == BVH_WATERTIGHT;
-    // The stack's top BVH_REG_STACK entries live in registers (s0 = top):
-    // a variable-indexed private array is slow on SIMD-on-CPU drivers
-    // (lavapipe keeps it in memory and stores lane by lane) and costs
-    // local memory traffic on GPUs, while AO rays rarely stack more than a
-    // few nodes. Deeper entries spill to `stack`: logical entry e (0 =
-    // bottom) sits in stack[e] once it is BVH_REG_STACK or more below the
-    // top. The order of pushes and pops is the twin's, unchanged.
-    var stack: array<u32, BVH_STACK_SIZE>;
+    // The stack, BVH_STACK_SIZE - 1 = 63 entries, lives in registers s0
+    // (top) to s62, shifted on every push and pop: no private array. On a
+    // SIMD-on-CPU driver (lavapipe) a variable-indexed private array is
+    // stored and loaded lane by lane, and a branch's body runs whether or
+    // not a lane takes it, so a spill to an array behind `sp >= 4` cost
+    // every push and pop a scattered store and a gathered load, while the
+    // shifts are whole-vector selects: this pass runs 1.10-1.21x faster
+    // than with 4 registers and the array
+    // (docs/trace-variants/register-stack.txt). The order of pushes and
+    // pops is the twin's, unchanged.
     var sp = 0u;
     var s0 = 0u;
     var s1 = 0u;
     var s2 = 0u;
     var s3 = 0u;
+    var s4 = 0u;
+    var s5 = 0u;
+    var s6 = 0u;
+    var s7 = 0u;
+    var s8 = 0u;
+    var s9 = 0u;
+    var s10 = 0u;
+    var s11 = 0u;
+    var s12 = 0u;
+    var s13 = 0u;
+    var s14 = 0u;
+    var s15 = 0u;
+    var s16 = 0u;
+    var s17 = 0u;
+    var s18 = 0u;
+    var s19 = 0u;
+    var s20 = 0u;
+    var s21 = 0u;
+    var s22 = 0u;
+    var s23 = 0u;
+    var s24 = 0u;
+    var s25 = 0u;
+    var s26 = 0u;
+    var s27 = 0u;
+    var s28 = 0u;
+    var s29 = 0u;
+    var s30 = 0u;
+    var s31 = 0u;
+    var s32 = 0u;
+    var s33 = 0u;
+    var s34 = 0u;
+    var s35 = 0u;
+    var s36 = 0u;
+    var s37 = 0u;
+    var s38 = 0u;
+    var s39 = 0u;
+    var s40 = 0u;
+    var s41 = 0u;
+    var s42 = 0u;
+    var s43 = 0u;
+    var s44 = 0u;
+    var s45 = 0u;
+    var s46 = 0u;
+    var s47 = 0u;
+    var s48 = 0u;
+    var s49 = 0u;
+    var s50 = 0u;
+    var s51 = 0u;
+    var s52 = 0u;
+    var s53 = 0u;
+    var s54 = 0u;
+    var s55 = 0u;
+    var s56 = 0u;
+    var s57 = 0u;
+    var s58 = 0u;
+    var s59 = 0u;
+    var s60 = 0u;
+    var s61 = 0u;
+    var s62 = 0u;
     var node_index = 0u;
     loop {
         let node = bvh_load_node(node_index);
@@ -164,16 +225,128 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, in
             s0 = s1;
             s1 = s2;
             s2 = s3;
-            if (sp > BVH_REG_STACK) {
-                s3 = stack[sp - BVH_REG_STACK - 1u];
-            }
+            s3 = s4;
+            s4 = s5;
+            s5 = s6;
+            s6 = s7;
+            s7 = s8;
+            s8 = s9;
+            s9 = s10;
+            s10 = s11;
+            s11 = s12;
+            s12 = s13;
+            s13 = s14;
+            s14 = s15;
+            s15 = s16;
+            s16 = s17;
+            s17 = s18;
+            s18 = s19;
+            s19 = s20;
+            s20 = s21;
+            s21 = s22;
+            s22 = s23;
+            s23 = s24;
+            s24 = s25;
+            s25 = s26;
+            s26 = s27;
+            s27 = s28;
+            s28 = s29;
+            s29 = s30;
+            s30 = s31;
+            s31 = s32;
+            s32 = s33;
+            s33 = s34;
+            s34 = s35;
+            s35 = s36;
+            s36 = s37;
+            s37 = s38;
+            s38 = s39;
+            s39 = s40;
+            s40 = s41;
+            s41 = s42;
+            s42 = s43;
+            s43 = s44;
+            s44 = s45;
+            s45 = s46;
+            s46 = s47;
+            s47 = s48;
+            s48 = s49;
+            s49 = s50;
+            s50 = s51;
+            s51 = s52;
+            s52 = s53;
+            s53 = s54;
+            s54 = s55;
+            s55 = s56;
+            s56 = s57;
+            s57 = s58;
+            s58 = s59;
+            s59 = s60;
+            s60 = s61;
+            s61 = s62;
             sp -= 1u;
         } else if (n_next == 1u) {
             node_index = next0;
         } else {
-            if (sp >= BVH_REG_STACK) {
-                stack[sp - BVH_REG_STACK] = s3;
-            }
+            s62 = s61;
+            s61 = s60;
+            s60 = s59;
+            s59 = s58;
+            s58 = s57;
+            s57 = s56;
+            s56 = s55;
+            s55 = s54;
+            s54 = s53;
+            s53 = s52;
+            s52 = s51;
+            s51 = s50;
+            s50 = s49;
+            s49 = s48;
+            s48 = s47;
+            s47 = s46;
+            s46 = s45;
+            s45 = s44;
+            s44 = s43;
+            s43 = s42;
+            s42 = s41;
+            s41 = s40;
+            s40 = s39;
+            s39 = s38;
+            s38 = s37;
+            s37 = s36;
+            s36 = s35;
+            s35 = s34;
+            s34 = s33;
+            s33 = s32;
+            s32 = s31;
+            s31 = s30;
+            s30 = s29;
+            s29 = s28;
+            s28 = s27;
+            s27 = s26;
+            s26 = s25;
+            s25 = s24;
+            s24 = s23;
+            s23 = s22;
+            s22 = s21;
+            s21 = s20;
+            s20 = s19;
+            s19 = s18;
+            s18 = s17;
+            s17 = s16;
+            s16 = s15;
+            s15 = s14;
+            s14 = s13;
+            s13 = s12;
+            s12 = s11;
+            s11 = s10;
+            s10 = s9;
+            s9 = s8;
+            s8 = s7;
+            s7 = s6;
+            s6 = s5;
+            s5 = s4;
+            s4 = s3;
             s3 = s2;
             s2 = s1;
             s1 = s0;

@@ -17,7 +17,7 @@
 
 // `rayorder_core::bvh::CWBVH_STACK_SIZE`: the depth limit of a validated
 // CWBVH, so the traversal holds at most CWBVH_STACK_SIZE - 1 node groups
-// (BVH_REG_STACK of them in registers).
+// (the registers s0..s18 of `bvh_traverse`).
 const CWBVH_STACK_SIZE: u32 = 20u;
 
 // The four quantized planes of one word (byte j = slot 4 * half + j) as floats.
@@ -80,11 +80,18 @@ fn cwbvh_half_hits(half: u32, metas: u32, lo: vec3<u32>, hi: vec3<u32>, imask: u
 // in mask bits 24..31 at 24 + (slot ^ octant), highest first: the order the
 // builder arranged for the ray's octant, near to far. The node's entered
 // leaf triangles (bits 0..23 of its hit mask) are tested at once. The
-// stack holds the rest of each group, at most one per level: its top
-// BVH_REG_STACK entries in registers (s0 = top; a variable-indexed private
-// array is slow on lavapipe), deeper ones in `stack`. The layout was
-// checked by `rayorder_core::bvh::validate_cwbvh` (indices in range, a
-// tree at most CWBVH_STACK_SIZE deep), so the loop ends and the stack holds.
+// stack holds the rest of each group, at most one per level below the
+// root's: CWBVH_STACK_SIZE - 1 = 19 entries, all in registers s0 (top) to
+// s18, shifted on every push and pop. No private array: on a SIMD-on-CPU
+// driver (llvmpipe) a variable-indexed private array is stored and loaded
+// lane by lane, and a branch's body runs whether or not a lane takes it,
+// so a spill to an array behind `sp >= 4` cost every push and pop a
+// scattered store and a gathered load: 1.18-1.39x of the pass against 19
+// shifted registers (docs/trace-variants/register-stack.txt), whose shifts
+// are whole-vector selects. The layout was checked by
+// `rayorder_core::bvh::validate_cwbvh` (indices in range, a tree at most
+// CWBVH_STACK_SIZE deep, the root at depth 1), so the loop ends and the
+// stack holds.
 fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, intersector: u32) -> BvhTrace {
     var best = BvhTrace(bitcast<f32>(BVH_INF_BITS), 0.0, 0.0, 0xffffffffu, 0u, 0u);
     if (!bvh_finite3(origin) || !bvh_finite3(dir)) {
@@ -103,13 +110,26 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, in
     let watertight = intersector == BVH_WATERTIGHT;
     // `cwbvh_octant`: 4, 2, 1 for a non-negative x, y, z (sign of inv_dir).
     let octant = select(4u, 0u, ray.negative.x) | select(2u, 0u, ray.negative.y) | select(1u, 0u, ray.negative.z);
-    // WGSL zero-initialises this array on every invocation: keep it short.
-    var stack: array<vec2<u32>, CWBVH_STACK_SIZE - BVH_REG_STACK>;
     var sp = 0u;
     var s0 = vec2<u32>(0u);
     var s1 = vec2<u32>(0u);
     var s2 = vec2<u32>(0u);
     var s3 = vec2<u32>(0u);
+    var s4 = vec2<u32>(0u);
+    var s5 = vec2<u32>(0u);
+    var s6 = vec2<u32>(0u);
+    var s7 = vec2<u32>(0u);
+    var s8 = vec2<u32>(0u);
+    var s9 = vec2<u32>(0u);
+    var s10 = vec2<u32>(0u);
+    var s11 = vec2<u32>(0u);
+    var s12 = vec2<u32>(0u);
+    var s13 = vec2<u32>(0u);
+    var s14 = vec2<u32>(0u);
+    var s15 = vec2<u32>(0u);
+    var s16 = vec2<u32>(0u);
+    var s17 = vec2<u32>(0u);
+    var s18 = vec2<u32>(0u);
     // The root as a group of one (base 0, bit 31).
     var group = vec2<u32>(0u, 0x80000000u);
     loop {
@@ -117,9 +137,21 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, in
         let hits_imask = group.y;
         group.y &= ~(1u << bit);
         if ((group.y & 0xff000000u) != 0u) {
-            if (sp >= BVH_REG_STACK) {
-                stack[sp - BVH_REG_STACK] = s3;
-            }
+            s18 = s17;
+            s17 = s16;
+            s16 = s15;
+            s15 = s14;
+            s14 = s13;
+            s13 = s12;
+            s12 = s11;
+            s11 = s10;
+            s10 = s9;
+            s9 = s8;
+            s8 = s7;
+            s7 = s6;
+            s6 = s5;
+            s5 = s4;
+            s4 = s3;
             s3 = s2;
             s2 = s1;
             s1 = s0;
@@ -180,9 +212,21 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, in
             s0 = s1;
             s1 = s2;
             s2 = s3;
-            if (sp > BVH_REG_STACK) {
-                s3 = stack[sp - BVH_REG_STACK - 1u];
-            }
+            s3 = s4;
+            s4 = s5;
+            s5 = s6;
+            s6 = s7;
+            s7 = s8;
+            s8 = s9;
+            s9 = s10;
+            s10 = s11;
+            s11 = s12;
+            s12 = s13;
+            s13 = s14;
+            s14 = s15;
+            s15 = s16;
+            s16 = s17;
+            s17 = s18;
             sp -= 1u;
         }
     }

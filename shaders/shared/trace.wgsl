@@ -38,9 +38,6 @@ struct BvhTriangle {
 // holds at most BVH_STACK_SIZE - 1 entries.
 const BVH_STACK_SIZE: u32 = 64u;
 
-// Stack entries kept in registers (s0..s3 in `bvh_traverse`).
-const BVH_REG_STACK: u32 = 4u;
-
 // `rayorder_core::bvh::FAR_PAD`: 1 + 2 ulp(1) = 1 + 2^-22 (exact in f32),
 // Ize's widening of a box's exit distance ("Robust BVH Ray Traversal",
 // JCGT 2013).

@@ -344,7 +344,34 @@ fn check(backend: &str) {
         assert!(median(&auto["cell"], "reorder_ms") >= probe_ms);
         let probes = scene["probes"].as_array().unwrap();
         assert_eq!(probes.len(), LAYOUTS.len());
+        // The interleaved check: the best fixed cell is Table 1's lowest reorder + render, and each
+        // ratio is the round's frames' (one round per timed run here).
+        let paired = &auto["paired"];
+        let both = |c: &Value| median(c, "render_ms") + median(c, "reorder_ms");
+        let best = scene["cells"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c.get("estimate").is_none() && c["bvh"] == LAYOUTS[0])
+            .min_by(|a, b| both(a).total_cmp(&both(b)))
+            .unwrap();
+        assert_eq!((&paired["best_order"], &paired["best_sort"]), (&best["order"], &best["sort"]), "{paired}");
+        let samples =
+            |k: &str| -> Vec<f64> { paired[k]["samples"].as_array().unwrap().iter().map(|v| number(v, k)).collect() };
+        let (a, b, s) = (samples("auto_ms"), samples("best_ms"), samples("static1d_ms"));
+        assert_eq!(a.len() as u64, json["settings"]["key_rounds"].as_u64().unwrap(), "{paired}");
+        assert!(a.iter().chain(&b).chain(&s).all(|&ms| ms > 0.0), "{paired}");
+        for (i, ratio) in samples("vs_best").into_iter().enumerate() {
+            assert!((ratio - b[i] / a[i]).abs() < 1e-9, "{paired}");
+            assert!((samples("vs_static1d")[i] - s[i] / a[i]).abs() < 1e-9, "{paired}");
+        }
+        if best["order"] == "static-1d" {
+            assert_eq!(b, s, "the best is static-1d: its frames are static-1d's");
+        }
+        let chose = paired["chose"].as_array().unwrap();
+        assert!(chose.iter().all(|c| CELLS.iter().any(|&(o, _)| o == c.as_str().unwrap())), "{paired}");
     }
+    assert!(table.contains("| **auto, interleaved rounds: vs best fixed order** |"), "{table}");
     let first_auto = &scenes[0]["auto"]["calibrated_on"];
     assert_eq!(first_auto, &serde_json::json!([ENTRIES[0].1]));
     assert!(table.contains("| auto (chosen order) |") && table.contains("| **reorder + render: auto** |"), "{table}");

@@ -25,6 +25,8 @@
 //! ```
 //!
 //! (one or more from/to pairs per variant; every `from` must occur). A
+//! variant named `NAME [cwbvh]` or `NAME [bvh2]` applies to that layout's
+//! shader only, so one file can hold variants of both. A
 //! substitution may read `params.pad1`, which is 0 here, to add work the
 //! compiler cannot remove (the cost of a part, measured by doing it twice).
 //! Every variant runs once as a warm-up (the JIT compile), then `REPS`
@@ -177,7 +179,14 @@ fn main() -> Result<(), Box<dyn Error>> {
             let gpu_bvh = GpuBvh::upload(&ctx, &bvh)?;
             let committed = shader::compose_with("any_hit.wgsl", layout_swaps(layout))?.text;
             let mut pipelines = Vec::new();
+            let mut names = Vec::new();
             for (name, subs) in &variants {
+                // `NAME [LAYOUT]`: a variant of that layout's shader only.
+                let name = match name.strip_suffix(']').and_then(|n| n.rsplit_once(" [")) {
+                    Some((_, only)) if only != layout.name() => continue,
+                    Some((bare, _)) => bare,
+                    None => name.as_str(),
+                };
                 let mut text = committed.clone();
                 for (from, to) in subs {
                     if !text.contains(from.as_str()) {
@@ -185,6 +194,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                     }
                     text = text.replace(from.as_str(), to);
                 }
+                names.push(name);
                 let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(name),
                     source: wgpu::ShaderSource::Wgsl(text.into()),
@@ -224,7 +234,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                         }
                     }
                     let base = median(times[0].clone());
-                    for (i, (name, _)) in variants.iter().enumerate() {
+                    for (i, name) in names.iter().enumerate() {
                         let ms = median(times[i].clone());
                         println!(
                             "{spec} {} {} {order:6} {name:16} {ms:8.1} ms  {:5.2}x  occluded {}",

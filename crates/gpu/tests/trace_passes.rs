@@ -9,7 +9,7 @@
 
 use glam::Vec3;
 use rayorder_accel::SceneBvh;
-use rayorder_core::bvh::Query;
+use rayorder_core::bvh::{cwbvh_node_hits, cwbvh_octant, CwbvhNode, Query, SlabRay};
 use rayorder_core::layout::{AoParams, AoRay, HitPoint, PrimaryHit};
 use rayorder_core::passes;
 use rayorder_core::sampling::halton_table;
@@ -148,7 +148,7 @@ fn setup(ctx: &GpuContext, name: &str, layout: BvhLayout) -> Setup {
 fn gpu_closest(
     ctx: &GpuContext,
     pass: &ClosestHit,
-    s: &Setup,
+    bvh: &GpuBvh,
     rays: &[AoRay],
     seed: u32,
     wt: Intersector,
@@ -157,7 +157,7 @@ fn gpu_closest(
     let hits = storage(ctx, "hits", (rays.len() * std::mem::size_of::<PrimaryHit>()) as u64);
     fill_noise(ctx, &hits, seed);
     let mut timer = PassTimer::new(ctx);
-    let (nodes, tris) = (s.gpu_bvh.nodes(), s.gpu_bvh.triangles());
+    let (nodes, tris) = (bvh.nodes(), bvh.triangles());
     pass.record(
         ctx,
         &mut timer,
@@ -171,7 +171,14 @@ fn gpu_closest(
     read_buffer(ctx, &hits, rays.len()).unwrap()
 }
 
-fn gpu_any_linear(ctx: &GpuContext, pass: &AnyHit, s: &Setup, rays: &[AoRay], seed: u32, wt: Intersector) -> Vec<u32> {
+fn gpu_any_linear(
+    ctx: &GpuContext,
+    pass: &AnyHit,
+    bvh: &GpuBvh,
+    rays: &[AoRay],
+    seed: u32,
+    wt: Intersector,
+) -> Vec<u32> {
     let ray_buf = storage_init(ctx, "rays", rays);
     let occluded = storage(ctx, "occluded", (rays.len() * 4) as u64);
     fill_noise(ctx, &occluded, seed);
@@ -179,12 +186,7 @@ fn gpu_any_linear(ctx: &GpuContext, pass: &AnyHit, s: &Setup, rays: &[AoRay], se
     pass.record_linear(
         ctx,
         &mut timer,
-        AnyHitLinear {
-            bvh_nodes: s.gpu_bvh.nodes(),
-            bvh_tris: s.gpu_bvh.triangles(),
-            rays: &ray_buf,
-            occluded: &occluded,
-        },
+        AnyHitLinear { bvh_nodes: bvh.nodes(), bvh_tris: bvh.triangles(), rays: &ray_buf, occluded: &occluded },
         rays.len() as u32,
         wt,
     )
@@ -247,7 +249,7 @@ fn closest_hit_matches_the_cpu_twin() {
                 let mut hit_total = 0;
                 for (ni, &n) in SIZES.iter().enumerate() {
                     let rays = random_rays(&s.scene, n, (si * 100 + ni) as u64 + 1);
-                    let gpu = gpu_closest(&ctx, &pass, &s, &rays, n as u32 + 7, wt);
+                    let gpu = gpu_closest(&ctx, &pass, &s.gpu_bvh, &rays, n as u32 + 7, wt);
                     let mut cpu = vec![PrimaryHit::NONE; n];
                     passes::closest_hit_with(s.bvh.view(), &rays, &mut cpu, wt);
                     let (mismatches, identical) = check_closest(&format!("{name} random {n}"), &gpu, &cpu);
@@ -263,11 +265,128 @@ fn closest_hit_matches_the_cpu_twin() {
                     &rayorder_core::tile::TileRect::whole(basis.width, basis.height),
                     &mut rays,
                 );
-                let gpu = gpu_closest(&ctx, &pass, &s, &rays, 99, wt);
+                let gpu = gpu_closest(&ctx, &pass, &s.gpu_bvh, &rays, 99, wt);
                 let mut cpu = vec![PrimaryHit::NONE; rays.len()];
                 passes::closest_hit_with(s.bvh.view(), &rays, &mut cpu, wt);
                 check_closest(&format!("{name} primary"), &gpu, &cpu);
             }
+        }
+    }
+}
+
+/// The most node groups the CWBVH traversal of `rays` (every entered
+/// node, no hits: an upper bound) stacks: the twin's group logic with an
+/// explicit stack, for the deep-tree test to show that it is not vacuous.
+fn cwbvh_max_stack(nodes: &[CwbvhNode], rays: &[AoRay]) -> usize {
+    let mut deepest = 0;
+    for r in rays {
+        let ray = SlabRay::new(r.origin(), r.dir());
+        let octant = cwbvh_octant(&ray);
+        let (mut stack, mut group) = (Vec::new(), [0u32, 0x8000_0000]);
+        loop {
+            let bit = 31 - group[1].leading_zeros();
+            let hits_imask = group[1];
+            group[1] &= !(1u32 << bit);
+            if group[1] & 0xff00_0000 != 0 {
+                stack.push(group);
+                deepest = deepest.max(stack.len());
+            }
+            let below = (hits_imask & !(u32::MAX << ((bit - 24) ^ octant))).count_ones();
+            let node = &nodes[(group[0] + below) as usize];
+            let mask = cwbvh_node_hits(node, &ray, octant, f32::INFINITY);
+            group = [node.child_base, (mask & 0xff00_0000) | node.imask as u32];
+            if group[1] & 0xff00_0000 == 0 {
+                match stack.pop() {
+                    Some(g) => group = g,
+                    None => break,
+                }
+            }
+        }
+    }
+    deepest
+}
+
+/// A deep chain: `clusters` clusters of 4 triangles across the x axis at
+/// distances growing 1.7x each from 1e-9 (so the intersectors' products,
+/// area times distance, stay finite and normal up to the last, about 1e-9 x
+/// 1.7^clusters), cluster `covered` also covered across its whole box by two
+/// triangles, and a backstop triangle past the last. Returns the corners,
+/// the cover's triangle indices, and rays in threes: along the axis from
+/// the near end (the first cluster's hit) and from the far end (the
+/// backstop's), and grazing: through every cluster's box where y and z are
+/// 0.9 of its half-size, beside its triangles, to the covered cluster. On
+/// its way down the tree a grazing ray stacks the far clusters at nearly
+/// every level, so its hit comes off the bottom of the stack.
+fn deep_chain(clusters: usize, covered: usize) -> (Vec<[Vec3; 3]>, Vec<u32>, Vec<AoRay>) {
+    let (mut corners, mut cover) = (Vec::new(), Vec::new());
+    let mut x = 1e-9f32;
+    for k in 0..clusters {
+        let s = x * 0.01;
+        for j in 0..4 {
+            let xj = x + s * j as f32 / 4.0;
+            corners.push([Vec3::new(xj, -s, -s), Vec3::new(xj, s, -s), Vec3::new(xj + s * 0.1, 0.0, s)]);
+        }
+        if k == covered {
+            let xc = x + s * 0.5;
+            let [a, b, c, d] = [(-s, -s), (s, -s), (s, s), (-s, s)].map(|(y, z)| Vec3::new(xc, y, z));
+            cover.extend([corners.len() as u32, corners.len() as u32 + 1]);
+            corners.extend([[a, b, c], [a, c, d]]);
+        }
+        x *= 1.7;
+    }
+    corners.push([Vec3::new(x, -0.1 * x, -0.1 * x), Vec3::new(x, 0.1 * x, -0.1 * x), Vec3::new(x, 0.0, 0.1 * x)]);
+    let mut rng = Rng(91);
+    let rays = (0..4096u32)
+        .map(|i| {
+            let jitter = |rng: &mut Rng| Vec3::new(0.0, rng.unit() - 0.5, rng.unit() - 0.5) * 1e-4;
+            let (origin, dir) = match i % 3 {
+                0 => (Vec3::new(0.5e-9, 0.0, 0.0), Vec3::X),
+                1 => (Vec3::new(2.0 * x, 0.0, 0.0), -Vec3::X),
+                _ => (Vec3::new(0.5e-9, 0.0045e-9, 0.0045e-9), Vec3::new(1.0, 0.009, 0.009)),
+            };
+            let dir = (dir.normalize() + jitter(&mut rng)).normalize();
+            AoRay { origin: origin.to_array(), t_max: f32::INFINITY, dir: dir.to_array(), hit: i }
+        })
+        .collect();
+    (corners, cover, rays)
+}
+
+/// Deep trees (`deep_chain`): 85 clusters give a CWBVH 18 deep whose
+/// grazing rays stack 17 groups, their hit among the oldest (a CWBVH
+/// traversal that kept 8 registers without a spill fails here); 30 give a
+/// BVH2 30 deep (at 85 its builder falls back to the median split). The
+/// GPU gives the twin's hits and flags, both intersectors.
+#[test]
+fn deep_trees_match_the_cpu_twin() {
+    let Some(ctx) = test_context() else { return };
+    for (layout, clusters, covered, min_depth) in [(BvhLayout::Cwbvh, 85, 70, 18), (BvhLayout::Bvh2, 30, 15, 30)] {
+        let (corners, cover, rays) = deep_chain(clusters, covered);
+        let bvh = SceneBvh::build_from_positions(&corners, rayorder_accel::Builder::Ploc, layout).unwrap();
+        let depth = bvh.stats().max_depth;
+        assert!(depth >= min_depth, "{layout}: only {depth} deep; the test is vacuous");
+        if let SceneBvh::Cwbvh(c) = &bvh {
+            let grazing: Vec<AoRay> = rays.iter().skip(2).step_by(3).copied().collect();
+            let stacked = cwbvh_max_stack(c.nodes(), &grazing);
+            assert!(stacked >= 16, "the rays stack only {stacked} groups (depth {depth}); the test is vacuous");
+            println!("the grazing rays stack up to {stacked} groups");
+        }
+        let gpu_bvh = GpuBvh::upload(&ctx, &bvh).unwrap();
+        let (closest, any) = (ClosestHit::new(&ctx, layout).unwrap(), AnyHit::new(&ctx, layout).unwrap());
+        for wt in Intersector::ALL {
+            let what = format!("deep chain {layout} {wt} (depth {depth})");
+            let gpu = gpu_closest(&ctx, &closest, &gpu_bvh, &rays, 13, wt);
+            let mut cpu = vec![PrimaryHit::NONE; rays.len()];
+            passes::closest_hit_with(bvh.view(), &rays, &mut cpu, wt);
+            let (mismatches, identical) = check_closest(&what, &gpu, &cpu);
+            let hits = cpu.iter().filter(|h| h.is_hit()).count();
+            let covered = cpu.iter().skip(2).step_by(3).filter(|h| cover.contains(&h.prim)).count();
+            let grazing = rays.len().div_ceil(3) - 1;
+            assert!(hits == rays.len() && covered == grazing, "{what}: {hits} hits, {covered} covered");
+            let gpu = gpu_any_linear(&ctx, &any, &gpu_bvh, &rays, 17, wt);
+            let mut flags = vec![0u32; rays.len()];
+            passes::any_hit_with(bvh.view(), &rays, &mut flags, wt);
+            assert_eq!(count_diff(&gpu, &flags), 0, "{what}: any-hit flags differ");
+            println!("{what}: {hits} hits, {identical} of {} bit-identical, {mismatches} prims differ", rays.len());
         }
     }
 }
@@ -279,7 +398,7 @@ fn closest_hit_large_batch() {
         let pass = ClosestHit::new(&ctx, layout).unwrap();
         let s = setup(&ctx, "city", layout);
         let rays = random_rays(&s.scene, LARGE, 4242);
-        let gpu = gpu_closest(&ctx, &pass, &s, &rays, 5, Intersector::default());
+        let gpu = gpu_closest(&ctx, &pass, &s.gpu_bvh, &rays, 5, Intersector::default());
         let mut cpu = vec![PrimaryHit::NONE; LARGE];
         passes::closest_hit(s.bvh.view(), &rays, &mut cpu);
         let (mismatches, identical) = check_closest("city random 1M", &gpu, &cpu);
@@ -300,7 +419,7 @@ fn any_hit_matches_the_cpu_twin() {
                 assert!(frame.hit_count > 0, "{name}: no hit pixels");
                 for &n in SIZES {
                     let rays = ao_batch(&frame, n);
-                    let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, n as u32 + 3, wt);
+                    let gpu = gpu_any_linear(&ctx, &pass, &s.gpu_bvh, &rays, n as u32 + 3, wt);
                     let mut cpu = vec![0u32; n];
                     passes::any_hit_with(s.bvh.view(), &rays, &mut cpu, wt);
                     let diff = count_diff(&gpu, &cpu);
@@ -321,7 +440,7 @@ fn any_hit_matches_the_cpu_twin() {
                 for r in &mut rays {
                     r.t_max = rng.unit() * diag;
                 }
-                let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, 1, wt);
+                let gpu = gpu_any_linear(&ctx, &pass, &s.gpu_bvh, &rays, 1, wt);
                 let mut cpu = vec![0u32; rays.len()];
                 passes::any_hit_with(s.bvh.view(), &rays, &mut cpu, wt);
                 assert!(count_diff(&gpu, &cpu) <= allowed(rays.len()), "{name}: random any-hit rays differ");
@@ -338,7 +457,7 @@ fn any_hit_large_batch() {
         let s = setup(&ctx, "city", layout);
         let frame = cpu_frame(&s.scene, &s.bvh, 320, 240, 16);
         let rays = ao_batch(&frame, LARGE);
-        let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, 9, Intersector::default());
+        let gpu = gpu_any_linear(&ctx, &pass, &s.gpu_bvh, &rays, 9, Intersector::default());
         let mut cpu = vec![0u32; LARGE];
         passes::any_hit(s.bvh.view(), &rays, &mut cpu);
         let diff = count_diff(&gpu, &cpu);
@@ -359,7 +478,7 @@ fn any_hit_at_the_binding_limit() {
         let s = setup(&ctx, "forest", layout);
         let frame = cpu_frame(&s.scene, &s.bvh, 160, 120, 16);
         let rays = ao_batch(&frame, n);
-        let gpu = gpu_any_linear(&ctx, &pass, &s, &rays, 21, Intersector::default());
+        let gpu = gpu_any_linear(&ctx, &pass, &s.gpu_bvh, &rays, 21, Intersector::default());
         let mut cpu = vec![0u32; n];
         passes::any_hit(s.bvh.view(), &rays, &mut cpu);
         let diff = count_diff(&gpu, &cpu);
@@ -381,7 +500,7 @@ fn any_hit_counted_matches_any_hit_counted() {
             let frame = cpu_frame(&s.scene, &s.bvh, 64, 48, 8);
             let rays = ao_batch(&frame, 10_000);
             let n = rays.len();
-            let linear = gpu_any_linear(&ctx, &pass, &s, &rays, 4, Intersector::default());
+            let linear = gpu_any_linear(&ctx, &pass, &s.gpu_bvh, &rays, 4, Intersector::default());
             let ray_buf = storage_init(&ctx, "rays", &rays);
             let occluded = storage(&ctx, "occluded", (n * 4) as u64);
             let visits = storage(&ctx, "visits", (n * 4) as u64);
@@ -480,7 +599,7 @@ fn grid_3d_matches_linear() {
                 let times = timer.finish().unwrap();
                 assert_eq!(times[0].0, "any_hit");
                 let grid: Vec<u32> = read_buffer(&ctx, &occluded, batch.len()).unwrap();
-                let linear = gpu_any_linear(&ctx, &pass, &s, &batch, 3, Intersector::default());
+                let linear = gpu_any_linear(&ctx, &pass, &s.gpu_bvh, &batch, 3, Intersector::default());
                 assert_eq!(grid, linear, "{name} k0 {k0} k_count {k_count}: grid_3d and linear differ");
                 let mut cpu = vec![0u32; batch.len()];
                 passes::any_hit(s.bvh.view(), &batch, &mut cpu);
@@ -501,13 +620,17 @@ fn any_hit_workgroup_sizes_agree() {
         let s = setup(&ctx, "armadillo", layout);
         let frame = cpu_frame(&s.scene, &s.bvh, 48, 32, 4);
         let rays = ao_batch(&frame, 5_000);
-        let reference = gpu_any_linear(&ctx, &AnyHit::new(&ctx, layout).unwrap(), &s, &rays, 1, wt);
+        let reference = gpu_any_linear(&ctx, &AnyHit::new(&ctx, layout).unwrap(), &s.gpu_bvh, &rays, 1, wt);
         // 512 only where the device allows it (not under RAYORDER_LIMITS=webgpu).
         let max = ctx.limits.max_compute_invocations_per_workgroup;
         for size in [32, 64, 256, 512].into_iter().filter(|&s| s <= max) {
             let pass = AnyHit::with_workgroup_size(&ctx, size, layout).unwrap();
             assert_eq!(pass.workgroup_size(), size);
-            assert_eq!(gpu_any_linear(&ctx, &pass, &s, &rays, size, wt), reference, "{layout} work-group size {size}");
+            assert_eq!(
+                gpu_any_linear(&ctx, &pass, &s.gpu_bvh, &rays, size, wt),
+                reference,
+                "{layout} work-group size {size}"
+            );
         }
         assert!(AnyHit::with_workgroup_size(&ctx, 0, layout).is_err());
         assert!(AnyHit::with_workgroup_size(&ctx, 1 << 20, layout).is_err());

@@ -10,10 +10,12 @@
 use anyhow::{bail, Context, Result};
 use rayorder_core::auto::{CalibrationSample, CostModel, ResolvedModel};
 use rayorder_core::camera::Camera;
+use rayorder_core::report::FrameReport;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 
 use super::backends::Backends;
-use super::results::{AutoCell, BenchResults, LayoutProbe, SceneResult};
+use super::results::{AutoCell, AutoPaired, BenchResults, CellResult, LayoutProbe, SceneResult};
+use super::stats::{render_ms, Samples};
 use super::table1::summarize_as;
 
 /// The file of the calibrated model in the output folder.
@@ -136,5 +138,111 @@ pub(super) fn run_auto(
         measured_ms: auto.measured_ms,
         probe_ms: auto.probe.ms,
         calibrated_on,
+        paired: None,
     })
+}
+
+/// Reorder + render of a frame, ms: Table 1's `reorder + render` (the
+/// probe is part of an `auto` frame's reorder time).
+fn reorder_render_ms(report: &FrameReport) -> f64 {
+    render_ms(report) + report.reorder_ms.total
+}
+
+/// Table 1's measured fixed cell of `sc` in Table 1's layout with the
+/// lowest reorder + render median (the best fixed order of the frame).
+pub(super) fn best_fixed(sc: &SceneResult) -> Option<&CellResult> {
+    let both = |c: &CellResult| c.render_ms.median + c.reorder_ms.median;
+    sc.cells
+        .iter()
+        .filter(|c| c.estimate.is_none() && c.bvh == sc.bvh && both(c).is_finite())
+        .min_by(|a, b| both(a).total_cmp(&both(b)))
+}
+
+/// One of the frames of a paired round.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Paired {
+    Static1d,
+    Best,
+    Auto,
+}
+
+/// `auto` against the best fixed order of `sc`'s Table 1 cells and
+/// against `static-1d`, in `rounds` rounds of one frame each (two where
+/// the best is `static-1d`), each round in the opposite order of the
+/// last, every frame checked against `reference`; `auto` uses `model`
+/// (the model its row used). `None` when the scene has no measured cell.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run_paired(
+    renderer: &Backends<'_>,
+    camera: &Camera,
+    base: &FrameSettings,
+    model: CostModel,
+    sc: &SceneResult,
+    rounds: u32,
+    spec: &str,
+    reference: &Option<(String, String)>,
+) -> Result<Option<AutoPaired>> {
+    let Some(best) = best_fixed(sc) else { return Ok(None) };
+    let best_order: Order =
+        best.order.parse().map_err(|e| anyhow::anyhow!("{spec}: Table 1's cell {}: {e}", best.order))?;
+    // `tile-sort` and `coherent-gen` have their own sort ("tile"), the
+    // static orders none: their frames ignore the setting.
+    let best_sort = if best_order.uses_sort_setting() {
+        best.sort.parse::<SortAlgorithm>().map_err(|e| anyhow::anyhow!("{spec}: Table 1's sort {}: {e}", best.sort))?
+    } else {
+        SortAlgorithm::Radix
+    };
+    let model = ResolvedModel { model, source: "this run's Table 1 cells".into(), warning: None };
+    let best_settings = FrameSettings { order: best_order, sort: best_sort, ..*base };
+    let static1d = FrameSettings { order: Order::Static1d, sort: SortAlgorithm::Radix, ..*base };
+    let best_is_static1d = best_order == Order::Static1d;
+    let (mut auto_ms, mut best_ms, mut static1d_ms, mut chose) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for round in 0..rounds.max(1) {
+        let mut frames = vec![Paired::Static1d, Paired::Best, Paired::Auto];
+        frames.retain(|&f| f != Paired::Best || !best_is_static1d);
+        if round % 2 == 1 {
+            frames.reverse();
+        }
+        for which in frames {
+            let frame = match which {
+                Paired::Static1d => renderer.render(camera, &static1d),
+                Paired::Best => renderer.render(camera, &best_settings),
+                Paired::Auto => renderer.render_auto(camera, base, &model),
+            }
+            .with_context(|| format!("rendering {spec}: auto against the best fixed order, round {}", round + 1))?;
+            if let Some((want, first)) = reference {
+                if *want != frame.report.ao_checksum {
+                    bail!(
+                        "{spec}: AO checksum {} of the paired round's {} frame differs from {want} of {first}: every \
+                         order must give the same AO image",
+                        frame.report.ao_checksum,
+                        frame.report.order
+                    );
+                }
+            }
+            let ms = reorder_render_ms(&frame.report);
+            match which {
+                Paired::Static1d => static1d_ms.push(ms),
+                Paired::Best => best_ms.push(ms),
+                Paired::Auto => {
+                    auto_ms.push(ms);
+                    chose.push(frame.report.order.clone());
+                }
+            }
+        }
+    }
+    if best_is_static1d {
+        best_ms = static1d_ms.clone();
+    }
+    let ratios = |num: &[f64]| Samples::new(num.iter().zip(&auto_ms).map(|(n, a)| n / a).collect());
+    Ok(Some(AutoPaired {
+        best_order: best.order.clone(),
+        best_sort: best.sort.clone(),
+        vs_best: ratios(&best_ms),
+        vs_static1d: ratios(&static1d_ms),
+        auto_ms: Samples::new(auto_ms),
+        best_ms: Samples::new(best_ms),
+        static1d_ms: Samples::new(static1d_ms),
+        chose,
+    }))
 }

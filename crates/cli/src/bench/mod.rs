@@ -97,7 +97,8 @@ pub struct BenchArgs {
     #[arg(long)]
     spp: Option<u32>,
     /// Timed runs K after one warm-up run; the median is reported (default 1; 5 with --full; 3 with
-    /// --quick). The key study times K rounds over its rows, interleaved (default 3; 1 with --quick).
+    /// --quick). The key study times K rounds over its rows, interleaved, and so does the check of
+    /// `auto` against the best fixed order and static-1d (default 3; 1 with --quick).
     #[arg(long)]
     runs: Option<u32>,
     /// Scrambled frames only (Cranley-Patterson rotation of the Halton points per pixel). Default:
@@ -241,7 +242,8 @@ impl Bench<'_> {
                 .any(|id| self.steps.contains(&id) && !self.is_done(results, id));
         let images = [format!("{label}-ao.exr"), format!("{label}.png")];
         let images_missing = images.iter().any(|f| !self.out.join(f).is_file());
-        let auto_left = stored.is_none_or(|sc| sc.auto.is_none() || sc.probes.is_empty());
+        let auto_left =
+            stored.is_none_or(|sc| sc.probes.is_empty() || sc.auto.as_ref().is_none_or(|a| a.paired.is_none()));
         if cells_left.is_empty() && !studies_left && !images_missing && !auto_left {
             return Ok(());
         }
@@ -383,6 +385,17 @@ impl Bench<'_> {
             let auto =
                 auto_cell::run_auto(renderer, camera, &base, model, calibrated_on, runs, warm_up, spec, reference)?;
             results.scenes[index].auto = Some(auto);
+            self.save(results, clock, "table 1")?;
+        }
+        let sc = &results.scenes[index];
+        if sc.auto.as_ref().is_some_and(|a| a.paired.is_none()) {
+            bar.set_message(format!("{label}: auto against the best fixed order, interleaved"));
+            let model = auto_cell::model(results, index + 1);
+            let rounds = plan.key_rounds;
+            let paired = auto_cell::run_paired(renderer, camera, &base, model, sc, rounds, spec, reference)?;
+            if let Some(auto) = results.scenes[index].auto.as_mut() {
+                auto.paired = paired;
+            }
         }
         self.save(results, clock, "table 1")
     }

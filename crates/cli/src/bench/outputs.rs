@@ -396,9 +396,37 @@ fn summary_md(bench: &BenchResults) -> String {
         let _ = write!(s, " Sorting by key raises lockstep coherence ({}); {verdict}.", lanes_line.join("; "));
     }
     s.push_str(&quantile_grid_line(bench));
+    s.push_str(&auto_line(bench));
     s.push_str(&layouts_line(bench));
     s.push('\n');
     s
+}
+
+/// `auto` against the best fixed order and `static-1d` in the interleaved
+/// rounds (`AutoPaired`), per frame, and on how many frames it stayed
+/// within 5% of both (issue 13's bound; empty without an `auto` row).
+fn auto_line(bench: &BenchResults) -> String {
+    let mut parts = Vec::new();
+    let mut within = 0;
+    for sc in &bench.scenes {
+        let Some(p) = sc.auto.as_ref().and_then(|a| a.paired.as_ref()) else { continue };
+        parts.push(format!(
+            "{} {:.2}x the best fixed order ({}) and {:.2}x static-1d",
+            sc.label, p.vs_best.median, p.best_order, p.vs_static1d.median
+        ));
+        within += usize::from(p.vs_best.median >= 0.95 && p.vs_static1d.median >= 0.95);
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(
+        " `--order auto`, reorder + render in {} interleaved round(s) against the best fixed order of Table 1 and \
+         static-1d (the median of the rounds' ratios; below 1.00x auto was slower): {}; within 5% of both on {within} \
+         of {} frames.",
+        bench.settings.key_rounds,
+        parts.join("; "),
+        parts.len()
+    )
 }
 
 /// What the quantile origin grid (extension E10) does in the key study:

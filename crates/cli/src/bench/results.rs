@@ -107,6 +107,36 @@ pub(super) struct AutoCell {
     pub(super) probe_ms: f64,
     /// The scenes whose cells calibrated the model it used.
     pub(super) calibrated_on: Vec<String>,
+    /// `auto` against Table 1's best fixed order and `static-1d`, their
+    /// frames interleaved (absent in a results.json written before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) paired: Option<AutoPaired>,
+}
+
+/// `auto`, the best fixed order of Table 1 and `static-1d`, each frame
+/// reorder + render (as Table 1's last rows), measured in rounds of one
+/// frame of each, every round in the opposite order of the last. Table 1's
+/// cells are minutes apart and this machine drifts by more than the 5%
+/// that issue 13 bounds `auto` by; within a round the three frames see the
+/// same load, so the per-round ratios compare the orders, not the drift.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(super) struct AutoPaired {
+    /// Table 1's measured fixed cell (Table 1's layout) with the lowest
+    /// reorder + render median: its order and sort.
+    pub(super) best_order: String,
+    pub(super) best_sort: String,
+    /// Reorder + render per round, ms: `auto` (its probe included), the
+    /// best fixed cell (the `static-1d` frame itself where that is the
+    /// best) and `static-1d`.
+    pub(super) auto_ms: Samples,
+    pub(super) best_ms: Samples,
+    pub(super) static1d_ms: Samples,
+    /// Per round, best / auto and static-1d / auto (speed-ups of `auto`:
+    /// below 1 it was slower), with their medians; ratios, not ms.
+    pub(super) vs_best: Samples,
+    pub(super) vs_static1d: Samples,
+    /// The order `auto` chose in each round.
+    pub(super) chose: Vec<String>,
 }
 
 /// Which frames a bench run measures (issue 13 item 5): a production AO
@@ -157,7 +187,8 @@ pub(super) struct BenchSettings {
     /// Timed runs of the studies (figure 3, key precision, samples,
     /// effects): `runs`, or 1 with `--quick` unless `--runs` is given.
     pub(super) study_runs: u32,
-    /// Timed rounds of the key study, its rows interleaved round by round:
+    /// Timed rounds of the key study, its rows interleaved round by round,
+    /// and of `auto`'s check against the best fixed order (`AutoPaired`):
     /// 3 in a default run, else `study_runs`.
     pub(super) key_rounds: u32,
     pub(super) warm_up_runs: u32,

@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 
 use super::backends::Backends;
 use super::format::{csv_field, fmt_ms};
-use super::results::{cell, layout_cell, BenchResults, CellResult, SceneResult};
+use super::results::{cell, layout_cell, AutoPaired, BenchResults, CellResult, SceneResult};
 use super::stats::{pass_medians, render_ms, shade_ms, Samples};
 
 /// One benchmarked configuration: an order, for the dynamic orders a
@@ -289,6 +289,18 @@ pub(super) fn table1(bench: &BenchResults) -> String {
             chose(sc, fmt_speedup(get(sc, "static-1d", "none", both), auto(sc, both)))
         });
     }
+    fn paired(sc: &SceneResult) -> Option<&AutoPaired> {
+        sc.auto.as_ref().and_then(|a| a.paired.as_ref())
+    }
+    let has_paired = scenes.iter().any(|sc| paired(sc).is_some());
+    if has_paired {
+        row("**auto, interleaved rounds: vs best fixed order**", &|sc| {
+            paired(sc).map_or_else(String::new, |p| format!("{:.2}x ({})", p.vs_best.median, p.best_order))
+        });
+        row("**auto, interleaved rounds: vs static-1d**", &|sc| {
+            paired(sc).map_or_else(String::new, |p| format!("{:.2}x", p.vs_static1d.median))
+        });
+    }
     let st = &bench.settings;
     let _ = write!(
         s,
@@ -310,6 +322,17 @@ pub(super) fn table1(bench: &BenchResults) -> String {
             "\nauto: `--order auto` (extension E9), its order chosen per frame from a probe of the frame and the cost \
              model calibrated from the cells of this run measured so far, this scene's included (cost_model.json: \
              all of them); its reorder time includes the probe.\n",
+        );
+    }
+    if has_paired {
+        let _ = write!(
+            s,
+            "\nauto, interleaved rounds: `auto`, the best fixed order of the column (the cell above with the \
+             lowest reorder + render) and `static-1d` measured again in {} round(s) of one frame each, every round \
+             in the opposite order of the last; the median over the rounds of the other frame's reorder + render \
+             over `auto`'s (below 1.00x `auto` was slower). The cells above are minutes apart, these frames \
+             seconds.\n",
+            st.key_rounds
         );
     }
     if let Some([w, h]) = st.bitonic_estimated_at {

@@ -38,11 +38,12 @@ pub const CWBVH_Q_MAX: u32 = 255;
 /// Depth limit of a CWBVH (root = 1), and the entries of its traversal
 /// stack (at most one node group per level below the root). Wide trees
 /// are shallow (the built-in scenes' are 8 to 10 deep; a balanced tree of
-/// 2^31 triangles in leaves of three is 11), and a short stack pays: WGSL
-/// zero-initialises a function's private array on every invocation, which
-/// lavapipe does lane by lane (a 64-entry stack cost about 12% of the
-/// any-hit pass against 16). A deeper PLOC tree falls back to the
-/// object-median builder (`rayorder-accel`).
+/// 2^31 triangles in leaves of three is 11), and a short stack pays: the
+/// GPU traversal holds its `CWBVH_STACK_SIZE - 1` entries in registers,
+/// every one shifted on each push and pop (`shaders/shared/cwbvh.wgsl`;
+/// a private array instead is stored and loaded lane by lane on lavapipe,
+/// and was zero-filled on every invocation). A deeper PLOC tree falls back
+/// to the object-median builder (`rayorder-accel`).
 pub const CWBVH_STACK_SIZE: usize = 20;
 
 /// Most triangles in one leaf child (the 3-bit unary count of `child_meta`).
