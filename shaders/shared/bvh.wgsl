@@ -58,7 +58,8 @@ fn bvh_load_node(i: u32) -> BvhNode {
 // Every call site passes a literal `any_hit`, and the driver inlines and
 // specialises the function. The node and triangle indices come from a
 // layout checked by `rayorder_core::bvh::validate` (in range, a tree, at
-// most BVH_STACK_SIZE deep), so the loop ends and the stack never overflows.
+// most `rayorder_core::bvh::STACK_SIZE` = 64 deep, root = depth 1), so the
+// loop ends and the stack, 63 entries, never overflows.
 fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, intersector: u32) -> BvhTrace {
     var best = BvhTrace(bitcast<f32>(BVH_INF_BITS), 0.0, 0.0, 0xffffffffu, 0u, 0u);
     if (!bvh_finite3(origin) || !bvh_finite3(dir)) {
@@ -79,7 +80,7 @@ fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, in
     // Uniform across the dispatch (a TraceParams field), so this branch
     // never diverges.
     let watertight = intersector == BVH_WATERTIGHT;
-    // The stack, BVH_STACK_SIZE - 1 = 63 entries, lives in registers s0
+    // The stack, 63 entries, lives in registers s0
     // (top) to s62, shifted on every push and pop: no private array. On a
     // SIMD-on-CPU driver (lavapipe) a variable-indexed private array is
     // stored and loaded lane by lane, and a branch's body runs whether or

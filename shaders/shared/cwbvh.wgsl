@@ -15,11 +15,6 @@
 // (byte j of a word is slot 4 * word + j). The root is node 0.
 @group(0) @binding(0) var<storage, read> bvh_nodes: array<vec4<u32>>;
 
-// `rayorder_core::bvh::CWBVH_STACK_SIZE`: the depth limit of a validated
-// CWBVH, so the traversal holds at most CWBVH_STACK_SIZE - 1 node groups
-// (the registers s0..s18 of `bvh_traverse`).
-const CWBVH_STACK_SIZE: u32 = 20u;
-
 // The four quantized planes of one word (byte j = slot 4 * half + j) as floats.
 fn cwbvh_bytes(w: u32) -> vec4<f32> {
     return vec4<f32>((vec4<u32>(w) >> vec4<u32>(0u, 8u, 16u, 24u)) & vec4<u32>(0xffu));
@@ -81,7 +76,8 @@ fn cwbvh_half_hits(half: u32, metas: u32, lo: vec3<u32>, hi: vec3<u32>, imask: u
 // builder arranged for the ray's octant, near to far. The node's entered
 // leaf triangles (bits 0..23 of its hit mask) are tested at once. The
 // stack holds the rest of each group, at most one per level below the
-// root's: CWBVH_STACK_SIZE - 1 = 19 entries, all in registers s0 (top) to
+// root's: 19 entries (`rayorder_core::bvh::CWBVH_STACK_SIZE` - 1, the
+// depth limit of a validated CWBVH less the root), all in registers s0 (top) to
 // s18, shifted on every push and pop. No private array: on a SIMD-on-CPU
 // driver (llvmpipe) a variable-indexed private array is stored and loaded
 // lane by lane, and a branch's body runs whether or not a lane takes it,
@@ -90,7 +86,7 @@ fn cwbvh_half_hits(half: u32, metas: u32, lo: vec3<u32>, hi: vec3<u32>, imask: u
 // shifted registers (docs/trace-variants/register-stack.txt), whose shifts
 // are whole-vector selects. The layout was checked by
 // `rayorder_core::bvh::validate_cwbvh` (indices in range, a tree at most
-// CWBVH_STACK_SIZE deep, the root at depth 1), so the loop ends and the
+// 20 deep, the root at depth 1), so the loop ends and the
 // stack holds.
 fn bvh_traverse(origin: vec3<f32>, dir: vec3<f32>, t_max: f32, any_hit: bool, intersector: u32) -> BvhTrace {
     var best = BvhTrace(bitcast<f32>(BVH_INF_BITS), 0.0, 0.0, 0xffffffffu, 0u, 0u);

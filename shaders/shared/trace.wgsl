@@ -33,11 +33,6 @@ struct BvhTriangle {
     pad2: u32,
 }
 
-// Entries of the traversal stack (`rayorder_core::bvh::STACK_SIZE`). A
-// validated layout is at most this deep (root = depth 1), so the stack
-// holds at most BVH_STACK_SIZE - 1 entries.
-const BVH_STACK_SIZE: u32 = 64u;
-
 // `rayorder_core::bvh::FAR_PAD`: 1 + 2 ulp(1) = 1 + 2^-22 (exact in f32),
 // Ize's widening of a box's exit distance ("Robust BVH Ray Traversal",
 // JCGT 2013).

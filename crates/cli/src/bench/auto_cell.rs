@@ -84,6 +84,25 @@ pub(super) fn model(bench: &BenchResults, scenes: usize) -> CostModel {
     CostModel::calibrate(&bench.cost_model_adapter, lanes, &made_by, &samples)
 }
 
+/// The model of the first `scenes` scenes of `bench` as `auto` frames use
+/// it (Table 1's `auto` row and its interleaved check).
+pub(super) fn resolved_model(bench: &BenchResults, scenes: usize) -> ResolvedModel {
+    ResolvedModel { model: model(bench, scenes), source: "this run's Table 1 cells".into(), warning: None }
+}
+
+/// Fails unless `report`'s AO image is `reference`'s (the checksum and
+/// what gave it), naming the frame as `what`: every order must give the
+/// same image.
+fn check_image(spec: &str, reference: &Option<(String, String)>, report: &FrameReport, what: &str) -> Result<()> {
+    match reference {
+        Some((want, first)) if *want != report.ao_checksum => bail!(
+            "{spec}: AO checksum {} of {what} differs from {want} of {first}: every order must give the same AO image",
+            report.ao_checksum
+        ),
+        _ => Ok(()),
+    }
+}
+
 /// The model of the whole run as `cost_model.json` holds it.
 pub(super) fn model_json(bench: &BenchResults) -> String {
     model(bench, bench.scenes.len()).to_json() + "\n"
@@ -91,41 +110,31 @@ pub(super) fn model_json(bench: &BenchResults) -> String {
 
 /// Renders a scene's `auto` cell as `table1::run_cell` renders a fixed
 /// one (a warm-up, at `warm_up` pixels where given, then `runs` timed
-/// frames, each checked against `reference`), with the model of
-/// `calibrated_on`.
+/// frames, each checked against `reference`), with `model`, calibrated
+/// on the scenes `calibrated_on`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn run_auto(
     renderer: &Backends<'_>,
     camera: &Camera,
     base: &FrameSettings,
-    model: CostModel,
+    model: &ResolvedModel,
     calibrated_on: Vec<String>,
     runs: u32,
     warm_up: Option<(u32, u32)>,
     spec: &str,
     reference: &Option<(String, String)>,
 ) -> Result<AutoCell> {
-    let model = ResolvedModel { model, source: "this run's Table 1 cells".into(), warning: None };
     let describe = || format!("rendering {spec} with order auto");
     let warm = FrameSettings {
         width: warm_up.map_or(base.width, |w| w.0),
         height: warm_up.map_or(base.height, |w| w.1),
         ..*base
     };
-    renderer.render_auto(camera, &warm, &model).with_context(describe)?;
+    renderer.render_auto(camera, &warm, model).with_context(describe)?;
     let mut reports = Vec::new();
     for run in 1..=runs.max(1) {
-        let frame = renderer.render_auto(camera, base, &model).with_context(describe)?;
-        if let Some((want, first)) = reference {
-            if *want != frame.report.ao_checksum {
-                bail!(
-                    "{spec}: AO checksum {} of auto (chose {}), run {run} differs from {want} of {first}: every order must \
-                     give the same AO image",
-                    frame.report.ao_checksum,
-                    frame.report.order
-                );
-            }
-        }
+        let frame = renderer.render_auto(camera, base, model).with_context(describe)?;
+        check_image(spec, reference, &frame.report, &format!("auto (chose {}), run {run}", frame.report.order))?;
         reports.push(frame.report);
     }
     let first = &reports[0];
@@ -151,11 +160,10 @@ fn reorder_render_ms(report: &FrameReport) -> f64 {
 /// Table 1's measured fixed cell of `sc` in Table 1's layout with the
 /// lowest reorder + render median (the best fixed order of the frame).
 pub(super) fn best_fixed(sc: &SceneResult) -> Option<&CellResult> {
-    let both = |c: &CellResult| c.render_ms.median + c.reorder_ms.median;
     sc.cells
         .iter()
-        .filter(|c| c.estimate.is_none() && c.bvh == sc.bvh && both(c).is_finite())
-        .min_by(|a, b| both(a).total_cmp(&both(b)))
+        .filter(|c| c.estimate.is_none() && c.bvh == sc.bvh && c.reorder_render_ms().is_finite())
+        .min_by(|a, b| a.reorder_render_ms().total_cmp(&b.reorder_render_ms()))
 }
 
 /// One of the frames of a paired round.
@@ -170,13 +178,13 @@ enum Paired {
 /// against `static-1d`, in `rounds` rounds of one frame each (two where
 /// the best is `static-1d`), each round in the opposite order of the
 /// last, every frame checked against `reference`; `auto` uses `model`
-/// (the model its row used). `None` when the scene has no measured cell.
+/// (its row's). `None` when the scene has no measured cell.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn run_paired(
     renderer: &Backends<'_>,
     camera: &Camera,
     base: &FrameSettings,
-    model: CostModel,
+    model: &ResolvedModel,
     sc: &SceneResult,
     rounds: u32,
     spec: &str,
@@ -192,7 +200,6 @@ pub(super) fn run_paired(
     } else {
         SortAlgorithm::Radix
     };
-    let model = ResolvedModel { model, source: "this run's Table 1 cells".into(), warning: None };
     let best_settings = FrameSettings { order: best_order, sort: best_sort, ..*base };
     let static1d = FrameSettings { order: Order::Static1d, sort: SortAlgorithm::Radix, ..*base };
     let best_is_static1d = best_order == Order::Static1d;
@@ -207,19 +214,10 @@ pub(super) fn run_paired(
             let frame = match which {
                 Paired::Static1d => renderer.render(camera, &static1d),
                 Paired::Best => renderer.render(camera, &best_settings),
-                Paired::Auto => renderer.render_auto(camera, base, &model),
+                Paired::Auto => renderer.render_auto(camera, base, model),
             }
             .with_context(|| format!("rendering {spec}: auto against the best fixed order, round {}", round + 1))?;
-            if let Some((want, first)) = reference {
-                if *want != frame.report.ao_checksum {
-                    bail!(
-                        "{spec}: AO checksum {} of the paired round's {} frame differs from {want} of {first}: every \
-                         order must give the same AO image",
-                        frame.report.ao_checksum,
-                        frame.report.order
-                    );
-                }
-            }
+            check_image(spec, reference, &frame.report, &format!("the paired round's {} frame", frame.report.order))?;
             let ms = reorder_render_ms(&frame.report);
             match which {
                 Paired::Static1d => static1d_ms.push(ms),

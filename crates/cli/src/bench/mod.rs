@@ -377,22 +377,23 @@ impl Bench<'_> {
                 .with_context(|| format!("{spec}: the probe of --order auto"))?;
             results.scenes[index].probes = probes;
         }
+        // The model of the scenes measured so far, this one's cells included:
+        // the `auto` row's and its interleaved check's.
+        let model = auto_cell::resolved_model(results, index + 1);
         if results.scenes[index].auto.is_none() {
             bar.set_message(format!("{label}: auto"));
-            let model = auto_cell::model(results, index + 1);
             let calibrated_on = results.scenes[..=index].iter().map(|sc| sc.label.clone()).collect();
             let (runs, warm_up) = (plan.runs, plan.warm_up_at);
             let auto =
-                auto_cell::run_auto(renderer, camera, &base, model, calibrated_on, runs, warm_up, spec, reference)?;
+                auto_cell::run_auto(renderer, camera, &base, &model, calibrated_on, runs, warm_up, spec, reference)?;
             results.scenes[index].auto = Some(auto);
             self.save(results, clock, "table 1")?;
         }
         let sc = &results.scenes[index];
         if sc.auto.as_ref().is_some_and(|a| a.paired.is_none()) {
             bar.set_message(format!("{label}: auto against the best fixed order, interleaved"));
-            let model = auto_cell::model(results, index + 1);
             let rounds = plan.key_rounds;
-            let paired = auto_cell::run_paired(renderer, camera, &base, model, sc, rounds, spec, reference)?;
+            let paired = auto_cell::run_paired(renderer, camera, &base, &model, sc, rounds, spec, reference)?;
             if let Some(auto) = results.scenes[index].auto.as_mut() {
                 auto.paired = paired;
             }

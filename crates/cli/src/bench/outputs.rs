@@ -338,7 +338,7 @@ fn summary_md(bench: &BenchResults) -> String {
         let Some(base) = cell(sc, "static-1d", "none") else { continue };
         for c in sc.cells.iter().filter(|c| c.order != "static-1d" && c.bvh == sc.bvh) {
             let r = base.render_ms.median / c.render_ms.median;
-            let b = (base.render_ms.median + base.reorder_ms.median) / (c.render_ms.median + c.reorder_ms.median);
+            let b = base.reorder_render_ms() / c.reorder_render_ms();
             let what = if c.sort == "none" || c.sort == "tile" {
                 c.order.clone()
             } else if c.estimate.is_some() {

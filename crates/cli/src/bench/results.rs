@@ -48,6 +48,14 @@ pub(super) struct CellResult {
     pub(super) estimate: Option<CellEstimate>,
 }
 
+impl CellResult {
+    /// Reorder + render, the medians' sum: what a user pays for the cell's
+    /// frame (Table 1's `reorder + render` rows).
+    pub(super) fn reorder_render_ms(&self) -> f64 {
+        self.render_ms.median + self.reorder_ms.median
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct SceneResult {
     pub(super) scene: String,

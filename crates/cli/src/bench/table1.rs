@@ -219,7 +219,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     let mark = |text: String, estimated: bool| if estimated { format!("{text} (est.)") } else { text };
     let render = |c: &CellResult| c.render_ms.median;
     let reorder = |c: &CellResult| c.reorder_ms.median;
-    let both = |c: &CellResult| c.render_ms.median + c.reorder_ms.median;
+    let both = CellResult::reorder_render_ms;
 
     row("**render time**", &|_| String::new());
     let renders = [
