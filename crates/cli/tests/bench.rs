@@ -344,26 +344,50 @@ fn check(backend: &str) {
         assert!(median(&auto["cell"], "reorder_ms") >= probe_ms);
         let probes = scene["probes"].as_array().unwrap();
         assert_eq!(probes.len(), LAYOUTS.len());
-        // The interleaved check: the best fixed cell is Table 1's lowest reorder + render, and each
-        // ratio is the round's frames' (one round per timed run here).
+        // The interleaved rounds: Table 1's cells but the bitonic ones, each timed once per round, with
+        // per-round ratios to static-1d's frame of the same round.
+        let rounds = json["settings"]["key_rounds"].as_u64().unwrap() as usize;
+        let samples_of = |v: &Value, k: &str| -> Vec<f64> {
+            v[k]["samples"].as_array().unwrap().iter().map(|x| number(x, k)).collect()
+        };
+        let round_cells = scene["rounds"].as_array().unwrap();
+        let in_rounds: Vec<(&str, &str)> =
+            round_cells.iter().map(|c| (c["order"].as_str().unwrap(), c["sort"].as_str().unwrap())).collect();
+        assert_eq!(
+            in_rounds,
+            [
+                ("static-1d", "none"),
+                ("static-3d", "none"),
+                ("hash32", "radix"),
+                ("hash192", "radix"),
+                ("csd32", "radix"),
+                ("tile-sort", "tile"),
+                ("coherent-gen", "tile")
+            ],
+            "{round_cells:?}"
+        );
+        let static1d_rounds = samples_of(&round_cells[0], "ms");
+        for c in round_cells {
+            let own = samples_of(c, "ms");
+            assert_eq!(own.len(), rounds, "{c}");
+            assert_eq!(samples_of(c, "reorder_ms").len(), rounds, "{c}");
+            assert_eq!(samples_of(c, "trace_ms").len(), rounds, "{c}");
+            for (i, ratio) in samples_of(c, "vs_static1d").into_iter().enumerate() {
+                assert!((ratio - static1d_rounds[i] / own[i]).abs() < 1e-9, "{c}");
+            }
+        }
+        // `auto`'s check: the best fixed order is the rounds' lowest median, and each ratio is
+        // its own round's frames'.
         let paired = &auto["paired"];
-        let both = |c: &Value| median(c, "render_ms") + median(c, "reorder_ms");
-        let best = scene["cells"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter(|c| c.get("estimate").is_none() && c["bvh"] == LAYOUTS[0])
-            .min_by(|a, b| both(a).total_cmp(&both(b)))
-            .unwrap();
+        let best = round_cells.iter().min_by(|a, b| median(a, "ms").total_cmp(&median(b, "ms"))).unwrap();
         assert_eq!((&paired["best_order"], &paired["best_sort"]), (&best["order"], &best["sort"]), "{paired}");
-        let samples =
-            |k: &str| -> Vec<f64> { paired[k]["samples"].as_array().unwrap().iter().map(|v| number(v, k)).collect() };
-        let (a, b, s) = (samples("auto_ms"), samples("best_ms"), samples("static1d_ms"));
-        assert_eq!(a.len() as u64, json["settings"]["key_rounds"].as_u64().unwrap(), "{paired}");
+        let (a, b, s) =
+            (samples_of(paired, "auto_ms"), samples_of(paired, "best_ms"), samples_of(paired, "static1d_ms"));
+        assert_eq!(a.len(), rounds, "{paired}");
         assert!(a.iter().chain(&b).chain(&s).all(|&ms| ms > 0.0), "{paired}");
-        for (i, ratio) in samples("vs_best").into_iter().enumerate() {
+        for (i, ratio) in samples_of(paired, "vs_best").into_iter().enumerate() {
             assert!((ratio - b[i] / a[i]).abs() < 1e-9, "{paired}");
-            assert!((samples("vs_static1d")[i] - s[i] / a[i]).abs() < 1e-9, "{paired}");
+            assert!((samples_of(paired, "vs_static1d")[i] - s[i] / a[i]).abs() < 1e-9, "{paired}");
         }
         if best["order"] == "static-1d" {
             assert_eq!(b, s, "the best is static-1d: its frames are static-1d's");
@@ -372,6 +396,7 @@ fn check(backend: &str) {
         assert!(chose.iter().all(|c| CELLS.iter().any(|&(o, _)| o == c.as_str().unwrap())), "{paired}");
     }
     assert!(table.contains("| **auto, interleaved rounds: vs best fixed order** |"), "{table}");
+    assert!(table.contains("| rounds: hash32 (radix) |") && table.contains("| rounds: coherent-gen |"), "{table}");
     let first_auto = &scenes[0]["auto"]["calibrated_on"];
     assert_eq!(first_auto, &serde_json::json!([ENTRIES[0].1]));
     assert!(table.contains("| auto (chosen order) |") && table.contains("| **reorder + render: auto** |"), "{table}");

@@ -14,7 +14,9 @@ use rayorder_core::report::FrameReport;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 
 use super::backends::Backends;
-use super::results::{AutoCell, AutoPaired, BenchResults, CellResult, LayoutProbe, SceneResult};
+use super::results::{
+    AutoCell, AutoPaired, BenchResults, CellResult, LayoutProbe, RoundCell, SceneResult, ROUND_ORDERS,
+};
 use super::stats::{render_ms, Samples};
 use super::table1::summarize_as;
 
@@ -41,7 +43,9 @@ pub(super) fn probes(
 }
 
 /// The calibration samples of a scene: each measured (not estimated)
-/// cell with its layout's probe.
+/// cell with its layout's probe, its reorder and trace the medians of the
+/// scene's interleaved rounds where it was timed in them (less drift than
+/// the cell's own frames), else the cell's.
 fn samples(sc: &SceneResult, spp: u32) -> Vec<CalibrationSample> {
     sc.cells
         .iter()
@@ -51,13 +55,18 @@ fn samples(sc: &SceneResult, spp: u32) -> Vec<CalibrationSample> {
             let bvh: BvhLayout = c.bvh.parse().ok()?;
             let sort = if order.uses_sort_setting() { Some(c.sort.parse::<SortAlgorithm>().ok()?) } else { None };
             let probe = &sc.probes.iter().find(|p| p.bvh == c.bvh)?.probe;
+            let round = sc.rounds.iter().find(|r| c.bvh == sc.bvh && r.order == c.order && r.sort == c.sort);
+            let (reorder_ms, trace_ms) = match round {
+                Some(r) => (r.reorder_ms.median, r.trace_ms.median),
+                None => (c.reorder_ms.median, c.trace_ms.median),
+            };
             Some(CalibrationSample {
                 order,
                 sort,
                 bvh,
                 slots: c.hit_pixels * spp as u64,
-                reorder_ms: c.reorder_ms.median,
-                trace_ms: c.trace_ms.median,
+                reorder_ms,
+                trace_ms,
                 lockstep_steps_per_slot: probe.order(order)?.lockstep_steps_per_slot,
             })
         })
@@ -157,24 +166,121 @@ fn reorder_render_ms(report: &FrameReport) -> f64 {
     render_ms(report) + report.reorder_ms.total
 }
 
-/// Table 1's measured fixed cell of `sc` in Table 1's layout with the
-/// lowest reorder + render median (the best fixed order of the frame).
-pub(super) fn best_fixed(sc: &SceneResult) -> Option<&CellResult> {
+/// The frame settings of Table 1's cell `c` on `base`.
+fn cell_settings(order: &str, sort: &str, base: &FrameSettings, spec: &str) -> Result<FrameSettings> {
+    let order: Order = order.parse().map_err(|e| anyhow::anyhow!("{spec}: Table 1's cell {order}: {e}"))?;
+    // `tile-sort` and `coherent-gen` have their own sort ("tile"), the
+    // static orders none: their frames ignore the setting.
+    let sort = if order.uses_sort_setting() {
+        sort.parse::<SortAlgorithm>().map_err(|e| anyhow::anyhow!("{spec}: Table 1's sort {sort}: {e}"))?
+    } else {
+        SortAlgorithm::Radix
+    };
+    Ok(FrameSettings { order, sort, ..*base })
+}
+
+/// Renders `frames` (each a frame's settings, or `None` for an `auto`
+/// frame with `model`) in `rounds` rounds, each round in the opposite
+/// order of the last, every frame checked against `reference`: per frame,
+/// its reports in round order.
+#[allow(clippy::too_many_arguments)]
+fn interleaved(
+    renderer: &Backends<'_>,
+    camera: &Camera,
+    base: &FrameSettings,
+    model: Option<&ResolvedModel>,
+    frames: &[Option<FrameSettings>],
+    rounds: u32,
+    spec: &str,
+    reference: &Option<(String, String)>,
+) -> Result<Vec<Vec<FrameReport>>> {
+    let mut reports = vec![Vec::new(); frames.len()];
+    for round in 0..rounds.max(1) {
+        let mut order: Vec<usize> = (0..frames.len()).collect();
+        if round % 2 == 1 {
+            order.reverse();
+        }
+        for which in order {
+            let context = || format!("rendering {spec}: interleaved round {}", round + 1);
+            let frame = match (&frames[which], model) {
+                (Some(settings), _) => renderer.render(camera, settings).with_context(context)?,
+                (None, Some(model)) => renderer.render_auto(camera, base, model).with_context(context)?,
+                (None, None) => bail!("{spec}: an auto frame in the interleaved rounds needs a cost model"),
+            };
+            check_image(
+                spec,
+                reference,
+                &frame.report,
+                &format!("the interleaved round's {} frame", frame.report.order),
+            )?;
+            reports[which].push(frame.report);
+        }
+    }
+    Ok(reports)
+}
+
+/// Per round, `num`'s value over `den`'s.
+fn ratios(num: &[f64], den: &[f64]) -> Samples {
+    Samples::new(num.iter().zip(den).map(|(n, d)| n / d).collect())
+}
+
+/// Table 1's measured cells of `sc` in its layout that are among
+/// [`ROUND_ORDERS`], timed again in `rounds` interleaved rounds (see
+/// [`RoundCell`]), every frame checked against `reference`. Empty when
+/// `static-1d`, the rounds' reference, was not measured.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run_rounds(
+    renderer: &Backends<'_>,
+    camera: &Camera,
+    base: &FrameSettings,
+    sc: &SceneResult,
+    rounds: u32,
+    spec: &str,
+    reference: &Option<(String, String)>,
+) -> Result<Vec<RoundCell>> {
+    let cells: Vec<&CellResult> = ROUND_ORDERS
+        .iter()
+        .filter_map(|&(order, sort)| {
+            sc.cells.iter().find(|c| c.estimate.is_none() && c.bvh == sc.bvh && c.order == order && c.sort == sort)
+        })
+        .collect();
+    if cells.first().is_none_or(|c| c.order != Order::Static1d.name()) {
+        return Ok(Vec::new());
+    }
+    let frames: Vec<Option<FrameSettings>> =
+        cells.iter().map(|c| cell_settings(&c.order, &c.sort, base, spec).map(Some)).collect::<Result<_>>()?;
+    let reports = interleaved(renderer, camera, base, None, &frames, rounds, spec, reference)?;
+    let ms: Vec<Vec<f64>> = reports.iter().map(|r| r.iter().map(reorder_render_ms).collect()).collect();
+    Ok(cells
+        .iter()
+        .zip(reports.iter().zip(&ms))
+        .map(|(c, (reports, own))| RoundCell {
+            order: c.order.clone(),
+            sort: c.sort.clone(),
+            ms: Samples::new(own.clone()),
+            reorder_ms: Samples::new(reports.iter().map(|r| r.reorder_ms.total).collect()),
+            trace_ms: Samples::new(reports.iter().map(|r| r.trace_ms).collect()),
+            vs_static1d: ratios(&ms[0], own),
+        })
+        .collect())
+}
+
+/// The best fixed order of `sc`: the round cell with the lowest median
+/// (a tie keeps Table 1's order), or without rounds Table 1's measured
+/// cell of its layout with the lowest reorder + render. Its order and sort.
+pub(super) fn best_fixed(sc: &SceneResult) -> Option<(String, String)> {
+    let from_rounds = sc.rounds.iter().min_by(|a, b| a.ms.median.total_cmp(&b.ms.median));
+    if let Some(r) = from_rounds {
+        return Some((r.order.clone(), r.sort.clone()));
+    }
     sc.cells
         .iter()
         .filter(|c| c.estimate.is_none() && c.bvh == sc.bvh && c.reorder_render_ms().is_finite())
         .min_by(|a, b| a.reorder_render_ms().total_cmp(&b.reorder_render_ms()))
+        .map(|c| (c.order.clone(), c.sort.clone()))
 }
 
-/// One of the frames of a paired round.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Paired {
-    Static1d,
-    Best,
-    Auto,
-}
-
-/// `auto` against the best fixed order of `sc`'s Table 1 cells and
+/// `auto` against the best fixed order of `sc` ([`best_fixed`]) and
 /// against `static-1d`, in `rounds` rounds of one frame each (two where
 /// the best is `static-1d`), each round in the opposite order of the
 /// last, every frame checked against `reference`; `auto` uses `model`
@@ -190,57 +296,25 @@ pub(super) fn run_paired(
     spec: &str,
     reference: &Option<(String, String)>,
 ) -> Result<Option<AutoPaired>> {
-    let Some(best) = best_fixed(sc) else { return Ok(None) };
-    let best_order: Order =
-        best.order.parse().map_err(|e| anyhow::anyhow!("{spec}: Table 1's cell {}: {e}", best.order))?;
-    // `tile-sort` and `coherent-gen` have their own sort ("tile"), the
-    // static orders none: their frames ignore the setting.
-    let best_sort = if best_order.uses_sort_setting() {
-        best.sort.parse::<SortAlgorithm>().map_err(|e| anyhow::anyhow!("{spec}: Table 1's sort {}: {e}", best.sort))?
-    } else {
-        SortAlgorithm::Radix
-    };
-    let best_settings = FrameSettings { order: best_order, sort: best_sort, ..*base };
-    let static1d = FrameSettings { order: Order::Static1d, sort: SortAlgorithm::Radix, ..*base };
-    let best_is_static1d = best_order == Order::Static1d;
-    let (mut auto_ms, mut best_ms, mut static1d_ms, mut chose) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for round in 0..rounds.max(1) {
-        let mut frames = vec![Paired::Static1d, Paired::Best, Paired::Auto];
-        frames.retain(|&f| f != Paired::Best || !best_is_static1d);
-        if round % 2 == 1 {
-            frames.reverse();
-        }
-        for which in frames {
-            let frame = match which {
-                Paired::Static1d => renderer.render(camera, &static1d),
-                Paired::Best => renderer.render(camera, &best_settings),
-                Paired::Auto => renderer.render_auto(camera, base, model),
-            }
-            .with_context(|| format!("rendering {spec}: auto against the best fixed order, round {}", round + 1))?;
-            check_image(spec, reference, &frame.report, &format!("the paired round's {} frame", frame.report.order))?;
-            let ms = reorder_render_ms(&frame.report);
-            match which {
-                Paired::Static1d => static1d_ms.push(ms),
-                Paired::Best => best_ms.push(ms),
-                Paired::Auto => {
-                    auto_ms.push(ms);
-                    chose.push(frame.report.order.clone());
-                }
-            }
-        }
+    let Some((best_order, best_sort)) = best_fixed(sc) else { return Ok(None) };
+    let static1d = cell_settings(Order::Static1d.name(), "none", base, spec)?;
+    let best_is_static1d = best_order == Order::Static1d.name();
+    let mut frames = vec![Some(static1d), None];
+    if !best_is_static1d {
+        frames.insert(1, Some(cell_settings(&best_order, &best_sort, base, spec)?));
     }
-    if best_is_static1d {
-        best_ms = static1d_ms.clone();
-    }
-    let ratios = |num: &[f64]| Samples::new(num.iter().zip(&auto_ms).map(|(n, a)| n / a).collect());
+    let reports = interleaved(renderer, camera, base, Some(model), &frames, rounds, spec, reference)?;
+    let ms: Vec<Vec<f64>> = reports.iter().map(|r| r.iter().map(reorder_render_ms).collect()).collect();
+    let (static1d_ms, auto_ms) = (&ms[0], &ms[frames.len() - 1]);
+    let best_ms = if best_is_static1d { static1d_ms } else { &ms[1] };
     Ok(Some(AutoPaired {
-        best_order: best.order.clone(),
-        best_sort: best.sort.clone(),
-        vs_best: ratios(&best_ms),
-        vs_static1d: ratios(&static1d_ms),
-        auto_ms: Samples::new(auto_ms),
-        best_ms: Samples::new(best_ms),
-        static1d_ms: Samples::new(static1d_ms),
-        chose,
+        best_order,
+        best_sort,
+        vs_best: ratios(best_ms, auto_ms),
+        vs_static1d: ratios(static1d_ms, auto_ms),
+        auto_ms: Samples::new(auto_ms.clone()),
+        best_ms: Samples::new(best_ms.clone()),
+        static1d_ms: Samples::new(static1d_ms.clone()),
+        chose: reports[frames.len() - 1].iter().map(|r| r.order.clone()).collect(),
     }))
 }

@@ -212,7 +212,10 @@ fn run_section(s: &mut String, bench: &BenchResults) {
         ),
         ("timed runs (Table 1)", st.runs.to_string()),
         ("timed runs (studies)", st.study_runs.to_string()),
-        ("timed rounds (interleaved: key precision; auto, best fixed order, static-1d)", st.key_rounds.to_string()),
+        (
+            "timed rounds (interleaved: key precision; Table 1 cells but the bitonic ones, and auto)",
+            st.key_rounds.to_string(),
+        ),
         (
             "warm-up runs",
             st.warm_up_at.map_or_else(

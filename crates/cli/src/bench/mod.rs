@@ -16,7 +16,14 @@
 //! of them, each round in the opposite order of the last, so that a
 //! machine's load drift hits every row alike (3 rounds unless `--runs` or
 //! `--quick` sets them), and states the run's noise (`static-1d`'s spread
-//! over the rounds).
+//! over the rounds). After a scene's cells, the cells but the bitonic ones
+//! (`results::ROUND_ORDERS`) are timed again in such rounds
+//! (`auto_cell::run_rounds`): a single frame of a cell has measured 40%
+//! off its rounds' median on this machine, so Table 1's rounds rows, the
+//! best fixed order, the cost model (`auto`'s row and `cost_model.json`)
+//! and the summary use the rounds' medians. Then `auto`'s row, and `auto`
+//! against the best fixed order and `static-1d` in rounds of their own
+//! (`auto_cell::run_paired`).
 //!
 //! `--full` is the paper's protocol: both layouts, 5 timed runs after a
 //! full-size warm-up, every cell and study at the run's size (hours on
@@ -97,8 +104,9 @@ pub struct BenchArgs {
     #[arg(long)]
     spp: Option<u32>,
     /// Timed runs K after one warm-up run; the median is reported (default 1; 5 with --full; 3 with
-    /// --quick). The key study times K rounds over its rows, interleaved, and so does the check of
-    /// `auto` against the best fixed order and static-1d (default 3; 1 with --quick).
+    /// --quick). The key study times K rounds over its rows, interleaved, and so do Table 1's cells
+    /// but the bitonic ones, and the check of `auto` against the best of them and static-1d
+    /// (default 3; 1 with --quick).
     #[arg(long)]
     runs: Option<u32>,
     /// Scrambled frames only (Cranley-Patterson rotation of the Halton points per pixel). Default:
@@ -242,8 +250,9 @@ impl Bench<'_> {
                 .any(|id| self.steps.contains(&id) && !self.is_done(results, id));
         let images = [format!("{label}-ao.exr"), format!("{label}.png")];
         let images_missing = images.iter().any(|f| !self.out.join(f).is_file());
-        let auto_left =
-            stored.is_none_or(|sc| sc.probes.is_empty() || sc.auto.as_ref().is_none_or(|a| a.paired.is_none()));
+        let auto_left = stored.is_none_or(|sc| {
+            sc.probes.is_empty() || sc.rounds.is_empty() || sc.auto.as_ref().is_none_or(|a| a.paired.is_none())
+        });
         if cells_left.is_empty() && !studies_left && !images_missing && !auto_left {
             return Ok(());
         }
@@ -323,6 +332,7 @@ impl Bench<'_> {
                     keys: Vec::new(),
                     samples: None,
                     probes: Vec::new(),
+                    rounds: Vec::new(),
                     auto: None,
                 });
             }
@@ -377,8 +387,16 @@ impl Bench<'_> {
                 .with_context(|| format!("{spec}: the probe of --order auto"))?;
             results.scenes[index].probes = probes;
         }
-        // The model of the scenes measured so far, this one's cells included:
-        // the `auto` row's and its interleaved check's.
+        if results.scenes[index].rounds.is_empty() {
+            bar.set_message(format!("{label}: Table 1's cells in interleaved rounds"));
+            let sc = &results.scenes[index];
+            let rounds = auto_cell::run_rounds(renderer, camera, &base, sc, plan.key_rounds, spec, reference)?;
+            results.scenes[index].rounds = rounds;
+            self.save(results, clock, "table 1")?;
+        }
+        // The model of the scenes measured so far, this one's cells included
+        // (their rounds' medians where timed in them): the `auto` row's and
+        // its interleaved check's.
         let model = auto_cell::resolved_model(results, index + 1);
         if results.scenes[index].auto.is_none() {
             bar.set_message(format!("{label}: auto"));

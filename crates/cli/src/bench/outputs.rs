@@ -338,7 +338,11 @@ fn summary_md(bench: &BenchResults) -> String {
         let Some(base) = cell(sc, "static-1d", "none") else { continue };
         for c in sc.cells.iter().filter(|c| c.order != "static-1d" && c.bvh == sc.bvh) {
             let r = base.render_ms.median / c.render_ms.median;
-            let b = base.reorder_render_ms() / c.reorder_render_ms();
+            // The interleaved rounds' median where the cell was timed in them.
+            let b = match sc.rounds.iter().find(|x| x.order == c.order && x.sort == c.sort) {
+                Some(x) => x.vs_static1d.median,
+                None => base.reorder_render_ms() / c.reorder_render_ms(),
+            };
             let what = if c.sort == "none" || c.sort == "tile" {
                 c.order.clone()
             } else if c.estimate.is_some() {
@@ -361,8 +365,9 @@ fn summary_md(bench: &BenchResults) -> String {
         let _ = write!(
             s,
             "Against `static-1d`, the best render-only speedup is {:.2}x ({} on {}); counting the reordering \
-             as a user pays it, the best is {:.2}x ({} on {}) and the worst {:.2}x ({} on {}), so on this adapter \
-             a reorder pays only where its sort costs less than the trace time it saves.",
+             as a user pays it (the interleaved rounds' medians where a cell was timed in them), the best is \
+             {:.2}x ({} on {}) and the worst {:.2}x ({} on {}), so on this adapter a reorder pays only where its \
+             sort costs less than the trace time it saves.",
             r.0, r.1, r.2, b.0, b.1, b.2, w.0, w.1, w.2
         );
     }
@@ -420,7 +425,7 @@ fn auto_line(bench: &BenchResults) -> String {
         return String::new();
     }
     format!(
-        " `--order auto`, reorder + render in {} interleaved round(s) against the best fixed order of Table 1 and \
+        " `--order auto`, reorder + render in {} interleaved round(s) against the best fixed order of Table 1's rounds and \
          static-1d (the median of the rounds' ratios; below 1.00x auto was slower): {}; within 5% of both on {within} \
          of {} frames.",
         bench.settings.key_rounds,

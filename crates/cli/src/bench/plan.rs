@@ -71,8 +71,8 @@ pub(super) struct Plan {
     pub(super) layouts: Vec<BvhLayout>,
     pub(super) runs: u32,
     pub(super) study_runs: u32,
-    /// Timed rounds of the key study and of `auto`'s interleaved check
-    /// against the best fixed order ([`KEY_ROUNDS`] unless `--runs` or
+    /// Timed rounds of the key study and of the interleaved rounds of
+    /// Table 1's cells and `auto` ([`KEY_ROUNDS`] unless `--runs` or
     /// `--quick` says otherwise).
     pub(super) key_rounds: u32,
     /// Not `--table-only`.

@@ -87,6 +87,10 @@ pub(super) struct SceneResult {
     /// cost model's calibration (`auto_cell`).
     #[serde(default)]
     pub(super) probes: Vec<LayoutProbe>,
+    /// Table 1's cells but the bitonic ones timed again in interleaved rounds
+    /// ([`RoundCell`]; empty in a results.json written before them).
+    #[serde(default)]
+    pub(super) rounds: Vec<RoundCell>,
     /// Table 1's `auto` row.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) auto: Option<AutoCell>,
@@ -121,21 +125,23 @@ pub(super) struct AutoCell {
     pub(super) paired: Option<AutoPaired>,
 }
 
-/// `auto`, the best fixed order of Table 1 and `static-1d`, each frame
-/// reorder + render (as Table 1's last rows), measured in rounds of one
-/// frame of each, every round in the opposite order of the last. Table 1's
-/// cells are minutes apart and this machine drifts by more than the 5%
-/// that issue 13 bounds `auto` by; within a round the three frames see the
-/// same load, so the per-round ratios compare the orders, not the drift.
+/// `auto`, the best fixed order of the scene's interleaved rounds
+/// ([`RoundCell`]) and `static-1d`, each frame reorder + render (as
+/// Table 1's last rows), measured in rounds of one frame of each, every
+/// round in the opposite order of the last. Table 1's cells are minutes
+/// apart and this machine drifts by more than the 5% that issue 13 bounds
+/// `auto` by; within a round the three frames see the same load, so the
+/// per-round ratios compare the orders, not the drift.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(super) struct AutoPaired {
-    /// Table 1's measured fixed cell (Table 1's layout) with the lowest
-    /// reorder + render median: its order and sort.
+    /// The round cell with the lowest median (Table 1's cell with the
+    /// lowest reorder + render in results written before the rounds): its
+    /// order and sort.
     pub(super) best_order: String,
     pub(super) best_sort: String,
     /// Reorder + render per round, ms: `auto` (its probe included), the
-    /// best fixed cell (the `static-1d` frame itself where that is the
-    /// best) and `static-1d`.
+    /// best fixed order and `static-1d` (the same frames where that is
+    /// the best).
     pub(super) auto_ms: Samples,
     pub(super) best_ms: Samples,
     pub(super) static1d_ms: Samples,
@@ -146,6 +152,45 @@ pub(super) struct AutoPaired {
     /// The order `auto` chose in each round.
     pub(super) chose: Vec<String>,
 }
+
+/// One of Table 1's cells timed again in the scene's interleaved rounds:
+/// one frame of each round cell per round, every round in the opposite
+/// order of the last. A single frame of a cell has measured 40% off its
+/// rounds' median on this machine (load drifts over the minutes between
+/// cells); within a round the frames see the same load. The rounds time
+/// every order with its radix (or its own) sort ([`ROUND_ORDERS`]): every
+/// order `auto` may choose is then priced from the rounds (an order
+/// priced from its single frame was chosen on its outlier). The bitonic
+/// cells (10-20x slower here, the paper's comparison) keep their Table 1
+/// frames.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(super) struct RoundCell {
+    pub(super) order: String,
+    /// As [`CellResult::sort`].
+    pub(super) sort: String,
+    /// Reorder + render per round, ms.
+    pub(super) ms: Samples,
+    /// Reordering and the AO trace per round, ms (as
+    /// [`CellResult::reorder_ms`] and [`CellResult::trace_ms`]): what the
+    /// cost model calibrates from where a scene has rounds.
+    pub(super) reorder_ms: Samples,
+    pub(super) trace_ms: Samples,
+    /// Per round, `static-1d`'s reorder + render over this cell's (its
+    /// speed-up against `static-1d` in the same round), with the median.
+    pub(super) vs_static1d: Samples,
+}
+
+/// The (order, sort) cells of Table 1's layout that the interleaved
+/// rounds time ([`RoundCell`]), in Table 1's order.
+pub(super) const ROUND_ORDERS: [(&str, &str); 7] = [
+    ("static-1d", "none"),
+    ("static-3d", "none"),
+    ("hash32", "radix"),
+    ("hash192", "radix"),
+    ("csd32", "radix"),
+    ("tile-sort", "tile"),
+    ("coherent-gen", "tile"),
+];
 
 /// Which frames a bench run measures (issue 13 item 5): a production AO
 /// renderer rotates each pixel's samples (`--scramble`, spec section 4), so
@@ -196,7 +241,7 @@ pub(super) struct BenchSettings {
     /// effects): `runs`, or 1 with `--quick` unless `--runs` is given.
     pub(super) study_runs: u32,
     /// Timed rounds of the key study, its rows interleaved round by round,
-    /// and of `auto`'s check against the best fixed order (`AutoPaired`):
+    /// and of the interleaved rounds of Table 1 and `auto` (`AutoPaired`):
     /// 3 in a default run, else `study_runs`.
     pub(super) key_rounds: u32,
     pub(super) warm_up_runs: u32,

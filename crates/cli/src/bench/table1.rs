@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 
 use super::backends::Backends;
 use super::format::{csv_field, fmt_ms};
-use super::results::{cell, layout_cell, AutoPaired, BenchResults, CellResult, SceneResult};
+use super::results::{cell, layout_cell, AutoPaired, BenchResults, CellResult, SceneResult, ROUND_ORDERS};
 use super::stats::{pass_medians, render_ms, shade_ms, Samples};
 
 /// One benchmarked configuration: an order, for the dynamic orders a
@@ -271,7 +271,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     }
     combos.push(("tile-sort", "tile"));
     combos.push(("coherent-gen", "tile"));
-    for (order, sort) in combos {
+    for &(order, sort) in &combos {
         let label = if sort == "none" || sort == "tile" {
             format!("reorder + render: {order}")
         } else {
@@ -293,6 +293,23 @@ pub(super) fn table1(bench: &BenchResults) -> String {
         sc.auto.as_ref().and_then(|a| a.paired.as_ref())
     }
     let has_paired = scenes.iter().any(|sc| paired(sc).is_some());
+    let has_rounds = scenes.iter().any(|sc| !sc.rounds.is_empty());
+    if has_rounds {
+        row("**interleaved rounds: speedup vs static-1d, reorder + render**", &|_| String::new());
+        for (order, sort) in ROUND_ORDERS.iter().skip(1) {
+            let label = if *sort == "none" || *sort == "tile" {
+                format!("rounds: {order}")
+            } else {
+                format!("rounds: {order} ({sort})")
+            };
+            row(&label, &|sc| {
+                sc.rounds
+                    .iter()
+                    .find(|c| c.order == *order && c.sort == *sort)
+                    .map_or_else(String::new, |c| format!("{:.2}x", c.vs_static1d.median))
+            });
+        }
+    }
     if has_paired {
         row("**auto, interleaved rounds: vs best fixed order**", &|sc| {
             paired(sc).map_or_else(String::new, |p| format!("{:.2}x ({})", p.vs_best.median, p.best_order))
@@ -320,18 +337,20 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     if has_auto {
         s.push_str(
             "\nauto: `--order auto` (extension E9), its order chosen per frame from a probe of the frame and the cost \
-             model calibrated from the cells of this run measured so far, this scene's included (cost_model.json: \
-             all of them); its reorder time includes the probe.\n",
+             model calibrated from the cells of this run measured so far, this scene's included, with their \
+             interleaved rounds' medians where they were timed in them (cost_model.json: all of them); its reorder \
+             time includes the probe.\n",
         );
     }
-    if has_paired {
+    if has_rounds || has_paired {
         let _ = write!(
             s,
-            "\nauto, interleaved rounds: `auto`, the best fixed order of the column (the cell above with the \
-             lowest reorder + render) and `static-1d` measured again in {} round(s) of one frame each, every round \
-             in the opposite order of the last; the median over the rounds of the other frame's reorder + render \
-             over `auto`'s (below 1.00x `auto` was slower). The cells above are minutes apart, these frames \
-             seconds.\n",
+            "\nInterleaved rounds: the cells above but the bitonic ones measured again in {0} round(s) of one \
+             frame each, every round in the opposite order of the last; each figure is the median over the rounds of `static-1d`'s reorder + \
+             render over the cell's in the same round. The best fixed order of a column is the one with the \
+             lowest median over those rounds; `auto`'s rows are `auto`, that order and `static-1d` measured in \
+             {0} rounds of their own, the median of the other frame's reorder + render over `auto`'s (below \
+             1.00x `auto` was slower). The cells above are minutes apart, a round's frames seconds.\n",
             st.key_rounds
         );
     }
