@@ -353,19 +353,7 @@ fn check(backend: &str) {
         let round_cells = scene["rounds"].as_array().unwrap();
         let in_rounds: Vec<(&str, &str)> =
             round_cells.iter().map(|c| (c["order"].as_str().unwrap(), c["sort"].as_str().unwrap())).collect();
-        assert_eq!(
-            in_rounds,
-            [
-                ("static-1d", "none"),
-                ("static-3d", "none"),
-                ("hash32", "radix"),
-                ("hash192", "radix"),
-                ("csd32", "radix"),
-                ("tile-sort", "tile"),
-                ("coherent-gen", "tile")
-            ],
-            "{round_cells:?}"
-        );
+        assert_eq!(in_rounds, TRACE_CELLS, "{round_cells:?}");
         let static1d_rounds = samples_of(&round_cells[0], "ms");
         for c in round_cells {
             let own = samples_of(c, "ms");

@@ -14,11 +14,9 @@ use rayorder_core::report::FrameReport;
 use rayorder_core::settings::{BvhLayout, FrameSettings, Order, SortAlgorithm};
 
 use super::backends::Backends;
-use super::results::{
-    AutoCell, AutoPaired, BenchResults, CellResult, LayoutProbe, RoundCell, SceneResult, ROUND_ORDERS,
-};
+use super::results::{AutoCell, AutoPaired, BenchResults, CellResult, LayoutProbe, RoundCell, SceneResult};
 use super::stats::{render_ms, Samples};
-use super::table1::summarize_as;
+use super::table1::{summarize_as, TRACE_ORDERS};
 
 /// The file of the calibrated model in the output folder.
 pub(super) const COST_MODEL_FILE: &str = "cost_model.json";
@@ -225,7 +223,7 @@ fn ratios(num: &[f64], den: &[f64]) -> Samples {
 }
 
 /// Table 1's measured cells of `sc` in its layout that are among
-/// [`ROUND_ORDERS`], timed again in `rounds` interleaved rounds (see
+/// [`TRACE_ORDERS`], timed again in `rounds` interleaved rounds (see
 /// [`RoundCell`]), every frame checked against `reference`. Empty when
 /// `static-1d`, the rounds' reference, was not measured.
 #[allow(clippy::too_many_arguments)]
@@ -238,7 +236,7 @@ pub(super) fn run_rounds(
     spec: &str,
     reference: &Option<(String, String)>,
 ) -> Result<Vec<RoundCell>> {
-    let cells: Vec<&CellResult> = ROUND_ORDERS
+    let cells: Vec<&CellResult> = TRACE_ORDERS
         .iter()
         .filter_map(|&(order, sort)| {
             sc.cells.iter().find(|c| c.estimate.is_none() && c.bvh == sc.bvh && c.order == order && c.sort == sort)

@@ -17,7 +17,7 @@
 //! machine's load drift hits every row alike (3 rounds unless `--runs` or
 //! `--quick` sets them), and states the run's noise (`static-1d`'s spread
 //! over the rounds). After a scene's cells, the cells but the bitonic ones
-//! (`results::ROUND_ORDERS`) are timed again in such rounds
+//! (`table1::TRACE_ORDERS`) are timed again in such rounds
 //! (`auto_cell::run_rounds`): a single frame of a cell has measured 40%
 //! off its rounds' median on this machine, so Table 1's rounds rows, the
 //! best fixed order, the cost model (`auto`'s row and `cost_model.json`)

@@ -158,7 +158,7 @@ pub(super) struct AutoPaired {
 /// order of the last. A single frame of a cell has measured 40% off its
 /// rounds' median on this machine (load drifts over the minutes between
 /// cells); within a round the frames see the same load. The rounds time
-/// every order with its radix (or its own) sort ([`ROUND_ORDERS`]): every
+/// every order with its radix (or its own) sort (`table1::TRACE_ORDERS`): every
 /// order `auto` may choose is then priced from the rounds (an order
 /// priced from its single frame was chosen on its outlier). The bitonic
 /// cells (10-20x slower here, the paper's comparison) keep their Table 1
@@ -179,18 +179,6 @@ pub(super) struct RoundCell {
     /// speed-up against `static-1d` in the same round), with the median.
     pub(super) vs_static1d: Samples,
 }
-
-/// The (order, sort) cells of Table 1's layout that the interleaved
-/// rounds time ([`RoundCell`]), in Table 1's order.
-pub(super) const ROUND_ORDERS: [(&str, &str); 7] = [
-    ("static-1d", "none"),
-    ("static-3d", "none"),
-    ("hash32", "radix"),
-    ("hash192", "radix"),
-    ("csd32", "radix"),
-    ("tile-sort", "tile"),
-    ("coherent-gen", "tile"),
-];
 
 /// Which frames a bench run measures (issue 13 item 5): a production AO
 /// renderer rotates each pixel's samples (`--scramble`, spec section 4), so

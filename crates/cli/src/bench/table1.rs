@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 
 use super::backends::Backends;
 use super::format::{csv_field, fmt_ms};
-use super::results::{cell, layout_cell, AutoPaired, BenchResults, CellResult, SceneResult, ROUND_ORDERS};
+use super::results::{cell, layout_cell, AutoPaired, BenchResults, CellResult, SceneResult};
 use super::stats::{pass_medians, render_ms, shade_ms, Samples};
 
 /// One benchmarked configuration: an order, for the dynamic orders a
@@ -296,7 +296,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     let has_rounds = scenes.iter().any(|sc| !sc.rounds.is_empty());
     if has_rounds {
         row("**interleaved rounds: speedup vs static-1d, reorder + render**", &|_| String::new());
-        for (order, sort) in ROUND_ORDERS.iter().skip(1) {
+        for (order, sort) in TRACE_ORDERS.iter().skip(1) {
             let label = if *sort == "none" || *sort == "tile" {
                 format!("rounds: {order}")
             } else {
@@ -368,7 +368,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
 }
 
 /// The orders of the trace table and of Figure 6, each with the sort of
-/// its cell.
+/// its cell; the cells of the interleaved rounds (`RoundCell`).
 pub(super) const TRACE_ORDERS: [(&str, &str); 7] = [
     ("static-1d", "none"),
     ("static-3d", "none"),
