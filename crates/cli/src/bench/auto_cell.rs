@@ -164,7 +164,7 @@ fn reorder_render_ms(report: &FrameReport) -> f64 {
     render_ms(report) + report.reorder_ms.total
 }
 
-/// The frame settings of Table 1's cell `c` on `base`.
+/// The frame settings of Table 1's cell (`order`, `sort`) on `base`.
 fn cell_settings(order: &str, sort: &str, base: &FrameSettings, spec: &str) -> Result<FrameSettings> {
     let order: Order = order.parse().map_err(|e| anyhow::anyhow!("{spec}: Table 1's cell {order}: {e}"))?;
     // `tile-sort` and `coherent-gen` have their own sort ("tile"), the
