@@ -53,7 +53,7 @@ fn samples(sc: &SceneResult, spp: u32) -> Vec<CalibrationSample> {
             let bvh: BvhLayout = c.bvh.parse().ok()?;
             let sort = if order.uses_sort_setting() { Some(c.sort.parse::<SortAlgorithm>().ok()?) } else { None };
             let probe = &sc.probes.iter().find(|p| p.bvh == c.bvh)?.probe;
-            let round = sc.rounds.iter().find(|r| c.bvh == sc.bvh && r.order == c.order && r.sort == c.sort);
+            let round = (c.bvh == sc.bvh).then(|| sc.round(&c.order, &c.sort)).flatten();
             let (reorder_ms, trace_ms) = match round {
                 Some(r) => (r.reorder_ms.median, r.trace_ms.median),
                 None => (c.reorder_ms.median, c.trace_ms.median),

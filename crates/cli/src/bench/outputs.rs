@@ -339,7 +339,7 @@ fn summary_md(bench: &BenchResults) -> String {
         for c in sc.cells.iter().filter(|c| c.order != "static-1d" && c.bvh == sc.bvh) {
             let r = base.render_ms.median / c.render_ms.median;
             // The interleaved rounds' median where the cell was timed in them.
-            let b = match sc.rounds.iter().find(|x| x.order == c.order && x.sort == c.sort) {
+            let b = match sc.round(&c.order, &c.sort) {
                 Some(x) => x.vs_static1d.median,
                 None => base.reorder_render_ms() / c.reorder_render_ms(),
             };

@@ -48,6 +48,14 @@ pub(super) struct CellResult {
     pub(super) estimate: Option<CellEstimate>,
 }
 
+impl SceneResult {
+    /// The scene's round cell of `order` and `sort` (Table 1's layout),
+    /// where the interleaved rounds timed it.
+    pub(super) fn round(&self, order: &str, sort: &str) -> Option<&RoundCell> {
+        self.rounds.iter().find(|r| r.order == order && r.sort == sort)
+    }
+}
+
 impl CellResult {
     /// Reorder + render, the medians' sum: what a user pays for the cell's
     /// frame (Table 1's `reorder + render` rows).

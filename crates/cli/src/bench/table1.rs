@@ -179,6 +179,16 @@ pub(super) fn summarize_as(order: &str, sort: &str, bvh: &str, reports: &[FrameR
     }
 }
 
+/// A cell's name in Table 1's speed-up rows: the order, with its sort
+/// where the order takes one (`hash32 (radix)`).
+fn cell_label(order: &str, sort: &str) -> String {
+    if sort == "none" || sort == "tile" {
+        order.to_string()
+    } else {
+        format!("{order} ({sort})")
+    }
+}
+
 fn fmt_speedup(base: f64, other: f64) -> String {
     if other > 0.0 && base.is_finite() && other.is_finite() {
         format!("{:.2}x", base / other)
@@ -272,12 +282,7 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     combos.push(("tile-sort", "tile"));
     combos.push(("coherent-gen", "tile"));
     for &(order, sort) in &combos {
-        let label = if sort == "none" || sort == "tile" {
-            format!("reorder + render: {order}")
-        } else {
-            format!("reorder + render: {order} ({sort})")
-        };
-        row(&label, &|sc| {
+        row(&format!("reorder + render: {}", cell_label(order, sort)), &|sc| {
             mark(
                 fmt_speedup(get(sc, "static-1d", "none", both), get(sc, order, sort, both)),
                 estimated(sc, order, sort),
@@ -296,17 +301,9 @@ pub(super) fn table1(bench: &BenchResults) -> String {
     let has_rounds = scenes.iter().any(|sc| !sc.rounds.is_empty());
     if has_rounds {
         row("**interleaved rounds: speedup vs static-1d, reorder + render**", &|_| String::new());
-        for (order, sort) in TRACE_ORDERS.iter().skip(1) {
-            let label = if *sort == "none" || *sort == "tile" {
-                format!("rounds: {order}")
-            } else {
-                format!("rounds: {order} ({sort})")
-            };
-            row(&label, &|sc| {
-                sc.rounds
-                    .iter()
-                    .find(|c| c.order == *order && c.sort == *sort)
-                    .map_or_else(String::new, |c| format!("{:.2}x", c.vs_static1d.median))
+        for &(order, sort) in &TRACE_ORDERS[1..] {
+            row(&format!("rounds: {}", cell_label(order, sort)), &|sc| {
+                sc.round(order, sort).map_or_else(String::new, |c| format!("{:.2}x", c.vs_static1d.median))
             });
         }
     }
